@@ -1,0 +1,61 @@
+cmake_minimum_required(VERSION 3.18)
+project(triaxcal VERSION 0.1.0 LANGUAGES CXX)
+
+# Build configuration ---------------------------------------------------------
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(TRIAXCAL_BUILD_TESTS "Build the Catch2 test suite" ON)
+option(TRIAXCAL_NATIVE "Tune for this machine's CPU (-march=native); off for portable binaries" OFF)
+option(TRIAXCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+add_compile_options(-Wall -Wextra)
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+if(TRIAXCAL_NATIVE)
+  add_compile_options(-march=native)
+endif()
+if(TRIAXCAL_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Dependencies: Debian packages only (scripts/setup.sh installs them) -----------
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(NLopt REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+
+# The DEM kernel: knows nothing of calibration, JSON or NLopt --------------------
+file(GLOB_RECURSE TRIAXCAL_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/kernel/*.cpp)
+add_library(triaxcal_kernel STATIC ${TRIAXCAL_KERNEL_SOURCES})
+target_include_directories(triaxcal_kernel PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(triaxcal_kernel PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+
+# Calibration, sweeps, configuration and the command line: drives the kernel ----
+file(GLOB_RECURSE TRIAXCAL_CALIBRATE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/calibrate/*.cpp)
+list(FILTER TRIAXCAL_CALIBRATE_SOURCES EXCLUDE REGEX ".*/calibrate/main\\.cpp$")
+add_library(triaxcal_calibrate STATIC ${TRIAXCAL_CALIBRATE_SOURCES})
+target_link_libraries(triaxcal_calibrate PUBLIC triaxcal_kernel nlohmann_json::nlohmann_json
+                                         PRIVATE NLopt::nlopt)
+
+add_executable(triaxcal calibrate/main.cpp)
+target_link_libraries(triaxcal PRIVATE triaxcal_calibrate)
+
+# Tests ---------------------------------------------------------------------------
+if(TRIAXCAL_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+  include(CTest)
+  include(Catch)
+  file(GLOB_RECURSE TRIAXCAL_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/*.cpp)
+  add_executable(triaxcal_tests ${TRIAXCAL_TEST_SOURCES})
+  target_link_libraries(triaxcal_tests PRIVATE triaxcal_calibrate Catch2::Catch2)
+  target_compile_definitions(triaxcal_tests PRIVATE
+    TRIAXCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRIAXCAL_BINARY="$<TARGET_FILE:triaxcal>")
+  add_dependencies(triaxcal_tests triaxcal)
+  catch_discover_tests(triaxcal_tests)
+endif()

@@ -1,0 +1,71 @@
+// `triaxcal bench [--threads N] [--steps N] [--seed N] [--json]`
+#include <cstdio>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "calibrate/commands/commands.h"
+#include "calibrate/commands/arguments.h"
+#include "kernel/bench/kernel_bench.h"
+
+namespace triaxcal::calibrate {
+
+int RunBenchCommand(const std::vector<std::string>& args) {
+  kernel::KernelBenchOptions options;
+  bool json = false;
+  ArgumentReader reader("bench", args);
+  while (reader.More()) {
+    if (reader.Flag("--json")) {
+      json = true;
+    } else if (reader.Option("--threads")) {
+      options.threads = static_cast<int>(reader.Integer(1, 1024));
+    } else if (reader.Option("--steps")) {
+      options.steps = reader.Integer(1, 1000000000);
+    } else if (reader.Option("--seed")) {
+      options.sample.seed = static_cast<std::uint64_t>(reader.Integer(0, 1000000000));
+    } else {
+      reader.Unknown();
+    }
+  }
+  const kernel::KernelBenchResult r = kernel::RunKernelBench(options);
+  const kernel::StepTiming& t = r.timing;
+  const double timed = t.neighbor_s + t.contact_s + t.integrate_s + t.other_s;
+  auto share = [&](double s) { return timed > 0 ? 100.0 * s / timed : 0.0; };
+  if (json) {
+    nlohmann::json out = {
+        {"particles", r.particles},
+        {"threads", r.threads},
+        {"steps", r.steps},
+        {"porosity", r.porosity},
+        {"contacts_per_particle", r.contacts_per_particle},
+        {"contacts_per_particle_end", r.contacts_per_particle_end},
+        {"listed_pairs", r.listed_pairs},
+        {"time_step_s", r.time_step_s},
+        {"wall_time_s", r.wall_time_s},
+        {"particle_steps_per_s", r.particle_steps_per_s},
+        {"generation_time_s", r.generation_time_s},
+        {"rebuilds", t.rebuilds},
+        {"time_split_pct",
+         {{"neighbor_search", share(t.neighbor_s)},
+          {"contact_forces", share(t.contact_s)},
+          {"integration", share(t.integrate_s)},
+          {"walls_other", share(t.other_s)}}}};
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    std::printf("triaxcal bench: %ld particles, %d thread(s), %ld steps\n", r.particles, r.threads,
+                r.steps);
+    std::printf("  porosity %.4f, contacts per particle %.2f (end %.2f), listed pairs %ld\n",
+                r.porosity, r.contacts_per_particle, r.contacts_per_particle_end, r.listed_pairs);
+    std::printf("  time step %.3e s, sample generation %.1f s\n", r.time_step_s,
+                r.generation_time_s);
+    std::printf("  particle-steps per second: %.3e  (%.2f s for the timed steps)\n",
+                r.particle_steps_per_s, r.wall_time_s);
+    std::printf("  time split: neighbour search %.1f %% (%ld rebuilds), contact forces %.1f %%,\n"
+                "              integration %.1f %%, wall tallies %.1f %%\n",
+                share(t.neighbor_s), t.rebuilds, share(t.contact_s), share(t.integrate_s),
+                share(t.other_s));
+  }
+  return 0;
+}
+
+}  // namespace triaxcal::calibrate

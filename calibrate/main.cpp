@@ -1,0 +1,48 @@
+// The triaxcal command: dispatches subcommands. Each subcommand lives in its own file under
+// calibrate/commands/; this file only routes and maps errors to exit codes.
+//   exit 0: success; 1: a run finished but failed (physics/servo); 2: bad input (ConfigError).
+#include <cstdio>
+#include <cstring>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "calibrate/commands/commands.h"
+#include "kernel/core/error.h"
+
+namespace {
+
+void PrintUsage(std::FILE* out) {
+  std::fprintf(out,
+               "usage: triaxcal <command> [options]\n"
+               "commands:\n"
+               "  bench      time the DEM kernel on the paper-size sample\n"
+               "  help       this text\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    PrintUsage(stderr);
+    return 2;
+  }
+  const std::string command = argv[1];
+  const std::vector<std::string> args(argv + 2, argv + argc);
+  try {
+    if (command == "help" || command == "--help" || command == "-h") {
+      PrintUsage(stdout);
+      return 0;
+    }
+    if (command == "bench") return triaxcal::calibrate::RunBenchCommand(args);
+    std::fprintf(stderr, "triaxcal: unknown command '%s'\n", command.c_str());
+    PrintUsage(stderr);
+    return 2;
+  } catch (const triaxcal::ConfigError& e) {
+    std::fprintf(stderr, "triaxcal %s: %s\n", command.c_str(), e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "triaxcal %s: error: %s\n", command.c_str(), e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,60 @@
+#include "kernel/bench/kernel_bench.h"
+
+#include <omp.h>
+
+#include "kernel/core/error.h"
+#include "kernel/measure/measurements.h"
+
+namespace triaxcal::kernel {
+
+void KernelBenchOptions::Validate() const {
+  RequireInRange("bench.threads", threads, 1, 1024);
+  RequireInRange("bench.steps", steps, 1, 1e9);
+  RequireNonNegative("bench.axial_strain_rate", axial_strain_rate);
+  sample.Validate();
+}
+
+KernelBenchResult RunKernelBench(const KernelBenchOptions& options) {
+  options.Validate();
+  EngineOptions engine_options;
+  engine_options.threads = options.threads;
+  engine_options.local_damping = 0.7;
+  ContactModel model;
+  model.linear.normal_stiffness = 6e4;
+  model.linear.shear_stiffness = 6e4 / 1.33;
+  model.linear.friction = 0.5;
+  LinearContactParams wall = model.linear;
+  wall.friction = 0.0;
+
+  KernelBenchResult result;
+  const double t0 = omp_get_wtime();
+  SampleReport report;
+  auto engine = BuildCylindricalSample(options.sample, engine_options, model, wall, &report);
+  result.generation_time_s = omp_get_wtime() - t0;
+
+  // Compress: both platens move towards the middle at half the axial speed each.
+  const double height = options.sample.height;
+  const double speed = 0.5 * options.axial_strain_rate * height;
+  engine->planes()[0].velocity = Vec3(0, 0, speed);
+  engine->planes()[1].velocity = Vec3(0, 0, -speed);
+  engine->Step();  // one untimed step so the list and the walls' state are current
+  result.contacts_per_particle = ContactsPerParticle(*engine);
+  engine->ResetTiming();
+  const double t1 = omp_get_wtime();
+  engine->Run(options.steps);
+  result.wall_time_s = omp_get_wtime() - t1;
+
+  result.particles = report.particles;
+  result.threads = engine->threads();
+  result.steps = options.steps;
+  result.porosity = report.porosity;
+  result.contacts_per_particle_end = ContactsPerParticle(*engine);
+  result.time_step_s = engine->time_step();
+  result.particle_steps_per_s =
+      static_cast<double>(result.particles) * options.steps / result.wall_time_s;
+  result.timing = engine->timing();
+  result.listed_pairs = static_cast<long>(engine->contacts().size());
+  return result;
+}
+
+}  // namespace triaxcal::kernel

@@ -1,0 +1,38 @@
+// The kernel benchmark (`triaxcal bench`): the paper's sample (about 9,000 spheres, radius
+// 0.85-1.41 mm, density 2700 kg/m^3, kn = 6e4 N/m, kn/ks = 1.33, mu = 0.5, local damping 0.7,
+// cylinder 39.1 x 80 mm) jammed at porosity ~0.40, then compressed axially while the stepping
+// is timed. A benchmark, never a test: it reports, it does not assert.
+#pragma once
+
+#include "kernel/engine.h"
+#include "kernel/protocol/cylindrical_sample.h"
+
+namespace triaxcal::kernel {
+
+struct KernelBenchOptions {
+  int threads = 1;
+  long steps = 5000;
+  // Platen speed during the timed steps, as an axial strain rate, 1/s (about I = 1e-3).
+  double axial_strain_rate = 2.0;
+  SampleOptions sample;
+  void Validate() const;
+};
+
+struct KernelBenchResult {
+  long particles = 0;
+  int threads = 0;
+  long steps = 0;
+  double porosity = 0.0;
+  double contacts_per_particle = 0.0;  // at the start of the timed steps
+  double contacts_per_particle_end = 0.0;
+  double time_step_s = 0.0;
+  double wall_time_s = 0.0;  // timed steps only
+  double particle_steps_per_s = 0.0;
+  double generation_time_s = 0.0;
+  StepTiming timing;  // of the timed steps
+  long listed_pairs = 0;
+};
+
+KernelBenchResult RunKernelBench(const KernelBenchOptions& options);
+
+}  // namespace triaxcal::kernel

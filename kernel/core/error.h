@@ -1,0 +1,62 @@
+// The kernel's two error channels for bad input and broken invariants (STYLE.md, "Error
+// handling"). Physics failures at run time are outcomes (a status in a result), not exceptions.
+#pragma once
+
+#include <cstdio>
+#include <cstdlib>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+
+namespace triaxcal {
+
+// Bad input: the message names the key path, the value and the allowed range, e.g.
+// "contact.kn_over_ks = -1.33: must be > 0". The command prints it and exits with code 2.
+class ConfigError : public std::invalid_argument {
+ public:
+  explicit ConfigError(const std::string& message) : std::invalid_argument(message) {}
+};
+
+// Formats a number the way error messages show it: shortest round-trip-ish, no trailing zeros.
+inline std::string FormatValue(double value) {
+  std::ostringstream out;
+  out.precision(10);
+  out << value;
+  return out.str();
+}
+
+inline void RequirePositive(const std::string& key, double value) {
+  if (!(value > 0.0)) throw ConfigError(key + " = " + FormatValue(value) + ": must be > 0");
+}
+
+inline void RequireNonNegative(const std::string& key, double value) {
+  if (!(value >= 0.0)) throw ConfigError(key + " = " + FormatValue(value) + ": must be >= 0");
+}
+
+// Closed interval [lo, hi].
+inline void RequireInRange(const std::string& key, double value, double lo, double hi) {
+  if (!(value >= lo && value <= hi)) {
+    throw ConfigError(key + " = " + FormatValue(value) + ": must be in [" + FormatValue(lo) +
+                      ", " + FormatValue(hi) + "]");
+  }
+}
+
+// Half-open interval [lo, hi).
+inline void RequireInHalfOpenRange(const std::string& key, double value, double lo, double hi) {
+  if (!(value >= lo && value < hi)) {
+    throw ConfigError(key + " = " + FormatValue(value) + ": must be in [" + FormatValue(lo) +
+                      ", " + FormatValue(hi) + ")");
+  }
+}
+
+}  // namespace triaxcal
+
+// A broken invariant is a programmer error: abort with file and line. Cheap checks stay on in
+// release builds.
+#define TRIAXCAL_CHECK(cond)                                                          \
+  do {                                                                                \
+    if (!(cond)) {                                                                    \
+      std::fprintf(stderr, "%s:%d: check failed: %s\n", __FILE__, __LINE__, #cond); \
+      std::abort();                                                                   \
+    }                                                                                 \
+  } while (0)

@@ -1,0 +1,415 @@
+#include "kernel/engine.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "kernel/core/error.h"
+
+namespace triaxcal::kernel {
+namespace {
+
+constexpr int kMaxWalls = 8;  // wall membership is a bit mask in one byte
+
+inline double Sign(double v) { return static_cast<double>((v > 0.0) - (v < 0.0)); }
+
+void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
+  RequirePositive(prefix + "normal_stiffness", p.normal_stiffness);
+  RequirePositive(prefix + "shear_stiffness", p.shear_stiffness);
+  RequireNonNegative(prefix + "friction", p.friction);
+  RequireInHalfOpenRange(prefix + "normal_damping_ratio", p.normal_damping_ratio, 0.0, 1.0);
+  RequireInHalfOpenRange(prefix + "shear_damping_ratio", p.shear_damping_ratio, 0.0, 1.0);
+}
+
+}  // namespace
+
+void EngineOptions::Validate() const {
+  RequireInRange("engine.time_step_safety", time_step_safety, 1e-6, 1.0);
+  RequireNonNegative("engine.time_step", time_step);
+  RequirePositive("engine.skin", skin);
+  RequireInHalfOpenRange("engine.local_damping", local_damping, 0.0, 1.0);
+  RequireInRange("engine.threads", threads, 0, 1024);
+}
+
+void ContactModel::Validate() const {
+  ValidateLinear("contact.", linear);
+  RequireNonNegative("contact.bond_tensile_strength", bond.tensile);
+  RequireNonNegative("contact.bond_shear_strength", bond.shear);
+}
+
+Engine::Engine(const EngineOptions& options, const ContactModel& model)
+    : options_(options), model_(model) {
+  options_.Validate();
+  model_.Validate();
+  threads_ = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+}
+
+void Engine::set_contact_model(const ContactModel& model) {
+  model.Validate();
+  model_ = model;
+}
+
+void Engine::set_local_damping(double alpha) {
+  RequireInHalfOpenRange("engine.local_damping", alpha, 0.0, 1.0);
+  options_.local_damping = alpha;
+}
+
+std::int32_t Engine::AddParticle(const Vec3& position, double radius, double density) {
+  RequirePositive("particle.radius", radius);
+  RequirePositive("particle.density", density);
+  const auto id = static_cast<std::int32_t>(particles_.size());
+  particles_.Add(position, radius, density, id);
+  for (auto& h : wall_history_) h.emplace_back();
+  for (auto& r : wall_record_) r.emplace_back();
+  rebuild_requested_ = true;
+  return id;
+}
+
+int Engine::AddPlane(const PlaneWall& wall) {
+  TRIAXCAL_CHECK(wall_count() < kMaxWalls);
+  TRIAXCAL_CHECK(cylinders_.empty());  // planes are numbered first
+  ValidateLinear("wall." + wall.name + ".", wall.contact);
+  PlaneWall w = wall;
+  w.normal = w.normal / Norm(w.normal);
+  planes_.push_back(w);
+  wall_history_.emplace_back(particles_.size());
+  wall_record_.emplace_back(particles_.size());
+  rebuild_requested_ = true;
+  return static_cast<int>(planes_.size()) - 1;
+}
+
+int Engine::AddCylinder(const CylinderWall& wall) {
+  TRIAXCAL_CHECK(wall_count() < kMaxWalls);
+  ValidateLinear("wall." + wall.name + ".", wall.contact);
+  RequirePositive("wall." + wall.name + ".radius", wall.radius);
+  cylinders_.push_back(wall);
+  wall_history_.emplace_back(particles_.size());
+  wall_record_.emplace_back(particles_.size());
+  rebuild_requested_ = true;
+  return static_cast<int>(cylinders_.size()) - 1;
+}
+
+const LinearContactParams& Engine::WallParams(int wall) const {
+  const int planes = static_cast<int>(planes_.size());
+  return wall < planes ? planes_[wall].contact : cylinders_[wall - planes].contact;
+}
+
+WallTally& Engine::WallTallyOf(int wall) {
+  const int planes = static_cast<int>(planes_.size());
+  return wall < planes ? planes_[wall].tally : cylinders_[wall - planes].tally;
+}
+
+WallContactGeometry Engine::ProbeWall(int wall, const Vec3& p, double radius) const {
+  const int planes = static_cast<int>(planes_.size());
+  return wall < planes ? planes_[wall].Probe(p, radius) : cylinders_[wall - planes].Probe(p, radius);
+}
+
+std::int32_t Engine::IndexOfId(std::int32_t id) const {
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    if (particles_.id[i] == id) return static_cast<std::int32_t>(i);
+  }
+  return -1;
+}
+
+double Engine::CriticalTimeStep() const {
+  double m_min = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < particles_.size(); ++i) m_min = std::min(m_min, particles_.mass(i));
+  double k_max = std::max(model_.linear.normal_stiffness, model_.linear.shear_stiffness);
+  for (int w = 0; w < wall_count(); ++w) {
+    k_max = std::max({k_max, WallParams(w).normal_stiffness, WallParams(w).shear_stiffness});
+  }
+  return std::sqrt(m_min / k_max);
+}
+
+void Engine::SetTimeStep(double dt) {
+  const double critical = CriticalTimeStep();
+  if (!(dt > 0.0 && dt <= critical)) {
+    throw ConfigError("engine.time_step = " + FormatValue(dt) + " s: must be in (0, " +
+                      FormatValue(critical) + "] (critical step sqrt(m_min / k_max))");
+  }
+  time_step_ = dt;
+}
+
+void Engine::ResetTimeStep() {
+  if (options_.time_step > 0.0) {
+    SetTimeStep(options_.time_step);
+  } else {
+    time_step_ = options_.time_step_safety * CriticalTimeStep();
+  }
+}
+
+void Engine::ScaleRadii(double factor) {
+  RequirePositive("radius scale factor", factor);
+  double growth = 0.0;
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    const double r = particles_.radius[i];
+    growth = std::max(growth, r * factor - r);
+    particles_.SetRadius(i, r * factor);
+  }
+  radius_growth_ += growth;
+}
+
+bool Engine::NeedsRebuild() const {
+  if (rebuild_requested_ || !list_valid_) return true;
+  const double reach = max_displacement_ + radius_growth_;
+  if (2.0 * reach > options_.skin) return true;
+  const int planes = static_cast<int>(planes_.size());
+  for (int w = 0; w < wall_count(); ++w) {
+    const double now = w < planes ? Dot(planes_[w].point, planes_[w].normal)
+                                  : cylinders_[w - planes].radius;
+    if (reach + std::fabs(now - wall_ref_[w]) > options_.skin) return true;
+  }
+  return false;
+}
+
+void Engine::Rebuild() {
+  const double start = omp_get_wtime();
+  const std::size_t n = particles_.size();
+  double r_max = 0.0;
+  for (std::size_t i = 0; i < n; ++i) r_max = std::max(r_max, particles_.radius[i]);
+  const double cell = 2.0 * r_max + options_.skin;
+  grid_.Build(particles_, cell);
+
+  std::vector<std::int32_t> new_index_of_old;
+  if (options_.reorder_particles && n > 1) {
+    // Cell order: the grid lists particles cell by cell, which is the new memory order.
+    const std::vector<std::int32_t>& order = grid_.items();
+    new_index_of_old.resize(n);
+    for (std::size_t k = 0; k < n; ++k) new_index_of_old[order[k]] = static_cast<std::int32_t>(k);
+    const std::vector<std::int32_t> order_copy = order;
+    particles_.Permute(order_copy);
+    for (auto& h : wall_history_) {
+      std::vector<ContactHistory> permuted(n);
+      for (std::size_t k = 0; k < n; ++k) permuted[k] = h[order_copy[k]];
+      h.swap(permuted);
+    }
+    grid_.ApplyOrder();
+  }
+  RebuildContactList(particles_, grid_, options_.skin, new_index_of_old, threads_, &contacts_);
+
+  // Wall candidates: particles whose gap to the wall is below the skin. Others lose any history.
+  const int walls = wall_count();
+  wall_candidates_.assign(walls, {});
+  wall_mask_.assign(n, 0);
+  for (int w = 0; w < walls; ++w) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const WallContactGeometry g = ProbeWall(w, particles_.position[i], particles_.radius[i]);
+      if (g.overlap > -options_.skin) {
+        wall_candidates_[w].push_back(static_cast<std::int32_t>(i));
+        wall_mask_[i] |= static_cast<std::uint8_t>(1u << w);
+      } else {
+        wall_history_[w][i] = ContactHistory();
+        wall_record_[w][i] = WallContactRecord();
+      }
+    }
+  }
+
+  position_ref_ = particles_.position;
+  const int planes = static_cast<int>(planes_.size());
+  wall_ref_.resize(walls);
+  for (int w = 0; w < walls; ++w) {
+    wall_ref_[w] = w < planes ? Dot(planes_[w].point, planes_[w].normal)
+                              : cylinders_[w - planes].radius;
+  }
+  max_displacement_ = 0.0;
+  radius_growth_ = 0.0;
+  rebuild_requested_ = false;
+  list_valid_ = true;
+  ++timing_.rebuilds;
+  timing_.neighbor_s += omp_get_wtime() - start;
+}
+
+long Engine::InstallBonds(double max_gap) {
+  RequireNonNegative("bond gap", max_gap);
+  if (NeedsRebuild()) Rebuild();
+  long installed = 0;
+  const Particles& p = particles_;
+  for (std::size_t k = 0; k < contacts_.size(); ++k) {
+    const std::int32_t i = contacts_.first[k], j = contacts_.second[k];
+    const double gap = Norm(p.position[j] - p.position[i]) - p.radius[i] - p.radius[j];
+    if (gap <= max_gap && !contacts_.history[k].bonded) {
+      contacts_.history[k].bonded = 1;
+      ++installed;
+    }
+  }
+  return installed;
+}
+
+// Raw views of the particle arrays for the hot loops. Hoisting the pointers matters: the loops
+// store single bytes (contact flags), which may alias anything, so without local copies the
+// compiler reloads every std::vector's data pointer after each such store.
+struct ParticleView {
+  Vec3 *__restrict position, *__restrict velocity, *__restrict angular_velocity;
+  Vec3 *__restrict force, *__restrict torque;
+  const double *__restrict radius, *__restrict inv_mass, *__restrict inv_inertia;
+
+  explicit ParticleView(Particles& p)
+      : position(p.position.data()), velocity(p.velocity.data()),
+        angular_velocity(p.angular_velocity.data()), force(p.force.data()),
+        torque(p.torque.data()), radius(p.radius.data()), inv_mass(p.inv_mass.data()),
+        inv_inertia(p.inv_inertia.data()) {}
+};
+
+// Local damping (PFC): each component of the force is reduced by alpha |F| against the motion.
+inline Vec3 LocallyDamped(const Vec3& f, const Vec3& v, double alpha) {
+  return {f.x - alpha * std::fabs(f.x) * Sign(v.x), f.y - alpha * std::fabs(f.y) * Sign(v.y),
+          f.z - alpha * std::fabs(f.z) * Sign(v.z)};
+}
+
+void Engine::ComputePairForces() {
+  const double dt = time_step_;
+  const LinearContactParams params = model_.linear;
+  const BondStrength bond = model_.bond;
+  const ParticleView p(particles_);
+  const std::int32_t* __restrict first = contacts_.first.data();
+  const std::int32_t* __restrict second = contacts_.second.data();
+  ContactHistory* __restrict history = contacts_.history.data();
+  PairForce* __restrict out = contacts_.force.data();
+  const long pairs = static_cast<long>(contacts_.size());
+  long broke_tensile = 0, broke_shear = 0;
+
+  // firstprivate: each thread's own copies of the pointers, which no store can alias.
+#pragma omp parallel for num_threads(threads_) schedule(static) \
+    firstprivate(dt, params, bond, p, first, second, history, out) \
+    reduction(+ : broke_tensile, broke_shear)
+  for (long k = 0; k < pairs; ++k) {
+    const std::int32_t i = first[k], j = second[k];
+    const Vec3 d = p.position[j] - p.position[i];
+    const double ri = p.radius[i], rj = p.radius[j];
+    const double dist2 = SquaredNorm(d);
+    const double reach = ri + rj;
+    ContactHistory& h = history[k];
+    if (dist2 >= reach * reach && !h.bonded) {  // the common case of a listed, untouching pair
+      h.shear_force = Vec3();
+      h.active = 0;
+      out[k] = PairForce();
+      continue;
+    }
+    const double dist = std::sqrt(dist2);
+    const Vec3 n = d / dist;
+    const double overlap = reach - dist;
+    // Lever arms from each centre to the contact point, the middle of the overlap.
+    const double arm_i = ri - 0.5 * overlap, arm_j = rj - 0.5 * overlap;
+    const Vec3 vrel = p.velocity[j] - p.velocity[i] -
+                      Cross(p.angular_velocity[i] * arm_i + p.angular_velocity[j] * arm_j, n);
+    const double inv_mass_sum = p.inv_mass[i] + p.inv_mass[j];
+    const ContactForce c = LinearContact(n, overlap, vrel, inv_mass_sum, params, bond, dt, &h);
+    broke_tensile += c.event == ContactEvent::kBondBrokeInTension;
+    broke_shear += c.event == ContactEvent::kBondBrokeInShear;
+    const Vec3 lever = Cross(n, c.tangential);
+    out[k].force = c.force;
+    out[k].torque_first = lever * arm_i;
+    out[k].torque_second = lever * arm_j;
+  }
+  bond_breaks_.tensile += broke_tensile;
+  bond_breaks_.shear += broke_shear;
+}
+
+void Engine::IntegrateParticles() {
+  const double dt = time_step_;
+  const double alpha = options_.local_damping;
+  const Vec3 g = options_.gravity;
+  const ParticleView p(particles_);
+  const PairForce* __restrict pf = contacts_.force.data();
+  const std::int32_t* __restrict own = contacts_.own_begin.data();
+  const std::int32_t* __restrict in_begin = contacts_.incoming_begin.data();
+  const std::int32_t* __restrict in_pair = contacts_.incoming_pair.data();
+  const std::uint8_t* __restrict mask = wall_mask_.data();
+  const Vec3* __restrict reference = position_ref_.data();
+  const int walls = wall_count();
+  const long n = static_cast<long>(particles_.size());
+  double max_d2 = 0.0;
+
+#pragma omp parallel for num_threads(threads_) schedule(static) \
+    firstprivate(dt, alpha, g, p, pf, own, in_begin, in_pair, mask, reference, walls) \
+    reduction(max : max_d2)
+  for (long i = 0; i < n; ++i) {
+    const double mass = 1.0 / p.inv_mass[i];
+    Vec3 f = g * mass;
+    Vec3 t;
+    for (std::int32_t k = own[i]; k < own[i + 1]; ++k) {
+      f += pf[k].force;
+      t += pf[k].torque_first;
+    }
+    for (std::int32_t s = in_begin[i]; s < in_begin[i + 1]; ++s) {
+      const PairForce& q = pf[in_pair[s]];
+      f -= q.force;
+      t += q.torque_second;
+    }
+    if (mask[i]) AddWallContacts(i, walls, dt, &f, &t);
+    p.force[i] = f;
+    p.torque[i] = t;
+    Vec3& v = p.velocity[i];
+    Vec3& w = p.angular_velocity[i];
+    v += LocallyDamped(f, v, alpha) * (p.inv_mass[i] * dt);
+    w += LocallyDamped(t, w, alpha) * (p.inv_inertia[i] * dt);
+    Vec3& x = p.position[i];
+    x += v * dt;
+    max_d2 = std::max(max_d2, SquaredNorm(x - reference[i]));
+  }
+  max_displacement_ = std::sqrt(max_d2);
+}
+
+void Engine::AddWallContacts(long i, int walls, double dt, Vec3* f, Vec3* t) {
+  const Particles& p = particles_;
+  const Vec3 x = p.position[i], v = p.velocity[i], w = p.angular_velocity[i];
+  const double radius = p.radius[i];
+  for (int wall = 0; wall < walls; ++wall) {
+    if (!(wall_mask_[i] & (1u << wall))) continue;
+    const WallContactGeometry geo = ProbeWall(wall, x, radius);
+    ContactHistory& h = wall_history_[wall][i];
+    WallContactRecord& rec = wall_record_[wall][i];
+    if (!geo.in_reach || geo.overlap <= 0.0) {
+      h = ContactHistory();
+      rec = WallContactRecord();
+      continue;
+    }
+    const double arm = radius - 0.5 * geo.overlap;
+    const Vec3 vrel = geo.surface_velocity - (v + Cross(w, geo.normal * arm));
+    const ContactForce c =
+        LinearContact(geo.normal, geo.overlap, vrel, p.inv_mass[i], WallParams(wall), {}, dt, &h);
+    rec.force = c.force;
+    rec.normal_spring = c.normal_spring;
+    *f += c.force;
+    *t += Cross(geo.normal, c.tangential) * arm;
+  }
+}
+
+void Engine::TallyAndMoveWalls() {
+  for (int w = 0; w < wall_count(); ++w) {
+    WallTally tally;
+    const double kn = WallParams(w).normal_stiffness;
+    for (const std::int32_t i : wall_candidates_[w]) {  // particle order: thread-independent
+      if (!wall_history_[w][i].active) continue;
+      const WallContactRecord& rec = wall_record_[w][i];
+      tally.force -= rec.force;
+      tally.normal_force += rec.normal_spring;
+      tally.contacts += 1;
+      tally.stiffness += kn;
+    }
+    WallTallyOf(w) = tally;
+  }
+  for (auto& wall : planes_) wall.Move(time_step_);
+  for (auto& wall : cylinders_) wall.Move(time_step_);
+}
+
+void Engine::Step() {
+  if (time_step_ <= 0.0) ResetTimeStep();
+  if (NeedsRebuild()) Rebuild();
+  double t0 = omp_get_wtime();
+  ComputePairForces();
+  double t1 = omp_get_wtime();
+  IntegrateParticles();
+  double t2 = omp_get_wtime();
+  TallyAndMoveWalls();
+  double t3 = omp_get_wtime();
+  timing_.contact_s += t1 - t0;
+  timing_.integrate_s += t2 - t1;
+  timing_.other_s += t3 - t2;
+  time_ += time_step_;
+  ++step_count_;
+}
+
+}  // namespace triaxcal::kernel

@@ -1,0 +1,180 @@
+// The DEM engine: particles, their contacts and the walls, advanced by explicit central
+// differences (leapfrog) with PFC's local non-viscous damping.
+//
+// Step order, written once in Engine::Step():
+//   1. rebuild the contact list if any particle or wall may have moved more than the skin allows;
+//   2. pass 1: every pair's contact force (in parallel, into a pair-indexed array);
+//   3. pass 2: every particle sums its pairs in a fixed order, adds wall contacts and gravity,
+//      applies local damping and integrates (in parallel, one particle per iteration);
+//   4. wall tallies are summed in particle order and the walls move.
+// No floating-point value depends on the thread count: there are no atomics and no reductions
+// over floating-point sums in parallel.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "kernel/contact/linear_contact.h"
+#include "kernel/core/vec3.h"
+#include "kernel/neighbor/cell_grid.h"
+#include "kernel/neighbor/contact_list.h"
+#include "kernel/state/particles.h"
+#include "kernel/wall/walls.h"
+
+namespace triaxcal::kernel {
+
+struct EngineOptions {
+  // Time step as a fraction of the critical estimate sqrt(m_min / k_max) (FACTS.md, "Scale of
+  // one simulated test"); 0.2 leaves room for the several contacts a particle carries.
+  double time_step_safety = 0.2;
+  // Fixed time step, s; 0 = safety * critical. A value above critical is refused.
+  double time_step = 0.0;
+  // Verlet skin, m: pairs closer than this (surface to surface) are listed. Larger skins mean
+  // fewer rebuilds but more listed pairs that do not touch.
+  double skin = 0.15e-3;
+  // Local damping coefficient alpha (PFC), 0 <= alpha < 1.
+  double local_damping = 0.7;
+  // Body force per unit mass, m/s^2.
+  Vec3 gravity;
+  // Sort particles into cell order at rebuilds (memory locality); results differ only by the
+  // order of floating-point sums.
+  bool reorder_particles = true;
+  // OpenMP threads; 0 = omp_get_max_threads().
+  int threads = 0;
+
+  void Validate() const;  // Throws ConfigError naming the field, its value and the allowed range.
+};
+
+// Particle-particle contact law and bonds.
+struct ContactModel {
+  LinearContactParams linear;
+  BondStrength bond;
+  void Validate() const;
+};
+
+// Bond breaks since the engine was made, by mode.
+struct BondBreaks {
+  long tensile = 0;
+  long shear = 0;
+};
+
+// Wall-clock seconds spent in each part of the step (omp_get_wtime).
+struct StepTiming {
+  double neighbor_s = 0.0;
+  double contact_s = 0.0;
+  double integrate_s = 0.0;  // pass 2, wall contacts included
+  double other_s = 0.0;      // wall tallies and motion
+  long rebuilds = 0;
+};
+
+class Engine {
+ public:
+  Engine(const EngineOptions& options, const ContactModel& model);
+
+  // Adds a sphere at rest; returns its stable id. radius m, density kg/m^3 (checked > 0).
+  std::int32_t AddParticle(const Vec3& position, double radius, double density);
+  // Adds walls; returns the wall's index among walls of its kind. At most 8 walls in all.
+  int AddPlane(const PlaneWall& wall);
+  int AddCylinder(const CylinderWall& wall);
+
+  // Advances one time step (see the file comment for the order).
+  void Step();
+  void Run(long steps) {
+    for (long s = 0; s < steps; ++s) Step();
+  }
+
+  // Critical time step estimate sqrt(m_min / k_max), s, over the current particles and all
+  // contact stiffnesses (particles and walls).
+  double CriticalTimeStep() const;
+  // The step in use; fixed at the first Step() or by SetTimeStep()/ResetTimeStep().
+  double time_step() const { return time_step_; }
+  // Sets the step, s; throws ConfigError if it is not in (0, critical].
+  void SetTimeStep(double dt);
+  // Re-derives the step from the options and the current particles.
+  void ResetTimeStep();
+
+  // Installs bonds at every listed pair whose gap (distance - r_i - r_j) is at most `max_gap`, m.
+  // Returns the number of bonds installed. Requires a current contact list (call after a Step).
+  long InstallBonds(double max_gap);
+
+  // Multiplies every radius by `factor` (mass follows); the rebuild test accounts for the growth.
+  void ScaleRadii(double factor);
+  // Forces a contact-list rebuild before the next step.
+  void RequestRebuild() { rebuild_requested_ = true; }
+
+  void set_contact_model(const ContactModel& model);
+  const ContactModel& contact_model() const { return model_; }
+  const EngineOptions& options() const { return options_; }
+  void set_local_damping(double alpha);
+
+  Particles& particles() { return particles_; }
+  const Particles& particles() const { return particles_; }
+  const ContactList& contacts() const { return contacts_; }
+  std::vector<PlaneWall>& planes() { return planes_; }
+  const std::vector<PlaneWall>& planes() const { return planes_; }
+  std::vector<CylinderWall>& cylinders() { return cylinders_; }
+  const std::vector<CylinderWall>& cylinders() const { return cylinders_; }
+  // Index of the particle with a stable id, or -1.
+  std::int32_t IndexOfId(std::int32_t id) const;
+
+  const BondBreaks& bond_breaks() const { return bond_breaks_; }
+  const StepTiming& timing() const { return timing_; }
+  void ResetTiming() { timing_ = StepTiming(); }
+  long step_count() const { return step_count_; }
+  double time() const { return time_; }
+  int threads() const { return threads_; }
+
+  // Shear history of particle i against wall w (walls numbered planes first, then cylinders).
+  const ContactHistory& wall_history(int wall, std::size_t i) const {
+    return wall_history_[wall][i];
+  }
+
+ private:
+  int wall_count() const { return static_cast<int>(planes_.size() + cylinders_.size()); }
+  bool NeedsRebuild() const;
+  void Rebuild();
+  void ComputePairForces();
+  void IntegrateParticles();
+  // Adds the wall contacts of particle i to its force and torque (pass 2, wall candidates only).
+  void AddWallContacts(long i, int walls, double dt, Vec3* force, Vec3* torque);
+  void TallyAndMoveWalls();
+  WallContactGeometry ProbeWall(int wall, const Vec3& p, double radius) const;
+  const LinearContactParams& WallParams(int wall) const;
+  WallTally& WallTallyOf(int wall);
+
+  EngineOptions options_;
+  ContactModel model_;
+  int threads_ = 1;
+  Particles particles_;
+  ContactList contacts_;
+  CellGrid grid_;
+  std::vector<PlaneWall> planes_;
+  std::vector<CylinderWall> cylinders_;
+
+  // Per wall, per particle: contact history and the last step's force on the particle.
+  struct WallContactRecord {
+    Vec3 force;
+    double normal_spring = 0.0;
+  };
+  std::vector<std::vector<ContactHistory>> wall_history_;
+  std::vector<std::vector<WallContactRecord>> wall_record_;
+  // Particles within reach of each wall since the last rebuild, in index order, and as bits.
+  std::vector<std::vector<std::int32_t>> wall_candidates_;
+  std::vector<std::uint8_t> wall_mask_;
+
+  // Rebuild bookkeeping: positions, wall positions and radius growth at the last rebuild.
+  std::vector<Vec3> position_ref_;
+  std::vector<double> wall_ref_;
+  double max_displacement_ = 0.0;  // since the last rebuild, m
+  double radius_growth_ = 0.0;     // largest radius increase since the last rebuild, m
+  bool rebuild_requested_ = true;
+  bool list_valid_ = false;
+
+  double time_step_ = 0.0;
+  double time_ = 0.0;
+  long step_count_ = 0;
+  BondBreaks bond_breaks_;
+  StepTiming timing_;
+};
+
+}  // namespace triaxcal::kernel

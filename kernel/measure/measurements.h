@@ -1,0 +1,49 @@
+// Scalar measurements of an engine's state. They read the state as the last Step() left it and
+// sum in particle order, so their values do not depend on the thread count.
+#pragma once
+
+#include "kernel/core/vec3.h"
+#include "kernel/engine.h"
+
+namespace triaxcal::kernel {
+
+// Translational + rotational kinetic energy, J, from the half-step velocities.
+double KineticEnergy(const Engine& engine);
+// Elastic energy stored in particle-particle and particle-wall springs, J:
+// sum Fn^2 / (2 kn) + |Fs|^2 / (2 ks).
+double ContactStrainEnergy(const Engine& engine);
+// Gravitational potential energy relative to z = 0, J.
+double GravitationalEnergy(const Engine& engine);
+// Total linear momentum, kg m/s.
+Vec3 LinearMomentum(const Engine& engine);
+
+// Number of particle-particle contacts carrying force (touching or bonded).
+long ActiveContactCount(const Engine& engine);
+// Mean particle-particle contacts per particle, 2 Nc / N.
+double ContactsPerParticle(const Engine& engine);
+
+// Coordination number in a sphere (eq. 2, FACTS.md): Cn = 2 Nc / Nb, with Nb the balls whose
+// centres lie inside and Nc the contacts whose contact points lie inside.
+struct Coordination {
+  long balls = 0;
+  long contacts = 0;
+  double number = 0.0;  // 0 when the sphere holds no ball
+};
+Coordination CoordinationInSphere(const Engine& engine, const Vec3& center, double radius);
+
+// Porosity inside a sphere: 1 - (solid volume inside) / (sphere volume). Balls cut by the
+// sphere's surface count with their exact lens volume; overlaps between balls are neglected
+// (they are a fraction ~1e-4 of the solid at servo stresses).
+double PorosityInSphere(const Engine& engine, const Vec3& center, double radius);
+// Total volume of all spheres, m^3.
+double SolidVolume(const Engine& engine);
+// Volume of the intersection of two spheres of radii r1, r2 whose centres are d apart, m^3.
+double SphereIntersectionVolume(double r1, double r2, double d);
+
+// Unbalanced-force ratio: mean |net force| over particles / mean |contact force| over active
+// contacts (PFC's "mean ratio"). 0 with no contacts.
+double UnbalancedForceRatio(const Engine& engine);
+// Mean magnitude of the active particle-particle contact forces, N.
+double MeanContactForce(const Engine& engine);
+
+}  // namespace triaxcal::kernel

@@ -1,0 +1,179 @@
+#include "kernel/neighbor/contact_list.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <utility>
+
+#include "kernel/core/error.h"
+
+namespace triaxcal::kernel {
+namespace {
+
+// Old histories worth keeping, bucketed by the current index of their lower particle.
+struct HistoryBuckets {
+  std::vector<std::int32_t> begin;  // size n + 1
+  std::vector<std::int32_t> partner;
+  std::vector<ContactHistory> history;
+};
+
+bool Worth(const ContactHistory& h) {
+  return h.bonded || h.active || h.shear_force.x != 0.0 || h.shear_force.y != 0.0 ||
+         h.shear_force.z != 0.0;
+}
+
+HistoryBuckets BucketOldHistory(const ContactList& old, std::size_t n,
+                                const std::vector<std::int32_t>& new_index_of_old) {
+  HistoryBuckets b;
+  b.begin.assign(n + 1, 0);
+  auto remap = [&](std::int32_t k) { return new_index_of_old.empty() ? k : new_index_of_old[k]; };
+  std::vector<std::int32_t> lo_of(old.size(), -1);
+  for (std::size_t p = 0; p < old.size(); ++p) {
+    if (!Worth(old.history[p])) continue;
+    const std::int32_t a = remap(old.first[p]), c = remap(old.second[p]);
+    lo_of[p] = std::min(a, c);
+    ++b.begin[lo_of[p] + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) b.begin[i + 1] += b.begin[i];
+  b.partner.resize(b.begin[n]);
+  b.history.resize(b.begin[n]);
+  std::vector<std::int32_t> fill(b.begin.begin(), b.begin.end() - 1);
+  for (std::size_t p = 0; p < old.size(); ++p) {
+    if (lo_of[p] < 0) continue;
+    const std::int32_t a = remap(old.first[p]), c = remap(old.second[p]);
+    const std::int32_t slot = fill[lo_of[p]]++;
+    b.partner[slot] = std::max(a, c);
+    b.history[slot] = old.history[p];
+    // The history holds the shear force on the first particle; when reordering swapped the
+    // roles, the new first particle feels the opposite force.
+    if (a > c) b.history[slot].shear_force = -b.history[slot].shear_force;
+  }
+  return b;
+}
+
+struct Candidate {
+  std::int32_t j;
+  ContactHistory history;
+};
+
+// Candidates of particle i: partners j > i within the skin, each with its handed-over history,
+// plus bonded partners beyond the skin. Sorted by j.
+void CollectCandidates(const Particles& p, const CellGrid& grid, double skin,
+                       const HistoryBuckets& old, std::int32_t i, std::vector<Candidate>* out) {
+  out->clear();
+  const Vec3 xi = p.position[i];
+  const double ri = p.radius[i];
+  int cx, cy, cz;
+  grid.CellCoords(grid.cell_of_particle()[i], &cx, &cy, &cz);
+  const auto& start = grid.cell_start();
+  const auto& items = grid.items();
+  for (int dz = -1; dz <= 1; ++dz) {
+    const int z = cz + dz;
+    if (z < 0 || z >= grid.nz()) continue;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const int y = cy + dy;
+      if (y < 0 || y >= grid.ny()) continue;
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int x = cx + dx;
+        if (x < 0 || x >= grid.nx()) continue;
+        const int c = (z * grid.ny() + y) * grid.nx() + x;
+        for (std::int32_t k = start[c]; k < start[c + 1]; ++k) {
+          const std::int32_t j = items[k];
+          if (j <= i) continue;
+          const double reach = ri + p.radius[j] + skin;
+          if (SquaredNorm(p.position[j] - xi) < reach * reach) out->push_back({j, {}});
+        }
+      }
+    }
+  }
+  // Cells are visited in increasing order, so with particles in cell order the list is sorted.
+  const auto by_partner = [](const Candidate& a, const Candidate& b) { return a.j < b.j; };
+  if (!std::is_sorted(out->begin(), out->end(), by_partner)) {
+    std::sort(out->begin(), out->end(), by_partner);
+  }
+  // Hand over histories; keep bonded pairs that drifted beyond the skin.
+  bool appended = false;
+  for (std::int32_t s = old.begin[i]; s < old.begin[i + 1]; ++s) {
+    const std::int32_t j = old.partner[s];
+    auto it = std::lower_bound(out->begin(), out->end(), j,
+                               [](const Candidate& a, std::int32_t v) { return a.j < v; });
+    if (it != out->end() && it->j == j) {
+      it->history = old.history[s];
+    } else if (old.history[s].bonded) {
+      out->push_back({j, old.history[s]});
+      appended = true;
+    }
+  }
+  if (appended) std::sort(out->begin(), out->end(), by_partner);
+}
+
+}  // namespace
+
+void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
+                        const std::vector<std::int32_t>& new_index_of_old, int threads,
+                        ContactList* list) {
+  const std::size_t n = particles.size();
+  const HistoryBuckets old = BucketOldHistory(*list, n, new_index_of_old);
+
+  // Each thread collects the pairs of a contiguous block of particles; the blocks are joined in
+  // particle order, so the list is the same for any thread count.
+  threads = std::max(1, threads);
+  std::vector<std::vector<std::int32_t>> block_first(threads), block_second(threads);
+  std::vector<std::vector<ContactHistory>> block_history(threads);
+#pragma omp parallel num_threads(threads)
+  {
+    const int t = omp_get_thread_num();
+    const int team = omp_get_num_threads();
+    const std::size_t begin = n * t / team, end = n * (t + 1) / team;
+    std::vector<Candidate> candidates;
+    for (std::size_t i = begin; i < end; ++i) {
+      CollectCandidates(particles, grid, skin, old, static_cast<std::int32_t>(i), &candidates);
+      for (const Candidate& c : candidates) {
+        block_first[t].push_back(static_cast<std::int32_t>(i));
+        block_second[t].push_back(c.j);
+        block_history[t].push_back(c.history);
+      }
+    }
+  }
+  list->first.clear();
+  list->second.clear();
+  list->history.clear();
+  for (int t = 0; t < threads; ++t) {
+    list->first.insert(list->first.end(), block_first[t].begin(), block_first[t].end());
+    list->second.insert(list->second.end(), block_second[t].begin(), block_second[t].end());
+    list->history.insert(list->history.end(), block_history[t].begin(), block_history[t].end());
+  }
+  const std::size_t pairs = list->first.size();
+  list->force.assign(pairs, PairForce{});
+
+  list->own_begin.assign(n + 1, 0);
+  list->incoming_begin.assign(n + 1, 0);
+  for (std::size_t p = 0; p < pairs; ++p) {
+    ++list->own_begin[list->first[p] + 1];
+    ++list->incoming_begin[list->second[p] + 1];
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    list->own_begin[i + 1] += list->own_begin[i];
+    list->incoming_begin[i + 1] += list->incoming_begin[i];
+  }
+  list->incoming_pair.resize(pairs);
+  std::vector<std::int32_t> fill(list->incoming_begin.begin(), list->incoming_begin.end() - 1);
+  for (std::size_t p = 0; p < pairs; ++p) {
+    list->incoming_pair[fill[list->second[p]]++] = static_cast<std::int32_t>(p);
+  }
+}
+
+std::vector<std::pair<std::int32_t, std::int32_t>> BruteForcePairs(const Particles& p,
+                                                                   double skin) {
+  std::vector<std::pair<std::int32_t, std::int32_t>> pairs;
+  const std::int32_t n = static_cast<std::int32_t>(p.size());
+  for (std::int32_t i = 0; i < n; ++i) {
+    for (std::int32_t j = i + 1; j < n; ++j) {
+      const double reach = p.radius[i] + p.radius[j] + skin;
+      if (SquaredNorm(p.position[j] - p.position[i]) < reach * reach) pairs.emplace_back(i, j);
+    }
+  }
+  return pairs;
+}
+
+}  // namespace triaxcal::kernel

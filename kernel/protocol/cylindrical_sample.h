@@ -1,0 +1,70 @@
+// A cylindrical specimen of spheres between two platens, built by radius expansion
+// (FACTS.md, "The PFC3D model"): the walls stand at the specimen's size, the number of spheres is
+// the one that fills the cylinder's volume to the target porosity, the spheres are placed small on
+// a jittered lattice and grown to their final radii while the engine cycles. Friction during
+// growth (`generation_friction`) sets how loose the packing may jam.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include "kernel/engine.h"
+
+namespace triaxcal::kernel {
+
+struct SampleOptions {
+  // Specimen size, m (paper: 39.1 mm x 80 mm).
+  double diameter = 39.1e-3;
+  double height = 80e-3;
+  // Sphere radii uniform in [radius_min, radius_max], m (paper: 0.85-1.41 mm).
+  double radius_min = 0.85e-3;
+  double radius_max = 1.41e-3;
+  // Particle density, kg/m^3 (assumed Gs = 2.70, FACTS.md).
+  double particle_density = 2700.0;
+  // Target porosity of the cylinder between the platens (-).
+  double porosity = 0.40;
+  std::uint64_t seed = 1;
+  // Friction during growth; higher jams looser. Restored to the model's friction afterwards.
+  double generation_friction = 0.3;
+  // Steps over which radii grow to full size, and the most settling steps after that.
+  long growth_steps = 4000;
+  long max_settle_steps = 20000;
+  // Settled when the unbalanced-force ratio falls below this.
+  double settle_force_ratio = 0.01;
+
+  void Validate() const;
+};
+
+// Indices of the walls in the engine the sample is built in.
+struct SampleWalls {
+  int bottom = 0;    // plane, normal +z, at z = 0
+  int top = 1;       // plane, normal -z, at z = height
+  int lateral = 0;   // cylinder, axis z through (0, 0)
+};
+
+struct SampleReport {
+  long particles = 0;
+  double porosity = 0.0;  // 1 - solid volume / cylinder volume, after settling
+  long growth_steps = 0;
+  long settle_steps = 0;
+  double contacts_per_particle = 0.0;
+  double force_ratio = 0.0;
+};
+
+// Number of spheres and their radii for a target porosity: radii are drawn from `seed` until
+// the next sphere would overfill the solid volume (1 - porosity) * cylinder volume.
+std::vector<double> DrawSampleRadii(const SampleOptions& options);
+
+// Builds the sample in a new engine: platens (square, side 2 x diameter, FACTS.md) and a lateral
+// cylinder, each with the given wall contact parameters.
+std::unique_ptr<Engine> BuildCylindricalSample(const SampleOptions& options,
+                                               const EngineOptions& engine_options,
+                                               const ContactModel& model,
+                                               const LinearContactParams& wall_contact,
+                                               SampleReport* report);
+
+// Porosity of the space between the platens inside the lateral cylinder.
+double SamplePorosity(const Engine& engine, const SampleWalls& walls = SampleWalls());
+
+}  // namespace triaxcal::kernel

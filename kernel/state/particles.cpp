@@ -1,0 +1,47 @@
+#include "kernel/state/particles.h"
+
+#include "kernel/core/constants.h"
+
+namespace triaxcal::kernel {
+namespace {
+
+template <typename T>
+void PermuteArray(const std::vector<std::int32_t>& order, std::vector<T>* values) {
+  std::vector<T> permuted(values->size());
+  for (std::size_t k = 0; k < order.size(); ++k) permuted[k] = (*values)[order[k]];
+  values->swap(permuted);
+}
+
+}  // namespace
+
+void Particles::Add(const Vec3& position_m, double radius_m, double density_kg_m3,
+                    std::int32_t stable_id) {
+  position.push_back(position_m);
+  velocity.emplace_back();
+  angular_velocity.emplace_back();
+  force.emplace_back();
+  torque.emplace_back();
+  radius.push_back(0.0);
+  inv_mass.push_back(0.0);
+  inv_inertia.push_back(0.0);
+  density.push_back(density_kg_m3);
+  id.push_back(stable_id);
+  SetRadius(size() - 1, radius_m);
+}
+
+void Particles::SetRadius(std::size_t i, double radius_m) {
+  radius[i] = radius_m;
+  const double mass = density[i] * 4.0 / 3.0 * kPi * radius_m * radius_m * radius_m;
+  inv_mass[i] = 1.0 / mass;
+  inv_inertia[i] = 1.0 / (0.4 * mass * radius_m * radius_m);  // solid sphere: I = 2/5 m r^2
+}
+
+void Particles::Permute(const std::vector<std::int32_t>& order) {
+  for (auto* v : {&position, &velocity, &angular_velocity, &force, &torque}) {
+    PermuteArray(order, v);
+  }
+  for (auto* v : {&radius, &inv_mass, &inv_inertia, &density}) PermuteArray(order, v);
+  PermuteArray(order, &id);
+}
+
+}  // namespace triaxcal::kernel

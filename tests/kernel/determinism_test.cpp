@@ -1,0 +1,68 @@
+// Results must not depend on the thread count: the same packing stepped with 1 and 2 OpenMP
+// threads must be bitwise identical.
+#include <catch2/catch.hpp>
+#include <cstring>
+
+#include "kernel/protocol/cylindrical_sample.h"
+
+using namespace triaxcal::kernel;
+
+namespace {
+
+struct Snapshot {
+  std::vector<Vec3> position, velocity, angular_velocity;
+  std::vector<std::int32_t> id;
+  double top_force = 0.0, lateral_force = 0.0;
+};
+
+Snapshot RunWithThreads(int threads) {
+  SampleOptions sample;
+  sample.diameter = 26e-3;
+  sample.height = 40e-3;
+  sample.porosity = 0.40;
+  sample.growth_steps = 1500;
+  sample.max_settle_steps = 1000;
+  EngineOptions options;
+  options.threads = threads;
+  ContactModel model;
+  model.linear.normal_stiffness = 6e4;
+  model.linear.shear_stiffness = 6e4 / 1.33;
+  model.linear.friction = 0.5;
+  model.bond.tensile = 0.2;  // weak bonds, so some break while it is compressed
+  model.bond.shear = 0.2;
+  LinearContactParams wall = model.linear;
+  wall.friction = 0.0;
+  auto engine = BuildCylindricalSample(sample, options, model, wall, nullptr);
+  engine->InstallBonds(0.02e-3);
+  engine->planes()[1].velocity = Vec3(0, 0, -0.05);
+  engine->Run(1000);
+  Snapshot s;
+  const Particles& p = engine->particles();
+  s.position = p.position;
+  s.velocity = p.velocity;
+  s.angular_velocity = p.angular_velocity;
+  s.id = p.id;
+  s.top_force = engine->planes()[1].tally.normal_force;
+  s.lateral_force = engine->cylinders()[0].tally.normal_force;
+  return s;
+}
+
+bool BitwiseEqual(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+  return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+}
+
+}  // namespace
+
+TEST_CASE("1 and 2 threads give bitwise-identical states after 1000 steps",
+          "[kernel][determinism]") {
+  const Snapshot one = RunWithThreads(1);
+  const Snapshot two = RunWithThreads(2);
+  REQUIRE(one.position.size() > 1500);
+  CHECK(one.id == two.id);
+  CHECK(BitwiseEqual(one.position, two.position));
+  CHECK(BitwiseEqual(one.velocity, two.velocity));
+  CHECK(BitwiseEqual(one.angular_velocity, two.angular_velocity));
+  CHECK(std::memcmp(&one.top_force, &two.top_force, sizeof(double)) == 0);
+  CHECK(std::memcmp(&one.lateral_force, &two.lateral_force, sizeof(double)) == 0);
+  CHECK(one.top_force > 0.0);
+}

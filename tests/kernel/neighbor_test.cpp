@@ -1,0 +1,147 @@
+// The cell grid and Verlet list against brute force, and contact history across rebuilds and
+// particle reordering.
+#include <catch2/catch.hpp>
+#include <algorithm>
+#include <set>
+
+#include "kernel/core/rng.h"
+#include "kernel/measure/measurements.h"
+#include "kernel/protocol/cylindrical_sample.h"
+#include "tests/kernel/test_helpers.h"
+
+using namespace triaxcal::kernel;
+using namespace triaxcal::kernel::testing;
+
+namespace {
+
+// A random polydisperse cloud in a 20 mm box; overlaps allowed (only geometry is tested).
+void AddRandomCloud(Engine* engine, int count, std::uint64_t seed) {
+  Rng rng(seed);
+  for (int k = 0; k < count; ++k) {
+    engine->AddParticle(Vec3(rng.Uniform(), rng.Uniform(), rng.Uniform()) * 20e-3,
+                        rng.Uniform(0.5e-3, 1.4e-3), kDensity);
+  }
+}
+
+std::set<std::pair<int, int>> ListedPairsById(const Engine& engine) {
+  std::set<std::pair<int, int>> pairs;
+  const ContactList& c = engine.contacts();
+  const auto& id = engine.particles().id;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const int a = id[c.first[k]], b = id[c.second[k]];
+    pairs.emplace(std::min(a, b), std::max(a, b));
+  }
+  return pairs;
+}
+
+}  // namespace
+
+TEST_CASE("the cell grid lists exactly the pairs a brute-force search finds",
+          "[kernel][neighbor]") {
+  for (bool reorder : {false, true}) {
+    EngineOptions options;
+    options.reorder_particles = reorder;
+    options.threads = 2;
+    options.skin = 0.2e-3;
+    Engine engine(options, Model(6e4, 4.5e4, 0.5));
+    AddRandomCloud(&engine, 1500, 7);
+    engine.SetTimeStep(1e-9);  // so the step moves nothing measurable
+    engine.Step();
+    std::set<std::pair<int, int>> brute;
+    const auto& id = engine.particles().id;
+    for (const auto& [i, j] : BruteForcePairs(engine.particles(), options.skin)) {
+      brute.emplace(std::min(id[i], id[j]), std::max(id[i], id[j]));
+    }
+    INFO("reorder = " << reorder);
+    REQUIRE(brute.size() > 1000);
+    CHECK(ListedPairsById(engine) == brute);
+    // The list is sorted by (first, second) with first < second: the gather relies on it.
+    const ContactList& c = engine.contacts();
+    for (std::size_t k = 0; k < c.size(); ++k) {
+      REQUIRE(c.first[k] < c.second[k]);
+      if (k > 0) REQUIRE((c.first[k - 1] < c.first[k] ||
+                          (c.first[k - 1] == c.first[k] && c.second[k - 1] < c.second[k])));
+    }
+  }
+}
+
+TEST_CASE("contact history survives rebuilds and reordering", "[kernel][neighbor]") {
+  // The same sheared packing run twice: rebuilding at every step must give the same motion as
+  // rebuilding only when the skin requires it.
+  auto run = [](bool rebuild_every_step, bool reorder, int steps) {
+    EngineOptions options;
+    options.threads = 1;
+    options.reorder_particles = reorder;
+    SampleOptions sample;
+    sample.diameter = 12e-3;
+    sample.height = 16e-3;
+    sample.radius_min = 0.5e-3;
+    sample.radius_max = 0.8e-3;
+    sample.growth_steps = 1000;
+    sample.max_settle_steps = 500;
+    const ContactModel model = Model(6e4, 4.5e4, 0.5);
+    LinearContactParams wall = model.linear;
+    wall.friction = 0.3;  // frictional walls, so wall contacts carry shear history too
+    auto built = BuildCylindricalSample(sample, options, model, wall, nullptr);
+    Engine& engine = *built;
+    // Compress: contacts load, slide and rearrange.
+    engine.planes()[1].velocity = Vec3(0, 0, -0.2);
+    engine.ResetTiming();
+    for (int s = 0; s < steps; ++s) {
+      if (rebuild_every_step) engine.RequestRebuild();
+      engine.Step();
+    }
+    REQUIRE(ActiveContactCount(engine) > 100);
+    std::vector<Vec3> by_id(engine.particles().size());
+    for (std::size_t i = 0; i < by_id.size(); ++i) {
+      by_id[engine.particles().id[i]] = engine.particles().position[i];
+    }
+    return std::make_pair(by_id, engine.timing().rebuilds);
+  };
+  SECTION("without reordering the sums keep their order: bitwise the same") {
+    const auto [lazy, lazy_rebuilds] = run(false, false, 2000);
+    const auto [eager, eager_rebuilds] = run(true, false, 2000);
+    REQUIRE(eager_rebuilds > 5 * lazy_rebuilds);
+    REQUIRE(lazy_rebuilds > 2);
+    CHECK(lazy == eager);
+  }
+  SECTION("with reordering only the order of sums differs: the same to round-off") {
+    // Round-off differences grow in a dense packing (it is chaotic), so compare after a short
+    // run: 200 steps keep them far below 1e-12 of the particle size.
+    const auto [lazy, lazy_rebuilds] = run(false, true, 200);
+    const auto [eager, eager_rebuilds] = run(true, true, 200);
+    REQUIRE(eager_rebuilds == 200);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < lazy.size(); ++i) {
+      worst = std::max(worst, Norm(lazy[i] - eager[i]));
+    }
+    CHECK(worst < 1e-3 * 1e-12);
+  }
+}
+
+TEST_CASE("a bond stays listed when its particles drift beyond the skin", "[kernel][neighbor]") {
+  EngineOptions options = UndampedOptions(0.0);
+  options.skin = 0.05e-3;
+  // Soft springs, so the bond stretches to several skins: peak stretch u / sqrt(kn / m*).
+  ContactModel model = Model(600, 450, 0.5);
+  model.bond.tensile = 1e6;  // unbreakable here
+  model.bond.shear = 1e6;
+  Engine engine(options, model);
+  engine.AddParticle(Vec3(-1e-3, 0, 0), 1e-3, kDensity);
+  engine.AddParticle(Vec3(1e-3, 0, 0), 1e-3, kDensity);
+  engine.Step();
+  REQUIRE(engine.InstallBonds(1e-9) == 1);
+  // Pull them apart fast: the bond stretches far beyond the skin, then pulls them back.
+  engine.particles().velocity[0] = Vec3(-2.0, 0, 0);
+  engine.particles().velocity[1] = Vec3(2.0, 0, 0);
+  double max_gap = 0.0;
+  for (int s = 0; s < 4000; ++s) {
+    engine.Step();
+    const Particles& p = engine.particles();
+    max_gap = std::max(max_gap, Norm(p.position[1] - p.position[0]) - 2e-3);
+  }
+  CHECK(max_gap > 4 * options.skin);
+  CHECK(engine.timing().rebuilds > 2);
+  REQUIRE(engine.contacts().size() == 1);
+  CHECK(engine.contacts().history[0].bonded == 1);
+}
