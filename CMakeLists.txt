@@ -15,6 +15,9 @@ option(TRIAXCAL_NATIVE "Tune for this machine's CPU (-march=native); off for por
 option(TRIAXCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
 add_compile_options(-Wall -Wextra)
+# sqrt() need not set errno: without this the compiler must treat it as a call with side effects
+# and cannot vectorize the contact-force loop. Results are unchanged.
+add_compile_options(-fno-math-errno)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 if(TRIAXCAL_NATIVE)
   add_compile_options(-march=native)
@@ -58,4 +61,8 @@ if(TRIAXCAL_BUILD_TESTS)
     TRIAXCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRIAXCAL_BINARY="$<TARGET_FILE:triaxcal>")
   add_dependencies(triaxcal_tests triaxcal)
   catch_discover_tests(triaxcal_tests)
+  # The plotting scripts, headless, on small synthetic fixture outputs (Debian's python3 has
+  # matplotlib; a python3 elsewhere on PATH may not).
+  add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_plots.py)
+  set_tests_properties(plot_scripts PROPERTIES TIMEOUT 120 LABELS scripts)
 endif()

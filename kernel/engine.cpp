@@ -6,14 +6,13 @@
 #include <cmath>
 #include <limits>
 
+#include "kernel/contact/unbonded_pair_kernel.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::kernel {
 namespace {
 
 constexpr int kMaxWalls = 8;  // wall membership is a bit mask in one byte
-
-inline double Sign(double v) { return static_cast<double>((v > 0.0) - (v < 0.0)); }
 
 void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
   RequirePositive(prefix + "normal_stiffness", p.normal_stiffness);
@@ -72,7 +71,7 @@ int Engine::AddPlane(const PlaneWall& wall) {
   TRIAXCAL_CHECK(cylinders_.empty());  // planes are numbered first
   ValidateLinear("wall." + wall.name + ".", wall.contact);
   PlaneWall w = wall;
-  w.normal = w.normal / Norm(w.normal);
+  w.SetNormal(w.normal);
   planes_.push_back(w);
   wall_history_.emplace_back(particles_.size());
   wall_record_.emplace_back(particles_.size());
@@ -229,11 +228,12 @@ long Engine::InstallBonds(double max_gap) {
   for (std::size_t k = 0; k < contacts_.size(); ++k) {
     const std::int32_t i = contacts_.first[k], j = contacts_.second[k];
     const double gap = Norm(p.position[j] - p.position[i]) - p.radius[i] - p.radius[j];
-    if (gap <= max_gap && !contacts_.history[k].bonded) {
-      contacts_.history[k].bonded = 1;
+    if (gap <= max_gap && !contacts_.bonded[k]) {
+      contacts_.bonded[k] = 1;
       ++installed;
     }
   }
+  bonds_remaining_ += installed;
   return installed;
 }
 
@@ -252,43 +252,47 @@ struct ParticleView {
         inv_inertia(p.inv_inertia.data()) {}
 };
 
-// Local damping (PFC): each component of the force is reduced by alpha |F| against the motion.
+// Local damping (PFC): each component of the force is reduced by alpha |F| against the motion
+// (not at all for a component at rest).
+inline double LocallyDamped(double f, double v, double alpha) {
+  return v != 0.0 ? f - std::copysign(alpha * std::fabs(f), v) : f;
+}
 inline Vec3 LocallyDamped(const Vec3& f, const Vec3& v, double alpha) {
-  return {f.x - alpha * std::fabs(f.x) * Sign(v.x), f.y - alpha * std::fabs(f.y) * Sign(v.y),
-          f.z - alpha * std::fabs(f.z) * Sign(v.z)};
+  return {LocallyDamped(f.x, v.x, alpha), LocallyDamped(f.y, v.y, alpha),
+          LocallyDamped(f.z, v.z, alpha)};
 }
 
 void Engine::ComputePairForces() {
+  const LinearContactParams& law = model_.linear;
+  if (bonds_remaining_ == 0 && law.normal_damping_ratio == 0.0 && law.shear_damping_ratio == 0.0) {
+    ComputeUnbondedPairForces(particles_, law, time_step_, threads_, &contacts_);
+    return;
+  }
   const double dt = time_step_;
   const LinearContactParams params = model_.linear;
   const BondStrength bond = model_.bond;
   const ParticleView p(particles_);
-  const std::int32_t* __restrict first = contacts_.first.data();
-  const std::int32_t* __restrict second = contacts_.second.data();
-  ContactHistory* __restrict history = contacts_.history.data();
-  PairForce* __restrict out = contacts_.force.data();
+  ContactList* list = &contacts_;
   const long pairs = static_cast<long>(contacts_.size());
   long broke_tensile = 0, broke_shear = 0;
 
   // firstprivate: each thread's own copies of the pointers, which no store can alias.
 #pragma omp parallel for num_threads(threads_) schedule(static) \
-    firstprivate(dt, params, bond, p, first, second, history, out) \
-    reduction(+ : broke_tensile, broke_shear)
+    firstprivate(dt, params, bond, p, list) reduction(+ : broke_tensile, broke_shear)
   for (long k = 0; k < pairs; ++k) {
-    const std::int32_t i = first[k], j = second[k];
+    const std::int32_t i = list->first[k], j = list->second[k];
     const Vec3 d = p.position[j] - p.position[i];
     const double ri = p.radius[i], rj = p.radius[j];
     const double dist2 = SquaredNorm(d);
     const double reach = ri + rj;
-    ContactHistory& h = history[k];
+    ContactHistory h = list->history(k);
     if (dist2 >= reach * reach && !h.bonded) {  // the common case of a listed, untouching pair
-      h.shear_force = Vec3();
-      h.active = 0;
-      out[k] = PairForce();
+      list->set_history(k, ContactHistory());
+      list->set_force(k, Vec3(), Vec3(), Vec3());
       continue;
     }
     const double dist = std::sqrt(dist2);
-    const Vec3 n = d / dist;
+    const Vec3 n = d * (1.0 / dist);  // one division, not three
     const double overlap = reach - dist;
     // Lever arms from each centre to the contact point, the middle of the overlap.
     const double arm_i = ri - 0.5 * overlap, arm_j = rj - 0.5 * overlap;
@@ -299,12 +303,12 @@ void Engine::ComputePairForces() {
     broke_tensile += c.event == ContactEvent::kBondBrokeInTension;
     broke_shear += c.event == ContactEvent::kBondBrokeInShear;
     const Vec3 lever = Cross(n, c.tangential);
-    out[k].force = c.force;
-    out[k].torque_first = lever * arm_i;
-    out[k].torque_second = lever * arm_j;
+    list->set_history(k, h);
+    list->set_force(k, c.force, lever * arm_i, lever * arm_j);
   }
   bond_breaks_.tensile += broke_tensile;
   bond_breaks_.shear += broke_shear;
+  bonds_remaining_ -= broke_tensile + broke_shear;
 }
 
 void Engine::IntegrateParticles() {
@@ -312,10 +316,13 @@ void Engine::IntegrateParticles() {
   const double alpha = options_.local_damping;
   const Vec3 g = options_.gravity;
   const ParticleView p(particles_);
-  const PairForce* __restrict pf = contacts_.force.data();
-  const std::int32_t* __restrict own = contacts_.own_begin.data();
-  const std::int32_t* __restrict in_begin = contacts_.incoming_begin.data();
-  const std::int32_t* __restrict in_pair = contacts_.incoming_pair.data();
+  const double* __restrict cfx = contacts_.contribution_fx.data();
+  const double* __restrict cfy = contacts_.contribution_fy.data();
+  const double* __restrict cfz = contacts_.contribution_fz.data();
+  const double* __restrict ctx = contacts_.contribution_tx.data();
+  const double* __restrict cty = contacts_.contribution_ty.data();
+  const double* __restrict ctz = contacts_.contribution_tz.data();
+  const std::int32_t* __restrict slots = contacts_.contribution_begin.data();
   const std::uint8_t* __restrict mask = wall_mask_.data();
   const Vec3* __restrict reference = position_ref_.data();
   const int walls = wall_count();
@@ -323,20 +330,15 @@ void Engine::IntegrateParticles() {
   double max_d2 = 0.0;
 
 #pragma omp parallel for num_threads(threads_) schedule(static) \
-    firstprivate(dt, alpha, g, p, pf, own, in_begin, in_pair, mask, reference, walls) \
+    firstprivate(dt, alpha, g, p, cfx, cfy, cfz, ctx, cty, ctz, slots, mask, reference, walls) \
     reduction(max : max_d2)
   for (long i = 0; i < n; ++i) {
     const double mass = 1.0 / p.inv_mass[i];
     Vec3 f = g * mass;
     Vec3 t;
-    for (std::int32_t k = own[i]; k < own[i + 1]; ++k) {
-      f += pf[k].force;
-      t += pf[k].torque_first;
-    }
-    for (std::int32_t s = in_begin[i]; s < in_begin[i + 1]; ++s) {
-      const PairForce& q = pf[in_pair[s]];
-      f -= q.force;
-      t += q.torque_second;
+    for (std::int32_t s = slots[i]; s < slots[i + 1]; ++s) {
+      f += Vec3(cfx[s], cfy[s], cfz[s]);
+      t += Vec3(ctx[s], cty[s], ctz[s]);
     }
     if (mask[i]) AddWallContacts(i, walls, dt, &f, &t);
     p.force[i] = f;

@@ -174,6 +174,8 @@ class Engine {
   double time_ = 0.0;
   long step_count_ = 0;
   BondBreaks bond_breaks_;
+  // Bonds still intact; while 0 (and without dashpots) the SIMD kernel computes pair forces.
+  long bonds_remaining_ = 0;
   StepTiming timing_;
 };
 

@@ -42,6 +42,8 @@ int RunBenchCommand(const std::vector<std::string>& args) {
         {"listed_pairs", r.listed_pairs},
         {"time_step_s", r.time_step_s},
         {"wall_time_s", r.wall_time_s},
+        {"cpu_time_s", r.cpu_time_s},
+        {"particle_steps_per_cpu_s", r.particles * static_cast<double>(r.steps) / r.cpu_time_s},
         {"particle_steps_per_s", r.particle_steps_per_s},
         {"generation_time_s", r.generation_time_s},
         {"rebuilds", t.rebuilds},
@@ -58,8 +60,8 @@ int RunBenchCommand(const std::vector<std::string>& args) {
                 r.porosity, r.contacts_per_particle, r.contacts_per_particle_end, r.listed_pairs);
     std::printf("  time step %.3e s, sample generation %.1f s\n", r.time_step_s,
                 r.generation_time_s);
-    std::printf("  particle-steps per second: %.3e  (%.2f s for the timed steps)\n",
-                r.particle_steps_per_s, r.wall_time_s);
+    std::printf("  particle-steps per second: %.3e  (%.2f s wall, %.2f s CPU for the timed steps)\n",
+                r.particle_steps_per_s, r.wall_time_s, r.cpu_time_s);
     std::printf("  time split: neighbour search %.1f %% (%ld rebuilds), contact forces %.1f %%,\n"
                 "              integration %.1f %%, wall tallies %.1f %%\n",
                 share(t.neighbor_s), t.rebuilds, share(t.contact_s), share(t.integrate_s),

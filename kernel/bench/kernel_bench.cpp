@@ -1,11 +1,23 @@
 #include "kernel/bench/kernel_bench.h"
 
 #include <omp.h>
+#include <time.h>
 
 #include "kernel/core/error.h"
 #include "kernel/measure/measurements.h"
 
 namespace triaxcal::kernel {
+namespace {
+
+// CPU time of the whole process (all threads), s: on a busy machine it shows the work done even
+// when the wall clock also counts time the process waited for a core.
+double ProcessCpuSeconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
+
+}  // namespace
 
 void KernelBenchOptions::Validate() const {
   RequireInRange("bench.threads", threads, 1, 1024);
@@ -41,8 +53,10 @@ KernelBenchResult RunKernelBench(const KernelBenchOptions& options) {
   result.contacts_per_particle = ContactsPerParticle(*engine);
   engine->ResetTiming();
   const double t1 = omp_get_wtime();
+  const double c1 = ProcessCpuSeconds();
   engine->Run(options.steps);
   result.wall_time_s = omp_get_wtime() - t1;
+  result.cpu_time_s = ProcessCpuSeconds() - c1;
 
   result.particles = report.particles;
   result.threads = engine->threads();

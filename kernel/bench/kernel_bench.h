@@ -27,6 +27,7 @@ struct KernelBenchResult {
   double contacts_per_particle_end = 0.0;
   double time_step_s = 0.0;
   double wall_time_s = 0.0;  // timed steps only
+  double cpu_time_s = 0.0;   // CPU time of all threads during the timed steps
   double particle_steps_per_s = 0.0;
   double generation_time_s = 0.0;
   StepTiming timing;  // of the timed steps

@@ -90,10 +90,12 @@ inline ContactForce LinearContact(const Vec3& normal, double overlap,
   Vec3 shear = history->shear_force;
   const double off_plane = Dot(shear, normal);
   if (off_plane != 0.0) {
-    const double before = SquaredNorm(shear);
+    // Projection shortens the force by the factor sqrt(1 - x), x = off_plane^2 / |Fs|^2 (the
+    // squared sine of the normal's turn in one step, ~1e-10 in quasi-static shearing); undo it
+    // to second order, 1 / sqrt(1 - x) = 1 + x / 2 + O(x^2), which saves a square root.
+    const double x = off_plane * off_plane / SquaredNorm(shear);
     shear -= normal * off_plane;
-    const double after = SquaredNorm(shear);
-    if (after > 0.0) shear *= std::sqrt(before / after);
+    shear *= 1.0 + 0.5 * x;
   }
   shear += tangential_velocity * (params.shear_stiffness * dt);
 

@@ -23,11 +23,11 @@ double ContactStrainEnergy(const Engine& engine) {
   const LinearContactParams& law = engine.contact_model().linear;
   double e = 0.0;
   for (std::size_t k = 0; k < c.size(); ++k) {
-    if (!c.history[k].active) continue;
+    if (!c.active[k]) continue;
     const std::int32_t i = c.first[k], j = c.second[k];
     const double overlap = p.radius[i] + p.radius[j] - Norm(p.position[j] - p.position[i]);
     e += 0.5 * law.normal_stiffness * overlap * overlap;
-    e += 0.5 * SquaredNorm(c.history[k].shear_force) / law.shear_stiffness;
+    e += 0.5 * SquaredNorm(c.history(k).shear_force) / law.shear_stiffness;
   }
   const int planes = static_cast<int>(engine.planes().size());
   const int walls = planes + static_cast<int>(engine.cylinders().size());
@@ -65,7 +65,8 @@ Vec3 LinearMomentum(const Engine& engine) {
 
 long ActiveContactCount(const Engine& engine) {
   long n = 0;
-  for (const ContactHistory& h : engine.contacts().history) n += h.active;
+  const ContactList& c = engine.contacts();
+  for (std::size_t k = 0; k < c.size(); ++k) n += c.active[k];
   return n;
 }
 
@@ -83,7 +84,7 @@ Coordination CoordinationInSphere(const Engine& engine, const Vec3& center, doub
     out.balls += SquaredNorm(p.position[i] - center) <= r2;
   }
   for (std::size_t k = 0; k < c.size(); ++k) {
-    if (!c.history[k].active) continue;
+    if (!c.active[k]) continue;
     const std::int32_t i = c.first[k], j = c.second[k];
     const Vec3 d = p.position[j] - p.position[i];
     const double dist = Norm(d);
@@ -125,8 +126,8 @@ double MeanContactForce(const Engine& engine) {
   double sum = 0.0;
   long n = 0;
   for (std::size_t k = 0; k < c.size(); ++k) {
-    if (!c.history[k].active) continue;
-    sum += Norm(c.force[k].force);
+    if (!c.active[k]) continue;
+    sum += Norm(c.force(k));
     ++n;
   }
   return n > 0 ? sum / n : 0.0;

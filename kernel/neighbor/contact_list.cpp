@@ -29,7 +29,7 @@ HistoryBuckets BucketOldHistory(const ContactList& old, std::size_t n,
   auto remap = [&](std::int32_t k) { return new_index_of_old.empty() ? k : new_index_of_old[k]; };
   std::vector<std::int32_t> lo_of(old.size(), -1);
   for (std::size_t p = 0; p < old.size(); ++p) {
-    if (!Worth(old.history[p])) continue;
+    if (!Worth(old.history(p))) continue;
     const std::int32_t a = remap(old.first[p]), c = remap(old.second[p]);
     lo_of[p] = std::min(a, c);
     ++b.begin[lo_of[p] + 1];
@@ -43,7 +43,7 @@ HistoryBuckets BucketOldHistory(const ContactList& old, std::size_t n,
     const std::int32_t a = remap(old.first[p]), c = remap(old.second[p]);
     const std::int32_t slot = fill[lo_of[p]]++;
     b.partner[slot] = std::max(a, c);
-    b.history[slot] = old.history[p];
+    b.history[slot] = old.history(p);
     // The history holds the shear force on the first particle; when reordering swapped the
     // roles, the new first particle feels the opposite force.
     if (a > c) b.history[slot].shear_force = -b.history[slot].shear_force;
@@ -58,13 +58,14 @@ struct Candidate {
 
 // Candidates of particle i: partners j > i within the skin, each with its handed-over history,
 // plus bonded partners beyond the skin. Sorted by j.
-void CollectCandidates(const Particles& p, const CellGrid& grid, double skin,
+void CollectCandidates(const Particles& p, const CellGrid& grid, double skin, bool cell_ordered,
                        const HistoryBuckets& old, std::int32_t i, std::vector<Candidate>* out) {
   out->clear();
   const Vec3 xi = p.position[i];
   const double ri = p.radius[i];
+  const int own_cell = grid.cell_of_particle()[i];
   int cx, cy, cz;
-  grid.CellCoords(grid.cell_of_particle()[i], &cx, &cy, &cz);
+  grid.CellCoords(own_cell, &cx, &cy, &cz);
   const auto& start = grid.cell_start();
   const auto& items = grid.items();
   for (int dz = -1; dz <= 1; ++dz) {
@@ -77,6 +78,8 @@ void CollectCandidates(const Particles& p, const CellGrid& grid, double skin,
         const int x = cx + dx;
         if (x < 0 || x >= grid.nx()) continue;
         const int c = (z * grid.ny() + y) * grid.nx() + x;
+        // With particles in cell order, lower cells hold only lower indices (never a partner).
+        if (cell_ordered && c < own_cell) continue;
         for (std::int32_t k = start[c]; k < start[c + 1]; ++k) {
           const std::int32_t j = items[k];
           if (j <= i) continue;
@@ -120,14 +123,24 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   threads = std::max(1, threads);
   std::vector<std::vector<std::int32_t>> block_first(threads), block_second(threads);
   std::vector<std::vector<ContactHistory>> block_history(threads);
+  // Particle index order equals cell order when the grid lists particles 0, 1, 2, ... in turn.
+  bool cell_ordered = true;
+  for (std::size_t k = 0; k < n && cell_ordered; ++k) {
+    cell_ordered = grid.items()[k] == static_cast<std::int32_t>(k);
+  }
+  const std::size_t expected = list->size() / threads + 64;
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
     const int team = omp_get_num_threads();
     const std::size_t begin = n * t / team, end = n * (t + 1) / team;
     std::vector<Candidate> candidates;
+    block_first[t].reserve(expected);
+    block_second[t].reserve(expected);
+    block_history[t].reserve(expected);
     for (std::size_t i = begin; i < end; ++i) {
-      CollectCandidates(particles, grid, skin, old, static_cast<std::int32_t>(i), &candidates);
+      CollectCandidates(particles, grid, skin, cell_ordered, old, static_cast<std::int32_t>(i),
+                        &candidates);
       for (const Candidate& c : candidates) {
         block_first[t].push_back(static_cast<std::int32_t>(i));
         block_second[t].push_back(c.j);
@@ -135,16 +148,17 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
       }
     }
   }
-  list->first.clear();
-  list->second.clear();
-  list->history.clear();
+  std::size_t pairs = 0;
+  for (int t = 0; t < threads; ++t) pairs += block_first[t].size();
+  list->Resize(pairs);
+  std::size_t k = 0;
   for (int t = 0; t < threads; ++t) {
-    list->first.insert(list->first.end(), block_first[t].begin(), block_first[t].end());
-    list->second.insert(list->second.end(), block_second[t].begin(), block_second[t].end());
-    list->history.insert(list->history.end(), block_history[t].begin(), block_history[t].end());
+    for (std::size_t m = 0; m < block_first[t].size(); ++m, ++k) {
+      list->first[k] = block_first[t][m];
+      list->second[k] = block_second[t][m];
+      list->set_history(k, block_history[t][m]);
+    }
   }
-  const std::size_t pairs = list->first.size();
-  list->force.assign(pairs, PairForce{});
 
   list->own_begin.assign(n + 1, 0);
   list->incoming_begin.assign(n + 1, 0);
@@ -160,6 +174,52 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   std::vector<std::int32_t> fill(list->incoming_begin.begin(), list->incoming_begin.end() - 1);
   for (std::size_t p = 0; p < pairs; ++p) {
     list->incoming_pair[fill[list->second[p]]++] = static_cast<std::int32_t>(p);
+  }
+  list->AssignSlots(n);
+}
+
+void ContactList::AssignSlots(std::size_t n) {
+  contribution_begin.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t count =
+        (own_begin[i + 1] - own_begin[i]) + (incoming_begin[i + 1] - incoming_begin[i]);
+    contribution_begin[i + 1] = contribution_begin[i] + count;
+  }
+  const std::int32_t slots = contribution_begin[n];
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::int32_t own_count = own_begin[i + 1] - own_begin[i];
+    for (std::int32_t k = own_begin[i]; k < own_begin[i + 1]; ++k) {
+      slot_first[k] = contribution_begin[i] + (k - own_begin[i]);
+    }
+    for (std::int32_t s = incoming_begin[i]; s < incoming_begin[i + 1]; ++s) {
+      slot_second[incoming_pair[s]] = contribution_begin[i] + own_count + (s - incoming_begin[i]);
+    }
+  }
+  for (std::size_t k = pair_count; k < slot_first.size(); ++k) {
+    slot_first[k] = slot_second[k] = slots;  // the spare slot
+  }
+  for (auto* v : {&contribution_fx, &contribution_fy, &contribution_fz, &contribution_tx,
+                  &contribution_ty, &contribution_tz}) {
+    v->resize(slots + 1);
+  }
+}
+
+void ContactList::Resize(std::size_t pairs) {
+  pair_count = pairs;
+  const std::size_t padded = (pairs + kPairPadding - 1) / kPairPadding * kPairPadding;
+  first.resize(padded);
+  second.resize(padded);
+  for (auto* v : {&shear_x, &shear_y, &shear_z}) v->resize(padded);
+  slot_first.resize(padded);
+  slot_second.resize(padded);
+  bonded.resize(padded);
+  active.resize(padded);
+  // Padding pairs repeat pair 0 (or particle 0 with itself in an empty list): their results are
+  // written to the padding slots and never read.
+  for (std::size_t k = pairs; k < padded; ++k) {
+    first[k] = pairs > 0 ? first[0] : 0;
+    second[k] = pairs > 0 ? second[0] : 0;
+    bonded[k] = 0;
   }
 }
 

@@ -40,6 +40,17 @@ struct PlaneWall {
   LinearContactParams contact;
   WallTally tally;
   std::string name;
+  // In-plane axes of the square (from the normal; see SetNormal), unit vectors.
+  Vec3 axis1{1, 0, 0}, axis2{0, 1, 0};
+
+  // Sets the unit normal and the square's in-plane axes: the two axes most nearly perpendicular
+  // to the normal.
+  void SetNormal(const Vec3& n) {
+    normal = n / Norm(n);
+    const Vec3 u = std::fabs(normal.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
+    axis1 = Cross(normal, u) / Norm(Cross(normal, u));
+    axis2 = Cross(normal, axis1);
+  }
 
   // Signed distance from a point to the plane, m (positive on the particle side).
   double Distance(const Vec3& p) const { return Dot(p - point, normal); }
@@ -51,15 +62,10 @@ struct PlaneWall {
     g.overlap = radius - distance;
     g.surface_velocity = velocity;
     g.in_reach = true;
-    if (half_size > 0.0) {
-      // In-plane offset from `point`; a square of side 2 half_size aligned with the two axes
-      // most nearly perpendicular to the normal.
-      const Vec3 in_plane = (p - point) - normal * distance;
-      const Vec3 u = std::fabs(normal.x) < 0.9 ? Vec3(1, 0, 0) : Vec3(0, 1, 0);
-      const Vec3 e1 = Cross(normal, u) / Norm(Cross(normal, u));
-      const Vec3 e2 = Cross(normal, e1);
-      g.in_reach = std::fabs(Dot(in_plane, e1)) <= half_size &&
-                   std::fabs(Dot(in_plane, e2)) <= half_size;
+    if (half_size > 0.0) {  // a square of side 2 half_size around `point`
+      const Vec3 offset = p - point;
+      g.in_reach = std::fabs(Dot(offset, axis1)) <= half_size &&
+                   std::fabs(Dot(offset, axis2)) <= half_size;
     }
     return g;
   }

@@ -68,8 +68,9 @@ TEST_CASE("shear history turns with the contact normal and keeps its magnitude",
     LinearContact(n, 1e-5, Vec3(), kInvMass, p, {}, kDt, &h);
     REQUIRE(std::fabs(Dot(h.shear_force, n)) < 1e-12);
   }
-  // Magnitude-preserving rotation: exact to round-off accumulated over 300 steps.
-  CHECK(Norm(h.shear_force) == Approx(0.1).epsilon(1e-10));
+  // The rotation keeps the magnitude to second order in the per-step turn (1.7e-3 rad here, a
+  // relative error ~3e-12 per step): 1e-8 over 300 steps has a margin of ten.
+  CHECK(Norm(h.shear_force) == Approx(0.1).epsilon(1e-8));
 }
 
 TEST_CASE("a bond carries tension up to its tensile strength and breaks above it",

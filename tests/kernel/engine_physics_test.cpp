@@ -162,7 +162,7 @@ TEST_CASE("a bonded pair flying apart: holds below its tensile strength, breaks 
     INFO("fraction of the breaking speed: " << fraction);
     if (fraction < 1.0) {
       CHECK(engine.bond_breaks().tensile == 0);
-      CHECK(engine.contacts().history[0].bonded == 1);
+      CHECK(engine.contacts().bonded[0] == 1);
     } else {
       CHECK(engine.bond_breaks().tensile == 1);
       // After the break no force acts: the spheres fly apart at constant speed.

@@ -143,5 +143,5 @@ TEST_CASE("a bond stays listed when its particles drift beyond the skin", "[kern
   CHECK(max_gap > 4 * options.skin);
   CHECK(engine.timing().rebuilds > 2);
   REQUIRE(engine.contacts().size() == 1);
-  CHECK(engine.contacts().history[0].bonded == 1);
+  CHECK(engine.contacts().bonded[0] == 1);
 }

@@ -1,0 +1,153 @@
+#include "kernel/contact/unbonded_pair_kernel.h"
+
+#include <cmath>
+
+namespace triaxcal::kernel {
+namespace {
+
+// One block's particle data, gathered into lanes so the arithmetic below runs on whole vectors.
+struct alignas(64) BlockInput {
+  double dx[kPairBlock], dy[kPairBlock], dz[kPairBlock];     // x_j - x_i, m
+  double ri[kPairBlock], rj[kPairBlock];                     // radii, m
+  double dvx[kPairBlock], dvy[kPairBlock], dvz[kPairBlock];  // v_j - v_i, m/s
+  double wix[kPairBlock], wiy[kPairBlock], wiz[kPairBlock];  // omega_i, rad/s
+  double wjx[kPairBlock], wjy[kPairBlock], wjz[kPairBlock];  // omega_j, rad/s
+};
+
+struct alignas(64) BlockOutput {
+  double touching[kPairBlock];
+  double fx[kPairBlock], fy[kPairBlock], fz[kPairBlock];     // on the first particle, N
+  double t1x[kPairBlock], t1y[kPairBlock], t1z[kPairBlock];  // torque on the first, N m
+  double t2x[kPairBlock], t2y[kPairBlock], t2z[kPairBlock];  // torque on the second, N m
+};
+
+}  // namespace
+
+void ComputeUnbondedPairForces(const Particles& particles, const LinearContactParams& params,
+                               double dt, int threads, ContactList* list) {
+  const Vec3* __restrict pos = particles.position.data();
+  const Vec3* __restrict vel = particles.velocity.data();
+  const Vec3* __restrict omega = particles.angular_velocity.data();
+  const double* __restrict radius = particles.radius.data();
+  const std::int32_t* __restrict first = list->first.data();
+  const std::int32_t* __restrict second = list->second.data();
+  double* __restrict shear_x = list->shear_x.data();
+  double* __restrict shear_y = list->shear_y.data();
+  double* __restrict shear_z = list->shear_z.data();
+  std::uint8_t* __restrict active = list->active.data();
+  const std::int32_t* __restrict slot_first = list->slot_first.data();
+  const std::int32_t* __restrict slot_second = list->slot_second.data();
+  double* __restrict cfx = list->contribution_fx.data();
+  double* __restrict cfy = list->contribution_fy.data();
+  double* __restrict cfz = list->contribution_fz.data();
+  double* __restrict ctx = list->contribution_tx.data();
+  double* __restrict cty = list->contribution_ty.data();
+  double* __restrict ctz = list->contribution_tz.data();
+  // Whole blocks: the arrays are padded (ContactList::Resize), so no pair is left for a
+  // differently compiled remainder loop.
+  const long blocks = static_cast<long>((list->size() + kPairBlock - 1) / kPairBlock);
+  const double kn = params.normal_stiffness, ks_dt = params.shear_stiffness * dt;
+  const double mu = params.friction;
+
+#pragma omp parallel for num_threads(threads) schedule(static)                                 \
+    firstprivate(pos, vel, omega, radius, first, second, shear_x, shear_y, shear_z, active,    \
+                 slot_first, slot_second, cfx, cfy, cfz, ctx, cty, ctz, kn, ks_dt, mu)
+  for (long b = 0; b < blocks; ++b) {
+    const long k0 = b * kPairBlock;
+    BlockInput in;
+    BlockOutput out;
+    for (int l = 0; l < kPairBlock; ++l) {
+      const std::int32_t i = first[k0 + l], j = second[k0 + l];
+      in.dx[l] = pos[j].x - pos[i].x;
+      in.dy[l] = pos[j].y - pos[i].y;
+      in.dz[l] = pos[j].z - pos[i].z;
+      in.ri[l] = radius[i];
+      in.rj[l] = radius[j];
+      in.dvx[l] = vel[j].x - vel[i].x;
+      in.dvy[l] = vel[j].y - vel[i].y;
+      in.dvz[l] = vel[j].z - vel[i].z;
+      in.wix[l] = omega[i].x;
+      in.wiy[l] = omega[i].y;
+      in.wiz[l] = omega[i].z;
+      in.wjx[l] = omega[j].x;
+      in.wjy[l] = omega[j].y;
+      in.wjz[l] = omega[j].z;
+    }
+#pragma omp simd
+    for (int l = 0; l < kPairBlock; ++l) {
+      const long k = k0 + l;
+      const double dx = in.dx[l], dy = in.dy[l], dz = in.dz[l];
+      const double ri = in.ri[l], rj = in.rj[l];
+      const double dist2 = dx * dx + dy * dy + dz * dz;
+      const double reach = ri + rj;
+      const bool touching = dist2 < reach * reach;
+      const double dist = std::sqrt(dist2);
+      const double inv = 1.0 / dist;
+      const double nx = dx * inv, ny = dy * inv, nz = dz * inv;
+      const double overlap = reach - dist;
+      const double arm_i = ri - 0.5 * overlap, arm_j = rj - 0.5 * overlap;
+      // Relative velocity of j's surface with respect to i's at the contact point.
+      const double ax = arm_i * in.wix[l] + arm_j * in.wjx[l];
+      const double ay = arm_i * in.wiy[l] + arm_j * in.wjy[l];
+      const double az = arm_i * in.wiz[l] + arm_j * in.wjz[l];
+      const double vx = in.dvx[l] - (ay * nz - az * ny);
+      const double vy = in.dvy[l] - (az * nx - ax * nz);
+      const double vz = in.dvz[l] - (ax * ny - ay * nx);
+      const double vn = vx * nx + vy * ny + vz * nz;
+      // Shear history into the tangent plane, magnitude kept to second order (see
+      // LinearContact), then the increment ks vt dt.
+      double sx = shear_x[k], sy = shear_y[k], sz = shear_z[k];
+      const double off = sx * nx + sy * ny + sz * nz;
+      const double s2 = sx * sx + sy * sy + sz * sz;
+      const double keep = s2 > 0.0 ? 1.0 + 0.5 * off * off / s2 : 1.0;
+      sx = (sx - off * nx) * keep + ks_dt * (vx - vn * nx);
+      sy = (sy - off * ny) * keep + ks_dt * (vy - vn * ny);
+      sz = (sz - off * nz) * keep + ks_dt * (vz - vn * nz);
+      // Coulomb limit.
+      const double fn = kn * overlap;
+      const double limit = mu * fn;
+      const double m2 = sx * sx + sy * sy + sz * sz;
+      const double slide = m2 > limit * limit ? limit / std::sqrt(m2) : 1.0;
+      const double t = touching ? slide : 0.0;
+      sx *= t;
+      sy *= t;
+      sz *= t;
+      const double fnt = touching ? fn : 0.0;
+      shear_x[k] = sx;
+      shear_y[k] = sy;
+      shear_z[k] = sz;
+      out.touching[l] = touching ? 1.0 : 0.0;
+      out.fx[l] = sx - fnt * nx;
+      out.fy[l] = sy - fnt * ny;
+      out.fz[l] = sz - fnt * nz;
+      const double lx = ny * sz - nz * sy, ly = nz * sx - nx * sz, lz = nx * sy - ny * sx;
+      const double ti = touching ? arm_i : 0.0, tj = touching ? arm_j : 0.0;
+      out.t1x[l] = lx * ti;
+      out.t1y[l] = ly * ti;
+      out.t1z[l] = lz * ti;
+      out.t2x[l] = lx * tj;
+      out.t2y[l] = ly * tj;
+      out.t2z[l] = lz * tj;
+    }
+    // Scatter to the particles' slots (bytes and scattered stores stay out of the vector loop).
+    for (int l = 0; l < kPairBlock; ++l) {
+      const long k = k0 + l;
+      active[k] = out.touching[l] != 0.0;
+      const std::int32_t s1 = slot_first[k], s2 = slot_second[k];
+      cfx[s1] = out.fx[l];
+      cfy[s1] = out.fy[l];
+      cfz[s1] = out.fz[l];
+      ctx[s1] = out.t1x[l];
+      cty[s1] = out.t1y[l];
+      ctz[s1] = out.t1z[l];
+      cfx[s2] = -out.fx[l];
+      cfy[s2] = -out.fy[l];
+      cfz[s2] = -out.fz[l];
+      ctx[s2] = out.t2x[l];
+      cty[s2] = out.t2y[l];
+      ctz[s2] = out.t2z[l];
+    }
+  }
+}
+
+}  // namespace triaxcal::kernel

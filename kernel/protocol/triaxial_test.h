@@ -1,0 +1,133 @@
+// The consolidated triaxial test on a cylindrical sample (FACTS.md, "The PFC3D model"):
+//   1. sample generation to a target porosity (kernel/protocol/cylindrical_sample.h);
+//   2. optional contact bonds at contacts within a gap;
+//   3. isotropic consolidation: all three walls servo-controlled to the confining stress (eq. 1);
+//   4. shearing: both platens approach at equal speed to the target axial strain, drained (the
+//      lateral wall keeps the confining stress by servo) or undrained (constant volume: the
+//      lateral radius follows the platens; excess pore pressure = confining stress at the end of
+//      consolidation minus the current effective radial stress).
+// Stresses come from wall forces over current wall areas, strains from current wall positions.
+// Everything here is SI; the command layer converts to kPa, mm and % for users.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "kernel/engine.h"
+#include "kernel/protocol/cylindrical_sample.h"
+
+namespace triaxcal::kernel {
+
+enum class Drainage { kDrained, kUndrained };
+
+// The servo of eq. 1 (FACTS.md): dF = Kn_w Nc u_w dt solved for the wall velocity u_w that
+// removes a fraction `gain` of the stress error in one step.
+struct ServoOptions {
+  // Fraction of the stress error removed per step (< 1 avoids overshoot); PFC uses ~0.5.
+  double gain = 0.5;
+  // Converged when every servo wall's |stress - target| / target is below this (issue: 0.5 %).
+  double relative_tolerance = 0.005;
+  // ... and the unbalanced-force ratio is below this.
+  double force_ratio_tolerance = 0.01;
+  // Largest wall speed, as a fraction of (target stress / kn) per step, m/step; keeps walls from
+  // running away while few particles touch them.
+  double max_speed_fraction = 0.1;
+  // Consolidation gives up (status kServoDidNotConverge) after this many steps.
+  long max_consolidation_steps = 200000;
+  void Validate() const;
+};
+
+struct TriaxialOptions {
+  SampleOptions sample;
+  EngineOptions engine;
+  // Particle-particle contacts (kn, ks, friction, dashpots) and bond strengths; bond strength 0
+  // means no bonds.
+  ContactModel contact;
+  // Bonds are installed after consolidation at contacts whose gap is at most this, m.
+  double bond_gap = 0.0;
+  // Wall contacts; PFC's walls take the balls' stiffness, and the paper's walls are frictionless.
+  LinearContactParams wall_contact{6e4, 6e4 / 1.33, 0.0, 0.0, 0.0};
+  Drainage drainage = Drainage::kDrained;
+  // Effective confining stress, Pa.
+  double confining_stress = 100e3;
+  // Shearing ends at this axial strain (fraction; 0.15 = 15 %).
+  double axial_strain_end = 0.15;
+  // Shearing speed from the inertial number I = strain_rate * d_mean / sqrt(p / rho), with
+  // p the confining stress (FACTS.md, "Scale"). Used unless axial_strain_rate > 0.
+  double inertial_number = 1e-3;
+  // Explicit axial strain rate, 1/s; 0 = derive from inertial_number.
+  double axial_strain_rate = 0.0;
+  ServoOptions servo;
+  // Coordination number sphere at the sample centre, radius m (paper: 17 mm).
+  double measurement_radius = 17e-3;
+  // A curve row every this much axial strain (fraction).
+  double output_interval = 0.001;
+
+  void Validate() const;
+};
+
+// One row of the stress-strain curve, SI and fractions (compression positive).
+struct CurvePoint {
+  long step = 0;
+  double axial_strain = 0.0;
+  double axial_stress = 0.0;         // effective, Pa
+  double radial_stress = 0.0;        // effective, Pa
+  double deviator = 0.0;             // Pa
+  double mean_effective = 0.0;       // (sigma_a + 2 sigma_r) / 3, Pa
+  double volumetric_strain = 0.0;    // (V0 - V) / V0
+  double excess_pore_pressure = 0.0; // Pa; 0 when drained
+  double coordination_number = 0.0;  // in the measurement sphere
+  double porosity = 0.0;             // of the whole sample
+  long bonds_intact = 0;
+  long bonds_broken_tensile = 0;
+  long bonds_broken_shear = 0;
+  double inertial_number = 0.0;      // with the current mean effective stress
+  double force_ratio = 0.0;          // unbalanced-force ratio
+};
+
+enum class TriaxialStatus {
+  kCompleted,
+  kStopped,                // the observer asked to stop (e.g. Ctrl-C)
+  kUnreachablePorosity,
+  kServoDidNotConverge,
+  kUnstable,               // NaN or runaway overlaps
+};
+std::string TriaxialStatusName(TriaxialStatus status);
+
+// What the observer sees while the test runs.
+struct TriaxialProgress {
+  std::string stage;        // "generation", "consolidation", "shearing"
+  long step = 0;            // within the stage
+  double axial_strain = 0.0;
+  double target_strain = 0.0;
+  double deviator = 0.0;    // Pa
+  double fraction_done = 0.0;  // of the whole test, for an ETA
+};
+
+struct TriaxialResult {
+  TriaxialStatus status = TriaxialStatus::kStopped;
+  std::string message = "RunTriaxialTest was not called.";
+  long particles = 0;
+  double porosity_generated = 0.0;
+  double porosity_consolidated = 0.0;
+  double generation_friction = 0.0;
+  long generation_steps = 0;
+  long consolidation_steps = 0;
+  long shear_steps = 0;
+  long bonds_installed = 0;
+  double time_step = 0.0;                 // s
+  double axial_strain_rate = 0.0;         // 1/s
+  double confining_stress_consolidated = 0.0;  // mean radial stress at the end of consolidation
+  std::vector<CurvePoint> curve;
+  double wall_time_s = 0.0;
+  double particle_steps_per_s = 0.0;
+};
+
+// Observer: called every few hundred steps; return false to stop (status kStopped).
+using TriaxialObserver = std::function<bool(const TriaxialProgress&)>;
+
+TriaxialResult RunTriaxialTest(const TriaxialOptions& options,
+                               const TriaxialObserver& observer = nullptr);
+
+}  // namespace triaxcal::kernel
