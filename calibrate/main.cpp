@@ -1,6 +1,7 @@
 // The triaxcal command: dispatches subcommands. Each subcommand lives in its own file under
 // calibrate/commands/; this file only routes and maps errors to exit codes.
-//   exit 0: success; 1: a run finished but failed (physics/servo); 2: bad input (ConfigError).
+//   exit 0: success; 1: a run finished but failed (physics/servo); 2: bad input (ConfigError);
+//   130: stopped by Ctrl-C (run).
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -16,6 +17,8 @@ void PrintUsage(std::FILE* out) {
   std::fprintf(out,
                "usage: triaxcal <command> [options]\n"
                "commands:\n"
+               "  run        run the triaxial tests of a job file:\n"
+               "             triaxcal run <test.json> --out <dir> [--threads N] [--quiet]\n"
                "  bench      time the DEM kernel on the paper-size sample\n"
                "  help       this text\n");
 }
@@ -34,6 +37,7 @@ int main(int argc, char** argv) {
       PrintUsage(stdout);
       return 0;
     }
+    if (command == "run") return triaxcal::calibrate::RunRunCommand(args);
     if (command == "bench") return triaxcal::calibrate::RunBenchCommand(args);
     std::fprintf(stderr, "triaxcal: unknown command '%s'\n", command.c_str());
     PrintUsage(stderr);

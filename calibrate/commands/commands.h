@@ -9,4 +9,9 @@ namespace triaxcal::calibrate {
 
 int RunBenchCommand(const std::vector<std::string>& args);
 
+// `triaxcal run <test.json> --out <dir> [--threads N] [--quiet]`: the triaxial tests of a job
+// file (calibrate/config.h), outputs as in calibrate/run_outputs.h. Returns 0 when every run
+// completed, 1 when one failed physically, 130 when stopped by Ctrl-C.
+int RunRunCommand(const std::vector<std::string>& args);
+
 }  // namespace triaxcal::calibrate

@@ -1,0 +1,343 @@
+// `triaxcal run <test.json> --out <dir> [--threads N] [--quiet]`: one consolidated triaxial test
+// per confining pressure of the job (calibrate/config.h), outputs as in calibrate/run_outputs.h.
+//
+// Order, so that bad input writes nothing: parse the arguments and the job, build and validate
+// every run's kernel options, check <dir> (absent or empty), and only then create <dir> and write
+// resolved.json. Exit codes: 0 all runs completed; 1 a run failed physically (its status and
+// message on stderr; the other pressures still run); 2 bad input (ConfigError, from main);
+// 130 stopped by Ctrl-C (the run in progress keeps its curve so far, status "stopped").
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <optional>
+#include <set>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "calibrate/commands/arguments.h"
+#include "calibrate/commands/commands.h"
+#include "calibrate/config.h"
+#include "calibrate/run_outputs.h"
+#include "kernel/core/error.h"
+#include "kernel/protocol/triaxial_test.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+constexpr int kExitCompleted = 0;
+constexpr int kExitRunFailed = 1;
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT, the shell's convention
+
+// Set by the first Ctrl-C; the observer reads it and asks the kernel to stop. A second Ctrl-C
+// restores the default action and kills the process at once (no outputs for the run in
+// progress). std::atomic<bool> is lock-free here, hence safe in a signal handler.
+std::atomic<bool> g_stop_requested{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
+
+extern "C" void HandleInterrupt(int) {
+  if (g_stop_requested.exchange(true)) {
+    std::signal(SIGINT, SIG_DFL);
+    std::raise(SIGINT);
+  }
+}
+
+// Installs HandleInterrupt for its lifetime.
+class InterruptGuard {
+ public:
+  InterruptGuard() {
+    g_stop_requested = false;
+    previous_ = std::signal(SIGINT, HandleInterrupt);
+  }
+  ~InterruptGuard() { std::signal(SIGINT, previous_); }
+  InterruptGuard(const InterruptGuard&) = delete;
+  InterruptGuard& operator=(const InterruptGuard&) = delete;
+
+ private:
+  void (*previous_)(int) = SIG_DFL;
+};
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+std::string Duration(double seconds) {
+  char text[32];
+  if (seconds < 0.0 || !(seconds < 1e7)) return "--";
+  const long s = static_cast<long>(seconds + 0.5);
+  if (s >= 3600) {
+    std::snprintf(text, sizeof text, "%ldh%02ldm", s / 3600, (s / 60) % 60);
+  } else if (s >= 60) {
+    std::snprintf(text, sizeof text, "%ldm%02lds", s / 60, s % 60);
+  } else {
+    std::snprintf(text, sizeof text, "%lds", s);
+  }
+  return text;
+}
+
+// The progress line on stderr, rewritten in place with \r, at most a few times a second. Silent
+// unless enabled (stderr is a terminal and --quiet was not given).
+class ProgressLine {
+ public:
+  ProgressLine(bool enabled, std::size_t runs) : enabled_(enabled), runs_(runs) {}
+
+  void StartRun(std::size_t index, double confining_kPa) {
+    index_ = index;
+    confining_kPa_ = confining_kPa;
+    run_start_ = Clock::now();
+    shear_start_.reset();
+    Show(Prefix() + "generating the sample");
+  }
+
+  void Update(const kernel::TriaxialProgress& p) {
+    if (!enabled_) return;
+    // The shear stage's rate is measured from its first report (time and fraction done).
+    if (p.stage == "shearing" && !shear_start_) {
+      shear_start_ = Clock::now();
+      shear_start_fraction_ = p.fraction_done;
+    }
+    if (SecondsSince(last_shown_) < kRefreshSeconds) return;
+    char text[160];
+    if (p.stage == "shearing") {
+      // ETA: that rate for the rest of this run; each later run as long as this one.
+      const double f = p.fraction_done;
+      const double df = f - shear_start_fraction_;
+      double eta = -1.0;
+      if (df > 0.005) {
+        const double shear_left = SecondsSince(*shear_start_) * (1.0 - f) / df;
+        const double run_total = SecondsSince(run_start_) + shear_left;
+        eta = shear_left + static_cast<double>(runs_ - index_ - 1) * run_total;
+      }
+      std::snprintf(text, sizeof text, "shearing  %.2f / %.4g %%  q %.1f kPa  ETA %s",
+                    100.0 * p.axial_strain, 100.0 * p.target_strain, p.deviator / 1000.0,
+                    Duration(eta).c_str());
+    } else {
+      std::snprintf(text, sizeof text, "%s  step %ld  ETA --", p.stage.c_str(), p.step);
+    }
+    Show(Prefix() + text);
+  }
+
+  // Clears the line so that what follows starts at column 0.
+  void Clear() {
+    if (!enabled_ || width_ == 0) return;
+    std::fprintf(stderr, "\r%*s\r", static_cast<int>(width_), "");
+    std::fflush(stderr);
+    width_ = 0;
+  }
+
+ private:
+  static constexpr double kRefreshSeconds = 0.2;
+
+  std::string Prefix() const {
+    char text[64];
+    std::snprintf(text, sizeof text, "[%zu/%zu %g kPa] ", index_ + 1, runs_, confining_kPa_);
+    return text;
+  }
+
+  void Show(const std::string& line) {
+    if (!enabled_) return;
+    // Pad with spaces over the previous, longer line.
+    const int pad = width_ > line.size() ? static_cast<int>(width_ - line.size()) : 0;
+    std::fprintf(stderr, "\r%s%*s", line.c_str(), pad, "");
+    std::fflush(stderr);
+    width_ = line.size();
+    last_shown_ = Clock::now();
+  }
+
+  bool enabled_;
+  std::size_t runs_;
+  std::size_t index_ = 0;
+  double confining_kPa_ = 0.0;
+  std::size_t width_ = 0;
+  Clock::time_point run_start_;
+  std::optional<Clock::time_point> shear_start_;
+  double shear_start_fraction_ = 0.0;
+  Clock::time_point last_shown_;
+};
+
+// Refuses an --out that is a file or a non-empty directory (outputs of two runs must not mix),
+// before anything is written.
+void CheckOutputDirectory(const std::string& out) {
+  std::error_code error;
+  const std::filesystem::file_status status = std::filesystem::status(out, error);
+  if (!std::filesystem::exists(status)) return;
+  if (!std::filesystem::is_directory(status)) {
+    throw ConfigError("run --out " + out + ": exists and is not a directory");
+  }
+  if (!std::filesystem::is_empty(out, error) || error) {
+    throw ConfigError("run --out " + out +
+                      ": directory is not empty (choose a new one or empty it; outputs of "
+                      "different runs must not mix)");
+  }
+}
+
+std::string Optional(const std::optional<double>& value, const char* format) {
+  if (!value) return "-";
+  char text[32];
+  std::snprintf(text, sizeof text, format, *value);
+  return text;
+}
+
+void PrintTable(const std::vector<PeakRow>& rows,
+                const std::vector<kernel::TriaxialResult>& results, const std::string& out,
+                bool series) {
+  std::printf("%13s  %-22s %9s %8s %10s %10s %8s %10s %10s %8s\n", "confining_kPa", "status",
+              "particles", "porosity", "peak_q_kPa", "eps_peak_%", "E50_MPa", "resid_q_kPa",
+              "eps_v_end_%", "wall_s");
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const CurveMetrics& m = rows[i].metrics;
+    const kernel::TriaxialResult& r = results[i];
+    std::printf(
+        "%13g  %-22s %9ld %8s %10s %10s %8s %10s %10s %8.1f\n", rows[i].confining_kPa,
+        rows[i].status.c_str(), r.particles,
+        r.porosity_consolidated > 0 ? Optional(r.porosity_consolidated, "%.4f").c_str() : "-",
+        Optional(m.peak_deviator_kPa, "%.1f").c_str(),
+        Optional(m.axial_strain_at_peak_pct, "%.2f").c_str(), Optional(m.E50_MPa, "%.2f").c_str(),
+        Optional(m.residual_deviator_kPa, "%.1f").c_str(),
+        Optional(m.final_volumetric_strain_pct, "%.3f").c_str(), r.wall_time_s);
+  }
+  if (series) {
+    const nlohmann::ordered_json fit = MohrCoulombJson(rows, rows.size());
+    if (fit["fitted"].get<bool>()) {
+      std::printf("Mohr-Coulomb of the peaks: c = %.1f kPa, phi = %.2f deg, R^2 = %.4f (%s)\n",
+                  fit["cohesion_kPa"].get<double>(), fit["friction_angle_deg"].get<double>(),
+                  fit["r_squared"].get<double>(), fit["note"].get<std::string>().c_str());
+    } else {
+      std::printf("Mohr-Coulomb of the peaks: %s\n", fit["note"].get<std::string>().c_str());
+    }
+  }
+  std::printf("outputs in %s\n", out.c_str());
+}
+
+}  // namespace
+
+int RunRunCommand(const std::vector<std::string>& args) {
+  std::string job_path, out;
+  int threads = -1;
+  bool quiet = false;
+  ArgumentReader reader("run", args);
+  while (reader.More()) {
+    std::string positional;
+    if (reader.Flag("--quiet")) {
+      quiet = true;
+    } else if (reader.Option("--out")) {
+      out = reader.Text();
+    } else if (reader.Option("--threads")) {
+      threads = static_cast<int>(reader.Integer(1, 1024));
+    } else if (job_path.empty() && reader.Positional(&positional)) {
+      job_path = positional;
+    } else {
+      reader.Unknown();
+    }
+  }
+  if (job_path.empty()) {
+    throw ConfigError(
+        "run: needs a job file: triaxcal run <test.json> --out <dir> "
+        "[--threads N] [--quiet]");
+  }
+  if (out.empty()) throw ConfigError("run: --out <dir> is required");
+
+  // 1. Everything that can be refused, refused before anything is written.
+  RunConfig config = LoadRunConfig(job_path);
+  if (threads > 0) config.base.engine.threads = threads;
+  const std::size_t runs = config.confining_stresses.size();
+  const bool series = runs > 1;
+  std::vector<kernel::TriaxialOptions> options;
+  std::set<std::string> folders;
+  for (std::size_t i = 0; i < runs; ++i) {
+    try {
+      options.push_back(OptionsForConfining(config, i));
+      options.back().Validate();
+    } catch (const ConfigError& error) {
+      throw ConfigError(job_path + ": " + error.what());
+    }
+    const std::string folder = ConfiningFolderName(config.confining_stresses[i]);
+    if (series && !folders.insert(folder).second) {
+      throw ConfigError(job_path + ": test.confining_kPa: two pressures share the folder " +
+                        folder);
+    }
+  }
+  CheckOutputDirectory(out);
+  const bool created_out = !std::filesystem::exists(out);
+  std::error_code error;
+  std::filesystem::create_directories(out, error);
+  if (error) throw ConfigError("run --out " + out + ": cannot create: " + error.message());
+  const std::filesystem::path out_dir(out);
+  WriteFilesAtomically(
+      {{(out_dir / "resolved.json").string(), ResolvedJson(config).dump(2) + "\n"}});
+
+  // 2. The runs.
+  const kernel::Drainage drainage = config.base.drainage;
+  ProgressLine progress(!quiet && ::isatty(::fileno(stderr)), runs);
+  InterruptGuard interrupt;
+  std::vector<PeakRow> rows;
+  std::vector<kernel::TriaxialResult> results;
+  std::vector<std::string> failures;
+  bool stopped = false;
+  for (std::size_t i = 0; i < runs && !stopped; ++i) {
+    if (g_stop_requested.load()) {  // Ctrl-C between two runs
+      stopped = true;
+      break;
+    }
+    const double confining = config.confining_stresses[i];
+    progress.StartRun(i, confining / 1000.0);
+    kernel::TriaxialResult result;
+    try {
+      result = kernel::RunTriaxialTest(options[i], [&](const kernel::TriaxialProgress& p) {
+        progress.Update(p);
+        return !g_stop_requested.load();
+      });
+    } catch (const ConfigError& kernel_error) {
+      // Bad input only the kernel can see (e.g. engine.time_step_s above the critical step of
+      // the generated sample): before the first run's outputs, leave nothing behind either.
+      progress.Clear();
+      if (i == 0) {
+        std::filesystem::remove(out_dir / "resolved.json", error);
+        if (created_out) std::filesystem::remove(out_dir, error);
+      }
+      throw ConfigError(job_path + ": " + kernel_error.what());
+    }
+    progress.Clear();
+    if (g_stop_requested.load() && result.status != kernel::TriaxialStatus::kCompleted) {
+      // The kernel may report a stop outside shearing as another status (the consolidation loop
+      // returns "did not converge" when the observer says stop); the command knows better.
+      if (result.status != kernel::TriaxialStatus::kStopped) {
+        result.message = "stopped on request (Ctrl-C); kernel status was " +
+                         kernel::TriaxialStatusName(result.status) + ": " + result.message;
+        result.status = kernel::TriaxialStatus::kStopped;
+      }
+    }
+    stopped = result.status == kernel::TriaxialStatus::kStopped;
+    WriteRunFiles(series ? (out_dir / ConfiningFolderName(confining)).string() : out, result,
+                  drainage, confining);
+    if (!stopped && result.status != kernel::TriaxialStatus::kCompleted) {
+      failures.push_back("run at " + FormatValue(confining / 1000.0) + " kPa failed (" +
+                         kernel::TriaxialStatusName(result.status) + "): " + result.message);
+    }
+    rows.push_back(MakePeakRow(result, drainage, confining));
+    result.curve.clear();  // the table needs only the counts
+    results.push_back(std::move(result));
+  }
+  if (series) WriteSeriesFiles(out, rows, runs);
+
+  // 3. Report.
+  if (!quiet) PrintTable(rows, results, out, series);
+  for (const std::string& failure : failures)
+    std::fprintf(stderr, "triaxcal run: %s\n", failure.c_str());
+  if (stopped) {
+    std::fprintf(stderr,
+                 "triaxcal run: stopped on request; the outputs in %s are marked "
+                 "incomplete (status \"stopped\")\n",
+                 out.c_str());
+    return kExitInterrupted;
+  }
+  return failures.empty() ? kExitCompleted : kExitRunFailed;
+}
+
+}  // namespace triaxcal::calibrate

@@ -1,0 +1,617 @@
+#include "calibrate/config.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <set>
+#include <sstream>
+#include <utility>
+
+#include "kernel/core/error.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+using nlohmann::json;
+
+// --- Unit conversions: the only ones on the input side (STYLE.md). ---------------------------
+// Each is a single correctly rounded operation, hence monotonic, so ShortestPreimage() can find a
+// config value that converts back to a given SI value exactly.
+double MillimetresToMetres(double mm) { return mm / 1000.0; }
+double KilopascalsToPascals(double kpa) { return kpa * 1000.0; }
+double PercentToFraction(double pct) { return pct / 100.0; }
+
+// The shortest decimal u near `guess` with forward(u) == target exactly, so that the resolved job
+// both reads well (39.1, not 39.100000000000001) and parses back to the same double. Falls back
+// to a search over neighbouring doubles, then to `guess` (only for targets no config value
+// produces, which ParseRunConfig never stores).
+template <typename Forward>
+double ShortestPreimage(double target, double guess, Forward forward) {
+  for (int precision = 1; precision <= 17; ++precision) {
+    char text[64];
+    std::snprintf(text, sizeof text, "%.*g", precision, guess);
+    const double candidate = std::strtod(text, nullptr);
+    if (forward(candidate) == target) return candidate;
+  }
+  double up = guess, down = guess;
+  for (int step = 0; step < 64; ++step) {
+    up = std::nextafter(up, std::numeric_limits<double>::infinity());
+    down = std::nextafter(down, -std::numeric_limits<double>::infinity());
+    if (forward(up) == target) return up;
+    if (forward(down) == target) return down;
+  }
+  return guess;
+}
+
+double MetresToMillimetres(double m) {
+  return ShortestPreimage(m, m * 1000.0, MillimetresToMetres);
+}
+double PascalsToKilopascals(double pa) {
+  return ShortestPreimage(pa, pa / 1000.0, KilopascalsToPascals);
+}
+double FractionToPercent(double f) { return ShortestPreimage(f, f * 100.0, PercentToFraction); }
+// kn / ks as written in the job, given the stored kn and ks = kn / ratio.
+double StiffnessRatio(double kn, double ks) {
+  return ShortestPreimage(ks, kn / ks, [kn](double ratio) { return kn / ratio; });
+}
+
+// --- Messages. ---------------------------------------------------------------------------------
+
+std::string Join(const std::vector<std::string>& names) {
+  std::string out;
+  for (const std::string& name : names) out += (out.empty() ? "" : ", ") + name;
+  return out;
+}
+
+[[noreturn]] void FailValue(const std::string& key, const json& value, const std::string& rule) {
+  throw ConfigError(key + " = " + value.dump() + ": " + rule);
+}
+
+[[noreturn]] void Fail(const std::string& key, double value, const std::string& rule) {
+  throw ConfigError(key + " = " + FormatValue(value) + ": " + rule);
+}
+
+void RequireBelow(const std::string& key, double value, double hi, const std::string& what) {
+  if (!(value < hi)) Fail(key, value, "must be < " + FormatValue(hi) + what);
+}
+
+void RequireAtMost(const std::string& key, double value, double hi, const std::string& what) {
+  if (!(value <= hi)) Fail(key, value, "must be <= " + FormatValue(hi) + what);
+}
+
+// (lo, hi]
+void RequireInOpenClosedRange(const std::string& key, double value, double lo, double hi) {
+  if (!(value > lo && value <= hi)) {
+    Fail(key, value, "must be in (" + FormatValue(lo) + ", " + FormatValue(hi) + "]");
+  }
+}
+
+// --- Reading one JSON object of the job, with its dotted key path. ----------------------------
+
+// Largest integer a double holds exactly; an integer written as 2e5 is accepted up to here.
+constexpr double kLargestExactInteger = 9007199254740992.0;  // 2^53
+
+class Section {
+ public:
+  // `object` may be null (section absent: every key takes its default). Rejects unknown keys.
+  Section(const json* object, std::string path, std::vector<std::string> allowed)
+      : object_(object), path_(std::move(path)) {
+    if (object_ == nullptr) return;
+    if (!object_->is_object()) {
+      if (path_.empty()) throw ConfigError("the job must be a JSON object, not " + object_->dump());
+      FailValue(path_, *object_, "must be an object");
+    }
+    for (const auto& item : object_->items()) {
+      if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
+        throw ConfigError("unknown key '" + KeyPath(item.key()) + "' (allowed: " + Join(allowed) +
+                          ")");
+      }
+    }
+  }
+
+  std::string KeyPath(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
+
+  // The value of `key`, or null when absent.
+  const json* Find(const std::string& key) const {
+    if (object_ == nullptr) return nullptr;
+    const auto it = object_->find(key);
+    return it == object_->end() ? nullptr : &*it;
+  }
+  bool Has(const std::string& key) const { return Find(key) != nullptr; }
+
+  Section Child(const std::string& key, std::vector<std::string> allowed) const {
+    return Section(Find(key), KeyPath(key), std::move(allowed));
+  }
+
+  double Number(const std::string& key, double default_value) const {
+    const json* value = Find(key);
+    return value == nullptr ? default_value : NumberOf(KeyPath(key), *value);
+  }
+
+  // An integer in [lo, hi]; 2e5 (a float with an integral value) is accepted as 200000.
+  long Integer(const std::string& key, long default_value, long lo, long hi) const {
+    const json* value = Find(key);
+    if (value == nullptr) return default_value;
+    const std::string name = KeyPath(key);
+    const std::string range =
+        "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    if (value->is_number_unsigned()) {
+      const auto v = value->get<std::uint64_t>();
+      if (v > static_cast<std::uint64_t>(hi) || static_cast<long>(v) < lo) {
+        FailValue(name, *value, range);
+      }
+      return static_cast<long>(v);
+    }
+    if (value->is_number_integer()) {
+      const auto v = value->get<std::int64_t>();
+      if (v < lo || v > hi) FailValue(name, *value, range);
+      return static_cast<long>(v);
+    }
+    const double v = IntegralFloat(name, *value);
+    if (v < static_cast<double>(lo) || v > static_cast<double>(hi)) FailValue(name, *value, range);
+    return static_cast<long>(v);
+  }
+
+  // A non-negative integer that fits 64 bits.
+  std::uint64_t Unsigned(const std::string& key, std::uint64_t default_value) const {
+    const json* value = Find(key);
+    if (value == nullptr) return default_value;
+    const std::string name = KeyPath(key);
+    if (value->is_number_unsigned()) return value->get<std::uint64_t>();
+    if (value->is_number_integer()) FailValue(name, *value, "must be >= 0");
+    const double v = IntegralFloat(name, *value);
+    if (v < 0.0) FailValue(name, *value, "must be >= 0");
+    return static_cast<std::uint64_t>(v);
+  }
+
+  bool Bool(const std::string& key, bool default_value) const {
+    const json* value = Find(key);
+    if (value == nullptr) return default_value;
+    if (!value->is_boolean()) FailValue(KeyPath(key), *value, "must be true or false");
+    return value->get<bool>();
+  }
+
+  std::string String(const std::string& key, const std::string& default_value) const {
+    const json* value = Find(key);
+    if (value == nullptr) return default_value;
+    if (!value->is_string()) FailValue(KeyPath(key), *value, "must be a string");
+    return value->get<std::string>();
+  }
+
+  static double NumberOf(const std::string& name, const json& value) {
+    if (!value.is_number()) FailValue(name, value, "must be a number");
+    const double v = value.get<double>();
+    if (!std::isfinite(v)) FailValue(name, value, "must be a finite number");
+    return v;
+  }
+
+ private:
+  static double IntegralFloat(const std::string& name, const json& value) {
+    if (!value.is_number_float()) FailValue(name, value, "must be an integer");
+    const double v = value.get<double>();
+    if (!(std::fabs(v) <= kLargestExactInteger) || v != std::floor(v)) {
+      FailValue(name, value, "must be an integer");
+    }
+    return v;
+  }
+
+  const json* object_;
+  std::string path_;
+};
+
+// --- The sections. -------------------------------------------------------------------------------
+
+const std::vector<std::string> kTopKeys = {"sample", "contact", "walls", "test", "servo", "engine"};
+const std::vector<std::string> kSampleKeys = {"diameter_mm",
+                                              "height_mm",
+                                              "radius_min_mm",
+                                              "radius_max_mm",
+                                              "particle_density_kg_m3",
+                                              "porosity",
+                                              "seed",
+                                              "generation_friction",
+                                              "growth_steps",
+                                              "max_settle_steps",
+                                              "settle_force_ratio"};
+const std::vector<std::string> kContactKeys = {
+    "friction",       "kn_N_per_m",           "kn_over_ks",
+    "local_damping",  "normal_damping_ratio", "shear_damping_ratio",
+    "bond_tensile_N", "bond_shear_N",         "bond_gap_mm"};
+const std::vector<std::string> kWallKeys = {"kn_N_per_m", "kn_over_ks", "friction",
+                                            "normal_damping_ratio", "shear_damping_ratio"};
+const std::vector<std::string> kTestKeys = {"drainage",
+                                            "confining_kPa",
+                                            "axial_strain_end_pct",
+                                            "inertial_number",
+                                            "axial_strain_rate_per_s",
+                                            "output_interval_pct",
+                                            "measurement_radius_mm"};
+const std::vector<std::string> kServoKeys = {"gain", "tolerance_pct", "force_ratio_tolerance",
+                                             "max_consolidation_steps", "max_speed_fraction"};
+const std::vector<std::string> kEngineKeys = {"threads", "time_step_safety", "time_step_s",
+                                              "skin_mm", "reorder_particles"};
+
+void ParseSample(const Section& s, RunConfig* config) {
+  kernel::SampleOptions& o = config->base.sample;
+  const kernel::SampleOptions d;  // kernel defaults
+  const double diameter_mm = s.Number("diameter_mm", MetresToMillimetres(d.diameter));
+  const double height_mm = s.Number("height_mm", MetresToMillimetres(d.height));
+  const double radius_min_mm = s.Number("radius_min_mm", MetresToMillimetres(d.radius_min));
+  const double radius_max_mm = s.Number("radius_max_mm", MetresToMillimetres(d.radius_max));
+  RequirePositive(s.KeyPath("diameter_mm"), diameter_mm);
+  RequirePositive(s.KeyPath("height_mm"), height_mm);
+  RequirePositive(s.KeyPath("radius_min_mm"), radius_min_mm);
+  if (!(radius_max_mm >= radius_min_mm)) {
+    Fail(s.KeyPath("radius_max_mm"), radius_max_mm,
+         "must be >= sample.radius_min_mm = " + FormatValue(radius_min_mm));
+  }
+  // The generator's lattice needs room: the largest sphere below a quarter of the smaller side
+  // (the kernel's SampleOptions rule, here in the job's names).
+  RequireBelow(s.KeyPath("radius_max_mm"), radius_max_mm, 0.25 * std::min(diameter_mm, height_mm),
+               ", a quarter of the smaller of sample.diameter_mm and sample.height_mm");
+  o.diameter = MillimetresToMetres(diameter_mm);
+  o.height = MillimetresToMetres(height_mm);
+  o.radius_min = MillimetresToMetres(radius_min_mm);
+  o.radius_max = MillimetresToMetres(radius_max_mm);
+
+  o.particle_density = s.Number("particle_density_kg_m3", d.particle_density);
+  RequirePositive(s.KeyPath("particle_density_kg_m3"), o.particle_density);
+  o.porosity = s.Number("porosity", d.porosity);
+  RequireInRange(s.KeyPath("porosity"), o.porosity, 0.2, 0.9);
+  o.seed = s.Unsigned("seed", d.seed);
+
+  const json* friction = s.Find("generation_friction");
+  config->generation_friction_auto = false;
+  o.generation_friction = d.generation_friction;
+  if (friction != nullptr && friction->is_string()) {
+    if (friction->get<std::string>() != "auto") {
+      FailValue(s.KeyPath("generation_friction"), *friction, "must be a number >= 0 or \"auto\"");
+    }
+    config->generation_friction_auto = true;
+  } else if (friction != nullptr) {
+    if (!friction->is_number()) {
+      FailValue(s.KeyPath("generation_friction"), *friction, "must be a number >= 0 or \"auto\"");
+    }
+    o.generation_friction = Section::NumberOf(s.KeyPath("generation_friction"), *friction);
+    RequireNonNegative(s.KeyPath("generation_friction"), o.generation_friction);
+  }
+
+  o.growth_steps = s.Integer("growth_steps", d.growth_steps, 10, 100000000);
+  o.max_settle_steps = s.Integer("max_settle_steps", d.max_settle_steps, 0, 1000000000);
+  o.settle_force_ratio = s.Number("settle_force_ratio", d.settle_force_ratio);
+  RequireInOpenClosedRange(s.KeyPath("settle_force_ratio"), o.settle_force_ratio, 0.0, 1.0);
+}
+
+// Reads kn, kn/ks, friction and dashpots into `p`; defaults from `d`.
+void ParseLinear(const Section& s, const kernel::LinearContactParams& d,
+                 kernel::LinearContactParams* p) {
+  p->normal_stiffness = s.Number("kn_N_per_m", d.normal_stiffness);
+  RequirePositive(s.KeyPath("kn_N_per_m"), p->normal_stiffness);
+  const double ratio =
+      s.Number("kn_over_ks", StiffnessRatio(d.normal_stiffness, d.shear_stiffness));
+  RequirePositive(s.KeyPath("kn_over_ks"), ratio);
+  p->shear_stiffness = p->normal_stiffness / ratio;
+  p->friction = s.Number("friction", d.friction);
+  RequireNonNegative(s.KeyPath("friction"), p->friction);
+  p->normal_damping_ratio = s.Number("normal_damping_ratio", d.normal_damping_ratio);
+  RequireInHalfOpenRange(s.KeyPath("normal_damping_ratio"), p->normal_damping_ratio, 0.0, 1.0);
+  p->shear_damping_ratio = s.Number("shear_damping_ratio", d.shear_damping_ratio);
+  RequireInHalfOpenRange(s.KeyPath("shear_damping_ratio"), p->shear_damping_ratio, 0.0, 1.0);
+}
+
+void ParseContact(const Section& s, RunConfig* config) {
+  kernel::TriaxialOptions& o = config->base;
+  const kernel::TriaxialOptions d;
+  ParseLinear(s, d.contact.linear, &o.contact.linear);
+  o.engine.local_damping = s.Number("local_damping", d.engine.local_damping);
+  RequireInHalfOpenRange(s.KeyPath("local_damping"), o.engine.local_damping, 0.0, 1.0);
+
+  o.contact.bond.tensile = s.Number("bond_tensile_N", d.contact.bond.tensile);
+  RequireNonNegative(s.KeyPath("bond_tensile_N"), o.contact.bond.tensile);
+  o.contact.bond.shear = s.Number("bond_shear_N", o.contact.bond.tensile);
+  RequireNonNegative(s.KeyPath("bond_shear_N"), o.contact.bond.shear);
+  // Strength 0 means "no bonds"; one strength 0 and the other not would be a bond that breaks at
+  // the first touch in one mode, which no job means.
+  if ((o.contact.bond.tensile > 0.0) != (o.contact.bond.shear > 0.0)) {
+    Fail(s.KeyPath("bond_shear_N"), o.contact.bond.shear,
+         std::string("must be ") + (o.contact.bond.tensile > 0.0 ? "> 0" : "0") +
+             " when contact.bond_tensile_N = " + FormatValue(o.contact.bond.tensile) +
+             " (both strengths 0 = no bonds)");
+  }
+  const double gap_mm = s.Number("bond_gap_mm", MetresToMillimetres(d.bond_gap));
+  RequireNonNegative(s.KeyPath("bond_gap_mm"), gap_mm);
+  o.bond_gap = MillimetresToMetres(gap_mm);
+}
+
+void ParseWalls(const Section& s, RunConfig* config) {
+  // Defaults: the particles' stiffnesses (PFC's walls take the balls'), frictionless walls
+  // (FACTS.md: "top and bottom ... friction 0") and no dashpots.
+  kernel::LinearContactParams d = config->base.contact.linear;
+  d.friction = 0.0;
+  d.normal_damping_ratio = 0.0;
+  d.shear_damping_ratio = 0.0;
+  ParseLinear(s, d, &config->base.wall_contact);
+}
+
+void ParseConfining(const Section& s, RunConfig* config) {
+  const std::string name = s.KeyPath("confining_kPa");
+  const json* value = s.Find("confining_kPa");
+  std::vector<double> kpa;
+  std::vector<std::string> names;
+  if (value == nullptr) {
+    kpa.push_back(PascalsToKilopascals(kernel::TriaxialOptions().confining_stress));
+    names.push_back(name);
+  } else if (value->is_array()) {
+    if (value->empty()) FailValue(name, *value, "must be a number or a non-empty list of numbers");
+    for (std::size_t i = 0; i < value->size(); ++i) {
+      names.push_back(name + "[" + std::to_string(i) + "]");
+      kpa.push_back(Section::NumberOf(names.back(), (*value)[i]));
+    }
+  } else {
+    if (!value->is_number()) {
+      FailValue(name, *value, "must be a number or a non-empty list of numbers");
+    }
+    names.push_back(name);
+    kpa.push_back(Section::NumberOf(name, *value));
+  }
+  config->confining_stresses.clear();
+  for (std::size_t i = 0; i < kpa.size(); ++i) {
+    RequirePositive(names[i], kpa[i]);
+    for (std::size_t j = 0; j < i; ++j) {
+      if (kpa[j] == kpa[i]) Fail(names[i], kpa[i], "repeats " + names[j]);
+    }
+    config->confining_stresses.push_back(KilopascalsToPascals(kpa[i]));
+  }
+  config->base.confining_stress = config->confining_stresses.front();
+}
+
+void ParseTest(const Section& s, RunConfig* config) {
+  kernel::TriaxialOptions& o = config->base;
+  const kernel::TriaxialOptions d;
+  const std::string drainage =
+      s.String("drainage", d.drainage == kernel::Drainage::kDrained ? "drained" : "undrained");
+  if (drainage == "drained") {
+    o.drainage = kernel::Drainage::kDrained;
+  } else if (drainage == "undrained") {
+    o.drainage = kernel::Drainage::kUndrained;
+  } else {
+    FailValue(s.KeyPath("drainage"), json(drainage), "must be \"drained\" or \"undrained\"");
+  }
+  ParseConfining(s, config);
+
+  const double end_pct = s.Number("axial_strain_end_pct", FractionToPercent(d.axial_strain_end));
+  // The kernel's range (TriaxialOptions::Validate); no triaxial standard goes past 30 %.
+  RequireInRange(s.KeyPath("axial_strain_end_pct"), end_pct, 1e-4, 50.0);
+  o.axial_strain_end = PercentToFraction(end_pct);
+
+  // Quasi-static tests keep I <= ~1e-3 (FACTS.md, "Scale"); the kernel refuses I > 0.1, where a
+  // sample flows rather than deforms quasi-statically.
+  o.inertial_number = s.Number("inertial_number", d.inertial_number);
+  RequireInRange(s.KeyPath("inertial_number"), o.inertial_number, 1e-7, 0.1);
+  o.axial_strain_rate = 0.0;  // the kernel's "derive from inertial_number"
+  const json* rate = s.Find("axial_strain_rate_per_s");
+  if (rate != nullptr && !rate->is_null()) {
+    if (!rate->is_number())
+      FailValue(s.KeyPath("axial_strain_rate_per_s"), *rate,
+                "must be a number > 0, or null to use inertial_number");
+    o.axial_strain_rate = Section::NumberOf(s.KeyPath("axial_strain_rate_per_s"), *rate);
+    RequirePositive(s.KeyPath("axial_strain_rate_per_s"), o.axial_strain_rate);
+  }
+
+  const double interval_pct = s.Number("output_interval_pct", FractionToPercent(d.output_interval));
+  RequireInRange(s.KeyPath("output_interval_pct"), interval_pct, 1e-4, 10.0);
+  RequireAtMost(s.KeyPath("output_interval_pct"), interval_pct, end_pct,
+                ", test.axial_strain_end_pct");
+  o.output_interval = PercentToFraction(interval_pct);
+
+  const double radius_mm =
+      s.Number("measurement_radius_mm", MetresToMillimetres(d.measurement_radius));
+  RequirePositive(s.KeyPath("measurement_radius_mm"), radius_mm);
+  // The measurement sphere sits at the sample's centre and must stay inside it.
+  const double half_side_mm =
+      0.5 * std::min(MetresToMillimetres(o.sample.diameter), MetresToMillimetres(o.sample.height));
+  RequireAtMost(s.KeyPath("measurement_radius_mm"), radius_mm, half_side_mm,
+                ", half the smaller of sample.diameter_mm and sample.height_mm");
+  o.measurement_radius = MillimetresToMetres(radius_mm);
+}
+
+void ParseServo(const Section& s, RunConfig* config) {
+  kernel::ServoOptions& o = config->base.servo;
+  const kernel::ServoOptions d;
+  o.gain = s.Number("gain", d.gain);
+  RequireInRange(s.KeyPath("gain"), o.gain, 1e-6, 1.0);
+  const double tolerance_pct = s.Number("tolerance_pct", FractionToPercent(d.relative_tolerance));
+  RequireInRange(s.KeyPath("tolerance_pct"), tolerance_pct, 1e-4, 50.0);
+  o.relative_tolerance = PercentToFraction(tolerance_pct);
+  o.force_ratio_tolerance = s.Number("force_ratio_tolerance", d.force_ratio_tolerance);
+  RequireInOpenClosedRange(s.KeyPath("force_ratio_tolerance"), o.force_ratio_tolerance, 0.0, 1.0);
+  o.max_consolidation_steps =
+      s.Integer("max_consolidation_steps", d.max_consolidation_steps, 1, 1000000000);
+  o.max_speed_fraction = s.Number("max_speed_fraction", d.max_speed_fraction);
+  RequireInRange(s.KeyPath("max_speed_fraction"), o.max_speed_fraction, 1e-6, 1.0);
+}
+
+void ParseEngine(const Section& s, RunConfig* config) {
+  kernel::EngineOptions& o = config->base.engine;
+  const kernel::EngineOptions d;
+  o.threads = static_cast<int>(s.Integer("threads", d.threads, 0, 1024));
+  o.time_step_safety = s.Number("time_step_safety", d.time_step_safety);
+  RequireInOpenClosedRange(s.KeyPath("time_step_safety"), o.time_step_safety, 0.0, 1.0);
+  o.time_step = s.Number("time_step_s", d.time_step);
+  RequireNonNegative(s.KeyPath("time_step_s"), o.time_step);
+  const double skin_mm = s.Number("skin_mm", MetresToMillimetres(d.skin));
+  RequirePositive(s.KeyPath("skin_mm"), skin_mm);
+  o.skin = MillimetresToMetres(skin_mm);
+  o.reorder_particles = s.Bool("reorder_particles", d.reorder_particles);
+}
+
+// The kernel's validators that exist, run on the converted options. The checks above are at
+// least as strict, so a failure here is a bug in this file, reported as such.
+void KernelBackstop(const RunConfig& config) {
+  try {
+    config.base.Validate();
+    kernel::ContactModel walls;
+    walls.linear = config.base.wall_contact;
+    walls.Validate();
+  } catch (const ConfigError& error) {
+    throw ConfigError(std::string("the kernel rejects options the job file checks passed "
+                                  "(a bug in calibrate/config.cpp): ") +
+                      error.what());
+  }
+}
+
+// --- Reading a file with duplicate keys detected. ---------------------------------------------
+
+json ParseJsonText(const std::string& text) {
+  // One frame per open object or array: its keys so far and the key being read.
+  struct Frame {
+    bool is_object = false;
+    std::set<std::string> keys;
+    std::string key;
+  };
+  std::vector<Frame> frames;
+  std::string duplicate;
+  auto callback = [&](int /*depth*/, json::parse_event_t event, json& parsed) {
+    switch (event) {
+      case json::parse_event_t::object_start:
+      case json::parse_event_t::array_start:
+        frames.emplace_back();
+        frames.back().is_object = event == json::parse_event_t::object_start;
+        break;
+      case json::parse_event_t::object_end:
+      case json::parse_event_t::array_end:
+        if (!frames.empty()) frames.pop_back();
+        break;
+      case json::parse_event_t::key: {
+        Frame& frame = frames.back();
+        frame.key = parsed.get<std::string>();
+        if (!frame.keys.insert(frame.key).second && duplicate.empty()) {
+          for (const Frame& f : frames) {
+            if (!f.is_object) continue;
+            duplicate += (duplicate.empty() ? "" : ".") + f.key;
+          }
+        }
+        break;
+      }
+      default:
+        break;
+    }
+    return true;
+  };
+  json document;
+  try {
+    document = json::parse(text, callback);
+  } catch (const json::parse_error& error) {
+    throw ConfigError(std::string("invalid JSON: ") + error.what());
+  }
+  if (!duplicate.empty()) {
+    throw ConfigError("key '" + duplicate + "' appears twice in one object");
+  }
+  return document;
+}
+
+}  // namespace
+
+RunConfig ParseRunConfig(const json& document) {
+  const Section top(&document, "", kTopKeys);
+  RunConfig config;
+  // Order matters for defaults and cross-checks: walls default to the contact's stiffnesses; the
+  // test's measurement sphere must fit the sample.
+  ParseSample(top.Child("sample", kSampleKeys), &config);
+  ParseContact(top.Child("contact", kContactKeys), &config);
+  ParseWalls(top.Child("walls", kWallKeys), &config);
+  ParseTest(top.Child("test", kTestKeys), &config);
+  ParseServo(top.Child("servo", kServoKeys), &config);
+  ParseEngine(top.Child("engine", kEngineKeys), &config);
+  KernelBackstop(config);
+  return config;
+}
+
+RunConfig LoadRunConfig(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ConfigError(path + ": cannot read the job file: " + std::strerror(errno));
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    return ParseRunConfig(ParseJsonText(text));
+  } catch (const ConfigError& error) {
+    throw ConfigError(path + ": " + error.what());
+  }
+}
+
+json ResolvedJson(const RunConfig& config) {
+  const kernel::TriaxialOptions& o = config.base;
+  auto linear = [](const kernel::LinearContactParams& p) {
+    return json{{"kn_N_per_m", p.normal_stiffness},
+                {"kn_over_ks", StiffnessRatio(p.normal_stiffness, p.shear_stiffness)},
+                {"friction", p.friction},
+                {"normal_damping_ratio", p.normal_damping_ratio},
+                {"shear_damping_ratio", p.shear_damping_ratio}};
+  };
+  json sample = {{"diameter_mm", MetresToMillimetres(o.sample.diameter)},
+                 {"height_mm", MetresToMillimetres(o.sample.height)},
+                 {"radius_min_mm", MetresToMillimetres(o.sample.radius_min)},
+                 {"radius_max_mm", MetresToMillimetres(o.sample.radius_max)},
+                 {"particle_density_kg_m3", o.sample.particle_density},
+                 {"porosity", o.sample.porosity},
+                 {"seed", o.sample.seed},
+                 {"growth_steps", o.sample.growth_steps},
+                 {"max_settle_steps", o.sample.max_settle_steps},
+                 {"settle_force_ratio", o.sample.settle_force_ratio}};
+  sample["generation_friction"] =
+      config.generation_friction_auto ? json("auto") : json(o.sample.generation_friction);
+
+  json contact = linear(o.contact.linear);
+  contact["local_damping"] = o.engine.local_damping;
+  contact["bond_tensile_N"] = o.contact.bond.tensile;
+  contact["bond_shear_N"] = o.contact.bond.shear;
+  contact["bond_gap_mm"] = MetresToMillimetres(o.bond_gap);
+
+  json confining = json::array();
+  for (const double stress : config.confining_stresses) {
+    confining.push_back(PascalsToKilopascals(stress));
+  }
+  json test = {
+      {"drainage", o.drainage == kernel::Drainage::kDrained ? "drained" : "undrained"},
+      {"confining_kPa", confining},
+      {"axial_strain_end_pct", FractionToPercent(o.axial_strain_end)},
+      {"inertial_number", o.inertial_number},
+      {"axial_strain_rate_per_s", o.axial_strain_rate > 0.0 ? json(o.axial_strain_rate) : json()},
+      {"output_interval_pct", FractionToPercent(o.output_interval)},
+      {"measurement_radius_mm", MetresToMillimetres(o.measurement_radius)}};
+
+  json servo = {{"gain", o.servo.gain},
+                {"tolerance_pct", FractionToPercent(o.servo.relative_tolerance)},
+                {"force_ratio_tolerance", o.servo.force_ratio_tolerance},
+                {"max_consolidation_steps", o.servo.max_consolidation_steps},
+                {"max_speed_fraction", o.servo.max_speed_fraction}};
+  json engine = {{"threads", o.engine.threads},
+                 {"time_step_safety", o.engine.time_step_safety},
+                 {"time_step_s", o.engine.time_step},
+                 {"skin_mm", MetresToMillimetres(o.engine.skin)},
+                 {"reorder_particles", o.engine.reorder_particles}};
+  return json{{"sample", sample}, {"contact", contact}, {"walls", linear(o.wall_contact)},
+              {"test", test},     {"servo", servo},     {"engine", engine}};
+}
+
+kernel::TriaxialOptions OptionsForConfining(const RunConfig& config, std::size_t index) {
+  TRIAXCAL_CHECK(index < config.confining_stresses.size());
+  if (config.generation_friction_auto) {
+    throw ConfigError(
+        "sample.generation_friction = \"auto\": not supported by this kernel yet "
+        "(kernel::SampleOptions has no automatic mode, issue 3); give a number >= 0");
+  }
+  kernel::TriaxialOptions options = config.base;
+  options.confining_stress = config.confining_stresses[index];
+  return options;
+}
+
+}  // namespace triaxcal::calibrate

@@ -1,0 +1,243 @@
+// Tests of `triaxcal run` through the real executable: bad input exits 2 and writes nothing, a
+// tiny job writes its outputs with no temporary file left, a physical failure exits 1, and
+// Ctrl-C stops the run with its outputs marked incomplete (exit 130).
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "calibrate/config.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+
+const std::string kBinary = TRIAXCAL_BINARY;
+
+// A tiny sample (10 x 20 mm, ~150 spheres) at two pressures to 1 % strain: well under a second.
+const char* const kTinyJob = R"({
+  "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.40},
+  "test": {"confining_kPa": [100, 200], "axial_strain_end_pct": 1, "measurement_radius_mm": 4},
+  "engine": {"threads": 1}})";
+
+// The same sample sheared slowly to 15 %: tens of seconds, so a Ctrl-C lands mid-shear.
+const char* const kLongJob = R"({
+  "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.40},
+  "test": {"confining_kPa": [100, 200], "inertial_number": 1e-5, "measurement_radius_mm": 4},
+  "engine": {"threads": 1}})";
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name)
+      : path_(fs::temp_directory_path() /
+              ("triaxcal_run_command_test_" + std::to_string(::getpid()) + "_" + name)) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+  std::string Write(const std::string& name, const std::string& text) const {
+    std::ofstream(path_ / name) << text;
+    return (path_ / name).string();
+  }
+
+ private:
+  fs::path path_;
+};
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs `triaxcal <args>` with stdout and stderr captured in files of `dir` (not a terminal, so
+// no progress line).
+Outcome RunTriaxcal(const TempDir& dir, const std::string& args) {
+  const fs::path out = dir.path() / "stdout.txt", err = dir.path() / "stderr.txt";
+  const std::string command =
+      kBinary + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+  const int status = std::system(command.c_str());
+  Outcome outcome;
+  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  outcome.out = ReadText(out);
+  outcome.err = ReadText(err);
+  return outcome;
+}
+
+int CountTemporaries(const fs::path& root) {
+  int count = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(root)) {
+    count += entry.path().extension() == ".tmp" ? 1 : 0;
+  }
+  return count;
+}
+
+}  // namespace
+
+TEST_CASE("triaxcal run: a bad job file exits 2 with the message and writes nothing",
+          "[calibrate][run_command]") {
+  TempDir dir("bad");
+  const std::string out = (dir.path() / "out").string();
+  struct Case {
+    const char* job;
+    const char* message;
+  };
+  const Case cases[] = {
+      {R"({"sample": {"porosity": 0.95}})", "sample.porosity = 0.95: must be in [0.2, 0.9]"},
+      {R"({"contact": {"knn": 1}})", "unknown key 'contact.knn' (allowed: friction, "},
+      {R"({"test": {"confining_kPa": [100, -5]}})", "test.confining_kPa[1] = -5: must be > 0"},
+      {R"({"sample": {"generation_friction": "auto"}})",
+       "sample.generation_friction = \"auto\": not supported"},
+      {R"({"sample": {"seed": 1}, })", "invalid JSON"},
+      // Only the kernel can check the time step against the generated sample's critical step.
+      {R"({"sample": {"diameter_mm": 10, "height_mm": 20},
+           "test": {"measurement_radius_mm": 4}, "engine": {"time_step_s": 1e-3}})",
+       "engine.time_step = 0.001 s: must be in (0, "},
+  };
+  for (const Case& c : cases) {
+    INFO(c.job);
+    const std::string job = dir.Write("job.json", c.job);
+    const Outcome o = RunTriaxcal(dir, "run " + job + " --out " + out);
+    CHECK(o.exit_code == 2);
+    CHECK_THAT(o.err, Catch::StartsWith("triaxcal run: " + job + ": "));
+    CHECK_THAT(o.err, Catch::Contains(c.message));
+    CHECK_FALSE(fs::exists(out));
+  }
+}
+
+TEST_CASE("triaxcal run: bad arguments and a used --out exit 2 and write nothing",
+          "[calibrate][run_command]") {
+  TempDir dir("args");
+  const std::string job = dir.Write("job.json", kTinyJob);
+  const std::string out = (dir.path() / "out").string();
+  CHECK(RunTriaxcal(dir, "run " + job).exit_code == 2);
+  CHECK_THAT(RunTriaxcal(dir, "run --out " + out).err, Catch::Contains("needs a job file"));
+  CHECK(RunTriaxcal(dir, "run " + job + " --out " + out + " --fast").exit_code == 2);
+  CHECK(RunTriaxcal(dir, "run " + job + " --out " + out + " --threads 0").exit_code == 2);
+  const Outcome missing =
+      RunTriaxcal(dir, "run " + (dir.path() / "none.json").string() + " --out " + out);
+  CHECK(missing.exit_code == 2);
+  CHECK_THAT(missing.err, Catch::Contains("cannot read the job file"));
+  CHECK_FALSE(fs::exists(out));
+
+  fs::create_directories(out);
+  std::ofstream(fs::path(out) / "notes.txt") << "mine";
+  const Outcome used = RunTriaxcal(dir, "run " + job + " --out " + out);
+  CHECK(used.exit_code == 2);
+  CHECK_THAT(used.err, Catch::Contains("directory is not empty"));
+  CHECK(ReadText(fs::path(out) / "notes.txt") == "mine");
+  CHECK(std::distance(fs::directory_iterator(out), fs::directory_iterator()) == 1);
+}
+
+TEST_CASE("triaxcal run: a tiny two-pressure job writes every output and no temporary file",
+          "[calibrate][run_command]") {
+  TempDir dir("tiny");
+  const std::string job = dir.Write("job.json", kTinyJob);
+  const fs::path out = dir.path() / "out";
+  const Outcome o = RunTriaxcal(dir, "run " + job + " --out " + out.string());
+  INFO(o.err);
+  REQUIRE(o.exit_code == 0);
+  CHECK(o.err.empty());  // not a terminal: no progress line
+  CHECK_THAT(o.out, Catch::Contains("Mohr-Coulomb of the peaks"));
+  for (const char* file : {"resolved.json", "peaks.csv", "mohr_coulomb.json",
+                           "confining_100kPa/curve.csv", "confining_100kPa/summary.json",
+                           "confining_200kPa/curve.csv", "confining_200kPa/summary.json"}) {
+    INFO(file);
+    CHECK(fs::is_regular_file(out / file));
+  }
+  CHECK(CountTemporaries(out) == 0);
+  // resolved.json is the job with its defaults: parsing it gives the same resolved job.
+  const nlohmann::json resolved = nlohmann::json::parse(ReadText(out / "resolved.json"));
+  CHECK(ResolvedJson(ParseRunConfig(resolved)) == resolved);
+  CHECK(resolved == ResolvedJson(LoadRunConfig(job)));
+  const nlohmann::json summary =
+      nlohmann::json::parse(ReadText(out / "confining_200kPa/summary.json"));
+  CHECK(summary["status"] == "completed");
+  CHECK(summary["confining_kPa"].get<double>() == 200.0);
+  CHECK(summary["peak_deviator_kPa"].get<double>() > 0.0);
+  CHECK(nlohmann::json::parse(ReadText(out / "mohr_coulomb.json"))["points"].size() == 2);
+}
+
+TEST_CASE("triaxcal run: a physical failure exits 1 with the kernel's message",
+          "[calibrate][run_command]") {
+  TempDir dir("fail");
+  // One consolidation step cannot reach the servo tolerance: status servo_did_not_converge.
+  const std::string job = dir.Write("job.json", R"({
+      "sample": {"diameter_mm": 10, "height_mm": 20},
+      "test": {"confining_kPa": 100, "measurement_radius_mm": 4},
+      "servo": {"max_consolidation_steps": 1}, "engine": {"threads": 1}})");
+  const fs::path out = dir.path() / "out";
+  const Outcome o = RunTriaxcal(dir, "run " + job + " --out " + out.string() + " --quiet");
+  CHECK(o.exit_code == 1);
+  CHECK_THAT(o.err, Catch::Contains("run at 100 kPa failed (servo_did_not_converge)"));
+  CHECK(o.out.empty());  // --quiet
+  const nlohmann::json summary = nlohmann::json::parse(ReadText(out / "summary.json"));
+  CHECK(summary["status"] == "servo_did_not_converge");
+  CHECK(summary["complete"] == false);
+}
+
+TEST_CASE("triaxcal run: Ctrl-C stops the run, keeps its outputs marked incomplete, exits 130",
+          "[calibrate][run_command]") {
+  TempDir dir("interrupt");
+  const std::string job = dir.Write("job.json", kLongJob);
+  const fs::path out = dir.path() / "out";
+  const std::string err = (dir.path() / "stderr.txt").string();
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    // stdout and stderr to files: no terminal, no progress line.
+    freopen("/dev/null", "w", stdout);
+    freopen(err.c_str(), "w", stderr);
+    execl(kBinary.c_str(), kBinary.c_str(), "run", job.c_str(), "--out", out.string().c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Wait until shearing has written resolved.json and a little more, then press Ctrl-C.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  kill(child, SIGINT);
+  int status = 0;
+  // The observer is asked every 250 steps; a few seconds is ample. Kill it if it hangs.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (waitpid(child, &status, WNOHANG) == 0) {
+    if (std::chrono::steady_clock::now() > deadline) {
+      kill(child, SIGKILL);
+      waitpid(child, &status, 0);
+      FAIL("triaxcal run did not stop within 30 s of SIGINT");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  INFO(ReadText(err));
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 130);
+  CHECK_THAT(ReadText(err), Catch::Contains("stopped on request"));
+  CHECK(CountTemporaries(out) == 0);
+  const nlohmann::json summary =
+      nlohmann::json::parse(ReadText(out / "confining_100kPa" / "summary.json"));
+  CHECK(summary["status"] == "stopped");
+  CHECK(summary["complete"] == false);
+  CHECK(fs::is_regular_file(out / "confining_100kPa" / "curve.csv"));
+  CHECK_FALSE(fs::exists(out / "confining_200kPa"));  // the next pressure never started
+  const nlohmann::json fit = nlohmann::json::parse(ReadText(out / "mohr_coulomb.json"));
+  CHECK(fit["complete"] == false);
+}
+
+}  // namespace triaxcal::calibrate
