@@ -1,0 +1,494 @@
+#!/usr/bin/env python3
+"""Tests of the plotting scripts (scripts/plot/*.py) and the HTML report (scripts/report.py).
+
+    /usr/bin/python3 tests/scripts/test_plots.py [-v]
+
+Runs every script headless (a subprocess without a display) on the synthetic fixtures in
+tests/data/runs/ and checks that it writes a non-empty PNG; the variants (other inputs, options,
+errors) call each script's main() in-process, which is the same code without the interpreter
+start-up, to keep the suite fast; that report.py writes an HTML page whose images exist
+beside it; that a missing or wrong input gives a one-line error and exit code 2 (no traceback); that
+lab overlays are labelled as lab data and simulated curves never are; and that the committed
+fixtures equal a fresh run of tests/scripts/make_fixtures.py. Nothing is written into the source
+tree: outputs go to a temporary folder (bytecode writing is off).
+
+unittest from the standard library; needs Debian's python3-matplotlib (run with /usr/bin/python3).
+"""
+
+import contextlib
+import filecmp
+import html.parser
+import importlib.util
+import io
+import os
+import shutil
+import struct
+import subprocess
+import sys
+import tempfile
+import unittest
+from concurrent.futures import ThreadPoolExecutor
+
+sys.dont_write_bytecode = True
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+PLOT = os.path.join(REPO, "scripts", "plot")
+REPORT = os.path.join(REPO, "scripts", "report.py")
+RUNS = os.path.join(REPO, "tests", "data", "runs")
+LAB = os.path.join(REPO, "data", "lab")
+
+DRAINED = os.path.join(RUNS, "run_drained_3p")
+UNDRAINED = os.path.join(RUNS, "run_undrained_1p")
+SWEEP_OAT = os.path.join(RUNS, "sweep_oat")
+SWEEP_MORRIS = os.path.join(RUNS, "sweep_morris")
+CALIBRATION = os.path.join(RUNS, "calibration")
+LAB_DRAINED = os.path.join(LAB, "fundao", "TX-18.json")  # real lab data, drained, 100 kPa
+LAB_UNDRAINED = os.path.join(LAB, "kfs", "TMU-MT1.json")  # real lab data, undrained, 104 kPa
+
+SCRIPTS = ["deviator", "volumetric", "pore_pressure", "mohr_coulomb", "coordination",
+           "velocity_field", "force_chains", "sweep", "calibration"]
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+MIN_PNG_BYTES = 5000  # a blank 6.4 x 4.8 in PNG at 150 dpi is smaller than a drawn figure
+TIMEOUT_S = 60
+
+sys.path.insert(0, PLOT)
+
+
+def handles_of(legend):
+    """The legend's artists (matplotlib 3.6 calls them legendHandles, 3.7+ legend_handles)."""
+    return getattr(legend, "legend_handles", None) or legend.legendHandles
+
+
+def script(name):
+    return REPORT if name == "report" else os.path.join(PLOT, name + ".py")
+
+
+def load_module(name):
+    """The script as a module (report.py by path; the plot scripts from scripts/plot/)."""
+    if name != "report":
+        return importlib.import_module(name)
+    if "report" not in sys.modules:
+        spec = importlib.util.spec_from_file_location("report", REPORT)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        sys.modules["report"] = module
+    return sys.modules["report"]
+
+
+ENV = {}
+
+
+def setUpModule():
+    """One matplotlib config/cache folder for all subprocesses, its font cache built once.
+
+    A fresh MPLCONFIGDIR keeps the user's settings out of the test and works where HOME is not
+    writable (matplotlib would warn on stderr); building its font cache once here avoids every
+    subprocess rebuilding it at the same time.
+    """
+    ENV.update(os.environ)
+    for key in ("DISPLAY", "WAYLAND_DISPLAY", "MPLBACKEND"):
+        ENV.pop(key, None)
+    ENV["MPLCONFIGDIR"] = tempfile.mkdtemp(prefix="triaxcal_plot_test_mpl_")
+    ENV["PYTHONDONTWRITEBYTECODE"] = "1"
+    subprocess.run([sys.executable, "-c", "import matplotlib.pyplot"], env=ENV, check=True,
+                   timeout=TIMEOUT_S)
+
+
+def tearDownModule():
+    shutil.rmtree(ENV.get("MPLCONFIGDIR", ""), ignore_errors=True)
+
+
+class PlotTestCase(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        cls.tmp = tempfile.mkdtemp(prefix="triaxcal_plot_test_")
+        cls.env = ENV
+
+    @classmethod
+    def tearDownClass(cls):
+        shutil.rmtree(cls.tmp, ignore_errors=True)
+
+    def out(self, name):
+        return os.path.join(self.tmp, self.id().split(".")[-1], name)
+
+    def run_script(self, name, *args):
+        """Runs the script as a command, headless: a subprocess without a display."""
+        return subprocess.run([sys.executable, script(name)] + [str(a) for a in args],
+                              env=self.env, cwd=self.tmp, capture_output=True, text=True,
+                              timeout=TIMEOUT_S)
+
+    def run_parallel(self, calls):
+        """[(name, args)] -> [(name, result)], the subprocesses run a few at a time."""
+        with ThreadPoolExecutor(max_workers=4) as pool:
+            return list(pool.map(lambda c: (c[0], self.run_script(c[0], *c[1])), calls))
+
+    def call(self, name, *args):
+        """Runs the script's main() in-process (same code as the command, no start-up cost)."""
+        import common
+
+        module = load_module(name)
+        stdout, stderr = io.StringIO(), io.StringIO()
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            try:
+                code = common.run_main(module.main, [str(a) for a in args], name + ".py")
+            except SystemExit as e:  # argparse: --help (0) or a usage error (2)
+                code = e.code
+        return subprocess.CompletedProcess([name] + list(args), code, stdout.getvalue(),
+                                           stderr.getvalue())
+
+    def assert_ok(self, result):
+        self.assertEqual(result.returncode, 0, "exit %s\nstdout:\n%s\nstderr:\n%s"
+                         % (result.returncode, result.stdout, result.stderr))
+
+    def assert_png(self, path):
+        self.assertTrue(os.path.isfile(path), "%s was not written" % path)
+        size = os.path.getsize(path)
+        self.assertGreater(size, MIN_PNG_BYTES, "%s has only %d bytes" % (path, size))
+        with open(path, "rb") as f:
+            head = f.read(24)
+        self.assertEqual(head[:8], PNG_SIGNATURE, "%s is not a PNG" % path)
+        width, height = struct.unpack(">II", head[16:24])
+        self.assertGreaterEqual(width, 600, path)
+        self.assertGreaterEqual(height, 400, path)
+
+    def assert_plot(self, name, *args, out_name="figure.png"):
+        out = self.out(out_name)
+        result = self.call(name, *args, "--out", out)
+        self.assert_ok(result)
+        self.assert_png(out)
+        self.assertEqual(result.stdout.strip(), out, "a script prints the file it wrote")
+        return out
+
+    class Images(html.parser.HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.images, self.external = [], []
+
+        def handle_starttag(self, tag, attrs):
+            attrs = dict(attrs)
+            if tag == "img":
+                self.images.append(attrs.get("src", ""))
+            for key in ("href", "src"):
+                value = attrs.get(key) or ""
+                if "://" in value or value.startswith("/"):
+                    self.external.append(value)
+            if tag in ("link", "script") and (attrs.get("href") or attrs.get("src")):
+                self.external.append(attrs.get("href") or attrs.get("src"))
+
+    def check_report(self, folder, expected_images, *texts, extra=()):
+        out = self.out("page/report.html")
+        result = self.call("report", folder, "--out", out, *extra)
+        self.assert_ok(result)
+        self.assertEqual(result.stderr.strip(), "", "the report had problems")
+        with open(out, encoding="utf-8") as f:
+            page = f.read()
+        parser = self.Images()
+        parser.feed(page)
+        self.assertEqual(parser.external, [], "the page must be self-contained")
+        self.assertEqual(len(parser.images), expected_images, parser.images)
+        for src in parser.images:
+            self.assertEqual(os.path.dirname(src), "", "PNG beside the page: %s" % src)
+            self.assert_png(os.path.join(os.path.dirname(out), src))
+        for text in texts:
+            self.assertIn(text, page)
+        return page
+
+    def assert_input_error(self, result, *fragments):
+        self.assertEqual(result.returncode, 2, "exit %s, expected 2\nstderr:\n%s"
+                         % (result.returncode, result.stderr))
+        self.assertNotIn("Traceback", result.stderr)
+        lines = result.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, "one line of error, got:\n%s" % result.stderr)
+        self.assertIn("error:", lines[0])
+        for fragment in fragments:
+            self.assertIn(fragment, lines[0])
+
+
+class CommandLineTest(PlotTestCase):
+    """Each script as a command: headless, a PNG written, exit codes."""
+
+    def test_every_script_writes_a_png_headless(self):
+        calls = [
+            ("deviator", [DRAINED, "--lab", LAB_DRAINED]), ("volumetric", [DRAINED]),
+            ("pore_pressure", [UNDRAINED, "--lab", LAB_UNDRAINED]), ("mohr_coulomb", [DRAINED]),
+            ("coordination", [DRAINED]), ("velocity_field", [DRAINED]),
+            ("force_chains", [DRAINED]), ("sweep", [SWEEP_OAT]), ("calibration", [CALIBRATION]),
+        ]
+        self.assertEqual(sorted(c[0] for c in calls), sorted(SCRIPTS))
+        calls = [(name, args + ["--out", self.out(name + ".png")]) for name, args in calls]
+        calls.append(("report", [DRAINED, "--out", self.out("page/report.html")]))
+        for (name, args), (_, result) in zip(calls, self.run_parallel(calls)):
+            with self.subTest(script=name):
+                self.assert_ok(result)
+                if name == "report":
+                    self.assertTrue(os.path.isfile(args[-1]))
+                    self.assert_png(os.path.join(os.path.dirname(args[-1]),
+                                                 "report_deviator.png"))
+                else:
+                    self.assert_png(args[-1])
+                    self.assertEqual(result.stdout.strip(), args[-1])
+
+    def test_missing_input_exits_2_with_one_line(self):
+        missing = os.path.join(self.tmp, "no_such_run")
+        # As commands for a few (the exit code comes from the interpreter), in-process for all.
+        calls = [(name, [missing, "--out", self.out("x")])
+                 for name in ("deviator", "velocity_field", "report")]
+        results = self.run_parallel(calls)
+        results += [(name, self.call(name, missing, "--out", self.out("x")))
+                    for name in SCRIPTS + ["report"]]
+        for name, result in results:
+            with self.subTest(script=name):
+                self.assert_input_error(result, missing)
+
+
+class FixtureTest(PlotTestCase):
+    def test_fixtures_match_the_generator(self):
+        fresh = os.path.join(self.tmp, "fresh_fixtures")
+        subprocess.run([sys.executable, os.path.join(HERE, "make_fixtures.py"), "--out", fresh],
+                       check=True, env=self.env, timeout=TIMEOUT_S)
+        mismatches = []
+
+        def compare(a, b, rel):
+            cmp = filecmp.dircmp(a, b)
+            mismatches.extend(os.path.join(rel, f) for f in cmp.left_only + cmp.diff_files
+                              + cmp.funny_files)
+            mismatches.extend(os.path.join(rel, f) for f in cmp.right_only if f != "README.md")
+            for sub in cmp.common_dirs:
+                compare(os.path.join(a, sub), os.path.join(b, sub), os.path.join(rel, sub))
+
+        compare(fresh, RUNS, "")
+        self.assertEqual(mismatches, [], "committed fixtures differ from make_fixtures.py: "
+                         "rerun it (see tests/data/runs/README.md)")
+
+    def test_readme_marks_every_fixture_file_as_synthetic(self):
+        with open(os.path.join(RUNS, "README.md")) as f:
+            readme = f.read()
+        self.assertIn("SYNTHETIC TEST FIXTURE", readme)
+        for folder, _, files in os.walk(RUNS):
+            for name in files:
+                rel = os.path.relpath(os.path.join(folder, name), RUNS)
+                if rel != "README.md":
+                    self.assertIn("`%s`" % rel, readme, "README.md does not list %s" % rel)
+
+
+class ScriptTest(PlotTestCase):
+    def test_help(self):
+        for name in SCRIPTS + ["report"]:
+            result = self.call(name, "--help")
+            with self.subTest(script=name):
+                self.assert_ok(result)
+                self.assertIn("usage:", result.stdout)
+                self.assertIn("--out", result.stdout)
+
+    def test_deviator_with_lab_overlay(self):
+        self.assert_plot("deviator", DRAINED, "--lab", LAB_DRAINED)
+
+    def test_deviator_of_two_runs(self):
+        self.assert_plot("deviator", DRAINED, UNDRAINED)
+
+    def test_volumetric(self):
+        self.assert_plot("volumetric", DRAINED, "--lab", LAB_DRAINED)
+
+    def test_pore_pressure_single_pressure_run_with_lab(self):
+        self.assert_plot("pore_pressure", UNDRAINED, "--lab", LAB_UNDRAINED)
+
+    def test_pore_pressure_accepts_a_pressure_folder(self):
+        self.assert_plot("pore_pressure", os.path.join(DRAINED, "confining_200kPa"))
+
+    def test_coordination(self):
+        self.assert_plot("coordination", DRAINED)
+
+    def test_mohr_coulomb_sigma1_and_q(self):
+        self.assert_plot("mohr_coulomb", DRAINED, out_name="sigma1.png")
+        self.assert_plot("mohr_coulomb", DRAINED, "--y", "q", out_name="q.png")
+
+    def test_velocity_field(self):
+        self.assert_plot("velocity_field", DRAINED)
+        self.assert_plot("velocity_field", os.path.join(DRAINED, "confining_100kPa", "fields"),
+                         "--field", "displacement", "--strains", "10", out_name="u.png")
+
+    def test_force_chains(self):
+        self.assert_plot("force_chains", DRAINED, "--confining", "100")
+
+    def test_sweep_kinds(self):
+        self.assert_plot("sweep", SWEEP_OAT, out_name="default_kind.png")
+        self.assert_plot("sweep", SWEEP_OAT, "--kind", "scatter", out_name="scatter.png")
+        self.assert_plot("sweep", SWEEP_MORRIS, "--kind", "morris", "--responses",
+                         "peak_deviator_kPa", "E50_MPa", out_name="morris.png")
+
+    def test_calibration_kinds(self):
+        self.assert_plot("calibration", CALIBRATION, out_name="convergence.png")
+        self.assert_plot("calibration", CALIBRATION, "--kind", "fit", out_name="fit.png")
+
+    def test_default_output_goes_into_the_input_folder(self):
+        copy = os.path.join(self.tmp, "copied_run")
+        shutil.copytree(DRAINED, copy)
+        self.assert_ok(self.call("deviator", copy))
+        self.assert_png(os.path.join(copy, "deviator.png"))
+        self.assert_ok(self.call("force_chains", copy))
+        self.assert_png(os.path.join(copy, "force_chains.png"))
+
+
+class OutputVariantTest(PlotTestCase):
+    """Variants of the run outputs that triaxcal may write: the readers must cope."""
+
+    def variant(self, name, edit):
+        folder = os.path.join(self.tmp, name)
+        shutil.copytree(DRAINED, folder)
+        edit(folder)
+        return folder
+
+    @staticmethod
+    def rewrite(path, old, new):
+        with open(path) as f:
+            text = f.read()
+        assert old in text, (old, path)
+        with open(path, "w") as f:
+            f.write(text.replace(old, new))
+
+    def test_sigma1_peak_column_name_of_the_brief(self):
+        folder = self.variant("brief_names", lambda d: self.rewrite(
+            os.path.join(d, "peaks.csv"), "sigma1_at_peak_kPa", "sigma1_peak_kPa"))
+        self.assert_plot("mohr_coulomb", folder)
+
+    def test_no_fit_and_a_failed_run(self):
+        def edit(d):
+            self.rewrite(os.path.join(d, "mohr_coulomb.json"), '"fitted": true', '"fitted": false')
+            self.rewrite(os.path.join(d, "peaks.csv"), "300,completed,554,5,854,",
+                         "300,unstable,,,,")
+            self.rewrite(os.path.join(d, "confining_300kPa", "summary.json"),
+                         '"peak_deviator_kPa": 554.0', '"peak_deviator_kPa": null')
+            self.rewrite(os.path.join(d, "confining_300kPa", "summary.json"),
+                         '"status": "completed"', '"status": "unstable"')
+
+        folder = self.variant("no_fit", edit)
+        self.assert_plot("mohr_coulomb", folder)
+        page = self.check_report(folder, 6, "unstable")
+        self.assertIn('<td class="bad">unstable</td>', page)
+
+    def test_effective_stress_envelope(self):
+        self.assert_plot("mohr_coulomb", DRAINED, "--envelope", "effective", "--y", "q")
+
+
+class LabellingTest(PlotTestCase):
+    """Lab curves say they are lab data and where they come from; simulated ones never do."""
+
+    def capture(self, plot, *args):
+        import common
+
+        figures = []
+        original = common.save_figure
+
+        def keep(fig, out, **kwargs):
+            figures.append([(t.get_text(), h) for leg in fig.legends + [
+                ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+                for t, h in zip(leg.get_texts(), handles_of(leg))])
+            figures.append([t.get_text() for t in fig.texts])
+            return original(fig, out, **kwargs)
+
+        common.save_figure = keep
+        try:
+            plot(*args)
+        finally:
+            common.save_figure = original
+        return figures
+
+    def test_deviator_labels_and_colours(self):
+        import deviator
+
+        legend, texts = self.capture(deviator.plot, [DRAINED], self.out("d.png"), [LAB_DRAINED])
+        labels = [t for t, _ in legend]
+        lab = [t for t in labels if t.startswith("lab: ")]
+        self.assertEqual(lab, ["lab: TX-18 (fundao), \u03c3\u2083' = 100 kPa"])
+        simulated = [t for t in labels if not t.startswith("lab: ")]
+        self.assertEqual(len(simulated), 3)
+        for text in simulated:
+            self.assertTrue(text.startswith("DEM"), text)
+            self.assertNotIn("lab", text.lower())
+        # the source is credited on the figure
+        self.assertTrue(any("SRK Consulting" in t for t in texts), texts)
+        # same colour for the lab test and the simulated curve at the same pressure
+        handles = dict(legend)
+        self.assertEqual(handles[lab[0]].get_markeredgecolor(),
+                         handles["DEM, \u03c3\u2083' = 100 kPa"].get_color())
+
+    def test_pressure_colours(self):
+        import common
+
+        colours = [common.pressure_colour(p) for p in (100, 200, 300)]
+        self.assertEqual(len(set(colours)), 3)
+        self.assertEqual(common.pressure_colour(104.3), common.pressure_colour(100))
+        self.assertEqual(common.pressure_colour(137.0), common.pressure_colour(137.0))
+
+    def test_lab_overlay_without_the_column_is_refused(self):
+        result = self.call("pore_pressure", DRAINED, "--lab", LAB_DRAINED,
+                                 "--out", self.out("x.png"))
+        self.assert_input_error(result, "excess_pore_pressure_kPa", "TX-18")
+
+
+class ReportTest(PlotTestCase):
+    def test_run_report(self):
+        page = self.check_report(DRAINED, 6, "Mohr-Coulomb", "friction_angle_deg",
+                                 "peak_deviator_kPa", "synthetic test fixture",
+                                 extra=("--lab", LAB_DRAINED))
+        self.assertNotIn("Problems", page)
+
+    def test_single_pressure_undrained_report(self):
+        self.check_report(UNDRAINED, 3, "peak_excess_pore_pressure_kPa")
+
+    def test_calibration_report(self):
+        self.check_report(CALIBRATION, 2, "Best evaluation", "lab: TX-18 (fundao)",
+                          "fundao_TX-02")
+
+    def test_sweep_reports(self):
+        self.check_report(SWEEP_OAT, 2, "normalised OAT slope")
+        self.check_report(SWEEP_MORRIS, 2, "Morris")
+
+    def test_default_report_location(self):
+        copy = os.path.join(self.tmp, "copied_sweep")
+        shutil.copytree(SWEEP_OAT, copy)
+        self.assert_ok(self.call("report", copy))
+        self.assertTrue(os.path.isfile(os.path.join(copy, "report.html")))
+        self.assert_png(os.path.join(copy, "report_sweep_tornado.png"))
+
+
+class InputErrorTest(PlotTestCase):
+    def test_folder_without_run_output(self):
+        self.assert_input_error(self.call("deviator", SWEEP_OAT, "--out", self.out("x.png")),
+                                "not a triaxcal run output")
+
+    def test_missing_column(self):
+        bad = os.path.join(self.tmp, "bad_run")
+        os.makedirs(bad, exist_ok=True)
+        with open(os.path.join(bad, "curve.csv"), "w") as f:
+            f.write("axial_strain_pct,volumetric_strain_pct\n0,0\n1,0.1\n")
+        with open(os.path.join(bad, "summary.json"), "w") as f:
+            f.write('{"confining_kPa": 100}\n')
+        self.assert_input_error(self.call("deviator", bad, "--out", self.out("x.png")),
+                                "deviator_kPa", "curve.csv")
+
+    def test_run_without_fields(self):
+        for name in ("velocity_field", "force_chains"):
+            with self.subTest(script=name):
+                self.assert_input_error(self.call(name, UNDRAINED, "--out",
+                                                        self.out("x.png")), "no field snapshots")
+
+    def test_missing_lab_file(self):
+        missing = os.path.join(self.tmp, "no_such_lab.json")
+        self.assert_input_error(self.call("deviator", DRAINED, "--lab", missing, "--out",
+                                                self.out("x.png")), missing)
+
+    def test_nothing_to_report(self):
+        empty = os.path.join(self.tmp, "empty_folder")
+        os.makedirs(empty, exist_ok=True)
+        self.assert_input_error(self.call("report", empty), "nothing to report")
+
+    def test_wrong_sweep_kind_for_the_data(self):
+        self.assert_input_error(self.call("sweep", SWEEP_MORRIS, "--kind", "tornado",
+                                                "--out", self.out("x.png")),
+                                "oat_slope_normalised")
+
+
+if __name__ == "__main__":
+    unittest.main()
