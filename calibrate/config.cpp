@@ -270,17 +270,18 @@ void ParseSample(const Section& s, RunConfig* config) {
   o.seed = s.Unsigned("seed", d.seed);
 
   const json* friction = s.Find("generation_friction");
-  config->generation_friction_auto = false;
+  o.auto_generation_friction = d.auto_generation_friction;
   o.generation_friction = d.generation_friction;
   if (friction != nullptr && friction->is_string()) {
     if (friction->get<std::string>() != "auto") {
       FailValue(s.KeyPath("generation_friction"), *friction, "must be a number >= 0 or \"auto\"");
     }
-    config->generation_friction_auto = true;
+    o.auto_generation_friction = true;
   } else if (friction != nullptr) {
     if (!friction->is_number()) {
       FailValue(s.KeyPath("generation_friction"), *friction, "must be a number >= 0 or \"auto\"");
     }
+    o.auto_generation_friction = false;
     o.generation_friction = Section::NumberOf(s.KeyPath("generation_friction"), *friction);
     RequireNonNegative(s.KeyPath("generation_friction"), o.generation_friction);
   }
@@ -567,7 +568,7 @@ json ResolvedJson(const RunConfig& config) {
                  {"max_settle_steps", o.sample.max_settle_steps},
                  {"settle_force_ratio", o.sample.settle_force_ratio}};
   sample["generation_friction"] =
-      config.generation_friction_auto ? json("auto") : json(o.sample.generation_friction);
+      o.sample.auto_generation_friction ? json("auto") : json(o.sample.generation_friction);
 
   json contact = linear(o.contact.linear);
   contact["local_damping"] = o.engine.local_damping;
@@ -604,11 +605,6 @@ json ResolvedJson(const RunConfig& config) {
 
 kernel::TriaxialOptions OptionsForConfining(const RunConfig& config, std::size_t index) {
   TRIAXCAL_CHECK(index < config.confining_stresses.size());
-  if (config.generation_friction_auto) {
-    throw ConfigError(
-        "sample.generation_friction = \"auto\": not supported by this kernel yet "
-        "(kernel::SampleOptions has no automatic mode, issue 3); give a number >= 0");
-  }
   kernel::TriaxialOptions options = config.base;
   options.confining_stress = config.confining_stresses[index];
   return options;

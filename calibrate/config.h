@@ -5,8 +5,9 @@
 // Schema (every key optional; the default is given after the key; units in the names):
 //   "sample":  diameter_mm 39.1, height_mm 80, radius_min_mm 0.85, radius_max_mm 1.41,
 //              particle_density_kg_m3 2700, porosity 0.40, seed 1,
-//              generation_friction 0.3 (a number >= 0, or "auto": see RunConfig),
-//              growth_steps 4000, max_settle_steps 20000, settle_force_ratio 0.01
+//              generation_friction "auto" (the friction during growth that makes the
+//              consolidated porosity the target, found by search; or a number >= 0),
+//              growth_steps 4000, max_settle_steps 2000, settle_force_ratio 0.01
 //   "contact": friction 0.5, kn_N_per_m 60000, kn_over_ks 1.33, local_damping 0.7,
 //              normal_damping_ratio 0, shear_damping_ratio 0,
 //              bond_tensile_N 0, bond_shear_N (= bond_tensile_N), bond_gap_mm 0
@@ -49,11 +50,6 @@ struct RunConfig {
   kernel::TriaxialOptions base;
   // Effective confining stresses, Pa, in the job file's order; non-empty, each > 0, no repeats.
   std::vector<double> confining_stresses;
-  // sample.generation_friction = "auto": the kernel is to choose the friction during growth that
-  // reaches the target porosity. kernel::SampleOptions has no way to say so yet, so
-  // OptionsForConfining() refuses it (ConfigError) until it does; base.sample.generation_friction
-  // keeps the kernel's default meanwhile.
-  bool generation_friction_auto = false;
 };
 
 // Parses a job document. Throws ConfigError for a non-object document or section, an unknown key
@@ -70,8 +66,7 @@ RunConfig LoadRunConfig(const std::string& path);
 nlohmann::json ResolvedJson(const RunConfig& config);
 
 // The kernel options of run `index` (0-based into confining_stresses): base with that confining
-// stress. Throws ConfigError where the job asks for something the kernel cannot do yet
-// (generation_friction "auto").
+// stress.
 kernel::TriaxialOptions OptionsForConfining(const RunConfig& config, std::size_t index);
 
 }  // namespace triaxcal::calibrate

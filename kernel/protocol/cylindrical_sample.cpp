@@ -36,6 +36,10 @@ void SampleOptions::Validate() const {
   RequirePositive("sample.particle_density", particle_density);
   RequireInRange("sample.porosity", porosity, 0.2, 0.9);
   RequireNonNegative("sample.generation_friction", generation_friction);
+  RequirePositive("sample.max_generation_friction", max_generation_friction);
+  RequireInRange("sample.porosity_tolerance", porosity_tolerance, 1e-5, 0.05);
+  RequirePositive("sample.generation_normal_stiffness", generation_normal_stiffness);
+  RequirePositive("sample.generation_stiffness_ratio", generation_stiffness_ratio);
   RequireInRange("sample.growth_steps", growth_steps, 10, 1e8);
   RequireInRange("sample.max_settle_steps", max_settle_steps, 0, 1e9);
   RequirePositive("sample.settle_force_ratio", settle_force_ratio);

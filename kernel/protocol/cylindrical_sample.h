@@ -25,11 +25,24 @@ struct SampleOptions {
   // Target porosity of the cylinder between the platens (-).
   double porosity = 0.40;
   std::uint64_t seed = 1;
-  // Friction during growth; higher jams looser. Restored to the model's friction afterwards.
+  // Friction during growth and the first consolidation: higher friction jams looser, so it
+  // sets the density (kernel/protocol/sample_preparation.h). With auto_generation_friction the
+  // preparation searches for the friction that gives the target porosity after consolidation;
+  // otherwise generation_friction is used as given.
+  bool auto_generation_friction = true;
   double generation_friction = 0.3;
+  // Largest friction the search tries; with it the generator reaches its loosest packings.
+  double max_generation_friction = 1.0;
+  // The search accepts a consolidated porosity within this of the target (the issue asks for
+  // 0.005; the margin leaves room for re-consolidation with the model's own stiffness).
+  double porosity_tolerance = 0.003;
+  // Contact stiffness while the packing is made, N/m, and kn/ks: fixed, so that the packing does
+  // not depend on the stiffness a calibration varies (common random numbers).
+  double generation_normal_stiffness = 6e4;
+  double generation_stiffness_ratio = 1.33;
   // Steps over which radii grow to full size, and the most settling steps after that.
   long growth_steps = 4000;
-  long max_settle_steps = 20000;
+  long max_settle_steps = 2000;
   // Settled when the unbalanced-force ratio falls below this.
   double settle_force_ratio = 0.01;
 

@@ -13,51 +13,7 @@
 namespace triaxcal::kernel {
 namespace {
 
-constexpr long kObserverInterval = 250;   // steps between observer calls
-constexpr long kConvergenceInterval = 50; // steps between consolidation convergence checks
-
-// The sample between its walls: geometry and stresses from the current wall state.
-class SampleGauge {
- public:
-  explicit SampleGauge(Engine* engine) : engine_(engine) {}
-
-  PlaneWall& bottom() { return engine_->planes()[walls_.bottom]; }
-  PlaneWall& top() { return engine_->planes()[walls_.top]; }
-  CylinderWall& lateral() { return engine_->cylinders()[walls_.lateral]; }
-
-  double height() { return top().point.z - bottom().point.z; }
-  double radius() { return lateral().radius; }
-  double volume() { return kPi * radius() * radius() * height(); }
-  double platen_area() { return kPi * radius() * radius(); }
-  double lateral_area() { return 2.0 * kPi * radius() * height(); }
-  // Mean of both platens' normal stress, Pa.
-  double axial_stress() {
-    return 0.5 * (top().tally.normal_force + bottom().tally.normal_force) / platen_area();
-  }
-  double radial_stress() { return lateral().tally.normal_force / lateral_area(); }
-  Vec3 center() { return Vec3(0, 0, 0.5 * (top().point.z + bottom().point.z)); }
-
-  // Servo on the platens (axial) and/or the cylinder (radial) towards `target` stress.
-  void ServoPlatens(double target, const ServoOptions& servo, double max_speed) {
-    const double dt = engine_->time_step();
-    for (PlaneWall* wall : {&top(), &bottom()}) {
-      const double stress = wall->tally.normal_force / platen_area();
-      const double out = ServoOutwardSpeed(stress, target, platen_area(), wall->tally.stiffness, dt,
-                                           servo.gain, max_speed);
-      wall->velocity = wall->normal * (-out);  // the normal points into the sample
-    }
-  }
-  void ServoLateral(double target, const ServoOptions& servo, double max_speed) {
-    const double dt = engine_->time_step();
-    lateral().radial_velocity =
-        ServoOutwardSpeed(radial_stress(), target, lateral_area(), lateral().tally.stiffness, dt,
-                          servo.gain, max_speed);
-  }
-
- private:
-  Engine* engine_;
-  SampleWalls walls_;
-};
+constexpr long kObserverInterval = 250;  // steps between observer calls during shearing
 
 bool Finite(double v) { return std::isfinite(v); }
 
@@ -72,14 +28,6 @@ std::string TriaxialStatusName(TriaxialStatus status) {
     case TriaxialStatus::kUnstable: return "unstable";
   }
   return "unknown";
-}
-
-void ServoOptions::Validate() const {
-  RequireInRange("servo.gain", gain, 1e-6, 1.0);
-  RequireInRange("servo.relative_tolerance", relative_tolerance, 1e-6, 0.5);
-  RequirePositive("servo.force_ratio_tolerance", force_ratio_tolerance);
-  RequireInRange("servo.max_speed_fraction", max_speed_fraction, 1e-6, 1.0);
-  RequireInRange("servo.max_consolidation_steps", max_consolidation_steps, 1, 1e10);
 }
 
 void TriaxialOptions::Validate() const {
@@ -105,31 +53,8 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   const double start = omp_get_wtime();
   const double sigma_c = options.confining_stress;
 
-  // 1. Sample. Consolidation runs with the generation friction too, so the packing keeps the
-  // density it jammed at; the model's friction is set before shearing.
-  SampleReport report;
-  ContactModel generation_model = options.contact;
-  generation_model.bond = BondStrength();  // no bonds before they are installed
-  std::unique_ptr<Engine> engine = BuildCylindricalSample(
-      options.sample, options.engine, generation_model, options.wall_contact, &report);
-  ContactModel consolidation_model = generation_model;
-  consolidation_model.linear.friction = options.sample.generation_friction;
-  engine->set_contact_model(consolidation_model);
-  result.particles = report.particles;
-  result.porosity_generated = report.porosity;
-  result.generation_friction = options.sample.generation_friction;
-  result.generation_steps = report.growth_steps + report.settle_steps;
-  result.time_step = engine->time_step();
-  SampleGauge gauge(engine.get());
-
-  // Mean grain diameter for the inertial number; the grain density for sqrt(p / rho).
-  double diameter_sum = 0.0;
-  for (double r : engine->particles().radius) diameter_sum += 2.0 * r;
-  const double d_mean = diameter_sum / std::max<std::size_t>(1, engine->particles().size());
-  const double rho = options.sample.particle_density;
-
-  auto notify = [&](const char* stage, long step, double strain, double deviator,
-                    double fraction) {
+  auto progress = [&](const char* stage, long step, double strain, double deviator,
+                      double fraction) {
     if (!observer) return true;
     TriaxialProgress p;
     p.stage = stage;
@@ -144,59 +69,63 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
     result.status = status;
     result.message = message;
     result.wall_time_s = omp_get_wtime() - start;
-    const double steps = static_cast<double>(result.consolidation_steps + result.shear_steps);
+    const double steps = static_cast<double>(result.generation_steps +
+                                             result.consolidation_steps + result.shear_steps);
     result.particle_steps_per_s =
         result.wall_time_s > 0 ? result.particles * steps / result.wall_time_s : 0.0;
     return result;
   };
 
-  // 2. Isotropic consolidation: all three walls servo to the confining stress.
-  const double max_speed = options.servo.max_speed_fraction * sigma_c * d_mean * d_mean /
-                           options.wall_contact.normal_stiffness / engine->time_step();
-  auto consolidate = [&](long* steps) {
-    long s = 0;
-    while (s < options.servo.max_consolidation_steps) {
-      gauge.ServoPlatens(sigma_c, options.servo, max_speed);
-      gauge.ServoLateral(sigma_c, options.servo, max_speed);
-      engine->Step();
-      ++s;
-      if (s % kConvergenceInterval == 0) {
-        const double ea = std::fabs(gauge.axial_stress() - sigma_c) / sigma_c;
-        const double et = std::fabs(gauge.top().tally.normal_force / gauge.platen_area() - sigma_c) /
-                          sigma_c;
-        const double eb =
-            std::fabs(gauge.bottom().tally.normal_force / gauge.platen_area() - sigma_c) / sigma_c;
-        const double er = std::fabs(gauge.radial_stress() - sigma_c) / sigma_c;
-        const double tol = options.servo.relative_tolerance;
-        if (!Finite(ea + er)) return false;
-        if (et < tol && eb < tol && er < tol &&
-            UnbalancedForceRatio(*engine) < options.servo.force_ratio_tolerance) {
-          *steps += s;
-          return true;
-        }
-      }
-      if (s % kObserverInterval == 0 && !notify("consolidation", s, 0.0, 0.0, 0.0)) {
-        *steps += s;
-        return false;
-      }
+  // 1. A consolidated packing at the target porosity, prepared here or given.
+  std::shared_ptr<const Packing> packing = options.packing;
+  if (!packing) {
+    long prepared_steps = 0;
+    const PreparedSample prepared = PrepareSample(
+        options.sample, options.engine, options.wall_contact, sigma_c, options.servo,
+        [&]() { return progress("preparation", ++prepared_steps, 0.0, 0.0, 0.0); });
+    result.preparation_attempts = prepared.attempts;
+    result.generation_steps = prepared.total_steps;
+    switch (prepared.status) {
+      case PreparationStatus::kReady: break;
+      case PreparationStatus::kUnreachablePorosity:
+        return finish(TriaxialStatus::kUnreachablePorosity, prepared.message);
+      case PreparationStatus::kNotConverged:
+        return finish(TriaxialStatus::kServoDidNotConverge, "preparation: " + prepared.message);
+      case PreparationStatus::kStopped: return finish(TriaxialStatus::kStopped, prepared.message);
+      case PreparationStatus::kUnstable:
+        return finish(TriaxialStatus::kUnstable, "preparation: " + prepared.message);
     }
-    *steps += s;
-    return false;
-  };
-  bool ok = consolidate(&result.consolidation_steps);
-  if (ok && options.sample.generation_friction != options.contact.linear.friction) {
-    // Switch to the model's friction and let the servo settle the packing again.
-    ContactModel model = options.contact;
-    model.bond = BondStrength();
-    engine->set_contact_model(model);
-    ok = consolidate(&result.consolidation_steps);
+    packing = std::make_shared<const Packing>(prepared.packing);
   }
-  if (!ok) {
-    return finish(TriaxialStatus::kServoDidNotConverge,
-                  "consolidation to " + FormatValue(sigma_c) + " Pa did not converge within " +
-                      std::to_string(result.consolidation_steps) + " steps: axial " +
-                      FormatValue(gauge.axial_stress()) + " Pa, radial " +
-                      FormatValue(gauge.radial_stress()) + " Pa");
+  result.porosity_generated = packing->porosity_generated;
+  result.generation_friction = packing->generation_friction;
+  result.particles = static_cast<long>(packing->radii.size());
+
+  // 2. Isotropic consolidation with the model's own contacts (bonds come after).
+  ContactModel unbonded = options.contact;
+  unbonded.bond = BondStrength();
+  std::unique_ptr<Engine> engine =
+      BuildEngineFromPacking(*packing, options.engine, unbonded, options.wall_contact);
+  result.time_step = engine->time_step();
+  SampleGauge gauge(engine.get());
+  double diameter_sum = 0.0;
+  for (double r : engine->particles().radius) diameter_sum += 2.0 * r;
+  const double d_mean = diameter_sum / std::max<std::size_t>(1, engine->particles().size());
+  const double rho = options.sample.particle_density;
+  const double max_speed =
+      ServoMaxSpeed(*engine, options.servo, sigma_c, options.wall_contact.normal_stiffness);
+  const ConsolidationOutcome consolidated = ConsolidateIsotropically(
+      engine.get(), sigma_c, options.servo, max_speed,
+      [&](long s) { return progress("consolidation", s, 0.0, 0.0, 0.0); });
+  result.consolidation_steps = consolidated.steps;
+  switch (consolidated.status) {
+    case ConsolidationStatus::kConverged: break;
+    case ConsolidationStatus::kNotConverged:
+      return finish(TriaxialStatus::kServoDidNotConverge, consolidated.message);
+    case ConsolidationStatus::kStopped:
+      return finish(TriaxialStatus::kStopped, consolidated.message);
+    case ConsolidationStatus::kUnstable:
+      return finish(TriaxialStatus::kUnstable, consolidated.message);
   }
   result.porosity_consolidated = SamplePorosity(*engine);
   result.confining_stress_consolidated = gauge.radial_stress();
@@ -276,7 +205,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
     if (step % kObserverInterval == 0) {
       const double q = result.curve.back().deviator;
       const double fraction = std::min(1.0, static_cast<double>(step) / total_steps);
-      if (!notify("shearing", step, now, q, fraction)) {
+      if (!progress("shearing", step, now, q, fraction)) {
         record(step);
         return finish(TriaxialStatus::kStopped,
                       "stopped at axial strain " + FormatValue(now) + " on request");

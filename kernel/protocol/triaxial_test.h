@@ -14,32 +14,22 @@
 #include <string>
 #include <vector>
 
+#include <memory>
+
 #include "kernel/engine.h"
+#include "kernel/protocol/consolidation.h"
 #include "kernel/protocol/cylindrical_sample.h"
+#include "kernel/protocol/sample_preparation.h"
 
 namespace triaxcal::kernel {
 
 enum class Drainage { kDrained, kUndrained };
 
-// The servo of eq. 1 (FACTS.md): dF = Kn_w Nc u_w dt solved for the wall velocity u_w that
-// removes a fraction `gain` of the stress error in one step.
-struct ServoOptions {
-  // Fraction of the stress error removed per step (< 1 avoids overshoot); PFC uses ~0.5.
-  double gain = 0.5;
-  // Converged when every servo wall's |stress - target| / target is below this (issue: 0.5 %).
-  double relative_tolerance = 0.005;
-  // ... and the unbalanced-force ratio is below this.
-  double force_ratio_tolerance = 0.01;
-  // Largest wall speed, as a fraction of (target stress / kn) per step, m/step; keeps walls from
-  // running away while few particles touch them.
-  double max_speed_fraction = 0.1;
-  // Consolidation gives up (status kServoDidNotConverge) after this many steps.
-  long max_consolidation_steps = 200000;
-  void Validate() const;
-};
-
 struct TriaxialOptions {
   SampleOptions sample;
+  // A prepared packing to shear instead of preparing one from `sample` (a calibration reuses one
+  // per condition). Must have been prepared at this confining stress.
+  std::shared_ptr<const Packing> packing;
   EngineOptions engine;
   // Particle-particle contacts (kn, ks, friction, dashpots) and bond strengths; bond strength 0
   // means no bonds.
@@ -112,7 +102,9 @@ struct TriaxialResult {
   double porosity_generated = 0.0;
   double porosity_consolidated = 0.0;
   double generation_friction = 0.0;
-  long generation_steps = 0;
+  // Friction / consolidated porosity of each preparation attempt (the density search).
+  std::vector<PreparationAttempt> preparation_attempts;
+  long generation_steps = 0;  // all preparation steps (growth, settling, first consolidation)
   long consolidation_steps = 0;
   long shear_steps = 0;
   long bonds_installed = 0;
@@ -121,6 +113,7 @@ struct TriaxialResult {
   double confining_stress_consolidated = 0.0;  // mean radial stress at the end of consolidation
   std::vector<CurvePoint> curve;
   double wall_time_s = 0.0;
+  // Particles x all steps (preparation, consolidation, shearing) / wall time.
   double particle_steps_per_s = 0.0;
 };
 

@@ -82,7 +82,7 @@ void CheckSameConfig(const RunConfig& a, const RunConfig& b) {
   CHECK(x.sample.growth_steps == y.sample.growth_steps);
   CHECK(x.sample.max_settle_steps == y.sample.max_settle_steps);
   CHECK(x.sample.settle_force_ratio == y.sample.settle_force_ratio);
-  CHECK(a.generation_friction_auto == b.generation_friction_auto);
+  CHECK(x.sample.auto_generation_friction == y.sample.auto_generation_friction);
   CheckSameLinear(x.contact.linear, y.contact.linear);
   CHECK(x.contact.bond.tensile == y.contact.bond.tensile);
   CHECK(x.contact.bond.shear == y.contact.bond.shear);
@@ -184,14 +184,12 @@ TEST_CASE("generation_friction takes a number or \"auto\"", "[calibrate][config]
   const RunConfig number =
       ParseRunConfig(json::parse(R"({"sample": {"generation_friction": 0.1}})"));
   CHECK(number.base.sample.generation_friction == 0.1);
-  CHECK_FALSE(number.generation_friction_auto);
+  CHECK_FALSE(number.base.sample.auto_generation_friction);
   const RunConfig automatic =
       ParseRunConfig(json::parse(R"({"sample": {"generation_friction": "auto"}})"));
-  CHECK(automatic.generation_friction_auto);
+  CHECK(automatic.base.sample.auto_generation_friction);
   CHECK(ResolvedJson(automatic)["sample"]["generation_friction"] == "auto");
-  // The kernel has no automatic mode yet: refused before any run starts.
-  CHECK_THROWS_WITH(OptionsForConfining(automatic, 0),
-                    Catch::Contains("sample.generation_friction = \"auto\": not supported"));
+  CHECK(OptionsForConfining(automatic, 0).sample.auto_generation_friction);
   CHECK(ErrorOf(R"({"sample": {"generation_friction": "fast"}})") ==
         "sample.generation_friction = \"fast\": must be a number >= 0 or \"auto\"");
   CHECK(ErrorOf(R"({"sample": {"generation_friction": -0.1}})") ==
@@ -301,7 +299,7 @@ TEST_CASE("the resolved job reproduces the parsed options exactly", "[calibrate]
   CHECK(filled["test"]["measurement_radius_mm"].get<double>() == 17.0);
   CHECK(filled["test"]["axial_strain_rate_per_s"].is_null());
   CHECK(filled["servo"]["tolerance_pct"].get<double>() == 0.5);
-  CHECK(filled["sample"]["generation_friction"].get<double>() == 0.3);
+  CHECK(filled["sample"]["generation_friction"] == "auto");
 }
 
 TEST_CASE("job files: invalid JSON, repeated keys and missing files are errors with the path",

@@ -27,13 +27,13 @@ const std::string kBinary = TRIAXCAL_BINARY;
 
 // A tiny sample (10 x 20 mm, ~150 spheres) at two pressures to 1 % strain: well under a second.
 const char* const kTinyJob = R"({
-  "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.40},
+  "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45, "generation_friction": 0.3},
   "test": {"confining_kPa": [100, 200], "axial_strain_end_pct": 1, "measurement_radius_mm": 4},
   "engine": {"threads": 1}})";
 
 // The same sample sheared slowly to 15 %: tens of seconds, so a Ctrl-C lands mid-shear.
 const char* const kLongJob = R"({
-  "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.40},
+  "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45, "generation_friction": 0.3},
   "test": {"confining_kPa": [100, 200], "inertial_number": 1e-5, "measurement_radius_mm": 4},
   "engine": {"threads": 1}})";
 
@@ -105,11 +105,11 @@ TEST_CASE("triaxcal run: a bad job file exits 2 with the message and writes noth
       {R"({"sample": {"porosity": 0.95}})", "sample.porosity = 0.95: must be in [0.2, 0.9]"},
       {R"({"contact": {"knn": 1}})", "unknown key 'contact.knn' (allowed: friction, "},
       {R"({"test": {"confining_kPa": [100, -5]}})", "test.confining_kPa[1] = -5: must be > 0"},
-      {R"({"sample": {"generation_friction": "auto"}})",
-       "sample.generation_friction = \"auto\": not supported"},
+      {R"({"sample": {"generation_friction": "fast"}})",
+       "sample.generation_friction = \"fast\": must be a number >= 0 or \"auto\""},
       {R"({"sample": {"seed": 1}, })", "invalid JSON"},
       // Only the kernel can check the time step against the generated sample's critical step.
-      {R"({"sample": {"diameter_mm": 10, "height_mm": 20},
+      {R"({"sample": {"diameter_mm": 10, "height_mm": 20, "generation_friction": 0.3},
            "test": {"measurement_radius_mm": 4}, "engine": {"time_step_s": 1e-3}})",
        "engine.time_step = 0.001 s: must be in (0, "},
   };

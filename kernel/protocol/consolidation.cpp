@@ -1,0 +1,101 @@
+#include "kernel/protocol/consolidation.h"
+
+#include <cmath>
+
+#include "kernel/core/constants.h"
+#include "kernel/core/error.h"
+#include "kernel/measure/measurements.h"
+#include "kernel/wall/servo.h"
+
+namespace triaxcal::kernel {
+namespace {
+
+constexpr long kCheckInterval = 50;      // steps between convergence checks
+constexpr long kObserverInterval = 250;  // steps between keep_going calls
+
+}  // namespace
+
+void ServoOptions::Validate() const {
+  RequireInRange("servo.gain", gain, 1e-6, 1.0);
+  RequireInRange("servo.relative_tolerance", relative_tolerance, 1e-6, 0.5);
+  RequirePositive("servo.force_ratio_tolerance", force_ratio_tolerance);
+  RequireInRange("servo.max_speed_fraction", max_speed_fraction, 1e-6, 1.0);
+  RequireInRange("servo.max_consolidation_steps", max_consolidation_steps, 1, 1e10);
+}
+
+double SampleGauge::volume() { return kPi * radius() * radius() * height(); }
+double SampleGauge::platen_area() { return kPi * radius() * radius(); }
+double SampleGauge::lateral_area() { return 2.0 * kPi * radius() * height(); }
+
+void SampleGauge::ServoPlatens(double target, const ServoOptions& servo, double max_speed) {
+  const double dt = engine_->time_step();
+  for (PlaneWall* wall : {&top(), &bottom()}) {
+    const double stress = wall->tally.normal_force / platen_area();
+    const double out = ServoOutwardSpeed(stress, target, platen_area(), wall->tally.stiffness, dt,
+                                         servo.gain, max_speed);
+    wall->velocity = wall->normal * (-out);  // the normal points into the sample
+  }
+}
+
+void SampleGauge::ServoLateral(double target, const ServoOptions& servo, double max_speed) {
+  const double dt = engine_->time_step();
+  lateral().radial_velocity = ServoOutwardSpeed(radial_stress(), target, lateral_area(),
+                                                lateral().tally.stiffness, dt, servo.gain,
+                                                max_speed);
+}
+
+double ServoMaxSpeed(const Engine& engine, const ServoOptions& servo, double target_stress,
+                     double wall_normal_stiffness) {
+  const Particles& p = engine.particles();
+  double diameter_sum = 0.0;
+  for (double r : p.radius) diameter_sum += 2.0 * r;
+  const double d = p.size() > 0 ? diameter_sum / p.size() : 1e-3;
+  return servo.max_speed_fraction * target_stress * d * d / wall_normal_stiffness /
+         engine.time_step();
+}
+
+ConsolidationOutcome ConsolidateIsotropically(Engine* engine, double target,
+                                              const ServoOptions& servo, double max_speed,
+                                              const std::function<bool(long)>& keep_going) {
+  SampleGauge gauge(engine);
+  ConsolidationOutcome out;
+  const double tol = servo.relative_tolerance;
+  for (long s = 1; s <= servo.max_consolidation_steps; ++s) {
+    if (engine->time_step() <= 0.0) engine->ResetTimeStep();
+    gauge.ServoPlatens(target, servo, max_speed);
+    gauge.ServoLateral(target, servo, max_speed);
+    engine->Step();
+    out.steps = s;
+    if (s % kCheckInterval == 0) {
+      const double et = std::fabs(gauge.top_stress() - target) / target;
+      const double eb = std::fabs(gauge.bottom_stress() - target) / target;
+      const double er = std::fabs(gauge.radial_stress() - target) / target;
+      if (!std::isfinite(et + eb + er)) {
+        out.status = ConsolidationStatus::kUnstable;
+        out.message = "non-finite wall stress during consolidation";
+        break;
+      }
+      if (et < tol && eb < tol && er < tol &&
+          UnbalancedForceRatio(*engine) < servo.force_ratio_tolerance) {
+        out.status = ConsolidationStatus::kConverged;
+        break;
+      }
+    }
+    if (keep_going && s % kObserverInterval == 0 && !keep_going(s)) {
+      out.status = ConsolidationStatus::kStopped;
+      out.message = "stopped on request during consolidation";
+      break;
+    }
+  }
+  for (PlaneWall* wall : {&gauge.top(), &gauge.bottom()}) wall->velocity = Vec3();
+  gauge.lateral().radial_velocity = 0.0;
+  if (out.status == ConsolidationStatus::kNotConverged) {
+    out.message = "consolidation to " + FormatValue(target) + " Pa did not converge within " +
+                  std::to_string(out.steps) + " steps: platens " +
+                  FormatValue(gauge.top_stress()) + " / " + FormatValue(gauge.bottom_stress()) +
+                  " Pa, lateral " + FormatValue(gauge.radial_stress()) + " Pa";
+  }
+  return out;
+}
+
+}  // namespace triaxcal::kernel

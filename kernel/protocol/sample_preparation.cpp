@@ -1,0 +1,211 @@
+#include "kernel/protocol/sample_preparation.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "kernel/core/error.h"
+
+namespace triaxcal::kernel {
+namespace {
+
+// Where to start the friction search: consolidated porosity against generation friction,
+// measured on the paper-size sample (radius 0.85-1.41 mm in 39.1 x 80 mm, 100 kPa). Only a first
+// guess; the search corrects it.
+double FrictionGuess(double porosity, double max_friction) {
+  const double n[] = {0.371, 0.395, 0.419, 0.44, 0.46};
+  const double mu[] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  if (porosity <= n[0]) return 0.0;
+  for (int k = 1; k < 5; ++k) {
+    if (porosity <= n[k]) {
+      const double f = (porosity - n[k - 1]) / (n[k] - n[k - 1]);
+      return std::min(max_friction, mu[k - 1] + f * (mu[k] - mu[k - 1]));
+    }
+  }
+  return max_friction;
+}
+
+struct Trial {
+  PreparationStatus status = PreparationStatus::kNotConverged;
+  std::string message;
+  Packing packing;
+  long steps = 0;
+};
+
+// Grows the sample at fixed walls with friction `mu`, then consolidates it with the same friction.
+Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_options,
+                       const LinearContactParams& wall, double confining_stress,
+                       const ServoOptions& servo, double mu,
+                       const std::function<bool()>& keep_going) {
+  ContactModel model;
+  model.linear.normal_stiffness = sample.generation_normal_stiffness;
+  model.linear.shear_stiffness =
+      sample.generation_normal_stiffness / sample.generation_stiffness_ratio;
+  model.linear.friction = mu;
+  LinearContactParams wall_contact = wall;
+  wall_contact.normal_stiffness = model.linear.normal_stiffness;
+  wall_contact.shear_stiffness = model.linear.shear_stiffness;
+  SampleOptions grow = sample;
+  grow.generation_friction = mu;
+  SampleReport report;
+  std::unique_ptr<Engine> engine =
+      BuildCylindricalSample(grow, engine_options, model, wall_contact, &report);
+  Trial trial;
+  trial.steps = report.growth_steps + report.settle_steps;
+  const double max_speed =
+      ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
+  const ConsolidationOutcome c = ConsolidateIsotropically(
+      engine.get(), confining_stress, servo, max_speed,
+      [&](long) { return !keep_going || keep_going(); });
+  trial.steps += c.steps;
+  trial.message = c.message;
+  switch (c.status) {
+    case ConsolidationStatus::kConverged: trial.status = PreparationStatus::kReady; break;
+    case ConsolidationStatus::kNotConverged: trial.status = PreparationStatus::kNotConverged; break;
+    case ConsolidationStatus::kStopped: trial.status = PreparationStatus::kStopped; break;
+    case ConsolidationStatus::kUnstable: trial.status = PreparationStatus::kUnstable; break;
+  }
+  trial.packing = PackingFromEngine(*engine, sample.particle_density);
+  trial.packing.generation_friction = mu;
+  trial.packing.confining_stress = confining_stress;
+  trial.packing.porosity_generated = report.porosity;
+  trial.packing.generation_steps = report.growth_steps + report.settle_steps;
+  trial.packing.consolidation_steps = c.steps;
+  return trial;
+}
+
+}  // namespace
+
+PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& engine_options,
+                             const LinearContactParams& wall, double confining_stress,
+                             const ServoOptions& servo, const std::function<bool()>& keep_going) {
+  sample.Validate();
+  servo.Validate();
+  RequirePositive("confining_stress", confining_stress);
+  PreparedSample out;
+  auto attempt = [&](double mu) {
+    Trial t = MakeWithFriction(sample, engine_options, wall, confining_stress, servo, mu,
+                               keep_going);
+    out.total_steps += t.steps;
+    if (t.status == PreparationStatus::kReady) {
+      out.attempts.push_back({mu, t.packing.porosity});
+    }
+    return t;
+  };
+  auto accept = [&](Trial&& t) {
+    out.status = t.status;
+    out.message = t.status == PreparationStatus::kReady ? "ready" : t.message;
+    out.packing = std::move(t.packing);
+    return out;
+  };
+
+  if (!sample.auto_generation_friction) return accept(attempt(sample.generation_friction));
+
+  const double target = sample.porosity, tol = sample.porosity_tolerance;
+  const double mu_max = sample.max_generation_friction;
+  // Bracket: lo gives a porosity below the target, hi above (porosity rises with friction).
+  double lo_mu = -1.0, lo_n = 0.0, hi_mu = -1.0, hi_n = 0.0;
+  double mu = FrictionGuess(target, mu_max);
+  Trial best;
+  double best_error = INFINITY;
+  constexpr int kMaxAttempts = 7;
+  for (int k = 0; k < kMaxAttempts; ++k) {
+    Trial t = attempt(mu);
+    if (t.status != PreparationStatus::kReady) return accept(std::move(t));
+    const double n = t.packing.porosity;
+    const double error = std::fabs(n - target);
+    if (error < best_error) {
+      best_error = error;
+      best = t;
+    }
+    if (error <= tol) return accept(std::move(t));
+    if (n < target) {
+      lo_mu = mu;
+      lo_n = n;
+    } else {
+      hi_mu = mu;
+      hi_n = n;
+    }
+    if (hi_mu == 0.0 && hi_n > target) {
+      out.status = PreparationStatus::kUnreachablePorosity;
+      out.message = "sample.porosity = " + FormatValue(target) +
+                    " is denser than this generator reaches: " + FormatValue(hi_n) +
+                    " with frictionless growth; reachable range about [" + FormatValue(hi_n) +
+                    ", loosest at friction " + FormatValue(mu_max) + "]";
+      return out;
+    }
+    if (lo_mu == mu_max && lo_n < target) {
+      out.status = PreparationStatus::kUnreachablePorosity;
+      out.message = "sample.porosity = " + FormatValue(target) +
+                    " is looser than this generator reaches: " + FormatValue(lo_n) +
+                    " at generation friction " + FormatValue(mu_max) +
+                    "; reachable range about [densest with frictionless growth, " +
+                    FormatValue(lo_n) + "]";
+      return out;
+    }
+    if (lo_mu >= 0.0 && hi_mu >= 0.0) {
+      // Secant inside the bracket, kept away from its ends.
+      const double f = std::clamp((target - lo_n) / (hi_n - lo_n), 0.1, 0.9);
+      mu = lo_mu + f * (hi_mu - lo_mu);
+    } else if (lo_mu >= 0.0) {
+      mu = std::min(mu_max, std::max(2.0 * mu, mu + 0.1));
+    } else {
+      mu = mu > 0.05 ? 0.5 * mu : 0.0;
+    }
+  }
+  // The tolerance is 0.005: accept the best attempt within it, refuse otherwise.
+  if (best_error <= 0.005) return accept(std::move(best));
+  out.status = PreparationStatus::kUnreachablePorosity;
+  out.message = "sample.porosity = " + FormatValue(target) + ": no generation friction within " +
+                std::to_string(kMaxAttempts) + " attempts came within 0.005 (closest " +
+                FormatValue(best.packing.porosity) + ")";
+  return out;
+}
+
+std::unique_ptr<Engine> BuildEngineFromPacking(const Packing& packing,
+                                               const EngineOptions& engine_options,
+                                               const ContactModel& model,
+                                               const LinearContactParams& wall) {
+  auto engine = std::make_unique<Engine>(engine_options, model);
+  const double diameter = 2.0 * packing.cylinder_radius;
+  PlaneWall bottom;
+  bottom.point = Vec3(0, 0, packing.bottom_z);
+  bottom.normal = Vec3(0, 0, 1);
+  bottom.half_size = diameter;
+  bottom.contact = wall;
+  bottom.name = "bottom";
+  PlaneWall top = bottom;
+  top.point = Vec3(0, 0, packing.top_z);
+  top.normal = Vec3(0, 0, -1);
+  top.name = "top";
+  CylinderWall lateral;
+  lateral.radius = packing.cylinder_radius;
+  lateral.contact = wall;
+  lateral.name = "lateral";
+  engine->AddPlane(bottom);
+  engine->AddPlane(top);
+  engine->AddCylinder(lateral);
+  for (std::size_t k = 0; k < packing.radii.size(); ++k) {
+    engine->AddParticle(packing.positions[k], packing.radii[k], packing.particle_density);
+  }
+  engine->ResetTimeStep();
+  return engine;
+}
+
+Packing PackingFromEngine(const Engine& engine, double particle_density) {
+  Packing p;
+  const Particles& q = engine.particles();
+  p.positions.resize(q.size());
+  p.radii.resize(q.size());
+  for (std::size_t i = 0; i < q.size(); ++i) {  // by stable id, so a rebuilt engine is the same
+    p.positions[q.id[i]] = q.position[i];
+    p.radii[q.id[i]] = q.radius[i];
+  }
+  p.particle_density = particle_density;
+  p.cylinder_radius = engine.cylinders()[0].radius;
+  p.bottom_z = engine.planes()[0].point.z;
+  p.top_z = engine.planes()[1].point.z;
+  p.porosity = SamplePorosity(engine);
+  return p;
+}
+
+}  // namespace triaxcal::kernel
