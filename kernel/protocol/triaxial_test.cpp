@@ -178,6 +178,20 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
     return c;
   };
   record(0);
+  // Snapshots: displacements count from the start of shearing.
+  const std::vector<Vec3> shear_start = PositionsById(*engine);
+  std::size_t next_snapshot = 0;
+  auto snapshot_due = [&](double strain) {
+    return options.on_snapshot && next_snapshot < options.snapshot_strains.size() &&
+           strain >= options.snapshot_strains[next_snapshot] - 1e-12;
+  };
+  auto take_snapshots = [&](double strain) {
+    while (snapshot_due(strain)) {
+      options.on_snapshot(CaptureFields(*engine, shear_start, strain));
+      ++next_snapshot;
+    }
+  };
+  take_snapshots(0.0);
   double next_output = options.output_interval;
   long step = 0;
   while (true) {
@@ -194,6 +208,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
     ++step;
     result.shear_steps = step;
     const double now = (h0 - gauge.height()) / h0;
+    take_snapshots(now);
     if (now >= next_output - 1e-12 || now >= options.axial_strain_end - 1e-12) {
       const CurvePoint c = record(step);
       next_output += options.output_interval;

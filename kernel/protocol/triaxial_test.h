@@ -17,6 +17,7 @@
 #include <memory>
 
 #include "kernel/engine.h"
+#include "kernel/measure/fields.h"
 #include "kernel/protocol/consolidation.h"
 #include "kernel/protocol/cylindrical_sample.h"
 #include "kernel/protocol/sample_preparation.h"
@@ -53,6 +54,10 @@ struct TriaxialOptions {
   double measurement_radius = 17e-3;
   // A curve row every this much axial strain (fraction).
   double output_interval = 0.001;
+  // Field snapshots at these axial strains (fractions, ascending; FACTS.md: 0, 5, 10, 15 %),
+  // handed to on_snapshot as they are reached. Empty: none.
+  std::vector<double> snapshot_strains;
+  std::function<void(const FieldSnapshot&)> on_snapshot;
 
   void Validate() const;
 };

@@ -1,0 +1,39 @@
+// The evaluation layer: runs a batch of independent triaxial tests (the conditions of one
+// calibration candidate, the points of a sweep) on the local cores and returns their results in
+// input order. Every caller goes through here, so spreading batches over MPI ranks later replaces
+// this one implementation (each rank runs a slice of the batch) without touching the callers.
+//
+// Results do not depend on how the batch is split: the kernel is thread-count independent and
+// each run is independent of the others.
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <vector>
+
+#include "kernel/protocol/triaxial_test.h"
+
+namespace triaxcal::calibrate {
+
+struct BatchOptions {
+  // Concurrent runs; 0 = as many as there are cores (or runs, if fewer).
+  int workers = 0;
+  // OpenMP threads per run; 0 = cores / workers (at least 1). Several single-threaded runs use
+  // two cores better than one two-threaded run when a batch has at least two runs (measured:
+  // see the calibration issue's note), which is why that is the default split.
+  int threads_per_run = 0;
+};
+
+// Runs every test. `on_done(index, result)` (may be empty) is called once per finished run, from
+// the worker threads but never concurrently, so it can append to a journal. `keep_going` (may be
+// empty) is polled by every run; when it returns false runs stop (status kStopped) and no new
+// run starts.
+std::vector<kernel::TriaxialResult> RunTriaxialBatch(
+    const std::vector<kernel::TriaxialOptions>& runs, const BatchOptions& options,
+    const std::function<void(std::size_t, const kernel::TriaxialResult&)>& on_done = nullptr,
+    const std::function<bool()>& keep_going = nullptr);
+
+// The number of cores this process may use.
+int AvailableCores();
+
+}  // namespace triaxcal::calibrate
