@@ -329,32 +329,46 @@ void Engine::IntegrateParticles() {
   const long n = static_cast<long>(particles_.size());
   double max_d2 = 0.0;
 
-#pragma omp parallel for num_threads(threads_) schedule(static) \
-    firstprivate(dt, alpha, g, p, cfx, cfy, cfz, ctx, cty, ctz, slots, mask, reference, walls) \
-    reduction(max : max_d2)
-  for (long i = 0; i < n; ++i) {
-    const double mass = 1.0 / p.inv_mass[i];
-    Vec3 f = g * mass;
-    Vec3 t;
-    for (std::int32_t s = slots[i]; s < slots[i + 1]; ++s) {
-      f += Vec3(cfx[s], cfy[s], cfz[s]);
-      t += Vec3(ctx[s], cty[s], ctz[s]);
+#pragma omp parallel num_threads(threads_) firstprivate(dt, alpha, g, p, cfx, cfy, cfz, ctx, cty, \
+                                                             ctz, slots, mask, reference, walls)
+  {
+    // Sums first: each particle adds its contribution slots in their fixed order.
+#pragma omp for schedule(static)
+    for (long i = 0; i < n; ++i) {
+      Vec3 f, t;
+      for (std::int32_t s = slots[i]; s < slots[i + 1]; ++s) {
+        f += Vec3(cfx[s], cfy[s], cfz[s]);
+        t += Vec3(ctx[s], cty[s], ctz[s]);
+      }
+      if (mask[i]) {
+        // Returned by value: taking the accumulators' addresses would force them to memory.
+        const WallLoad wall = WallContacts(i, walls, dt);
+        f += wall.force;
+        t += wall.torque;
+      }
+      p.force[i] = f;
+      p.torque[i] = t;
     }
-    if (mask[i]) AddWallContacts(i, walls, dt, &f, &t);
-    p.force[i] = f;
-    p.torque[i] = t;
-    Vec3& v = p.velocity[i];
-    Vec3& w = p.angular_velocity[i];
-    v += LocallyDamped(f, v, alpha) * (p.inv_mass[i] * dt);
-    w += LocallyDamped(t, w, alpha) * (p.inv_inertia[i] * dt);
-    Vec3& x = p.position[i];
-    x += v * dt;
-    max_d2 = std::max(max_d2, SquaredNorm(x - reference[i]));
+    // Then the update, a plain loop over particles the compiler can vectorize. The same static
+    // schedule gives each thread the particles whose sums it just wrote.
+#pragma omp for schedule(static) reduction(max : max_d2)
+    for (long i = 0; i < n; ++i) {
+      const Vec3 f = p.force[i] + g * (1.0 / p.inv_mass[i]);
+      p.force[i] = f;
+      Vec3& v = p.velocity[i];
+      Vec3& w = p.angular_velocity[i];
+      v += LocallyDamped(f, v, alpha) * (p.inv_mass[i] * dt);
+      w += LocallyDamped(p.torque[i], w, alpha) * (p.inv_inertia[i] * dt);
+      Vec3& x = p.position[i];
+      x += v * dt;
+      max_d2 = std::max(max_d2, SquaredNorm(x - reference[i]));
+    }
   }
   max_displacement_ = std::sqrt(max_d2);
 }
 
-void Engine::AddWallContacts(long i, int walls, double dt, Vec3* f, Vec3* t) {
+Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {
+  WallLoad load;
   const Particles& p = particles_;
   const Vec3 x = p.position[i], v = p.velocity[i], w = p.angular_velocity[i];
   const double radius = p.radius[i];
@@ -374,9 +388,10 @@ void Engine::AddWallContacts(long i, int walls, double dt, Vec3* f, Vec3* t) {
         LinearContact(geo.normal, geo.overlap, vrel, p.inv_mass[i], WallParams(wall), {}, dt, &h);
     rec.force = c.force;
     rec.normal_spring = c.normal_spring;
-    *f += c.force;
-    *t += Cross(geo.normal, c.tangential) * arm;
+    load.force += c.force;
+    load.torque += Cross(geo.normal, c.tangential) * arm;
   }
+  return load;
 }
 
 void Engine::TallyAndMoveWalls() {

@@ -135,8 +135,11 @@ class Engine {
   void Rebuild();
   void ComputePairForces();
   void IntegrateParticles();
-  // Adds the wall contacts of particle i to its force and torque (pass 2, wall candidates only).
-  void AddWallContacts(long i, int walls, double dt, Vec3* force, Vec3* torque);
+  // Force and torque of particle i's wall contacts (pass 2, wall candidates only).
+  struct WallLoad {
+    Vec3 force, torque;
+  };
+  WallLoad WallContacts(long i, int walls, double dt);
   void TallyAndMoveWalls();
   WallContactGeometry ProbeWall(int wall, const Vec3& p, double radius) const;
   const LinearContactParams& WallParams(int wall) const;
