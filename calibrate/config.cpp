@@ -64,12 +64,6 @@ double StiffnessRatio(double kn, double ks) {
 
 // --- Messages. ---------------------------------------------------------------------------------
 
-std::string Join(const std::vector<std::string>& names) {
-  std::string out;
-  for (const std::string& name : names) out += (out.empty() ? "" : ", ") + name;
-  return out;
-}
-
 [[noreturn]] void FailValue(const std::string& key, const json& value, const std::string& rule) {
   throw ConfigError(key + " = " + value.dump() + ": " + rule);
 }
@@ -95,118 +89,7 @@ void RequireInOpenClosedRange(const std::string& key, double value, double lo, d
 
 // --- Reading one JSON object of the job, with its dotted key path. ----------------------------
 
-// Largest integer a double holds exactly; an integer written as 2e5 is accepted up to here.
-constexpr double kLargestExactInteger = 9007199254740992.0;  // 2^53
-
-class Section {
- public:
-  // `object` may be null (section absent: every key takes its default). Rejects unknown keys.
-  Section(const json* object, std::string path, std::vector<std::string> allowed)
-      : object_(object), path_(std::move(path)) {
-    if (object_ == nullptr) return;
-    if (!object_->is_object()) {
-      if (path_.empty()) throw ConfigError("the job must be a JSON object, not " + object_->dump());
-      FailValue(path_, *object_, "must be an object");
-    }
-    for (const auto& item : object_->items()) {
-      if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
-        throw ConfigError("unknown key '" + KeyPath(item.key()) + "' (allowed: " + Join(allowed) +
-                          ")");
-      }
-    }
-  }
-
-  std::string KeyPath(const std::string& key) const {
-    return path_.empty() ? key : path_ + "." + key;
-  }
-
-  // The value of `key`, or null when absent.
-  const json* Find(const std::string& key) const {
-    if (object_ == nullptr) return nullptr;
-    const auto it = object_->find(key);
-    return it == object_->end() ? nullptr : &*it;
-  }
-  bool Has(const std::string& key) const { return Find(key) != nullptr; }
-
-  Section Child(const std::string& key, std::vector<std::string> allowed) const {
-    return Section(Find(key), KeyPath(key), std::move(allowed));
-  }
-
-  double Number(const std::string& key, double default_value) const {
-    const json* value = Find(key);
-    return value == nullptr ? default_value : NumberOf(KeyPath(key), *value);
-  }
-
-  // An integer in [lo, hi]; 2e5 (a float with an integral value) is accepted as 200000.
-  long Integer(const std::string& key, long default_value, long lo, long hi) const {
-    const json* value = Find(key);
-    if (value == nullptr) return default_value;
-    const std::string name = KeyPath(key);
-    const std::string range =
-        "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
-    if (value->is_number_unsigned()) {
-      const auto v = value->get<std::uint64_t>();
-      if (v > static_cast<std::uint64_t>(hi) || static_cast<long>(v) < lo) {
-        FailValue(name, *value, range);
-      }
-      return static_cast<long>(v);
-    }
-    if (value->is_number_integer()) {
-      const auto v = value->get<std::int64_t>();
-      if (v < lo || v > hi) FailValue(name, *value, range);
-      return static_cast<long>(v);
-    }
-    const double v = IntegralFloat(name, *value);
-    if (v < static_cast<double>(lo) || v > static_cast<double>(hi)) FailValue(name, *value, range);
-    return static_cast<long>(v);
-  }
-
-  // A non-negative integer that fits 64 bits.
-  std::uint64_t Unsigned(const std::string& key, std::uint64_t default_value) const {
-    const json* value = Find(key);
-    if (value == nullptr) return default_value;
-    const std::string name = KeyPath(key);
-    if (value->is_number_unsigned()) return value->get<std::uint64_t>();
-    if (value->is_number_integer()) FailValue(name, *value, "must be >= 0");
-    const double v = IntegralFloat(name, *value);
-    if (v < 0.0) FailValue(name, *value, "must be >= 0");
-    return static_cast<std::uint64_t>(v);
-  }
-
-  bool Bool(const std::string& key, bool default_value) const {
-    const json* value = Find(key);
-    if (value == nullptr) return default_value;
-    if (!value->is_boolean()) FailValue(KeyPath(key), *value, "must be true or false");
-    return value->get<bool>();
-  }
-
-  std::string String(const std::string& key, const std::string& default_value) const {
-    const json* value = Find(key);
-    if (value == nullptr) return default_value;
-    if (!value->is_string()) FailValue(KeyPath(key), *value, "must be a string");
-    return value->get<std::string>();
-  }
-
-  static double NumberOf(const std::string& name, const json& value) {
-    if (!value.is_number()) FailValue(name, value, "must be a number");
-    const double v = value.get<double>();
-    if (!std::isfinite(v)) FailValue(name, value, "must be a finite number");
-    return v;
-  }
-
- private:
-  static double IntegralFloat(const std::string& name, const json& value) {
-    if (!value.is_number_float()) FailValue(name, value, "must be an integer");
-    const double v = value.get<double>();
-    if (!(std::fabs(v) <= kLargestExactInteger) || v != std::floor(v)) {
-      FailValue(name, value, "must be an integer");
-    }
-    return v;
-  }
-
-  const json* object_;
-  std::string path_;
-};
+using Section = ConfigSection;
 
 // --- The sections. -------------------------------------------------------------------------------
 
@@ -234,9 +117,11 @@ const std::vector<std::string> kTestKeys = {"drainage",
                                             "inertial_number",
                                             "axial_strain_rate_per_s",
                                             "output_interval_pct",
-                                            "measurement_radius_mm"};
+                                            "measurement_radius_mm",
+                                            "start_ramp_pct"};
 const std::vector<std::string> kServoKeys = {"gain", "tolerance_pct", "force_ratio_tolerance",
-                                             "max_consolidation_steps", "max_speed_fraction"};
+                                             "max_consolidation_steps", "max_speed_fraction",
+                                             "integral_fraction"};
 const std::vector<std::string> kEngineKeys = {"threads", "time_step_safety", "time_step_s",
                                               "skin_mm", "reorder_particles"};
 
@@ -252,12 +137,13 @@ void ParseSample(const Section& s, RunConfig* config) {
   RequirePositive(s.KeyPath("radius_min_mm"), radius_min_mm);
   if (!(radius_max_mm >= radius_min_mm)) {
     Fail(s.KeyPath("radius_max_mm"), radius_max_mm,
-         "must be >= sample.radius_min_mm = " + FormatValue(radius_min_mm));
+         "must be >= " + s.KeyPath("radius_min_mm") + " = " + FormatValue(radius_min_mm));
   }
   // The generator's lattice needs room: the largest sphere below a quarter of the smaller side
   // (the kernel's SampleOptions rule, here in the job's names).
   RequireBelow(s.KeyPath("radius_max_mm"), radius_max_mm, 0.25 * std::min(diameter_mm, height_mm),
-               ", a quarter of the smaller of sample.diameter_mm and sample.height_mm");
+               ", a quarter of the smaller of " + s.KeyPath("diameter_mm") + " and " +
+                   s.KeyPath("height_mm"));
   o.diameter = MillimetresToMetres(diameter_mm);
   o.height = MillimetresToMetres(height_mm);
   o.radius_min = MillimetresToMetres(radius_min_mm);
@@ -325,7 +211,7 @@ void ParseContact(const Section& s, RunConfig* config) {
   if ((o.contact.bond.tensile > 0.0) != (o.contact.bond.shear > 0.0)) {
     Fail(s.KeyPath("bond_shear_N"), o.contact.bond.shear,
          std::string("must be ") + (o.contact.bond.tensile > 0.0 ? "> 0" : "0") +
-             " when contact.bond_tensile_N = " + FormatValue(o.contact.bond.tensile) +
+             " when " + s.KeyPath("bond_tensile_N") + " = " + FormatValue(o.contact.bond.tensile) +
              " (both strengths 0 = no bonds)");
   }
   const double gap_mm = s.Number("bond_gap_mm", MetresToMillimetres(d.bond_gap));
@@ -411,7 +297,7 @@ void ParseTest(const Section& s, RunConfig* config) {
   const double interval_pct = s.Number("output_interval_pct", FractionToPercent(d.output_interval));
   RequireInRange(s.KeyPath("output_interval_pct"), interval_pct, 1e-4, 10.0);
   RequireAtMost(s.KeyPath("output_interval_pct"), interval_pct, end_pct,
-                ", test.axial_strain_end_pct");
+                ", " + s.KeyPath("axial_strain_end_pct"));
   o.output_interval = PercentToFraction(interval_pct);
 
   const double radius_mm =
@@ -421,8 +307,13 @@ void ParseTest(const Section& s, RunConfig* config) {
   const double half_side_mm =
       0.5 * std::min(MetresToMillimetres(o.sample.diameter), MetresToMillimetres(o.sample.height));
   RequireAtMost(s.KeyPath("measurement_radius_mm"), radius_mm, half_side_mm,
-                ", half the smaller of sample.diameter_mm and sample.height_mm");
+                ", half the smaller of " + s.SiblingKeyPath("sample.diameter_mm") + " and " +
+                    s.SiblingKeyPath("sample.height_mm"));
   o.measurement_radius = MillimetresToMetres(radius_mm);
+
+  const double ramp_pct = s.Number("start_ramp_pct", FractionToPercent(d.start_ramp_strain));
+  RequireInRange(s.KeyPath("start_ramp_pct"), ramp_pct, 0.0, 5.0);
+  o.start_ramp_strain = PercentToFraction(ramp_pct);
 }
 
 void ParseServo(const Section& s, RunConfig* config) {
@@ -439,6 +330,8 @@ void ParseServo(const Section& s, RunConfig* config) {
       s.Integer("max_consolidation_steps", d.max_consolidation_steps, 1, 1000000000);
   o.max_speed_fraction = s.Number("max_speed_fraction", d.max_speed_fraction);
   RequireInRange(s.KeyPath("max_speed_fraction"), o.max_speed_fraction, 1e-6, 1.0);
+  o.integral_fraction = s.Number("integral_fraction", d.integral_fraction);
+  RequireInRange(s.KeyPath("integral_fraction"), o.integral_fraction, 0.0, 0.5);
 }
 
 void ParseEngine(const Section& s, RunConfig* config) {
@@ -522,8 +415,10 @@ json ParseJsonText(const std::string& text) {
 
 }  // namespace
 
-RunConfig ParseRunConfig(const json& document) {
-  const Section top(&document, "", kTopKeys);
+json ParseJobText(const std::string& text) { return ParseJsonText(text); }
+
+RunConfig ParseRunConfig(const json& document, const std::string& key_prefix) {
+  const Section top(&document, key_prefix, kTopKeys);
   RunConfig config;
   // Order matters for defaults and cross-checks: walls default to the contact's stiffnesses; the
   // test's measurement sphere must fit the sample.
@@ -587,13 +482,15 @@ json ResolvedJson(const RunConfig& config) {
       {"inertial_number", o.inertial_number},
       {"axial_strain_rate_per_s", o.axial_strain_rate > 0.0 ? json(o.axial_strain_rate) : json()},
       {"output_interval_pct", FractionToPercent(o.output_interval)},
-      {"measurement_radius_mm", MetresToMillimetres(o.measurement_radius)}};
+      {"measurement_radius_mm", MetresToMillimetres(o.measurement_radius)},
+      {"start_ramp_pct", FractionToPercent(o.start_ramp_strain)}};
 
   json servo = {{"gain", o.servo.gain},
                 {"tolerance_pct", FractionToPercent(o.servo.relative_tolerance)},
                 {"force_ratio_tolerance", o.servo.force_ratio_tolerance},
                 {"max_consolidation_steps", o.servo.max_consolidation_steps},
-                {"max_speed_fraction", o.servo.max_speed_fraction}};
+                {"max_speed_fraction", o.servo.max_speed_fraction},
+                {"integral_fraction", o.servo.integral_fraction}};
   json engine = {{"threads", o.engine.threads},
                  {"time_step_safety", o.engine.time_step_safety},
                  {"time_step_s", o.engine.time_step},

@@ -17,9 +17,11 @@
 //   "test":    drainage "drained" | "undrained", confining_kPa 100 (a number or a non-empty
 //              list), axial_strain_end_pct 15, inertial_number 0.001,
 //              axial_strain_rate_per_s null (a number > 0 overrides inertial_number),
-//              output_interval_pct 0.1, measurement_radius_mm 17
+//              output_interval_pct 0.1, measurement_radius_mm 17,
+//              start_ramp_pct 0.2 (platens accelerate over the time this strain takes)
 //   "servo":   gain 0.5, tolerance_pct 0.5, force_ratio_tolerance 0.01,
-//              max_consolidation_steps 200000, max_speed_fraction 0.1
+//              max_consolidation_steps 200000, max_speed_fraction 0.1,
+//              integral_fraction 0.02 (integral action of the wall servos)
 //   "engine":  threads 0 (= all cores), time_step_safety 0.2, time_step_s 0 (= safety x critical),
 //              skin_mm 0.15, reorder_particles true
 // Defaults without a unit conversion are read from the kernel's options structs, so the two can
@@ -35,11 +37,16 @@
 // strict, so their (SI-named) messages are not expected to reach users.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "kernel/core/error.h"
 #include "kernel/protocol/triaxial_test.h"
 
 namespace triaxcal::calibrate {
@@ -54,7 +61,148 @@ struct RunConfig {
 
 // Parses a job document. Throws ConfigError for a non-object document or section, an unknown key
 // at any level, a value of the wrong type or outside its range (messages as in the file comment).
-RunConfig ParseRunConfig(const nlohmann::json& document);
+// `key_prefix` is prepended to every key path in the messages: a calibration job holds these
+// sections under "simulation" and reports "simulation.sample.porosity = 0.95: ...".
+RunConfig ParseRunConfig(const nlohmann::json& document, const std::string& key_prefix = "");
+
+// Parses the text of a job file, rejecting invalid JSON and a key repeated within one object
+// (nlohmann::json would silently keep the last): ConfigError "key 'a.b' appears twice ...".
+nlohmann::json ParseJobText(const std::string& text);
+
+// One JSON object of a job file with its dotted key path, for every command's job parser (run,
+// calibrate, ...): unknown keys are rejected on construction, and each reader names the key
+// path, the value and the rule in its ConfigError.
+class ConfigSection {
+ public:
+  // `object` may be null (section absent: every key takes its default). Rejects unknown keys.
+  ConfigSection(const nlohmann::json* object, std::string path, std::vector<std::string> allowed)
+      : object_(object), path_(std::move(path)) {
+    if (object_ == nullptr) return;
+    if (!object_->is_object()) {
+      if (path_.empty()) throw ConfigError("the job must be a JSON object, not " + object_->dump());
+      FailValue(path_, *object_, "must be an object");
+    }
+    for (const auto& item : object_->items()) {
+      if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
+        throw ConfigError("unknown key '" + KeyPath(item.key()) + "' (allowed: " + Join(allowed) +
+                          ")");
+      }
+    }
+  }
+
+  std::string KeyPath(const std::string& key) const {
+    return path_.empty() ? key : path_ + "." + key;
+  }
+  // The key path of `key` in the parent of this section: in "simulation.test",
+  // SiblingKeyPath("sample.diameter_mm") is "simulation.sample.diameter_mm".
+  std::string SiblingKeyPath(const std::string& key) const {
+    const std::size_t dot = path_.find_last_of('.');
+    return dot == std::string::npos ? key : path_.substr(0, dot) + "." + key;
+  }
+  const std::string& path() const { return path_; }
+
+  // The value of `key`, or null when absent.
+  const nlohmann::json* Find(const std::string& key) const {
+    if (object_ == nullptr) return nullptr;
+    const auto it = object_->find(key);
+    return it == object_->end() ? nullptr : &*it;
+  }
+  bool Has(const std::string& key) const { return Find(key) != nullptr; }
+
+  ConfigSection Child(const std::string& key, std::vector<std::string> allowed) const {
+    return ConfigSection(Find(key), KeyPath(key), std::move(allowed));
+  }
+
+  double Number(const std::string& key, double default_value) const {
+    const nlohmann::json* value = Find(key);
+    return value == nullptr ? default_value : NumberOf(KeyPath(key), *value);
+  }
+
+  // An integer in [lo, hi]; 2e5 (a float with an integral value) is accepted as 200000.
+  long Integer(const std::string& key, long default_value, long lo, long hi) const {
+    const nlohmann::json* value = Find(key);
+    if (value == nullptr) return default_value;
+    const std::string name = KeyPath(key);
+    const std::string range =
+        "must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+    if (value->is_number_unsigned()) {
+      const auto v = value->get<std::uint64_t>();
+      if (v > static_cast<std::uint64_t>(hi) || static_cast<long>(v) < lo) {
+        FailValue(name, *value, range);
+      }
+      return static_cast<long>(v);
+    }
+    if (value->is_number_integer()) {
+      const auto v = value->get<std::int64_t>();
+      if (v < lo || v > hi) FailValue(name, *value, range);
+      return static_cast<long>(v);
+    }
+    const double v = IntegralFloat(name, *value);
+    if (v < static_cast<double>(lo) || v > static_cast<double>(hi)) FailValue(name, *value, range);
+    return static_cast<long>(v);
+  }
+
+  // A non-negative integer that fits 64 bits.
+  std::uint64_t Unsigned(const std::string& key, std::uint64_t default_value) const {
+    const nlohmann::json* value = Find(key);
+    if (value == nullptr) return default_value;
+    const std::string name = KeyPath(key);
+    if (value->is_number_unsigned()) return value->get<std::uint64_t>();
+    if (value->is_number_integer()) FailValue(name, *value, "must be >= 0");
+    const double v = IntegralFloat(name, *value);
+    if (v < 0.0) FailValue(name, *value, "must be >= 0");
+    return static_cast<std::uint64_t>(v);
+  }
+
+  bool Bool(const std::string& key, bool default_value) const {
+    const nlohmann::json* value = Find(key);
+    if (value == nullptr) return default_value;
+    if (!value->is_boolean()) FailValue(KeyPath(key), *value, "must be true or false");
+    return value->get<bool>();
+  }
+
+  std::string String(const std::string& key, const std::string& default_value) const {
+    const nlohmann::json* value = Find(key);
+    if (value == nullptr) return default_value;
+    if (!value->is_string()) FailValue(KeyPath(key), *value, "must be a string");
+    return value->get<std::string>();
+  }
+
+  static double NumberOf(const std::string& name, const nlohmann::json& value) {
+    if (!value.is_number()) FailValue(name, value, "must be a number");
+    const double v = value.get<double>();
+    if (!std::isfinite(v)) FailValue(name, value, "must be a finite number");
+    return v;
+  }
+
+  // Throws ConfigError "<name> = <value as JSON>: <rule>".
+  [[noreturn]] static void FailValue(const std::string& name, const nlohmann::json& value,
+                                     const std::string& rule) {
+    throw ConfigError(name + " = " + value.dump() + ": " + rule);
+  }
+
+  static std::string Join(const std::vector<std::string>& names) {
+    std::string out;
+    for (const std::string& name : names) out += (out.empty() ? "" : ", ") + name;
+    return out;
+  }
+
+ private:
+  // Largest integer a double holds exactly; an integer written as 2e5 is accepted up to here.
+  static constexpr double kLargestExactInteger = 9007199254740992.0;  // 2^53
+
+  static double IntegralFloat(const std::string& name, const nlohmann::json& value) {
+    if (!value.is_number_float()) FailValue(name, value, "must be an integer");
+    const double v = value.get<double>();
+    if (!(std::fabs(v) <= kLargestExactInteger) || v != std::floor(v)) {
+      FailValue(name, value, "must be an integer");
+    }
+    return v;
+  }
+
+  const nlohmann::json* object_;
+  std::string path_;
+};
 
 // Reads and parses a job file. Also rejects invalid JSON and a key repeated within one object
 // (nlohmann::json would silently keep the last). Error messages start with "<path>: ".

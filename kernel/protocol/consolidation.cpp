@@ -20,6 +20,7 @@ void ServoOptions::Validate() const {
   RequireInRange("servo.relative_tolerance", relative_tolerance, 1e-6, 0.5);
   RequirePositive("servo.force_ratio_tolerance", force_ratio_tolerance);
   RequireInRange("servo.max_speed_fraction", max_speed_fraction, 1e-6, 1.0);
+  RequireInRange("servo.integral_fraction", integral_fraction, 0.0, 0.5);
   RequireInRange("servo.max_consolidation_steps", max_consolidation_steps, 1, 1e10);
 }
 
@@ -29,19 +30,22 @@ double SampleGauge::lateral_area() { return 2.0 * kPi * radius() * height(); }
 
 void SampleGauge::ServoPlatens(double target, const ServoOptions& servo, double max_speed) {
   const double dt = engine_->time_step();
-  for (PlaneWall* wall : {&top(), &bottom()}) {
+  for (int k = 0; k < 2; ++k) {
+    PlaneWall* wall = k == 0 ? &top() : &bottom();
+    WallServo& control = k == 0 ? top_servo_ : bottom_servo_;
     const double stress = wall->tally.normal_force / platen_area();
-    const double out = ServoOutwardSpeed(stress, target, platen_area(), wall->tally.stiffness, dt,
-                                         servo.gain, max_speed);
+    const double out =
+        control.OutwardSpeed(stress, target, platen_area(), wall->tally.stiffness, dt, servo.gain,
+                             max_speed, servo.integral_fraction);
     wall->velocity = wall->normal * (-out);  // the normal points into the sample
   }
 }
 
 void SampleGauge::ServoLateral(double target, const ServoOptions& servo, double max_speed) {
   const double dt = engine_->time_step();
-  lateral().radial_velocity = ServoOutwardSpeed(radial_stress(), target, lateral_area(),
-                                                lateral().tally.stiffness, dt, servo.gain,
-                                                max_speed);
+  lateral().radial_velocity = lateral_servo_.OutwardSpeed(
+      radial_stress(), target, lateral_area(), lateral().tally.stiffness, dt, servo.gain,
+      max_speed, servo.integral_fraction);
 }
 
 double ServoMaxSpeed(const Engine& engine, const ServoOptions& servo, double target_stress,

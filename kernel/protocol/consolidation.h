@@ -8,6 +8,7 @@
 
 #include "kernel/engine.h"
 #include "kernel/protocol/cylindrical_sample.h"
+#include "kernel/wall/servo.h"
 
 namespace triaxcal::kernel {
 
@@ -23,6 +24,9 @@ struct ServoOptions {
   // Largest wall speed, as a fraction of a typical contact overlap at the target stress
   // (sigma d_mean^2 / kn) per step; keeps walls from running away while few particles touch.
   double max_speed_fraction = 0.1;
+  // Integral action per step, as a fraction of the proportional speed (kernel/wall/servo.h);
+  // 0 = eq. 1 alone.
+  double integral_fraction = 0.02;
   // Consolidation gives up after this many steps.
   long max_consolidation_steps = 200000;
   void Validate() const;
@@ -56,6 +60,7 @@ class SampleGauge {
  private:
   Engine* engine_;
   SampleWalls walls_;
+  WallServo top_servo_, bottom_servo_, lateral_servo_;
 };
 
 // Largest servo wall speed for a target stress, m/s (see ServoOptions::max_speed_fraction).

@@ -41,6 +41,7 @@ void TriaxialOptions::Validate() const {
   RequirePositive("confining_stress", confining_stress);
   RequireInRange("axial_strain_end", axial_strain_end, 1e-6, 0.5);
   RequireNonNegative("axial_strain_rate", axial_strain_rate);
+  RequireInRange("start_ramp_strain", start_ramp_strain, 0.0, 0.05);
   if (axial_strain_rate == 0.0) RequireInRange("inertial_number", inertial_number, 1e-7, 0.1);
   servo.Validate();
   RequirePositive("measurement_radius", measurement_radius);
@@ -143,8 +144,17 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   result.axial_strain_rate = rate;
   const double h0 = gauge.height(), r0 = gauge.radius(), v0 = gauge.volume();
   const double platen_speed = 0.5 * rate * h0;
-  gauge.top().velocity = gauge.top().normal * platen_speed;
-  gauge.bottom().velocity = gauge.bottom().normal * platen_speed;
+  // The platens accelerate linearly over the steps that would cover start_ramp_strain at full
+  // speed: a sudden start sends a stress wave through the sample that shows in the first
+  // percent of the curve (and in E50).
+  const long ramp_steps = std::max<long>(
+      1, std::lround(options.start_ramp_strain / (rate * engine->time_step())));
+  auto set_platen_speed = [&](long step) {
+    const double speed = platen_speed * std::min(1.0, static_cast<double>(step + 1) / ramp_steps);
+    gauge.top().velocity = gauge.top().normal * speed;
+    gauge.bottom().velocity = gauge.bottom().normal * speed;
+    return speed;
+  };
   const double sigma_r0 = result.confining_stress_consolidated;
   const double dt = engine->time_step();
   const long total_steps = static_cast<long>(std::ceil(options.axial_strain_end * h0 /
@@ -197,11 +207,12 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   while (true) {
     const double strain = (h0 - gauge.height()) / h0;
     if (strain >= options.axial_strain_end - 1e-12) break;
+    const double speed = set_platen_speed(step);
     if (options.drainage == Drainage::kDrained) {
       gauge.ServoLateral(sigma_c, options.servo, max_speed);
     } else {
       // Constant volume: choose the radius after this step so that pi R^2 H stays V0.
-      const double h_next = gauge.height() - 2.0 * platen_speed * dt;
+      const double h_next = gauge.height() - 2.0 * speed * dt;
       gauge.lateral().radial_velocity = (r0 * std::sqrt(h0 / h_next) - gauge.radius()) / dt;
     }
     engine->Step();

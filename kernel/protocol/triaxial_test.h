@@ -49,6 +49,8 @@ struct TriaxialOptions {
   double inertial_number = 1e-3;
   // Explicit axial strain rate, 1/s; 0 = derive from inertial_number.
   double axial_strain_rate = 0.0;
+  // The platens reach full speed over the time full speed would need for this strain (fraction).
+  double start_ramp_strain = 0.002;
   ServoOptions servo;
   // Coordination number sphere at the sample centre, radius m (paper: 17 mm).
   double measurement_radius = 17e-3;

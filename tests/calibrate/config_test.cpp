@@ -96,11 +96,13 @@ void CheckSameConfig(const RunConfig& a, const RunConfig& b) {
   CHECK(x.axial_strain_rate == y.axial_strain_rate);
   CHECK(x.output_interval == y.output_interval);
   CHECK(x.measurement_radius == y.measurement_radius);
+  CHECK(x.start_ramp_strain == y.start_ramp_strain);
   CHECK(x.servo.gain == y.servo.gain);
   CHECK(x.servo.relative_tolerance == y.servo.relative_tolerance);
   CHECK(x.servo.force_ratio_tolerance == y.servo.force_ratio_tolerance);
   CHECK(x.servo.max_consolidation_steps == y.servo.max_consolidation_steps);
   CHECK(x.servo.max_speed_fraction == y.servo.max_speed_fraction);
+  CHECK(x.servo.integral_fraction == y.servo.integral_fraction);
   CHECK(x.engine.threads == y.engine.threads);
   CHECK(x.engine.time_step_safety == y.engine.time_step_safety);
   CHECK(x.engine.time_step == y.engine.time_step);

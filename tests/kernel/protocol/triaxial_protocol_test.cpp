@@ -1,0 +1,133 @@
+// The triaxial protocol on a small sample: preparation to a porosity, servo accuracy, drained
+// and undrained shearing, and that the outputs mean what their names say.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstring>
+#include <memory>
+
+#include "kernel/protocol/triaxial_test.h"
+
+using namespace triaxcal::kernel;
+
+namespace {
+
+// About 1,400 spheres of radius 0.5-0.8 mm in a 12 x 24 mm cylinder (D/d = 9): seconds per test.
+TriaxialOptions SmallTest() {
+  TriaxialOptions o;
+  o.sample.diameter = 12e-3;
+  o.sample.height = 24e-3;
+  o.sample.radius_min = 0.5e-3;
+  o.sample.radius_max = 0.8e-3;
+  o.sample.porosity = 0.43;
+  o.sample.growth_steps = 2000;
+  o.contact.linear.normal_stiffness = 6e4;
+  o.contact.linear.shear_stiffness = 6e4 / 1.33;
+  o.contact.linear.friction = 0.5;
+  o.wall_contact = o.contact.linear;
+  o.wall_contact.friction = 0.0;
+  o.confining_stress = 100e3;
+  o.axial_strain_end = 0.02;
+  o.inertial_number = 3e-3;
+  o.measurement_radius = 5e-3;
+  o.output_interval = 0.002;
+  o.engine.threads = 2;
+  return o;
+}
+
+// The prepared packing, made once and shared by the tests that shear it.
+std::shared_ptr<const Packing> SharedPacking() {
+  static std::shared_ptr<const Packing> packing = [] {
+    const TriaxialOptions o = SmallTest();
+    const PreparedSample p = PrepareSample(o.sample, o.engine, o.wall_contact,
+                                           o.confining_stress, o.servo, nullptr);
+    REQUIRE(p.status == PreparationStatus::kReady);
+    return std::make_shared<const Packing>(p.packing);
+  }();
+  return packing;
+}
+
+TriaxialResult Shear(Drainage drainage, int threads = 2) {
+  TriaxialOptions o = SmallTest();
+  o.packing = SharedPacking();
+  o.drainage = drainage;
+  o.engine.threads = threads;
+  TriaxialResult r = RunTriaxialTest(o);
+  REQUIRE(r.status == TriaxialStatus::kCompleted);
+  REQUIRE(r.curve.size() > 5);
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("preparation reaches the target porosity by choosing the generation friction",
+          "[kernel][protocol]") {
+  const std::shared_ptr<const Packing> packing = SharedPacking();
+  // The search accepts 0.003 (SampleOptions::porosity_tolerance); the issue asks for 0.005.
+  CHECK(std::fabs(packing->porosity - 0.43) <= 0.003);
+  CHECK(packing->generation_friction >= 0.0);
+  CHECK(packing->confining_stress == 100e3);
+}
+
+TEST_CASE("an unreachable porosity is refused with the reachable range", "[kernel][protocol]") {
+  TriaxialOptions o = SmallTest();
+  o.sample.porosity = 0.30;  // far denser than random packings of spheres reach
+  const TriaxialResult r = RunTriaxialTest(o);
+  CHECK(r.status == TriaxialStatus::kUnreachablePorosity);
+  CHECK_THAT(r.message, Catch::Contains("sample.porosity = 0.3") &&
+                            Catch::Contains("reachable range"));
+}
+
+TEST_CASE("consolidation brings every wall to the confining stress", "[kernel][protocol]") {
+  const TriaxialResult r = Shear(Drainage::kDrained);
+  const CurvePoint& start = r.curve.front();
+  // The servo's own tolerance is 0.5 % per wall; the mean of the platens is within it too.
+  CHECK(std::fabs(start.axial_stress - 100e3) / 100e3 < 0.005);
+  CHECK(std::fabs(start.radial_stress - 100e3) / 100e3 < 0.005);
+  CHECK(std::fabs(r.confining_stress_consolidated - 100e3) / 100e3 < 0.005);
+  CHECK(r.consolidation_steps > 0);
+  // Consolidating the prepared packing with the model's own friction keeps its porosity.
+  CHECK(std::fabs(r.porosity_consolidated - SharedPacking()->porosity) < 0.003);
+}
+
+TEST_CASE("drained shearing keeps the radial stress and the deviator rises from zero",
+          "[kernel][protocol]") {
+  const TriaxialResult r = Shear(Drainage::kDrained);
+  for (const CurvePoint& c : r.curve) {
+    INFO("axial strain " << c.axial_strain);
+    // The servo keeps the lateral wall within 1 % of the confining stress (the issue's bound).
+    CHECK(std::fabs(c.radial_stress - 100e3) / 100e3 < 0.01);
+    CHECK(c.excess_pore_pressure == 0.0);
+    CHECK(c.deviator == Approx(c.axial_stress - c.radial_stress));
+    CHECK(c.mean_effective == Approx((c.axial_stress + 2 * c.radial_stress) / 3));
+  }
+  CHECK(std::fabs(r.curve.front().deviator) < 0.01 * 100e3);
+  CHECK(r.curve.back().deviator > 0.2 * 100e3);
+  CHECK(r.curve.back().axial_strain == Approx(0.02).margin(1e-4));
+  // Strain from the platen positions: the platens moved 2 % of the height between them.
+  CHECK(r.shear_steps > 0);
+}
+
+TEST_CASE("undrained shearing keeps the volume and u = sigma_c0 - sigma_r'", "[kernel][protocol]") {
+  const TriaxialResult r = Shear(Drainage::kUndrained);
+  const double sigma_r0 = r.confining_stress_consolidated;
+  for (const CurvePoint& c : r.curve) {
+    INFO("axial strain " << c.axial_strain);
+    // The lateral radius is set each step so pi R^2 H stays V0: only round-off remains.
+    CHECK(std::fabs(c.volumetric_strain) < 1e-4);
+    // The definition of the excess pore pressure, exactly.
+    CHECK(c.excess_pore_pressure == sigma_r0 - c.radial_stress);
+  }
+  CHECK(std::fabs(r.curve.front().excess_pore_pressure) < 0.005 * 100e3);
+  CHECK(r.curve.back().deviator > 0.0);
+}
+
+TEST_CASE("the same seed gives identical curves with 1 and 2 threads", "[kernel][protocol]") {
+  const TriaxialResult one = Shear(Drainage::kDrained, 1);
+  const TriaxialResult two = Shear(Drainage::kDrained, 2);
+  REQUIRE(one.curve.size() == two.curve.size());
+  for (std::size_t k = 0; k < one.curve.size(); ++k) {
+    CHECK(std::memcmp(&one.curve[k].deviator, &two.curve[k].deviator, sizeof(double)) == 0);
+    CHECK(std::memcmp(&one.curve[k].volumetric_strain, &two.curve[k].volumetric_strain,
+                      sizeof(double)) == 0);
+  }
+}
