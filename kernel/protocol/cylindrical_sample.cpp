@@ -72,23 +72,7 @@ std::unique_ptr<Engine> BuildCylindricalSample(const SampleOptions& options,
   growth_model.linear.friction = options.generation_friction;
   auto engine = std::make_unique<Engine>(engine_options, growth_model);
 
-  PlaneWall bottom;
-  bottom.point = Vec3(0, 0, 0);
-  bottom.normal = Vec3(0, 0, 1);
-  bottom.half_size = options.diameter;  // side 2 x diameter
-  bottom.contact = wall_contact;
-  bottom.name = "bottom";
-  PlaneWall top = bottom;
-  top.point = Vec3(0, 0, options.height);
-  top.normal = Vec3(0, 0, -1);
-  top.name = "top";
-  CylinderWall lateral;
-  lateral.radius = 0.5 * options.diameter;
-  lateral.contact = wall_contact;
-  lateral.name = "lateral";
-  engine->AddPlane(bottom);
-  engine->AddPlane(top);
-  engine->AddCylinder(lateral);
+  AddSampleWalls(0.5 * options.diameter, 0.0, options.height, wall_contact, engine.get());
 
   // Jittered cubic lattice inside the cylinder, shrunk by the largest radius from every wall.
   const std::vector<double> radii = DrawSampleRadii(options);
@@ -160,6 +144,29 @@ std::unique_ptr<Engine> BuildCylindricalSample(const SampleOptions& options,
     report->force_ratio = ratio;
   }
   return engine;
+}
+
+SampleWalls AddSampleWalls(double radius, double bottom_z, double top_z,
+                           const LinearContactParams& wall_contact, Engine* engine) {
+  PlaneWall bottom;
+  bottom.point = Vec3(0, 0, bottom_z);
+  bottom.normal = Vec3(0, 0, 1);
+  bottom.half_size = 2.0 * radius;  // side 2 x diameter (FACTS.md)
+  bottom.contact = wall_contact;
+  bottom.name = "bottom";
+  PlaneWall top = bottom;
+  top.point = Vec3(0, 0, top_z);
+  top.normal = Vec3(0, 0, -1);
+  top.name = "top";
+  CylinderWall lateral;
+  lateral.radius = radius;
+  lateral.contact = wall_contact;
+  lateral.name = "lateral";
+  SampleWalls walls;
+  walls.bottom = engine->AddPlane(bottom);
+  walls.top = engine->AddPlane(top);
+  walls.lateral = engine->AddCylinder(lateral);
+  return walls;
 }
 
 double SamplePorosity(const Engine& engine, const SampleWalls& walls) {

@@ -77,6 +77,11 @@ std::unique_ptr<Engine> BuildCylindricalSample(const SampleOptions& options,
                                                const LinearContactParams& wall_contact,
                                                SampleReport* report);
 
+// Adds the platens (square, side 2 x diameter, frictionless in the paper) and the lateral
+// cylinder of radius `radius` (m) around the z axis; platens at bottom_z and top_z (m).
+SampleWalls AddSampleWalls(double radius, double bottom_z, double top_z,
+                           const LinearContactParams& wall_contact, Engine* engine);
+
 // Porosity of the space between the platens inside the lateral cylinder.
 double SamplePorosity(const Engine& engine, const SampleWalls& walls = SampleWalls());
 

@@ -166,24 +166,7 @@ std::unique_ptr<Engine> BuildEngineFromPacking(const Packing& packing,
                                                const ContactModel& model,
                                                const LinearContactParams& wall) {
   auto engine = std::make_unique<Engine>(engine_options, model);
-  const double diameter = 2.0 * packing.cylinder_radius;
-  PlaneWall bottom;
-  bottom.point = Vec3(0, 0, packing.bottom_z);
-  bottom.normal = Vec3(0, 0, 1);
-  bottom.half_size = diameter;
-  bottom.contact = wall;
-  bottom.name = "bottom";
-  PlaneWall top = bottom;
-  top.point = Vec3(0, 0, packing.top_z);
-  top.normal = Vec3(0, 0, -1);
-  top.name = "top";
-  CylinderWall lateral;
-  lateral.radius = packing.cylinder_radius;
-  lateral.contact = wall;
-  lateral.name = "lateral";
-  engine->AddPlane(bottom);
-  engine->AddPlane(top);
-  engine->AddCylinder(lateral);
+  AddSampleWalls(packing.cylinder_radius, packing.bottom_z, packing.top_z, wall, engine.get());
   for (std::size_t k = 0; k < packing.radii.size(); ++k) {
     engine->AddParticle(packing.positions[k], packing.radii[k], packing.particle_density);
   }
