@@ -24,6 +24,9 @@ if(TRIAXCAL_NATIVE)
 endif()
 if(TRIAXCAL_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # GCC 12 reports false "may be used uninitialized" inside libstdc++'s <regex> when the
+  # sanitizers instrument it; the normal build stays warning-free with the full -Wall -Wextra.
+  add_compile_options(-Wno-maybe-uninitialized)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

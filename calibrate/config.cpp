@@ -118,7 +118,9 @@ const std::vector<std::string> kTestKeys = {"drainage",
                                             "axial_strain_rate_per_s",
                                             "output_interval_pct",
                                             "measurement_radius_mm",
-                                            "start_ramp_pct"};
+                                            "start_ramp_pct",
+                                            "snapshot_strains_pct",
+                                            "field_formats"};
 const std::vector<std::string> kServoKeys = {"gain", "tolerance_pct", "force_ratio_tolerance",
                                              "max_consolidation_steps", "max_speed_fraction",
                                              "integral_fraction"};
@@ -261,6 +263,57 @@ void ParseConfining(const Section& s, RunConfig* config) {
   config->base.confining_stress = config->confining_stresses.front();
 }
 
+// The paper's snapshot strains (FACTS.md: velocity field and force chains at 0, 5, 10, 15 %).
+const double kDefaultSnapshotStrainsPct[] = {0.0, 5.0, 10.0, 15.0};
+
+// test.snapshot_strains_pct and test.field_formats (calibrate/fields_output.h).
+void ParseSnapshots(const Section& s, double end_pct, RunConfig* config) {
+  const std::string name = s.KeyPath("snapshot_strains_pct");
+  const json* value = s.Find("snapshot_strains_pct");
+  std::vector<double> pct;
+  if (value == nullptr) {
+    for (const double p : kDefaultSnapshotStrainsPct) {
+      if (p <= end_pct) pct.push_back(p);
+    }
+  } else {
+    if (!value->is_array()) {
+      FailValue(name, *value, "must be a list of axial strains in % ([] = no snapshots)");
+    }
+    for (std::size_t i = 0; i < value->size(); ++i) {
+      const std::string key = name + "[" + std::to_string(i) + "]";
+      const double p = Section::NumberOf(key, (*value)[i]);
+      if (!(p >= 0.0 && p <= end_pct)) {
+        Fail(key, p,
+             "must be in [0, " + s.KeyPath("axial_strain_end_pct") + " = " + FormatValue(end_pct) +
+                 "]");
+      }
+      if (i > 0 && !(p > pct.back())) {
+        Fail(key, p,
+             "must be > " + name + "[" + std::to_string(i - 1) + "] = " + FormatValue(pct.back()) +
+                 " (ascending, no repeats)");
+      }
+      pct.push_back(p);
+    }
+  }
+  config->base.snapshot_strains.clear();
+  for (const double p : pct) config->base.snapshot_strains.push_back(PercentToFraction(p));
+
+  const std::string formats_name = s.KeyPath("field_formats");
+  const json* formats = s.Find("field_formats");
+  config->field_formats = FieldFormats();
+  if (formats == nullptr) return;
+  const std::string rule = "must be a non-empty list of \"csv\" and \"vtk\", each at most once";
+  if (!formats->is_array() || formats->empty()) FailValue(formats_name, *formats, rule);
+  config->field_formats.csv = config->field_formats.vtk = false;
+  for (const json& format : *formats) {
+    bool* flag = nullptr;
+    if (format == "csv") flag = &config->field_formats.csv;
+    if (format == "vtk") flag = &config->field_formats.vtk;
+    if (flag == nullptr || *flag) FailValue(formats_name, *formats, rule);
+    *flag = true;
+  }
+}
+
 void ParseTest(const Section& s, RunConfig* config) {
   kernel::TriaxialOptions& o = config->base;
   const kernel::TriaxialOptions d;
@@ -314,6 +367,8 @@ void ParseTest(const Section& s, RunConfig* config) {
   const double ramp_pct = s.Number("start_ramp_pct", FractionToPercent(d.start_ramp_strain));
   RequireInRange(s.KeyPath("start_ramp_pct"), ramp_pct, 0.0, 5.0);
   o.start_ramp_strain = PercentToFraction(ramp_pct);
+
+  ParseSnapshots(s, end_pct, config);
 }
 
 void ParseServo(const Section& s, RunConfig* config) {
@@ -484,6 +539,13 @@ json ResolvedJson(const RunConfig& config) {
       {"output_interval_pct", FractionToPercent(o.output_interval)},
       {"measurement_radius_mm", MetresToMillimetres(o.measurement_radius)},
       {"start_ramp_pct", FractionToPercent(o.start_ramp_strain)}};
+  json snapshots = json::array();
+  for (const double strain : o.snapshot_strains) snapshots.push_back(FractionToPercent(strain));
+  test["snapshot_strains_pct"] = snapshots;
+  json formats = json::array();
+  if (config.field_formats.csv) formats.push_back("csv");
+  if (config.field_formats.vtk) formats.push_back("vtk");
+  test["field_formats"] = formats;
 
   json servo = {{"gain", o.servo.gain},
                 {"tolerance_pct", FractionToPercent(o.servo.relative_tolerance)},

@@ -18,7 +18,10 @@
 //              list), axial_strain_end_pct 15, inertial_number 0.001,
 //              axial_strain_rate_per_s null (a number > 0 overrides inertial_number),
 //              output_interval_pct 0.1, measurement_radius_mm 17,
-//              start_ramp_pct 0.2 (platens accelerate over the time this strain takes)
+//              start_ramp_pct 0.2 (platens accelerate over the time this strain takes),
+//              snapshot_strains_pct [0, 5, 10, 15] (field snapshots, calibrate/fields_output.h;
+//              ascending, each in [0, axial_strain_end_pct]; default: those of 0, 5, 10, 15 up
+//              to axial_strain_end_pct; [] = none), field_formats ["csv", "vtk"]
 //   "servo":   gain 0.5, tolerance_pct 0.5, force_ratio_tolerance 0.01,
 //              max_consolidation_steps 200000, max_speed_fraction 0.1,
 //              integral_fraction 0.02 (integral action of the wall servos)
@@ -46,6 +49,7 @@
 #include <utility>
 #include <vector>
 
+#include "calibrate/fields_output.h"
 #include "kernel/core/error.h"
 #include "kernel/protocol/triaxial_test.h"
 
@@ -57,6 +61,9 @@ struct RunConfig {
   kernel::TriaxialOptions base;
   // Effective confining stresses, Pa, in the job file's order; non-empty, each > 0, no repeats.
   std::vector<double> confining_stresses;
+  // How field snapshots (at base.snapshot_strains) are written; the command installs the
+  // writer (calibrate/fields_output.h) as base.on_snapshot.
+  FieldFormats field_formats;
 };
 
 // Parses a job document. Throws ConfigError for a non-object document or section, an unknown key
@@ -148,7 +155,11 @@ class ConfigSection {
     if (value == nullptr) return default_value;
     const std::string name = KeyPath(key);
     if (value->is_number_unsigned()) return value->get<std::uint64_t>();
-    if (value->is_number_integer()) FailValue(name, *value, "must be >= 0");
+    if (value->is_number_integer()) {  // signed storage (a value set from C++, not parsed)
+      const auto v = value->get<std::int64_t>();
+      if (v < 0) FailValue(name, *value, "must be >= 0");
+      return static_cast<std::uint64_t>(v);
+    }
     const double v = IntegralFloat(name, *value);
     if (v < 0.0) FailValue(name, *value, "must be >= 0");
     return static_cast<std::uint64_t>(v);

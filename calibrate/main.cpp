@@ -1,7 +1,7 @@
 // The triaxcal command: dispatches subcommands. Each subcommand lives in its own file under
 // calibrate/commands/; this file only routes and maps errors to exit codes.
 //   exit 0: success; 1: a run finished but failed (physics/servo); 2: bad input (ConfigError);
-//   130: stopped by Ctrl-C (run).
+//   130: stopped by Ctrl-C (run, sweep, calibrate, batch).
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -19,6 +19,14 @@ void PrintUsage(std::FILE* out) {
                "commands:\n"
                "  run        run the triaxial tests of a job file:\n"
                "             triaxcal run <test.json> --out <dir> [--threads N] [--quiet]\n"
+               "  sweep      sensitivity sweep over micro-parameters, porosity, pressure:\n"
+               "             triaxcal sweep <sweep.json> --out <dir> [--workers N] [--threads N]\n"
+               "             [--quiet]\n"
+               "  calibrate  fit DEM micro-parameters to lab (or synthetic twin) curves,\n"
+               "             resumable: triaxcal calibrate <job.json> --out <dir> [--threads N]\n"
+               "             [--quiet]\n"
+               "  batch      runs, sweeps and calibrations unattended, resumable:\n"
+               "             triaxcal batch <jobs.json> --out <dir> [--quiet]\n"
                "  bench      time the DEM kernel on the paper-size sample\n"
                "  help       this text\n");
 }
@@ -38,6 +46,9 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (command == "run") return triaxcal::calibrate::RunRunCommand(args);
+    if (command == "sweep") return triaxcal::calibrate::RunSweepCommand(args);
+    if (command == "calibrate") return triaxcal::calibrate::RunCalibrateCommand(args);
+    if (command == "batch") return triaxcal::calibrate::RunBatchCommand(args);
     if (command == "bench") return triaxcal::calibrate::RunBenchCommand(args);
     std::fprintf(stderr, "triaxcal: unknown command '%s'\n", command.c_str());
     PrintUsage(stderr);

@@ -14,4 +14,19 @@ int RunBenchCommand(const std::vector<std::string>& args);
 // completed, 1 when one failed physically, 130 when stopped by Ctrl-C.
 int RunRunCommand(const std::vector<std::string>& args);
 
+// `triaxcal sweep <sweep.json> --out <dir> [--workers N] [--threads N] [--quiet]`: a parameter
+// sweep (calibrate/sweep.h), resumable. Returns 0 when every point completed, 1 when a point
+// failed physically, 130 when stopped by Ctrl-C.
+int RunSweepCommand(const std::vector<std::string>& args);
+
+// `triaxcal calibrate <job.json> --out <dir> [--threads N] [--quiet]`: fits DEM micro-parameters
+// to lab or synthetic twin curves (calibrate/calibration.h), resumable from its journal. Returns 0
+// when it finished, 1 when every evaluation failed, 130 when stopped by Ctrl-C.
+int RunCalibrateCommand(const std::vector<std::string>& args);
+
+// `triaxcal batch <jobs.json> --out <dir> [--quiet]`: runs, sweeps and calibrations one after
+// another (calibrate/batch.h), resumable. Returns 0 when every job completed, 1 otherwise, 130
+// when stopped by Ctrl-C.
+int RunBatchCommand(const std::vector<std::string>& args);
+
 }  // namespace triaxcal::calibrate

@@ -1,5 +1,6 @@
 // `triaxcal run <test.json> --out <dir> [--threads N] [--quiet]`: one consolidated triaxial test
-// per confining pressure of the job (calibrate/config.h), outputs as in calibrate/run_outputs.h.
+// per confining pressure of the job (calibrate/config.h), outputs as in calibrate/run_outputs.h,
+// field snapshots as in calibrate/fields_output.h.
 //
 // Order, so that bad input writes nothing: parse the arguments and the job, build and validate
 // every run's kernel options, check <dir> (absent or empty), and only then create <dir> and write
@@ -22,6 +23,7 @@
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/config.h"
+#include "calibrate/fields_output.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
 #include "kernel/protocol/triaxial_test.h"
@@ -272,7 +274,14 @@ int RunRunCommand(const std::vector<std::string>& args) {
   WriteFilesAtomically(
       {{(out_dir / "resolved.json").string(), ResolvedJson(config).dump(2) + "\n"}});
 
-  // 2. The runs.
+  // 2. The runs; field snapshots go to <run folder>/fields/ as they are taken.
+  for (std::size_t i = 0; i < runs; ++i) {
+    if (options[i].snapshot_strains.empty()) continue;
+    const std::filesystem::path run_dir =
+        series ? out_dir / ConfiningFolderName(config.confining_stresses[i]) : out_dir;
+    options[i].on_snapshot = FieldSnapshotWriter((run_dir / "fields").string(),
+                                                 options[i].snapshot_strains, config.field_formats);
+  }
   const kernel::Drainage drainage = config.base.drainage;
   ProgressLine progress(!quiet && ::isatty(::fileno(stderr)), runs);
   InterruptGuard interrupt;

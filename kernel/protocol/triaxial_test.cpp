@@ -130,6 +130,21 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   }
   result.porosity_consolidated = SamplePorosity(*engine);
   result.confining_stress_consolidated = gauge.radial_stress();
+  // A packing jammed loose with a generation friction above the model's friction compacts when
+  // the model's friction takes over: then the target is not reachable with this friction.
+  constexpr double kPorosityTolerance = 0.005;  // the tolerance on the sheared sample
+  if (options.sample.auto_generation_friction &&
+      std::fabs(result.porosity_consolidated - options.sample.porosity) > kPorosityTolerance) {
+    return finish(TriaxialStatus::kUnreachablePorosity,
+                  "sample.porosity = " + FormatValue(options.sample.porosity) +
+                      ": consolidated with the model's friction " +
+                      FormatValue(options.contact.linear.friction) + " at " +
+                      FormatValue(sigma_c) + " Pa the packing settles at " +
+                      FormatValue(result.porosity_consolidated) +
+                      " (prepared at generation friction " +
+                      FormatValue(packing->generation_friction) +
+                      "); the loosest stable packing with this friction is about that porosity");
+  }
 
   // 3. Bonds at contacts within the gap, on the consolidated packing.
   engine->set_contact_model(options.contact);

@@ -1,0 +1,896 @@
+#include "calibrate/calibration.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <system_error>
+#include <utility>
+
+#include "calibrate/evaluation.h"
+#include "calibrate/run_outputs.h"
+#include "kernel/core/error.h"
+#include "kernel/protocol/sample_preparation.h"
+#include "kernel/state/packing_io.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using nlohmann::ordered_json;
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr const char* kBestFitFile = "best_fit.json";
+constexpr const char* kBestFitFormat = "triaxcal-best-fit/1";
+constexpr const char* kPhaseOptimisation = "optimisation";
+constexpr const char* kPhaseIdentifiability = "identifiability";
+constexpr const char* kPhaseScatter = "scatter";
+// A consolidated porosity further than this from its target is noted in the report: the
+// tolerance the triaxial issue sets on the sheared sample.
+constexpr double kPorosityDriftNote = 0.005;
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+Drainage LabDrainage(kernel::Drainage drainage) {
+  return drainage == kernel::Drainage::kDrained ? Drainage::kDrained : Drainage::kUndrained;
+}
+
+// A number of a payload; JSON null (how nlohmann writes NaN) reads as NaN.
+double Number(const json& object, const char* key) {
+  const auto it = object.find(key);
+  if (it == object.end() || !it->is_number()) return kNaN;
+  return it->get<double>();
+}
+
+json Finite(double value) { return std::isfinite(value) ? json(value) : json(); }
+
+std::string Hex(double value) {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  char text[17];
+  std::snprintf(text, sizeof text, "%016" PRIx64, bits);
+  return text;
+}
+
+json HexVector(const std::vector<double>& x) {
+  json out = json::array();
+  for (double v : x) out.push_back(Hex(v));
+  return out;
+}
+
+std::string Short(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
+std::string Cell12(double value) {
+  char text[40];
+  std::snprintf(text, sizeof text, "%.12g", value);
+  return text;
+}
+
+void CreateFolder(const fs::path& folder) {
+  std::error_code error;
+  fs::create_directories(folder, error);
+  if (error) throw std::runtime_error("cannot create " + folder.string() + ": " + error.message());
+}
+
+// --- Synthetic references, as lab-format files ------------------------------------------------
+
+// The lab-format metadata of a synthetic reference: every key the loader requires, each saying
+// loudly that this is not laboratory data.
+ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
+                               const kernel::TriaxialResult& result) {
+  const ConditionSpec& condition = job.conditions[c];
+  const std::vector<double>& v = job.synthetic.values;
+  const std::string parameters =
+      "friction " + Short(v[0]) + ", kn " + Short(v[1]) + " N/m, kn/ks " + Short(v[2]) +
+      ", bond tensile " + Short(v[3]) + " N (shear " +
+      Short(v[3] * job.synthetic.bond_shear_over_tensile) + " N), porosity " +
+      Short(v[job.densities[condition.density].porosity_parameter]) + ", packing seed " +
+      std::to_string(job.synthetic.seed);
+  const double p0 = result.curve.empty() ? condition.confining_stress / 1000.0
+                                         : result.curve.front().mean_effective / 1000.0;
+  return ordered_json{
+      {"format", kLabTestFormat},
+      {"test_id", "SYNTHETIC-" + condition.name},
+      {"data_set", "synthetic"},
+      {"material",
+       "SYNTHETIC reference curve simulated by triaxcal (twin experiment), not a "
+       "material and not laboratory data: " +
+           parameters},
+      {"test_type", "triaxial_compression"},
+      {"drainage", DrainageName(LabDrainage(condition.drainage))},
+      {"curve_file", "reference.csv"},
+      {"columns",
+       {{"axial_strain_pct", "simulated axial strain (synthetic)"},
+        {"deviator_kPa", "simulated deviator (synthetic)"},
+        {"volumetric_strain_pct", "simulated volumetric strain (synthetic)"},
+        {"excess_pore_pressure_kPa", "simulated excess pore pressure (synthetic; 0 drained)"},
+        {"mean_effective_kPa", "simulated mean effective stress (synthetic)"}}},
+      {"confining_kPa", condition.confining_stress / 1000.0},
+      {"mean_effective_initial_kPa", p0 > 0.0 ? p0 : condition.confining_stress / 1000.0},
+      {"void_ratio_initial", nullptr},
+      {"dry_density_g_cm3", nullptr},
+      {"relative_density_pct", nullptr},
+      {"density_note", "synthetic: DEM porosity " +
+                           Short(v[job.densities[condition.density].porosity_parameter]) +
+                           " (consolidated " + Short(result.porosity_consolidated) + ")"},
+      {"specific_gravity", nullptr},
+      {"specific_gravity_note", "synthetic: particle density " +
+                                    Short(job.simulation.base.sample.particle_density) +
+                                    " kg/m3 in the simulation"},
+      {"specimen_preparation", nullptr},
+      {"source", "triaxcal calibrate, synthetic_reference of the job in ../../resolved.json"},
+      {"source_file", "reference/" + condition.name + "/curve.csv"},
+      {"source_sha256", "not applicable: synthetic"},
+      {"licence", "synthetic data made by triaxcal; no restriction"},
+      {"attribution", "SYNTHETIC (triaxcal twin experiment)"},
+      {"notes",
+       {"SYNTHETIC: made by triaxcal at the synthetic reference's parameters with "
+        "packing seed " +
+        std::to_string(job.synthetic.seed) +
+        ", different from the calibration's; never mix with laboratory data."}},
+      {"conversion", {"curve.csv of the reference run, columns renamed to the lab format"}}};
+}
+
+std::string SyntheticCurveCsv(const std::vector<kernel::CurvePoint>& curve) {
+  std::string out =
+      "axial_strain_pct,deviator_kPa,volumetric_strain_pct,excess_pore_pressure_kPa,"
+      "mean_effective_kPa\n";
+  for (const kernel::CurvePoint& c : curve) {
+    out += Cell12(c.axial_strain * 100.0) + "," + Cell12(c.deviator / 1000.0) + "," +
+           Cell12(c.volumetric_strain * 100.0) + "," + Cell12(c.excess_pore_pressure / 1000.0) +
+           "," + Cell12(c.mean_effective / 1000.0) + "\n";
+  }
+  return out;
+}
+
+// Loads (simulating and writing first where missing) the synthetic reference of every condition.
+std::vector<LabTest> SyntheticReferences(const CalibrationJob& job,
+                                         const ConditionSimulator& simulate, const fs::path& out,
+                                         const std::function<void(const std::string&)>& log,
+                                         std::vector<std::string>* metadata_paths) {
+  const fs::path root = out / "reference";
+  bool missing = false;
+  for (const ConditionSpec& c : job.conditions) {
+    missing |= !fs::exists(root / c.name / "reference.json");
+  }
+  if (missing) {
+    if (log)
+      log("simulating the synthetic reference curves (packing seed " +
+          std::to_string(job.synthetic.seed) + ")");
+    const std::vector<SimulatedCondition> runs =
+        simulate(job.synthetic.values, job.synthetic.bond_shear_over_tensile, job.synthetic.seed);
+    TRIAXCAL_CHECK(runs.size() == job.conditions.size());
+    for (std::size_t c = 0; c < runs.size(); ++c) {
+      const kernel::TriaxialResult& r = runs[c].result;
+      if (r.status != kernel::TriaxialStatus::kCompleted) {
+        throw std::runtime_error("synthetic reference of condition '" + job.conditions[c].name +
+                                 "' failed (" + kernel::TriaxialStatusName(r.status) +
+                                 "): " + r.message);
+      }
+    }
+    for (std::size_t c = 0; c < runs.size(); ++c) {
+      const ConditionSpec& condition = job.conditions[c];
+      const fs::path folder = root / condition.name;
+      if (fs::exists(folder / "reference.json")) continue;
+      CreateFolder(folder);
+      ordered_json summary =
+          SummaryJson(runs[c].result, condition.drainage, condition.confining_stress);
+      summary["synthetic"] = true;
+      summary["note"] =
+          "SYNTHETIC reference run of a twin experiment (triaxcal calibrate), not "
+          "laboratory data";
+      // reference.json last: its presence marks the folder complete.
+      WriteFilesAtomically(
+          {{(folder / "curve.csv").string(), CurveCsv(runs[c].result.curve)},
+           {(folder / "summary.json").string(), summary.dump(2) + "\n"},
+           {(folder / "reference.csv").string(), SyntheticCurveCsv(runs[c].result.curve)}});
+      WriteFilesAtomically({{(folder / "reference.json").string(),
+                             SyntheticMetadata(job, c, runs[c].result).dump(2) + "\n"}});
+    }
+  }
+  std::vector<LabTest> tests;
+  for (const ConditionSpec& c : job.conditions) {
+    const std::string path = (root / c.name / "reference.json").string();
+    tests.push_back(LoadLabTest(path));  // read back: a resumed job sees the same numbers
+    metadata_paths->push_back(path);
+  }
+  return tests;
+}
+
+// --- The calibration ----------------------------------------------------------------------------
+
+// Per-condition outputs whose normalised sensitivities are reported.
+const char* const kOutputKeys[] = {"peak_kPa", "strain_at_peak_pct", "modulus_MPa", "q_end_kPa",
+                                   "second_end"};
+
+class Calibration {
+ public:
+  Calibration(const CalibrationJob& job, const ConditionSimulator& simulate,
+              const CalibrationOptions& options)
+      : job_(job), simulate_(simulate), options_(options), out_(options.out_dir) {}
+
+  CalibrationResult Run();
+
+ private:
+  void Log(const std::string& line) const {
+    if (options_.log) options_.log(line);
+  }
+  bool StopRequested() const {
+    return options_.stop_requested != nullptr && options_.stop_requested->load();
+  }
+  EvaluationOutcome Evaluate(const std::vector<double>& u);
+  json ConditionPayload(std::size_t c, const SimulatedCondition& sim,
+                        const ConditionFit& fit) const;
+  FitCurve MakeFitCurve(std::size_t c, const SimulatedCondition& sim,
+                        const ConditionFit& fit) const;
+  void WriteBestFitCache(const std::vector<double>& u, const std::vector<FitCurve>& curves) const;
+  std::optional<std::vector<FitCurve>> ReadBestFitCache(const std::vector<double>& u) const;
+  std::vector<FitCurve> BestCurves(const std::vector<double>& u);
+  double BestOptimisationValue() const;
+  void Identifiability(CalibrationResult* result);
+  std::string ParameterText(const std::vector<double>& values) const;
+
+  const CalibrationJob& job_;
+  const ConditionSimulator& simulate_;
+  const CalibrationOptions& options_;
+  fs::path out_;
+  std::vector<ReferenceCurve> references_;
+  std::optional<Journal> journal_;
+  std::string phase_ = kPhaseOptimisation;
+  int computed_ = 0;
+};
+
+std::string Calibration::ParameterText(const std::vector<double>& values) const {
+  std::string text;
+  for (std::size_t j : job_.parameters.free()) {
+    text +=
+        (text.empty() ? "" : " ") + job_.parameters.parameters()[j].name + "=" + Short(values[j]);
+  }
+  return text;
+}
+
+json Calibration::ConditionPayload(std::size_t c, const SimulatedCondition& sim,
+                                   const ConditionFit& fit) const {
+  const kernel::TriaxialResult& r = sim.result;
+  json p;
+  p["name"] = job_.conditions[c].name;
+  p["status"] = kernel::TriaxialStatusName(r.status);
+  p["message"] = r.message;
+  p["fit_ok"] = fit.ok;
+  p["failure"] = fit.failure;
+  p["objective"] = Finite(fit.ok ? fit.objective : kNaN);
+  p["peak_kPa"] = Finite(fit.ok ? fit.peak_kPa : kNaN);
+  p["strain_at_peak_pct"] = Finite(fit.ok ? fit.strain_at_peak_pct : kNaN);
+  p["modulus_MPa"] = Finite(fit.ok ? fit.modulus_MPa : kNaN);
+  p["deviator_rmse_kPa"] = Finite(fit.ok ? fit.deviator_rmse_kPa : kNaN);
+  p["deviator_nrmse"] = Finite(fit.ok ? fit.deviator_nrmse : kNaN);
+  p["peak_relative_error"] = Finite(fit.ok ? fit.peak_relative_error : kNaN);
+  p["modulus_relative_error"] = Finite(fit.ok ? fit.modulus_relative_error : kNaN);
+  p["second_rmse"] = Finite(fit.ok ? fit.second_rmse : kNaN);
+  p["second_nrmse"] = Finite(fit.ok ? fit.second_nrmse : kNaN);
+  p["q_end_kPa"] = Finite(fit.ok && !fit.deviator_kPa.empty() ? fit.deviator_kPa.back() : kNaN);
+  p["second_end"] = Finite(fit.ok && !fit.second.empty() ? fit.second.back() : kNaN);
+  p["residuals"] = fit.ok ? json(fit.residuals) : json::array();
+  p["particles"] = r.particles;
+  p["porosity_consolidated"] = Finite(r.porosity_consolidated);
+  p["shear_steps"] = r.shear_steps;
+  p["bonds_installed"] = sim.bonds.bonds_installed;
+  p["bonds_broken_tensile"] = sim.bonds.broken_tensile;
+  p["bonds_broken_shear"] = sim.bonds.broken_shear;
+  p["max_bond_tension_N"] = sim.bonds.max_bond_tension_N;
+  p["max_bond_shear_N"] = sim.bonds.max_bond_shear_N;
+  p["max_normal_force_N"] = sim.bonds.max_normal_force_N;
+  p["max_shear_force_N"] = sim.bonds.max_shear_force_N;
+  p["wall_time_s"] = r.wall_time_s;
+  return p;
+}
+
+FitCurve Calibration::MakeFitCurve(std::size_t c, const SimulatedCondition& sim,
+                                   const ConditionFit& fit) const {
+  const ConditionSpec& condition = job_.conditions[c];
+  FitCurve curve;
+  curve.curve_csv = CurveCsv(sim.result.curve);
+  curve.summary = SummaryJson(sim.result, condition.drainage, condition.confining_stress);
+  curve.deviator_kPa = fit.deviator_kPa;
+  curve.second = fit.second;
+  return curve;
+}
+
+void Calibration::WriteBestFitCache(const std::vector<double>& u,
+                                    const std::vector<FitCurve>& curves) const {
+  json conditions = json::array();
+  for (std::size_t c = 0; c < curves.size(); ++c) {
+    conditions.push_back({{"name", job_.conditions[c].name},
+                          {"curve_csv", curves[c].curve_csv},
+                          {"summary_json", curves[c].summary.dump()},
+                          {"deviator_kPa", curves[c].deviator_kPa},
+                          {"second", curves[c].second}});
+  }
+  const json cache = {
+      {"format", kBestFitFormat}, {"x_bits", HexVector(u)}, {"conditions", conditions}};
+  WriteFilesAtomically({{(out_ / kBestFitFile).string(), cache.dump() + "\n"}});
+}
+
+std::optional<std::vector<FitCurve>> Calibration::ReadBestFitCache(
+    const std::vector<double>& u) const {
+  std::ifstream in(out_ / kBestFitFile, std::ios::binary);
+  if (!in) return std::nullopt;
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const json cache = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (cache.is_discarded() || !cache.is_object() || cache.value("format", "") != kBestFitFormat ||
+      cache.value("x_bits", json()) != HexVector(u)) {
+    return std::nullopt;
+  }
+  const json& conditions = cache["conditions"];
+  if (!conditions.is_array() || conditions.size() != job_.conditions.size()) return std::nullopt;
+  std::vector<FitCurve> curves;
+  for (const json& item : conditions) {
+    FitCurve curve;
+    curve.curve_csv = item.value("curve_csv", "");
+    curve.summary = ordered_json::parse(item.value("summary_json", "{}"), nullptr,
+                                        /*allow_exceptions=*/false);
+    if (curve.summary.is_discarded()) return std::nullopt;
+    for (const json& v : item.value("deviator_kPa", json::array())) {
+      curve.deviator_kPa.push_back(v.is_number() ? v.get<double>() : kNaN);
+    }
+    for (const json& v : item.value("second", json::array())) {
+      curve.second.push_back(v.is_number() ? v.get<double>() : kNaN);
+    }
+    curves.push_back(std::move(curve));
+  }
+  return curves;
+}
+
+double Calibration::BestOptimisationValue() const {
+  double best = std::numeric_limits<double>::infinity();
+  for (const JournalRecord& r : journal_->records()) {
+    if (r.status == "ok" && r.payload.value("phase", "") == kPhaseOptimisation) {
+      best = std::min(best, r.value);
+    }
+  }
+  return best;
+}
+
+EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
+  if (StopRequested()) throw CalibrationInterrupted();
+  const Clock::time_point start = Clock::now();
+  // A point with one coordinate more than the parameters carries another packing seed (the
+  // sample-scatter evaluations of the identifiability step); the journal keys on it too.
+  std::vector<double> u = x;
+  std::uint64_t seed = job_.simulation.base.sample.seed;
+  if (u.size() == job_.parameters.dimension() + 1) {
+    seed = static_cast<std::uint64_t>(u.back());
+    u.pop_back();
+  }
+  const std::vector<double> values = job_.parameters.Values(u);
+  const std::vector<SimulatedCondition> sims =
+      simulate_(values, job_.bond_shear_over_tensile, seed);
+  TRIAXCAL_CHECK(sims.size() == job_.conditions.size());
+  for (const SimulatedCondition& sim : sims) {
+    if (sim.result.status == kernel::TriaxialStatus::kStopped && StopRequested()) {
+      throw CalibrationInterrupted();
+    }
+  }
+  std::vector<ConditionFit> fits;
+  json conditions = json::array();
+  json failures = json::array();
+  for (std::size_t c = 0; c < sims.size(); ++c) {
+    const kernel::TriaxialResult& r = sims[c].result;
+    ConditionFit fit;
+    if (r.status != kernel::TriaxialStatus::kCompleted) {
+      fit.failure = "simulation " + kernel::TriaxialStatusName(r.status) + ": " + r.message;
+    } else {
+      const LabTest simulated =
+          CurveAsLabTest(r.curve, job_.conditions[c].drainage, job_.conditions[c].confining_stress,
+                         job_.conditions[c].name);
+      fit = CompareWithReference(references_[c], simulated, job_.objective);
+    }
+    if (!fit.ok) failures.push_back(job_.conditions[c].name + ": " + fit.failure);
+    conditions.push_back(ConditionPayload(c, sims[c], fit));
+    fits.push_back(std::move(fit));
+  }
+  EvaluationOutcome outcome;
+  outcome.value = CombineObjective(fits, job_.objective);
+  outcome.status = failures.empty() ? "ok" : "failed";
+  json parameters = json::object();
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    parameters[job_.parameters.parameters()[i].name] = values[i];
+  }
+  outcome.payload = {{"phase", phase_},
+                     {"packing_seed", seed},
+                     {"parameters", parameters},
+                     {"conditions", conditions},
+                     {"failures", failures}};
+  const double previous_best = BestOptimisationValue();
+  const int index = static_cast<int>(journal_->records().size());
+  ++computed_;
+  if (failures.empty() && phase_ == kPhaseOptimisation && outcome.value < previous_best) {
+    // The best point's curves are kept as they are computed, so the final report needs no rerun.
+    std::vector<FitCurve> curves;
+    for (std::size_t c = 0; c < sims.size(); ++c)
+      curves.push_back(MakeFitCurve(c, sims[c], fits[c]));
+    WriteBestFitCache(u, curves);
+  }
+  const double best = failures.empty() && phase_ == kPhaseOptimisation
+                          ? std::min(previous_best, outcome.value)
+                          : previous_best;
+  Log("evaluation " + std::to_string(index) + " (" + phase_ + "): " +
+      (failures.empty() ? "objective " + Short(outcome.value)
+                        : "FAILED, penalty " + Short(outcome.value) + " (" +
+                              failures[0].get<std::string>() + ")") +
+      ", best " + (std::isfinite(best) ? Short(best) : std::string("-")) + "  " +
+      ParameterText(values) + "  [" + Short(SecondsSince(start)) + " s]");
+  return outcome;
+}
+
+std::vector<FitCurve> Calibration::BestCurves(const std::vector<double>& u) {
+  if (std::optional<std::vector<FitCurve>> cached = ReadBestFitCache(u)) return *cached;
+  // The cache belongs to another point (a job resumed after its cache was removed): simulate the
+  // best point again; the kernel is deterministic, so these are the journaled curves.
+  Log("re-simulating the best point for its curves (no matching " + std::string(kBestFitFile) +
+      ")");
+  const std::vector<double> values = job_.parameters.Values(u);
+  const std::vector<SimulatedCondition> sims =
+      simulate_(values, job_.bond_shear_over_tensile, job_.simulation.base.sample.seed);
+  std::vector<FitCurve> curves;
+  for (std::size_t c = 0; c < sims.size(); ++c) {
+    ConditionFit fit;
+    if (sims[c].result.status == kernel::TriaxialStatus::kCompleted) {
+      fit = CompareWithReference(
+          references_[c],
+          CurveAsLabTest(sims[c].result.curve, job_.conditions[c].drainage,
+                         job_.conditions[c].confining_stress, job_.conditions[c].name),
+          job_.objective);
+    }
+    curves.push_back(MakeFitCurve(c, sims[c], fit));
+  }
+  WriteBestFitCache(u, curves);
+  return curves;
+}
+
+// The residuals of a record, all conditions, scaled by 1/sqrt(C) so that their squares sum to
+// the objective; empty if the record failed.
+std::vector<double> RecordResiduals(const JournalRecord& record) {
+  std::vector<double> r;
+  if (record.status != "ok") return r;
+  const json& conditions = record.payload["conditions"];
+  const double scale = 1.0 / std::sqrt(static_cast<double>(conditions.size()));
+  for (const json& c : conditions) {
+    for (const json& v : c["residuals"])
+      r.push_back(v.is_number() ? scale * v.get<double>() : kNaN);
+  }
+  return r;
+}
+
+std::vector<double> RecordOutputs(const JournalRecord& record) {
+  std::vector<double> y;
+  for (const json& c : record.payload["conditions"]) {
+    for (const char* key : kOutputKeys) y.push_back(record.status == "ok" ? Number(c, key) : kNaN);
+  }
+  return y;
+}
+
+void Calibration::Identifiability(CalibrationResult* result) {
+  const ParameterSpace& space = job_.parameters;
+  const std::size_t p = space.dimension();
+  const std::vector<double>& u_star = result->best_point;
+  const JournalRecord* center = journal_->Find(u_star);
+  TRIAXCAL_CHECK(center != nullptr);
+  if (center->status != "ok") {
+    result->notes.push_back("identifiability: the best point's evaluation failed; no analysis");
+    return;
+  }
+  const double h = job_.identifiability.relative_step;
+  phase_ = kPhaseIdentifiability;
+  Log("identifiability: finite differences of " + std::to_string(p) + " parameters (step " +
+      Short(100.0 * h) + " %)");
+  struct Side {
+    std::vector<double> u;
+    double theta = 0.0;
+    const JournalRecord* record = nullptr;
+  };
+  std::vector<Side> plus(p), minus(p);
+  std::vector<double> scales(p), values(p);
+  for (std::size_t j = 0; j < p; ++j) {
+    const ParameterSpec& spec = space.parameters()[space.free()[j]];
+    const double theta = result->best_values[space.free()[j]];
+    values[j] = theta;
+    scales[j] = theta > 0.0 ? theta : spec.upper - spec.lower;
+    double up, down;
+    if (spec.log_scale) {
+      up = theta * std::exp(h);
+      down = theta * std::exp(-h);
+    } else if (theta != 0.0) {
+      up = theta * (1.0 + h);
+      down = theta * (1.0 - h);
+    } else {
+      up = theta + h * (spec.upper - spec.lower);
+      down = theta - h * (spec.upper - spec.lower);
+    }
+    for (Side* side : {&plus[j], &minus[j]}) {
+      side->u = u_star;
+      side->u[j] = space.ToUnit(j, side == &plus[j] ? up : down);
+      side->theta = space.FromUnit(j, side->u[j]);
+    }
+  }
+  // Evaluate (or replay) every side that differs from the centre, through the journal.
+  JournaledObjective objective([this](const std::vector<double>& u) { return Evaluate(u); },
+                               &*journal_);
+  for (std::size_t j = 0; j < p; ++j) {
+    for (Side* side : {&plus[j], &minus[j]}) {
+      if (side->u == u_star) {
+        side->record = center;
+        continue;
+      }
+      if (StopRequested()) throw CalibrationInterrupted();
+      objective.Evaluate(side->u);
+    }
+  }
+  // The optimum with other packings, for the sample-scatter uncertainty.
+  phase_ = kPhaseScatter;
+  std::vector<std::vector<double>> scatter_points;
+  for (const std::uint64_t seed : job_.identifiability.scatter_seeds) {
+    std::vector<double> x = u_star;
+    x.push_back(static_cast<double>(seed));
+    if (StopRequested()) throw CalibrationInterrupted();
+    objective.Evaluate(x);
+    scatter_points.push_back(x);
+  }
+  result->computed_evaluations += objective.computed_evaluations();
+  result->replayed_evaluations += objective.replayed_evaluations();
+  // Records may have moved while appending: look them up once all are in.
+  center = journal_->Find(u_star);
+  for (std::size_t j = 0; j < p; ++j) {
+    for (Side* side : {&plus[j], &minus[j]}) side->record = journal_->Find(side->u);
+  }
+
+  const std::vector<double> r0 = RecordResiduals(*center);
+  const std::vector<double> y0 = RecordOutputs(*center);
+  IdentifiabilityInput input;
+  input.residuals = r0;
+  input.jacobian.assign(r0.size(), std::vector<double>(p, kNaN));
+  input.unavailable_reason.assign(p, "");
+  for (std::size_t c = 0; c < job_.conditions.size(); ++c) {
+    for (const char* key : kOutputKeys)
+      input.outputs.push_back(job_.conditions[c].name + ":" + key);
+  }
+  input.output_sensitivity.assign(input.outputs.size(), std::vector<double>(p, kNaN));
+  // Normalisers of the outputs: the reference's own values.
+  std::vector<double> y_ref;
+  for (const ReferenceCurve& ref : references_) {
+    y_ref.insert(y_ref.end(), {ref.peak_kPa, ref.strain_at_peak_pct, ref.modulus_MPa, ref.peak_kPa,
+                               ref.second_scale});
+  }
+  for (std::size_t j = 0; j < p; ++j) {
+    input.parameters.push_back(space.parameters()[space.free()[j]].name);
+    input.values.push_back(values[j]);
+    input.scales.push_back(scales[j]);
+    // Central where both sides succeeded, else one-sided with the centre.
+    const Side* hi = plus[j].record->status == "ok" ? &plus[j] : nullptr;
+    const Side* lo = minus[j].record->status == "ok" ? &minus[j] : nullptr;
+    Side centre_side{u_star, values[j], center};
+    if (hi == nullptr && lo == nullptr) {
+      input.unavailable_reason[j] = "both finite-difference simulations failed";
+      continue;
+    }
+    if (hi == nullptr) hi = &centre_side;
+    if (lo == nullptr) lo = &centre_side;
+    const double d_theta = hi->theta - lo->theta;
+    if (!(d_theta != 0.0)) {
+      input.unavailable_reason[j] = "the bounds leave no room for a finite difference";
+      continue;
+    }
+    const std::vector<double> r_hi = RecordResiduals(*hi->record);
+    const std::vector<double> r_lo = RecordResiduals(*lo->record);
+    if (r_hi.size() != r0.size() || r_lo.size() != r0.size()) {
+      input.unavailable_reason[j] = "residual vectors of different lengths";
+      continue;
+    }
+    for (std::size_t i = 0; i < r0.size(); ++i) {
+      input.jacobian[i][j] = (r_hi[i] - r_lo[i]) / d_theta * scales[j];
+    }
+    const std::vector<double> y_hi = RecordOutputs(*hi->record);
+    const std::vector<double> y_lo = RecordOutputs(*lo->record);
+    for (std::size_t i = 0; i < y0.size(); ++i) {
+      const double norm = std::fabs(y_ref[i]) > 0.0 ? std::fabs(y_ref[i]) : 1.0;
+      input.output_sensitivity[i][j] = (y_hi[i] - y_lo[i]) / d_theta * scales[j] / norm;
+    }
+  }
+  for (const std::vector<double>& x : scatter_points) {
+    const JournalRecord* record = journal_->Find(x);
+    const std::vector<double> r = RecordResiduals(*record);
+    if (r.size() != r0.size()) {
+      result->notes.push_back("sample scatter: the optimum failed with packing seed " +
+                              std::to_string(static_cast<std::uint64_t>(x.back())) +
+                              "; left out of the scatter uncertainty");
+      continue;
+    }
+    std::vector<double> shift(r.size());
+    for (std::size_t i = 0; i < r.size(); ++i) shift[i] = r[i] - r0[i];
+    input.scatter_residual_shifts.push_back(shift);
+  }
+  IdentifiabilityResult analysis = AnalyseIdentifiability(input, job_.identifiability);
+
+  // The bond strength: did any bond break at the optimum or its neighbours?
+  std::vector<BondActivity> activity(job_.conditions.size());
+  auto gather = [&](const JournalRecord* record) {
+    const json& conditions = record->payload["conditions"];
+    for (std::size_t c = 0; c < conditions.size() && c < activity.size(); ++c) {
+      const json& x = conditions[c];
+      BondActivity& a = activity[c];
+      a.condition = job_.conditions[c].name;
+      a.bonds_installed = std::max(a.bonds_installed, x.value("bonds_installed", 0L));
+      a.broken_tensile += x.value("bonds_broken_tensile", 0L);
+      a.broken_shear += x.value("bonds_broken_shear", 0L);
+      a.max_bond_tension_N = std::max(a.max_bond_tension_N, x.value("max_bond_tension_N", 0.0));
+      a.max_bond_shear_N = std::max(a.max_bond_shear_N, x.value("max_bond_shear_N", 0.0));
+      a.max_normal_force_N = std::max(a.max_normal_force_N, x.value("max_normal_force_N", 0.0));
+      a.max_shear_force_N = std::max(a.max_shear_force_N, x.value("max_shear_force_N", 0.0));
+    }
+  };
+  gather(center);
+  for (std::size_t j = 0; j < p; ++j) {
+    gather(plus[j].record);
+    gather(minus[j].record);
+  }
+  const double tensile = result->best_values[3];
+  const double shear = tensile * job_.bond_shear_over_tensile;
+  const ParameterSpec& bond = space.parameters()[3];
+  if (tensile > 0.0) {
+    if (const std::optional<std::string> reason = DiagnoseBondStrength(activity, tensile, shear)) {
+      if (!bond.fixed) {
+        for (ParameterIdentifiability& par : analysis.parameters) {
+          if (par.name == bond.name) AddFlag(&par, "bond_never_breaks", *reason);
+        }
+      } else {
+        result->notes.push_back("bond strength fixed at " + Short(tensile) + " N: " + *reason);
+      }
+    }
+  }
+  for (std::size_t j = 0; j < p; ++j) {
+    for (const Side* side : {&plus[j], &minus[j]}) {
+      if (side->record->status == "ok" && side->record->value < result->best_objective) {
+        result->notes.push_back(
+            "the finite-difference point " + input.parameters[j] + " = " + Short(side->theta) +
+            " has a lower objective (" + Short(side->record->value) + ") than the optimum (" +
+            Short(result->best_objective) + "): the optimiser stopped short of the minimum");
+      }
+    }
+  }
+  result->outputs = input.outputs;
+  result->output_sensitivity = input.output_sensitivity;
+  result->identifiability = std::move(analysis);
+}
+
+CalibrationResult Calibration::Run() {
+  const Clock::time_point start = Clock::now();
+  CalibrationResult result;
+  CreateFolder(out_);
+
+  // 1. References.
+  if (job_.reference == ReferenceKind::kSynthetic) {
+    result.reference_tests =
+        SyntheticReferences(job_, simulate_, out_, options_.log, &result.reference_metadata_paths);
+  } else {
+    for (const ConditionSpec& c : job_.conditions) {
+      result.reference_tests.push_back(c.lab);
+      result.reference_metadata_paths.push_back(c.lab_metadata_path);
+    }
+  }
+  for (std::size_t c = 0; c < job_.conditions.size(); ++c) {
+    references_.push_back(MakeReferenceCurve(result.reference_tests[c],
+                                             job_.conditions[c].axial_strain_end * 100.0,
+                                             job_.objective, job_.conditions[c].name));
+  }
+  result.references = references_;
+
+  // 2-4. The journaled search.
+  journal_ = Journal::Open((out_ / kJournalFile).string(), job_.fingerprint);
+  if (!journal_->records().empty()) {
+    Log("resuming: " + std::to_string(journal_->records().size()) +
+        " evaluations in the journal are replayed, not recomputed" +
+        (journal_->discarded_lines() > 0 ? " (a torn last line was discarded)" : ""));
+  }
+  JournaledObjective objective([this](const std::vector<double>& u) { return Evaluate(u); },
+                               &*journal_);
+  const std::size_t n = job_.parameters.dimension();
+  result.optimizer =
+      Minimize(objective.AsObjective(), job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
+               std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
+  result.computed_evaluations = objective.computed_evaluations();
+  result.replayed_evaluations = objective.replayed_evaluations();
+  result.best_point = result.optimizer.best_x;
+  result.best_values = job_.parameters.Values(result.best_point);
+  result.best_objective = result.optimizer.best_value;
+  if (const JournalRecord* best = journal_->Find(result.best_point)) {
+    result.best_record = best->index;
+  }
+  if (const JournalRecord* best = journal_->Find(result.best_point)) {
+    const json& conditions = best->payload["conditions"];
+    for (std::size_t c = 0; c < conditions.size() && c < job_.conditions.size(); ++c) {
+      const double target =
+          result.best_values[job_.densities[job_.conditions[c].density].porosity_parameter];
+      const double reached = Number(conditions[c], "porosity_consolidated");
+      if (std::isfinite(reached) && std::fabs(reached - target) > kPorosityDriftNote) {
+        result.notes.push_back("condition " + job_.conditions[c].name +
+                               ": with the best parameters the packing consolidated to porosity " +
+                               Short(reached) + ", not its target " + Short(target) +
+                               " (the candidate's stiffness and friction re-compact the packing "
+                               "made at the generation stiffness)");
+      }
+    }
+  }
+  const bool stopped = result.optimizer.status == OptimizerStatus::kStopped;
+  if (result.best_record >= 0 && !stopped) {
+    Log("optimiser: " + result.optimizer.message);
+    result.best_curves = BestCurves(result.best_point);
+    // 5. Identifiability.
+    if (job_.identifiability.enabled) Identifiability(&result);
+  }
+  result.records = journal_->records();
+  result.wall_time_s = SecondsSince(start);
+  return result;
+}
+
+// Folds one snapshot's contact forces into the bond activity of its test.
+void AddSnapshot(const kernel::FieldSnapshot& snapshot, BondActivity* a) {
+  for (const kernel::ContactField& c : snapshot.contacts) {
+    a->max_normal_force_N = std::max(a->max_normal_force_N, c.normal_force);
+    a->max_shear_force_N = std::max(a->max_shear_force_N, c.shear_force);
+    if (c.bonded) {
+      a->max_bond_tension_N = std::max(a->max_bond_tension_N, -c.normal_force);
+      a->max_bond_shear_N = std::max(a->max_bond_shear_N, c.shear_force);
+    }
+  }
+}
+
+std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions& o,
+                       std::size_t condition) {
+  // Everything PrepareSample reads: the sample, engine, wall friction and servo settings of the
+  // resolved job (walls' stiffness is the generation stiffness there), the porosity, confining
+  // stress and seed. The contact section does not enter: packings are made with the generation
+  // stiffness and friction, so every candidate shears the same spheres.
+  json key = job.resolved["simulation"];
+  key.erase("contact");
+  key.erase("test");
+  key["engine"].erase("threads");
+  key["porosity_bits"] = Hex(o.sample.porosity);
+  key["confining_bits"] = Hex(o.confining_stress);
+  key["seed"] = o.sample.seed;
+  return job.conditions[condition].name + "_seed" + std::to_string(o.sample.seed) + "_" +
+         Fnv1a64Hex(key.dump()) + ".packing";
+}
+
+}  // namespace
+
+DemSimulator::DemSimulator(const CalibrationJob& job, DemSimulatorOptions options)
+    : job_(&job), options_(std::move(options)) {}
+
+DemSimulator::PackingOrFailure DemSimulator::PackingFor(std::size_t condition,
+                                                        const kernel::TriaxialOptions& o) {
+  const std::string name = PackingKey(*job_, o, condition);
+  const auto found = packings_.find(name);
+  if (found != packings_.end()) return found->second;
+  PackingOrFailure entry;
+  const fs::path path = fs::path(options_.packing_folder) / name;
+  if (!fs::exists(path)) {
+    CreateFolder(options_.packing_folder);
+    kernel::EngineOptions engine = o.engine;
+    engine.threads = options_.preparation_threads;
+    const Clock::time_point start = Clock::now();
+    const kernel::PreparedSample prepared =
+        kernel::PrepareSample(o.sample, engine, o.wall_contact, o.confining_stress, o.servo,
+                              options_.keep_going ? options_.keep_going : std::function<bool()>());
+    switch (prepared.status) {
+      case kernel::PreparationStatus::kReady:
+        break;
+      case kernel::PreparationStatus::kUnreachablePorosity:
+        entry.status = kernel::TriaxialStatus::kUnreachablePorosity;
+        break;
+      case kernel::PreparationStatus::kNotConverged:
+        entry.status = kernel::TriaxialStatus::kServoDidNotConverge;
+        break;
+      case kernel::PreparationStatus::kStopped:
+        entry.status = kernel::TriaxialStatus::kStopped;
+        break;
+      case kernel::PreparationStatus::kUnstable:
+        entry.status = kernel::TriaxialStatus::kUnstable;
+        break;
+    }
+    if (prepared.status != kernel::PreparationStatus::kReady) {
+      entry.message = "preparation: " + prepared.message;
+      // A stop is not a property of the packing: do not remember it.
+      if (prepared.status != kernel::PreparationStatus::kStopped) packings_[name] = entry;
+      return entry;
+    }
+    kernel::SavePacking(path.string(), prepared.packing);
+    if (options_.log) {
+      options_.log("packing " + name + ": " + std::to_string(prepared.packing.radii.size()) +
+                   " spheres, porosity " + Short(prepared.packing.porosity) + " (target " +
+                   Short(o.sample.porosity) + ", generation friction " +
+                   Short(prepared.packing.generation_friction) + "), " +
+                   std::to_string(prepared.total_steps) + " steps, " + Short(SecondsSince(start)) +
+                   " s");
+    }
+  }
+  // Always the file's copy, so a fresh and a resumed job shear the very same bits.
+  entry.packing = std::make_shared<const kernel::Packing>(kernel::LoadPacking(path.string()));
+  packings_[name] = entry;
+  return entry;
+}
+
+std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<double>& values,
+                                                         double bond_shear_over_tensile,
+                                                         std::uint64_t seed) {
+  const CalibrationJob& job = *job_;
+  const std::size_t count = job.conditions.size();
+  std::vector<SimulatedCondition> out(count);
+  std::vector<kernel::TriaxialOptions> runs;
+  std::vector<std::size_t> run_condition;
+  for (std::size_t c = 0; c < count; ++c) {
+    kernel::TriaxialOptions o = ConditionOptions(job, c, values, bond_shear_over_tensile, seed);
+    const PackingOrFailure packing = PackingFor(c, o);
+    if (!packing.packing) {
+      out[c].result.status = packing.status;
+      out[c].result.message = packing.message;
+      continue;
+    }
+    o.packing = packing.packing;
+    // The packing is made: its density search is over. Re-consolidated with a candidate's own
+    // kn and friction it settles a little denser or looser than the target (softer contacts
+    // overlap more), which is part of that candidate's response, not a failure of the
+    // preparation; the run must not refuse it as an unreachable porosity (the kernel checks the
+    // consolidated porosity only while auto_generation_friction is set). The calibration reports
+    // the drift at the optimum instead (CalibrationResult::notes).
+    o.sample.auto_generation_friction = false;
+    for (int k = 0; k < kForceSamples; ++k) {
+      o.snapshot_strains.push_back(o.axial_strain_end * k / (kForceSamples - 1));
+    }
+    BondActivity* activity = &out[c].bonds;  // out is never resized below
+    o.on_snapshot = [activity](const kernel::FieldSnapshot& s) { AddSnapshot(s, activity); };
+    runs.push_back(std::move(o));
+    run_condition.push_back(c);
+  }
+  const std::vector<kernel::TriaxialResult> results =
+      RunTriaxialBatch(runs, options_.batch, nullptr, options_.keep_going);
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    SimulatedCondition& sim = out[run_condition[k]];
+    sim.result = results[k];
+    sim.bonds.condition = job.conditions[run_condition[k]].name;
+    sim.bonds.bonds_installed = results[k].bonds_installed;
+    if (!results[k].curve.empty()) {
+      sim.bonds.broken_tensile = results[k].curve.back().bonds_broken_tensile;
+      sim.bonds.broken_shear = results[k].curve.back().bonds_broken_shear;
+    }
+  }
+  return out;
+}
+
+ConditionSimulator AsConditionSimulator(DemSimulator* simulator) {
+  return [simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
+    return (*simulator)(values, ratio, seed);
+  };
+}
+
+CalibrationResult RunCalibration(const CalibrationJob& job, const ConditionSimulator& simulate,
+                                 const CalibrationOptions& options) {
+  Calibration calibration(job, simulate, options);
+  return calibration.Run();
+}
+
+}  // namespace triaxcal::calibrate

@@ -1,0 +1,168 @@
+// A calibration: fit the DEM micro-parameters of a CalibrationJob to its reference curves.
+//
+//   1. References: the lab tests, or (twin experiment) curves simulated at the synthetic
+//      reference's parameters with its own packing seed, written to <out>/reference/ as
+//      lab-format files labelled synthetic, and always read back from there (so a resumed job
+//      sees the very same numbers).
+//   2. Common random numbers: each condition's packing is prepared once per (sample, porosity,
+//      confining stress, seed), stored in <out>/packings/ (kernel/state/packing_io.h) and reused
+//      by every candidate, so the objective is a deterministic function of the parameters.
+//   3. The objective (calibrate/objective.h) of a candidate runs all its conditions as one batch
+//      through RunTriaxialBatch (calibrate/evaluation.h). Every evaluation is journaled
+//      (calibrate/journal.h) with its parameters, per-condition metrics and residuals, objective,
+//      status and time; a killed job (SIGKILL included) replays the journal and computes only
+//      what it had not finished, ending at the same answer. A failed simulation is journaled with
+//      its reason and penalised (ObjectiveOptions::failure_penalty); it never ends the job.
+//   4. The optimiser (calibrate/optimizer.h) searches the unit box of the free parameters.
+//   5. Identifiability at the optimum (calibrate/identifiability.h): central differences of
+//      every residual and output in every free parameter (journaled like any evaluation), the
+//      Gauss-Newton uncertainty, correlations, flags; the optimum simulated again with the
+//      scatter seeds' packings for the sample-scatter uncertainty; and for the bond strength
+//      whether any bond broke, from the largest bond forces seen in several states of every test.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "calibrate/calibration_config.h"
+#include "calibrate/identifiability.h"
+#include "calibrate/journal.h"
+#include "calibrate/objective.h"
+#include "calibrate/optimizer.h"
+#include "kernel/protocol/triaxial_test.h"
+
+namespace triaxcal::calibrate {
+
+// Contact forces are sampled at this many evenly spaced axial strains of each test (start and end
+// included) for the bond diagnosis: the largest force seen is then within a few % of strain of
+// the peak state, and each sample costs one pass over the contacts.
+inline constexpr int kForceSamples = 11;
+
+// What one condition of one candidate gave.
+struct SimulatedCondition {
+  kernel::TriaxialResult result;  // with its curve
+  BondActivity bonds;             // bond counts and the largest forces of the sampled states
+};
+
+// Simulates every condition of the job, in job order, at the physical parameter values `values`
+// (CalibrationJob::parameters order) with packings of `seed`. Physics failures are statuses in
+// the results, never exceptions.
+using ConditionSimulator = std::function<std::vector<SimulatedCondition>(
+    const std::vector<double>& values, double bond_shear_over_tensile, std::uint64_t seed)>;
+
+// Thrown out of the objective when the stop flag was raised while an evaluation ran: the
+// evaluation is then not journaled (it would otherwise count as a failure) and is recomputed on
+// resume.
+class CalibrationInterrupted : public std::runtime_error {
+ public:
+  CalibrationInterrupted() : std::runtime_error("calibration stopped on request") {}
+};
+
+struct DemSimulatorOptions {
+  // How a candidate's batch uses the cores (calibrate/evaluation.h).
+  BatchOptions batch;
+  // Engine threads while a packing is prepared (one at a time).
+  int preparation_threads = 1;
+  // Where packings are stored; created if missing.
+  std::string packing_folder;
+  // Polled by the runs; false stops them (status kStopped). May be empty.
+  std::function<bool()> keep_going;
+  // Progress messages (packing prepared or loaded). May be empty.
+  std::function<void(const std::string&)> log;
+};
+
+// The simulator of a real calibration: packings from the disk cache or prepared (PrepareSample)
+// and saved; the conditions of a candidate in one RunTriaxialBatch; contact forces sampled at
+// kForceSamples strains per test. A preparation failure (e.g. unreachable porosity) becomes that
+// condition's status.
+class DemSimulator {
+ public:
+  DemSimulator(const CalibrationJob& job, DemSimulatorOptions options);
+  std::vector<SimulatedCondition> operator()(const std::vector<double>& values,
+                                             double bond_shear_over_tensile, std::uint64_t seed);
+
+ private:
+  struct PackingOrFailure {
+    std::shared_ptr<const kernel::Packing> packing;
+    kernel::TriaxialStatus status = kernel::TriaxialStatus::kCompleted;
+    std::string message;
+  };
+  PackingOrFailure PackingFor(std::size_t condition, const kernel::TriaxialOptions& options);
+
+  const CalibrationJob* job_;
+  DemSimulatorOptions options_;
+  std::map<std::string, PackingOrFailure> packings_;  // by file name
+};
+
+// A ConditionSimulator bound to a DemSimulator (which must outlive it).
+ConditionSimulator AsConditionSimulator(DemSimulator* simulator);
+
+struct CalibrationOptions {
+  // Output folder: journal.jsonl, reference/, best_fit.json are written here (the writers of
+  // calibration_outputs.h add the rest).
+  std::string out_dir;
+  // Raised (e.g. by Ctrl-C) to stop: no new evaluation starts; a running one is abandoned
+  // unjournaled (CalibrationInterrupted).
+  const std::atomic<bool>* stop_requested = nullptr;
+  // One line per evaluation and stage. May be empty.
+  std::function<void(const std::string&)> log;
+};
+
+// The best point's simulated curves, as run outputs (curve.csv and summary.json of run_outputs.h).
+struct FitCurve {
+  std::string curve_csv;
+  nlohmann::ordered_json summary;
+  // The simulated deviator and second curve on the comparison grid.
+  std::vector<double> deviator_kPa;
+  std::vector<double> second;
+};
+
+struct CalibrationResult {
+  OptimizerSummary optimizer;
+  // Evaluations computed in this process and answered from the journal.
+  int computed_evaluations = 0;
+  int replayed_evaluations = 0;
+  // Best point of the optimisation: unit coordinates, all physical values, its objective and its
+  // journal record.
+  std::vector<double> best_point;
+  std::vector<double> best_values;
+  double best_objective = 0.0;
+  int best_record = -1;
+  // Every journal record (optimisation and identifiability), for history.csv.
+  std::vector<JournalRecord> records;
+  // Per condition: the reference (lab or synthetic) test, where its metadata file is, and its
+  // curve on the comparison grid.
+  std::vector<LabTest> reference_tests;
+  std::vector<std::string> reference_metadata_paths;
+  std::vector<ReferenceCurve> references;
+  std::vector<FitCurve> best_curves;
+  // Identifiability at the best point; absent when disabled or stopped.
+  std::optional<IdentifiabilityResult> identifiability;
+  // Normalised output sensitivities (rows: outputs, columns: free parameters), as analysed.
+  std::vector<std::string> outputs;
+  std::vector<std::vector<double>> output_sensitivity;
+  // Notes for the report: a better point found by the finite differences, a fixed bond
+  // strength that no bond reached, ...
+  std::vector<std::string> notes;
+  double wall_time_s = 0.0;
+};
+
+// Journal file name inside out_dir.
+inline constexpr const char* kJournalFile = "journal.jsonl";
+
+// Runs steps 1-5 of the file comment. Throws ConfigError for a bad reference or a journal of
+// another job, CalibrationInterrupted when stopped mid-evaluation (the optimiser's own stop
+// returns with optimizer.status == kStopped instead), std::runtime_error when a synthetic
+// reference simulation fails (there is nothing to fit then).
+CalibrationResult RunCalibration(const CalibrationJob& job, const ConditionSimulator& simulate,
+                                 const CalibrationOptions& options);
+
+}  // namespace triaxcal::calibrate

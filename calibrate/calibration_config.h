@@ -1,0 +1,151 @@
+// Job files of `triaxcal calibrate`: which tests to fit, what to vary, how to score and search.
+// JSON with the unit in every key name; every key validated, unknown keys rejected, errors naming
+// key, value and rule (ConfigError, exit code 2). experiments/README.md documents the schema for
+// users; this comment is the reference.
+//
+//   "simulation":  the sections of a `triaxcal run` job (sample, contact, walls, test, servo,
+//                  engine; calibrate/config.h), parsed by the same code. Per-condition keys are
+//                  refused here: test.confining_kPa and test.drainage (they come from each
+//                  condition) and, when "densities" is given, sample.porosity (per density).
+//                  contact gives the value of every model parameter that "parameters" does not
+//                  name. Walls without their own kn_N_per_m / kn_over_ks follow the candidate's.
+//   "densities":   [{"name": "loose", "porosity": <parameter>}, ...]; default: one density
+//                  "default" at simulation.sample.porosity. A density is one DEM porosity; its
+//                  packings are made per (confining pressure, seed).
+//   "conditions":  non-empty list, one triaxial test each:
+//                  lab:       {"lab_metadata": "<path to a data/lab test .json>", "name"?,
+//                              "density"?, "axial_strain_end_pct"?}
+//                             (confining pressure and drainage from the metadata; path relative to
+//                             the job file's folder; name defaults to "<data_set>_<test_id>")
+//                  synthetic: {"confining_kPa": 100, "drainage": "drained", "name"?, "density"?,
+//                              "axial_strain_end_pct"?}  (only with "synthetic_reference")
+//                  "density" may be left out when there is one density; axial_strain_end_pct
+//                  defaults to simulation.test.axial_strain_end_pct. Names are [A-Za-z0-9_.-]+,
+//                  unique (they name output folders).
+//   "synthetic_reference": present = a twin experiment: the reference curves are simulated by
+//                  triaxcal itself and labelled synthetic everywhere. Lab and synthetic conditions
+//                  are never mixed in one job.
+//                  {"seed": <packing seed, != simulation.sample.seed>,
+//                   "parameters": {"friction", "kn_N_per_m", "kn_over_ks", "bond_tensile_N",
+//                                  "bond_shear_over_tensile"}  (numbers; default simulation's),
+//                   "porosity": {"<density>": n}  (default the density's fixed porosity; required
+//                                                  for a density whose porosity is calibrated)}
+//   "parameters":  {"friction", "kn_N_per_m", "kn_over_ks", "bond_tensile_N": <parameter>,
+//                   "bond_shear_over_tensile": number > 0 (bond shear strength = this x tensile;
+//                   default simulation.contact's ratio, or 1 without bonds)}
+//                  <parameter> = a number (fixed) | {"fixed": v} |
+//                                {"initial": v, "lower": a, "upper": b, "log": false}
+//   "objective":   {"grid_points": 50, "modulus": "E50" | "initial_tangent",
+//                   "initial_tangent_strain_pct": 0.1, "failure_penalty": 10,
+//                   "weights": {"deviator_nrmse": 1, "peak": 1, "modulus": 1, "volumetric": 0,
+//                               "pore_pressure": 0}}   (calibrate/objective.h)
+//   "optimizer":   {"global_algorithm": null, "global_max_evaluations": 1000,
+//                   "local_algorithm": "bobyqa", "max_evaluations": 300,
+//                   "relative_x_tolerance": 0, "absolute_x_tolerance": 0.001,
+//                   "relative_f_tolerance": 0.0001, "stop_value": null, "seed": 1,
+//                   "initial_step_fraction": 0.1}
+//                  (calibrate/optimizer.h; algorithm names there; null or "none" skips a phase;
+//                  x tolerances are in the unit box of calibrate/parameter_space.h)
+//   "identifiability": {"enabled": true, "relative_step": 0.05, "correlation_threshold": 0.9,
+//                   "min_output_sensitivity": 0.01, "max_relative_uncertainty": 0.25,
+//                   "scatter_seeds": [two seeds after simulation.sample.seed that no other
+//                                     packing uses]}
+//   "evaluation":  {"workers": 0, "threads_per_run": 0}  (calibrate/evaluation.h BatchOptions;
+//                  0 = chosen from the cores, see calibrate/commands/calibrate_command.cpp)
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "calibrate/config.h"
+#include "calibrate/evaluation.h"
+#include "calibrate/identifiability.h"
+#include "calibrate/lab_data.h"
+#include "calibrate/objective.h"
+#include "calibrate/optimizer.h"
+#include "calibrate/parameter_space.h"
+
+namespace triaxcal::calibrate {
+
+inline constexpr const char* kCalibrationJobFormat = "triaxcal-calibration-job/1";
+
+// Names of the model parameters, in the order they appear in ParameterSpace (the porosities of
+// the densities follow them, "porosity_<density>").
+inline constexpr const char* kFrictionName = "friction";
+inline constexpr const char* kNormalStiffnessName = "kn_N_per_m";
+inline constexpr const char* kStiffnessRatioName = "kn_over_ks";
+inline constexpr const char* kBondTensileName = "bond_tensile_N";
+
+struct DensitySpec {
+  std::string name;
+  // Index of its porosity in CalibrationJob::parameters.
+  std::size_t porosity_parameter = 0;
+};
+
+enum class ReferenceKind { kLab, kSynthetic };
+
+struct ConditionSpec {
+  std::string name;
+  std::size_t density = 0;  // index into CalibrationJob::densities
+  kernel::Drainage drainage = kernel::Drainage::kDrained;
+  double confining_stress = 0.0;  // Pa
+  double axial_strain_end = 0.0;  // fraction
+  // Lab conditions: the path as written, the path resolved against the job's folder, the test.
+  std::string lab_metadata;
+  std::string lab_metadata_path;
+  LabTest lab;
+};
+
+struct SyntheticReference {
+  std::uint64_t seed = 0;
+  // Values of every parameter of CalibrationJob::parameters (same order).
+  std::vector<double> values;
+  double bond_shear_over_tensile = 1.0;
+};
+
+struct CalibrationJob {
+  // The simulation settings shared by every condition (confining stress, drainage, strain end and
+  // porosity are set per condition).
+  RunConfig simulation;
+  // Walls take the candidate's kn and kn/ks unless the job's walls section set them.
+  bool walls_follow_normal_stiffness = true;
+  bool walls_follow_stiffness_ratio = true;
+  std::vector<DensitySpec> densities;
+  std::vector<ConditionSpec> conditions;
+  ReferenceKind reference = ReferenceKind::kLab;
+  SyntheticReference synthetic;  // used when reference == kSynthetic
+  // friction, kn_N_per_m, kn_over_ks, bond_tensile_N, porosity_<density>..., in this order.
+  ParameterSpace parameters;
+  double bond_shear_over_tensile = 1.0;
+  ObjectiveOptions objective;
+  OptimizerOptions optimizer;
+  IdentifiabilityOptions identifiability;
+  BatchOptions evaluation;
+  // The job with every default filled in (resolved.json), and its fingerprint: a hash of
+  // everything that changes an evaluation's result, so that a journal is resumed only by the job
+  // that wrote it. Thread counts and the evaluation budgets are left out of it: results do not
+  // depend on the former, and raising a budget continues the same deterministic search.
+  nlohmann::json resolved;
+  std::string fingerprint;
+};
+
+// Parses a job document; relative lab paths are resolved against `job_folder`. Loads and checks
+// every lab test (calibrate/lab_data.h). Throws ConfigError (see the file comment).
+CalibrationJob ParseCalibrationJob(const nlohmann::json& document, const std::string& job_folder);
+
+// Reads and parses a job file; messages start with "<path>: ".
+CalibrationJob LoadCalibrationJob(const std::string& path);
+
+// FNV-1a 64-bit hash of `text`, as 16 hex digits (fingerprints, packing file names).
+std::string Fnv1a64Hex(const std::string& text);
+
+// The kernel options of one condition of a candidate: `values` in CalibrationJob::parameters
+// order (physical), `seed` the packing seed. The packing itself is set by the caller.
+kernel::TriaxialOptions ConditionOptions(const CalibrationJob& job, std::size_t condition,
+                                         const std::vector<double>& values,
+                                         double bond_shear_over_tensile, std::uint64_t seed);
+
+}  // namespace triaxcal::calibrate

@@ -1,0 +1,85 @@
+// `triaxcal batch <jobs.json> --out <dir> [--quiet]`: the jobs of a list (calibrate/batch.h), each
+// dispatched to its command's entry point (commands.h) in a child process. Running the same
+// command again resumes: finished jobs are skipped.
+// Exit codes: 0 every job completed; 1 a job did not (see batch_summary.csv); 2 a bad job list
+// (ConfigError, from main); 130 stopped by Ctrl-C.
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "calibrate/batch.h"
+#include "calibrate/commands/arguments.h"
+#include "calibrate/commands/commands.h"
+#include "calibrate/commands/interrupt.h"
+#include "kernel/core/error.h"
+
+namespace triaxcal::calibrate {
+
+namespace {
+
+constexpr int kExitCompleted = 0;
+constexpr int kExitJobFailed = 1;
+constexpr int kExitInterrupted = 130;
+
+}  // namespace
+
+int RunBatchCommand(const std::vector<std::string>& args) {
+  std::string list_path, out;
+  bool quiet = false;
+  ArgumentReader reader("batch", args);
+  while (reader.More()) {
+    std::string positional;
+    if (reader.Flag("--quiet")) {
+      quiet = true;
+    } else if (reader.Option("--out")) {
+      out = reader.Text();
+    } else if (list_path.empty() && reader.Positional(&positional)) {
+      list_path = positional;
+    } else {
+      reader.Unknown();
+    }
+  }
+  if (list_path.empty()) {
+    throw ConfigError("batch: needs a job list: triaxcal batch <jobs.json> --out <dir> [--quiet]");
+  }
+  if (out.empty()) throw ConfigError("batch: --out <dir> is required");
+  const std::vector<BatchJob> jobs = LoadBatchJobs(list_path);
+
+  InterruptGuard interrupt;
+  BatchRunOptions options;
+  options.commands[BatchJobKind::kRun] = RunRunCommand;
+  options.commands[BatchJobKind::kSweep] = RunSweepCommand;
+  options.commands[BatchJobKind::kCalibrate] = RunCalibrateCommand;
+  options.keep_going = [] { return !InterruptGuard::StopRequested(); };
+  if (!quiet) {
+    options.log = [](const std::string& line) {
+      std::printf("%s\n", line.c_str());
+      std::fflush(stdout);
+    };
+  }
+  const std::vector<BatchJobOutcome> outcomes = RunBatch(jobs, out, options);
+
+  bool all_completed = true, stopped = false;
+  for (const BatchJobOutcome& o : outcomes) {
+    all_completed = all_completed && o.status == "completed";
+    stopped = stopped || o.status == "stopped" || o.status == "not_started";
+  }
+  if (!quiet) {
+    std::printf("%-24s %-9s %-12s %9s  %s\n", "job", "kind", "status", "wall_s", "message");
+    for (const BatchJobOutcome& o : outcomes) {
+      std::printf("%-24s %-9s %-12s %9.1f  %s%s\n", o.name.c_str(), BatchJobKindName(o.kind),
+                  o.status.c_str(), o.wall_time_s,
+                  o.from_previous_batch ? "(finished in a previous batch) " : "",
+                  o.message.c_str());
+    }
+    std::printf("summary in %s/batch_summary.csv\n", out.c_str());
+  }
+  if (stopped) {
+    std::fprintf(stderr,
+                 "triaxcal batch: stopped on request; run the same command again to resume\n");
+    return kExitInterrupted;
+  }
+  return all_completed ? kExitCompleted : kExitJobFailed;
+}
+
+}  // namespace triaxcal::calibrate

@@ -1,0 +1,269 @@
+// `triaxcal calibrate <job.json> --out <dir> [--threads N] [--quiet]`: fit DEM micro-parameters to
+// lab (or synthetic twin) triaxial curves (calibrate/calibration.h), outputs as in
+// calibrate/calibration_outputs.h.
+//
+// Resume: a <dir> that holds the journal of the same job is resumed (finished evaluations are
+// replayed, not recomputed); a <dir> with another job's journal, or non-empty without a journal,
+// is refused before anything is written. Exit codes: 0 the calibration finished; 1 it finished
+// but no evaluation succeeded (every simulation failed); 2 bad input (ConfigError, from main);
+// 130 stopped by Ctrl-C (the journal keeps every finished evaluation: run the same command again
+// to continue).
+//
+// How a candidate's conditions share the cores (BatchOptions): one single-threaded run per core
+// at a time, unless the job's "evaluation" section says otherwise. Measured on this project's
+// 2-core machine (experiments/README.md, "Calibration"): two single-threaded runs side by side
+// finish a batch faster than the same runs one after the other with 2 threads each, because a
+// run's serial parts (neighbour rebuilds, wall tallies, output) do not use the second core.
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "calibrate/calibration.h"
+#include "calibrate/calibration_config.h"
+#include "calibrate/calibration_outputs.h"
+#include "calibrate/commands/arguments.h"
+#include "calibrate/commands/commands.h"
+#include "calibrate/evaluation.h"
+#include "calibrate/journal.h"
+#include "calibrate/run_outputs.h"
+#include "kernel/core/error.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kExitFinished = 0;
+constexpr int kExitAllFailed = 1;
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT
+
+// Set by the first Ctrl-C: no new evaluation starts and the running one is abandoned (it is not
+// journaled, so a resume recomputes it). A second Ctrl-C kills at once; the journal is safe
+// either way (calibrate/journal.h).
+std::atomic<bool> g_stop{false};
+static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
+
+extern "C" void HandleCalibrateInterrupt(int) {
+  if (g_stop.exchange(true)) {
+    std::signal(SIGINT, SIG_DFL);
+    std::raise(SIGINT);
+  }
+}
+
+class CalibrateInterruptGuard {
+ public:
+  CalibrateInterruptGuard() {
+    g_stop = false;
+    previous_ = std::signal(SIGINT, HandleCalibrateInterrupt);
+  }
+  ~CalibrateInterruptGuard() { std::signal(SIGINT, previous_); }
+  CalibrateInterruptGuard(const CalibrateInterruptGuard&) = delete;
+  CalibrateInterruptGuard& operator=(const CalibrateInterruptGuard&) = delete;
+
+ private:
+  void (*previous_)(int) = SIG_DFL;
+};
+
+// Refuses an --out that cannot be this job's: a file, a non-empty folder without a journal, or
+// a journal of another job. Returns true when a journal of this job is there (resume).
+bool CheckOutputDirectory(const std::string& out, const CalibrationJob& job) {
+  std::error_code error;
+  const fs::file_status status = fs::status(out, error);
+  if (!fs::exists(status)) return false;
+  if (!fs::is_directory(status)) {
+    throw ConfigError("calibrate --out " + out + ": exists and is not a directory");
+  }
+  if (fs::is_empty(out, error)) return false;
+  const fs::path journal = fs::path(out) / kJournalFile;
+  if (!fs::exists(journal)) {
+    throw ConfigError("calibrate --out " + out + ": directory is not empty and holds no " +
+                      kJournalFile +
+                      " (choose a new one; a calibration resumes only from its own journal)");
+  }
+  const JournalContents contents = ReadJournal(journal.string());
+  if (contents.fingerprint != job.fingerprint) {
+    throw JournalError("calibrate --out " + out + ": " + journal.string() +
+                       " was written by another job (fingerprint '" + contents.fingerprint +
+                       "', this job's is '" + job.fingerprint +
+                       "'): choose a new --out, or run the job that wrote it");
+  }
+  return true;
+}
+
+std::string Elapsed(std::chrono::steady_clock::time_point start) {
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  char text[32];
+  std::snprintf(text, sizeof text, "%7.1f s", s);
+  return text;
+}
+
+std::string Value(double v) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.5g", v);
+  return text;
+}
+
+void PrintReport(const CalibrationJob& job, const CalibrationResult& result,
+                 const std::string& out) {
+  std::printf("calibration: %s\n", result.optimizer.message.c_str());
+  std::printf("evaluations: %zu journaled (%d computed now, %d replayed); wall time %.1f s\n",
+              result.records.size(), result.computed_evaluations, result.replayed_evaluations,
+              result.wall_time_s);
+  std::printf("best objective %s at evaluation %d\n", Value(result.best_objective).c_str(),
+              result.best_record);
+  std::printf("%-22s %12s %12s %12s %10s  %s\n", "parameter", "value", "std_error_GN",
+              "std_error_sc", "true", "flags");
+  const std::vector<ParameterSpec>& specs = job.parameters.parameters();
+  for (std::size_t i = 0; i < specs.size(); ++i) {
+    if (specs[i].fixed) continue;
+    std::string error = "-", scatter = "-", flags;
+    if (result.identifiability) {
+      for (const ParameterIdentifiability& p : result.identifiability->parameters) {
+        if (p.name != specs[i].name) continue;
+        if (p.standard_error) error = Value(*p.standard_error);
+        if (p.scatter_standard_error) scatter = Value(*p.scatter_standard_error);
+        for (const std::string& f : p.flags) flags += (flags.empty() ? "" : ",") + f;
+        if (flags.empty()) flags = "identifiable";
+      }
+    }
+    const std::string truth =
+        job.reference == ReferenceKind::kSynthetic ? Value(job.synthetic.values[i]) : "-";
+    std::printf("%-22s %12s %12s %12s %10s  %s\n", specs[i].name.c_str(),
+                Value(result.best_values[i]).c_str(), error.c_str(), scatter.c_str(), truth.c_str(),
+                flags.c_str());
+  }
+  std::printf("%-24s %10s %10s %8s %9s %9s %10s %10s %8s\n", "condition", "ref_q_kPa", "sim_q_kPa",
+              "q_err_%", "ref_eps_%", "sim_eps_%", "ref_E_MPa", "sim_E_MPa", "nrmse");
+  const JournalRecord* best = nullptr;
+  for (const JournalRecord& r : result.records) {
+    if (r.index == result.best_record) best = &r;
+  }
+  for (std::size_t c = 0; c < job.conditions.size(); ++c) {
+    const ReferenceCurve& ref = result.references[c];
+    const nlohmann::json sim =
+        best != nullptr ? best->payload["conditions"][c] : nlohmann::json::object();
+    auto get = [&](const char* key) {
+      return sim.contains(key) && sim[key].is_number() ? Value(sim[key].get<double>())
+                                                       : std::string("-");
+    };
+    std::string error = "-";
+    if (sim.contains("peak_relative_error") && sim["peak_relative_error"].is_number()) {
+      error = Value(100.0 * sim["peak_relative_error"].get<double>());
+    }
+    std::printf("%-24s %10s %10s %8s %9s %9s %10s %10s %8s\n", job.conditions[c].name.c_str(),
+                Value(ref.peak_kPa).c_str(), get("peak_kPa").c_str(), error.c_str(),
+                Value(ref.strain_at_peak_pct).c_str(), get("strain_at_peak_pct").c_str(),
+                Value(ref.modulus_MPa).c_str(), get("modulus_MPa").c_str(),
+                get("deviator_nrmse").c_str());
+  }
+  for (const std::string& note : result.notes) std::printf("note: %s\n", note.c_str());
+  std::printf("outputs in %s\n", out.c_str());
+}
+
+}  // namespace
+
+int RunCalibrateCommand(const std::vector<std::string>& args) {
+  std::string job_path, out;
+  int threads = 0;
+  bool quiet = false;
+  ArgumentReader reader("calibrate", args);
+  while (reader.More()) {
+    std::string positional;
+    if (reader.Flag("--quiet")) {
+      quiet = true;
+    } else if (reader.Option("--out")) {
+      out = reader.Text();
+    } else if (reader.Option("--threads")) {
+      threads = static_cast<int>(reader.Integer(1, 1024));
+    } else if (job_path.empty() && reader.Positional(&positional)) {
+      job_path = positional;
+    } else {
+      reader.Unknown();
+    }
+  }
+  if (job_path.empty()) {
+    throw ConfigError(
+        "calibrate: needs a job file: triaxcal calibrate <job.json> --out <dir> [--threads N] "
+        "[--quiet]");
+  }
+  if (out.empty()) throw ConfigError("calibrate: --out <dir> is required");
+
+  // 1. Everything that can be refused, refused before anything is written.
+  const CalibrationJob job = LoadCalibrationJob(job_path);
+  const bool resume = CheckOutputDirectory(out, job);
+  std::error_code error;
+  fs::create_directories(out, error);
+  if (error) throw ConfigError("calibrate --out " + out + ": cannot create: " + error.message());
+  WriteFilesAtomically({{(fs::path(out) / "resolved.json").string(), job.resolved.dump(2) + "\n"}});
+
+  // 2. The split of the cores (see the file comment).
+  const int cores = threads > 0 ? threads : AvailableCores();
+  const int conditions = static_cast<int>(job.conditions.size());
+  DemSimulatorOptions sim;
+  sim.batch.workers = job.evaluation.workers > 0 ? job.evaluation.workers
+                                                 : std::max(1, std::min(cores, conditions));
+  sim.batch.threads_per_run = job.evaluation.threads_per_run > 0
+                                  ? job.evaluation.threads_per_run
+                                  : std::max(1, cores / sim.batch.workers);
+  sim.preparation_threads = cores;
+  sim.packing_folder = (fs::path(out) / "packings").string();
+  sim.keep_going = [] { return !g_stop.load(); };
+  const auto start = std::chrono::steady_clock::now();
+  auto log = [quiet, start](const std::string& line) {
+    if (quiet) return;
+    std::fprintf(stderr, "[%s] %s\n", Elapsed(start).c_str(), line.c_str());
+    std::fflush(stderr);
+  };
+  sim.log = log;
+  log(std::string(resume ? "resuming" : "starting") + " " + job_path + ": " +
+      std::to_string(conditions) + " conditions (" +
+      (job.reference == ReferenceKind::kLab ? "lab" : "SYNTHETIC twin") + "), " +
+      std::to_string(job.parameters.dimension()) + " free parameters; " +
+      std::to_string(sim.batch.workers) + " concurrent runs x " +
+      std::to_string(sim.batch.threads_per_run) + " threads");
+
+  // 3. The calibration.
+  CalibrateInterruptGuard interrupt;
+  DemSimulator simulator(job, sim);
+  CalibrationOptions options;
+  options.out_dir = out;
+  options.stop_requested = &g_stop;
+  options.log = log;
+  CalibrationResult result;
+  bool stopped = false;
+  try {
+    result = RunCalibration(job, AsConditionSimulator(&simulator), options);
+    stopped = result.optimizer.status == OptimizerStatus::kStopped;
+  } catch (const CalibrationInterrupted&) {
+    stopped = true;
+    result.records = ReadJournal((fs::path(out) / kJournalFile).string()).records;
+  }
+  if (stopped) {
+    WriteFilesAtomically(
+        {{(fs::path(out) / "history.csv").string(), HistoryCsv(job, result.records)}});
+    std::fprintf(stderr,
+                 "triaxcal calibrate: stopped on request after %zu journaled evaluations; run "
+                 "the same command again to resume\n",
+                 result.records.size());
+    return kExitInterrupted;
+  }
+  WriteCalibrationOutputs(job, result, out, /*complete=*/true);
+  if (!quiet) PrintReport(job, result, out);
+  bool any_ok = false;
+  for (const JournalRecord& r : result.records) any_ok |= r.status == "ok";
+  if (!any_ok) {
+    std::fprintf(stderr, "triaxcal calibrate: every evaluation failed; see %s/evaluations.csv\n",
+                 out.c_str());
+    return kExitAllFailed;
+  }
+  return kExitFinished;
+}
+
+}  // namespace triaxcal::calibrate

@@ -1,0 +1,192 @@
+// Tests of calibrate/batch and `triaxcal batch`: bad job lists are rejected naming the key; a
+// batch goes on after a job that fails (bad input, a failed simulation), reports each job in
+// batch_summary.csv, and a second invocation skips the finished jobs and reruns the others.
+#include "calibrate/batch.h"
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "kernel/core/error.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::string kBinary = TRIAXCAL_BINARY;
+
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseBatchJobs(json::parse(text), "/jobs");
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name)
+      : path_(fs::temp_directory_path() /
+              ("triaxcal_batch_test_" + std::to_string(::getpid()) + "_" + name)) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+  std::string Write(const std::string& name, const std::string& text) const {
+    std::ofstream(path_ / name) << text;
+    return (path_ / name).string();
+  }
+
+ private:
+  fs::path path_;
+};
+
+int RunTriaxcal(const std::string& args, const fs::path& log) {
+  const std::string command = kBinary + " " + args + " >" + log.string() + " 2>&1 </dev/null";
+  const int status = std::system(command.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+// batch_summary.csv as {name: row cells}; the test's messages hold no commas or quotes except
+// in the last column, which is not split further.
+std::vector<std::vector<std::string>> SummaryRows(const fs::path& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(ReadText(path));
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::size_t start = 0;
+    for (int c = 0; c < 9; ++c) {
+      const std::size_t comma = line.find(',', start);
+      cells.push_back(line.substr(start, comma - start));
+      start = comma + 1;
+    }
+    cells.push_back(line.substr(start));
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+// A tiny sample (10 x 20 mm, ~140 spheres, fixed generation friction) to 1 % strain: ~0.1 s.
+const char* const kTinyRun = R"({
+  "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45, "generation_friction": 0.3},
+  "test": {"confining_kPa": 100, "axial_strain_end_pct": 1, "measurement_radius_mm": 4,
+           "snapshot_strains_pct": []},
+  "engine": {"threads": 1}})";
+
+}  // namespace
+
+TEST_CASE("batch job lists: bad keys and values are rejected naming the key",
+          "[calibrate][batch]") {
+  CHECK(ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json"}]})").empty());
+  const std::vector<BatchJob> jobs = ParseBatchJobs(
+      json::parse(R"({"jobs": [{"kind": "sweep", "job": "s/a.json", "name": "x", "threads": 2},
+                               {"kind": "run", "job": "/abs/b.json"}]})"),
+      "/jobs");
+  REQUIRE(jobs.size() == 2);
+  CHECK(jobs[0].job_path == "/jobs/s/a.json");
+  CHECK(jobs[0].kind == BatchJobKind::kSweep);
+  CHECK(jobs[0].threads == 2);
+  CHECK(jobs[1].name == "b");
+  CHECK(jobs[1].job_path == "/abs/b.json");
+  CHECK(ErrorOf(R"({"job": []})") == "unknown key 'job' (allowed: jobs)");
+  CHECK(ErrorOf(R"({"jobs": []})") ==
+        "jobs = []: must be a non-empty list of {\"kind\", \"job\"} objects");
+  CHECK(ErrorOf(R"({"jobs": [{"job": "a.json"}]})") ==
+        "jobs[0].kind: required (\"run\", \"sweep\" or \"calibrate\")");
+  CHECK(ErrorOf(R"({"jobs": [{"kind": "fit", "job": "a.json"}]})") ==
+        "jobs[0].kind = \"fit\": must be \"run\", \"sweep\" or \"calibrate\"");
+  CHECK(ErrorOf(R"({"jobs": [{"kind": "run"}]})") == "jobs[0].job: required (the job file's path)");
+  CHECK(ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json", "out": "x"}]})") ==
+        "unknown key 'jobs[0].out' (allowed: kind, job, name, threads)");
+  CHECK(ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json"},
+                             {"kind": "sweep", "job": "other/a.json"}]})") ==
+        "jobs[1].name = \"a\": repeats the name of jobs[0] (give each job a distinct \"name\")");
+  CHECK_THAT(ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json", "name": "../up"}]})"),
+             Catch::StartsWith("jobs[0].name = \"../up\": must be a folder name of letters, "));
+  CHECK(ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json", "threads": 0}]})") ==
+        "jobs[0].threads = 0: must be an integer in [1, 1024]");
+}
+
+TEST_CASE("triaxcal batch: a failed job is reported and the rest go on; a rerun resumes",
+          "[calibrate][batch]") {
+  TempDir dir("resume");
+  dir.Write("tiny.json", kTinyRun);
+  // One consolidation step cannot reach the servo tolerance: the run finishes with status
+  // servo_did_not_converge (exit 1).
+  dir.Write("servo.json", R"({
+      "sample": {"diameter_mm": 10, "height_mm": 20, "generation_friction": 0.3},
+      "test": {"confining_kPa": 100, "measurement_radius_mm": 4, "snapshot_strains_pct": []},
+      "servo": {"max_consolidation_steps": 1}, "engine": {"threads": 1}})");
+  dir.Write("sweep.json", std::string("{\"base\": ") + kTinyRun + R"(,
+      "design": {"type": "grid"},
+      "parameters": [{"key": "contact.friction", "values": [0.3, 0.6]}]})");
+  const std::string list = dir.Write("jobs.json", R"({"jobs": [
+      {"kind": "run", "job": "missing.json", "name": "first_missing"},
+      {"kind": "run", "job": "tiny.json"},
+      {"kind": "run", "job": "servo.json"},
+      {"kind": "calibrate", "job": "no_calibration.json"},
+      {"kind": "sweep", "job": "sweep.json", "threads": 1}]})");
+  const fs::path out = dir.path() / "out";
+  CHECK(RunTriaxcal("batch " + list + " --out " + out.string(), dir.path() / "first.log") == 1);
+  auto rows = SummaryRows(out / "batch_summary.csv");
+  INFO(ReadText(dir.path() / "first.log"));
+  REQUIRE(rows.size() == 5);
+  CHECK(rows[0][1] == "first_missing");
+  CHECK(rows[0][4] == "bad_input");
+  CHECK_THAT(rows[0][9], Catch::Contains("cannot read the job file"));
+  CHECK(rows[1][4] == "completed");
+  CHECK(rows[2][4] == "runs_failed");
+  CHECK_THAT(rows[2][9], Catch::Contains("servo_did_not_converge"));
+  CHECK(rows[3][4] == "bad_input");  // its job file does not exist
+  CHECK(rows[4][4] == "completed");
+  for (const auto& row : rows) CHECK(row[7] == "false");
+  CHECK(fs::is_regular_file(out / "tiny" / "summary.json"));
+  CHECK(fs::is_regular_file(out / "sweep" / "table.csv"));
+  CHECK_THAT(ReadText(out / "first_missing.log"), Catch::Contains("cannot read the job file"));
+
+  // The missing job appears; the second invocation runs it and the other unfinished one, and
+  // skips the three that finished.
+  dir.Write("missing.json", kTinyRun);
+  CHECK(RunTriaxcal("batch " + list + " --out " + out.string(), dir.path() / "second.log") == 1);
+  rows = SummaryRows(out / "batch_summary.csv");
+  REQUIRE(rows.size() == 5);
+  CHECK(rows[0][4] == "completed");
+  CHECK(rows[0][7] == "false");
+  CHECK(rows[1][7] == "true");
+  CHECK(rows[2][4] == "runs_failed");
+  CHECK(rows[2][7] == "true");
+  CHECK(rows[3][7] == "false");
+  CHECK(rows[4][7] == "true");
+  CHECK_THAT(ReadText(dir.path() / "second.log"),
+             Catch::Contains("run tiny: completed in a previous batch, skipped"));
+
+  // A changed job file runs again.
+  dir.Write("tiny.json", std::string(kTinyRun) + "\n");
+  CHECK(RunTriaxcal("batch " + list + " --out " + out.string() + " --quiet",
+                    dir.path() / "third.log") == 1);
+  rows = SummaryRows(out / "batch_summary.csv");
+  CHECK(rows[1][4] == "completed");
+  CHECK(rows[1][7] == "false");
+}
+
+}  // namespace triaxcal::calibrate

@@ -1,0 +1,219 @@
+// Tests of `triaxcal calibrate` through the real executable and the real DEM: bad input exits 2
+// and writes nothing; a tiny twin (a few hundred spheres, 4 % strain) recovers friction within
+// 10 %; SIGKILL and Ctrl-C mid-run resume to the same answer.
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace triaxcal::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::string kBinary = TRIAXCAL_BINARY;
+const std::string kSourceDir = TRIAXCAL_SOURCE_DIR;
+
+// The tiny twin: 12 x 24 mm, radius 0.85-1.41 mm (~250 spheres), generation friction fixed (no
+// density search), 100 and 200 kPa drained to 4 %, friction free from 0.25; reference friction
+// 0.5 with packing seed 7, calibration seed 1. About 0.3 s per evaluation on 2 cores, ~15
+// evaluations.
+const char* const kTinyTwin = R"({
+  "simulation": {
+    "sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": 0.3, "seed": 1},
+    "contact": {"friction": 0.5, "kn_N_per_m": 60000, "kn_over_ks": 1.33},
+    "test": {"axial_strain_end_pct": 4, "measurement_radius_mm": 5}
+  },
+  "densities": [{"name": "n042", "porosity": 0.42}],
+  "conditions": [{"confining_kPa": 100, "drainage": "drained"},
+                 {"confining_kPa": 200, "drainage": "drained"}],
+  "synthetic_reference": {"seed": 7, "parameters": {"friction": 0.5}},
+  "parameters": {"friction": {"initial": 0.25, "lower": 0.1, "upper": 1.0}},
+  "optimizer": {"local_algorithm": "bobyqa", "max_evaluations": 30}
+})";
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name)
+      : path_(fs::temp_directory_path() /
+              ("triaxcal_calibrate_command_test_" + std::to_string(::getpid()) + "_" + name)) {
+    fs::remove_all(path_);
+    fs::create_directories(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  const fs::path& path() const { return path_; }
+  std::string Write(const std::string& name, const std::string& text) const {
+    std::ofstream(path_ / name) << text;
+    return (path_ / name).string();
+  }
+
+ private:
+  fs::path path_;
+};
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+Outcome RunTriaxcal(const TempDir& dir, const std::string& args) {
+  const fs::path out = dir.path() / "stdout.txt", err = dir.path() / "stderr.txt";
+  const std::string command =
+      kBinary + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
+  const int status = std::system(command.c_str());
+  Outcome outcome;
+  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  outcome.out = ReadText(out);
+  outcome.err = ReadText(err);
+  return outcome;
+}
+
+// Lines of a journal (header included); 0 if absent.
+int JournalLines(const fs::path& path) {
+  std::ifstream in(path);
+  int lines = 0;
+  for (std::string line; std::getline(in, line);) ++lines;
+  return lines;
+}
+
+// Starts `triaxcal calibrate job --out out --quiet`, waits until its journal has `records`
+// records, sends `signal_number` and returns the wait status.
+int RunAndSignal(const std::string& job, const fs::path& out, int records, int signal_number) {
+  const pid_t child = ::fork();
+  if (child == 0) {
+    const std::string null = "/dev/null";
+    std::freopen(null.c_str(), "w", stdout);
+    std::freopen(null.c_str(), "w", stderr);
+    ::execl(kBinary.c_str(), kBinary.c_str(), "calibrate", job.c_str(), "--out",
+            out.string().c_str(), "--quiet", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (JournalLines(out / "journal.jsonl") < records + 1 &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ::kill(child, signal_number);
+  int status = 0;
+  ::waitpid(child, &status, 0);
+  return status;
+}
+
+TEST_CASE("triaxcal calibrate: bad jobs and arguments exit 2 and write nothing",
+          "[calibrate][calibrate_command]") {
+  TempDir dir("bad");
+  const std::string out = (dir.path() / "out").string();
+  json job = json::parse(kTinyTwin);
+  job["parameters"]["friction"]["lower"] = 2.0;
+  const std::string bad = dir.Write("bad.json", job.dump());
+  Outcome o = RunTriaxcal(dir, "calibrate " + bad + " --out " + out);
+  CHECK(o.exit_code == 2);
+  CHECK(o.err == "triaxcal calibrate: " + bad +
+                     ": parameters.friction.lower = 2: must be < parameters.friction.upper = 1\n");
+  CHECK_FALSE(fs::exists(out));
+
+  o = RunTriaxcal(dir, "calibrate " + dir.Write("good.json", kTinyTwin));
+  CHECK(o.exit_code == 2);
+  CHECK(o.err == "triaxcal calibrate: calibrate: --out <dir> is required\n");
+
+  o = RunTriaxcal(
+      dir, "calibrate " + (dir.path() / "good.json").string() + " --out " + out + " --threads 0");
+  CHECK(o.exit_code == 2);
+  CHECK(o.err.find("calibrate --threads = 0: must be an integer in [1, 1024]") !=
+        std::string::npos);
+
+  // A folder with other files and no journal is not this job's.
+  fs::create_directories(out);
+  std::ofstream(fs::path(out) / "notes.txt") << "mine";
+  o = RunTriaxcal(dir, "calibrate " + (dir.path() / "good.json").string() + " --out " + out);
+  CHECK(o.exit_code == 2);
+  CHECK(o.err.find("directory is not empty and holds no journal.jsonl") != std::string::npos);
+  CHECK_FALSE(fs::exists(fs::path(out) / "resolved.json"));
+
+  // Another job's journal is refused before anything is written.
+  fs::remove(fs::path(out) / "notes.txt");
+  std::ofstream(fs::path(out) / "journal.jsonl")
+      << R"({"format":"triaxcal-journal","version":1,"type":"header","fingerprint":"other"})"
+      << "\n";
+  o = RunTriaxcal(dir, "calibrate " + (dir.path() / "good.json").string() + " --out " + out);
+  CHECK(o.exit_code == 2);
+  CHECK(o.err.find("was written by another job (fingerprint 'other'") != std::string::npos);
+  CHECK_FALSE(fs::exists(fs::path(out) / "resolved.json"));
+}
+
+TEST_CASE("triaxcal calibrate: a tiny twin recovers friction; a killed run resumes to it",
+          "[calibrate][calibrate_command][twin]") {
+  TempDir dir("twin");
+  const std::string job = dir.Write("twin.json", kTinyTwin);
+  const fs::path out = dir.path() / "out";
+  const Outcome o = RunTriaxcal(dir, "calibrate " + job + " --out " + out.string());
+  INFO(o.err);
+  REQUIRE(o.exit_code == 0);
+  const json summary = json::parse(ReadText(out / "calibration.json"));
+  const json& friction = summary["parameters"]["friction"];
+  // Sample-to-sample scatter of ~250 spheres (reference seed 7, calibration seed 1) moves the
+  // optimum by a few %: the issue asks for 10 % on a tiny twin.
+  CHECK(friction["value"].get<double>() == Approx(0.5).epsilon(0.10));
+  CHECK(friction["synthetic_true_value"] == 0.5);
+  CHECK(friction["standard_error"].is_number());
+  CHECK(summary["complete"] == true);
+  for (const char* file :
+       {"history.csv", "conditions.csv", "fit_table.csv", "evaluations.csv", "identifiability.json",
+        "sensitivity.csv", "resolved.json", "fit/drained_100kPa/curve.csv",
+        "fit/drained_200kPa/summary.json", "reference/drained_100kPa/reference.json"}) {
+    CHECK(fs::exists(out / file));
+  }
+  int temporaries = 0;
+  for (const auto& entry : fs::recursive_directory_iterator(out)) {
+    temporaries += entry.path().extension() == ".tmp" ? 1 : 0;
+  }
+  CHECK(temporaries == 0);
+  const std::string history = ReadText(out / "history.csv");
+
+  SECTION("SIGKILL mid-run, then the same command again") {
+    const fs::path killed = dir.path() / "killed";
+    const int status = RunAndSignal(job, killed, 4, SIGKILL);
+    REQUIRE(WIFSIGNALED(status));
+    const Outcome resumed = RunTriaxcal(dir, "calibrate " + job + " --out " + killed.string());
+    INFO(resumed.err);
+    REQUIRE(resumed.exit_code == 0);
+    CHECK(resumed.err.find("resuming") != std::string::npos);
+    CHECK(ReadText(killed / "history.csv") == history);
+    CHECK(ReadText(killed / "fit/drained_200kPa/curve.csv") ==
+          ReadText(out / "fit/drained_200kPa/curve.csv"));
+    const json again = json::parse(ReadText(killed / "calibration.json"));
+    CHECK(again["parameters"]["friction"]["value"] == friction["value"]);
+    CHECK(again["evaluations"]["replayed_from_journal"].get<int>() >= 4);
+  }
+  SECTION("Ctrl-C mid-run exits 130; the same command again finishes it") {
+    const fs::path stopped = dir.path() / "stopped";
+    const int status = RunAndSignal(job, stopped, 3, SIGINT);
+    REQUIRE(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 130);
+    const Outcome resumed = RunTriaxcal(dir, "calibrate " + job + " --out " + stopped.string());
+    REQUIRE(resumed.exit_code == 0);
+    CHECK(ReadText(stopped / "history.csv") == history);
+  }
+}
+
+}  // namespace
+}  // namespace triaxcal::calibrate

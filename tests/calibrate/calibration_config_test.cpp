@@ -1,0 +1,276 @@
+// Tests of calibrate/calibration_config: the job-file schema of `triaxcal calibrate`, its
+// defaults and fingerprint, and every kind of bad job rejected with key, value and rule.
+#include "calibrate/calibration_config.h"
+
+#include <catch2/catch.hpp>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "kernel/core/error.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+using nlohmann::json;
+
+const std::string kSourceDir = TRIAXCAL_SOURCE_DIR;
+
+// A small valid twin: two synthetic conditions, friction and kn free.
+json TwinJob() {
+  return json::parse(R"({
+    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": 0.3},
+                   "test": {"axial_strain_end_pct": 4, "measurement_radius_mm": 5}},
+    "densities": [{"name": "loose", "porosity": 0.42}],
+    "conditions": [{"confining_kPa": 100, "drainage": "drained"},
+                   {"confining_kPa": 200, "drainage": "undrained", "name": "u200"}],
+    "synthetic_reference": {"seed": 7, "parameters": {"friction": 0.5}},
+    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0},
+                   "kn_N_per_m": {"initial": 3e4, "lower": 1e4, "upper": 1e6, "log": true}}
+  })");
+}
+
+// A lab job on two real Fundao tests.
+json LabJob() {
+  return json::parse(R"({
+    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": 0.3},
+                   "test": {"axial_strain_end_pct": 10, "measurement_radius_mm": 5}},
+    "conditions": [{"lab_metadata": "data/lab/fundao/TX-18.json"},
+                   {"lab_metadata": "data/lab/fundao/TX-02.json", "axial_strain_end_pct": 5}],
+    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0}}
+  })");
+}
+
+std::string ErrorOf(const json& job, const std::string& folder = kSourceDir) {
+  try {
+    ParseCalibrationJob(job, folder);
+  } catch (const ConfigError& error) {
+    return error.what();
+  }
+  return "";
+}
+
+TEST_CASE("a twin job parses with its parameters in the documented order",
+          "[calibrate][calibration_config]") {
+  const CalibrationJob job = ParseCalibrationJob(TwinJob(), kSourceDir);
+  const std::vector<ParameterSpec>& p = job.parameters.parameters();
+  REQUIRE(p.size() == 5);
+  CHECK(p[0].name == "friction");
+  CHECK(p[1].name == "kn_N_per_m");
+  CHECK(p[2].name == "kn_over_ks");
+  CHECK(p[3].name == "bond_tensile_N");
+  CHECK(p[4].name == "porosity_loose");
+  CHECK(job.parameters.free() == std::vector<std::size_t>({0, 1}));
+  // Parameters the job does not name keep the simulation's (here the run defaults) values.
+  CHECK(p[2].fixed);
+  CHECK(p[2].value == Approx(1.33));
+  CHECK(p[3].value == 0.0);
+  CHECK(job.reference == ReferenceKind::kSynthetic);
+  REQUIRE(job.conditions.size() == 2);
+  CHECK(job.conditions[0].name == "drained_100kPa");
+  CHECK(job.conditions[1].name == "u200");
+  CHECK(job.conditions[1].drainage == kernel::Drainage::kUndrained);
+  CHECK(job.conditions[1].confining_stress == 200e3);
+  CHECK(job.conditions[0].axial_strain_end == Approx(0.04));
+  CHECK(job.synthetic.seed == 7);
+  CHECK(job.synthetic.values[0] == 0.5);
+  CHECK(job.synthetic.values[1] == 6e4);  // the simulation's kn
+  CHECK(job.synthetic.values[4] == 0.42);
+  // The calibration's own optimiser defaults (unit box).
+  CHECK(job.optimizer.absolute_x_tolerance == 1e-3);
+  CHECK(job.optimizer.local_algorithm == OptimizerAlgorithm::kBobyqa);
+  CHECK(job.resolved["simulation"]["test"].count("confining_kPa") == 0);
+}
+
+TEST_CASE("ConditionOptions sets the candidate's values, the condition and the seed",
+          "[calibrate][calibration_config]") {
+  const CalibrationJob job = ParseCalibrationJob(TwinJob(), kSourceDir);
+  const kernel::TriaxialOptions o = ConditionOptions(job, 1, {0.4, 8e4, 2.0, 3.0, 0.41}, 0.5, 99);
+  CHECK(o.contact.linear.friction == 0.4);
+  CHECK(o.contact.linear.normal_stiffness == 8e4);
+  CHECK(o.contact.linear.shear_stiffness == 4e4);
+  CHECK(o.contact.bond.tensile == 3.0);
+  CHECK(o.contact.bond.shear == 1.5);
+  // Walls follow the candidate's stiffness unless the job's walls section sets it.
+  CHECK(o.wall_contact.normal_stiffness == 8e4);
+  CHECK(o.wall_contact.shear_stiffness == 4e4);
+  CHECK(o.sample.porosity == 0.41);
+  CHECK(o.sample.seed == 99);
+  CHECK(o.drainage == kernel::Drainage::kUndrained);
+  CHECK(o.confining_stress == 200e3);
+  CHECK(o.snapshot_strains.empty());
+}
+
+TEST_CASE("a lab job takes confining pressure and drainage from the metadata",
+          "[calibrate][calibration_config]") {
+  const CalibrationJob job = ParseCalibrationJob(LabJob(), kSourceDir);
+  REQUIRE(job.conditions.size() == 2);
+  CHECK(job.reference == ReferenceKind::kLab);
+  CHECK(job.conditions[0].name == "fundao_TX-18");
+  CHECK(job.conditions[0].confining_stress == 100e3);
+  CHECK(job.conditions[0].drainage == kernel::Drainage::kDrained);
+  CHECK(job.conditions[1].name == "fundao_TX-02");
+  CHECK(job.conditions[1].drainage == kernel::Drainage::kUndrained);
+  CHECK(job.conditions[1].axial_strain_end == Approx(0.05));
+  CHECK(job.densities.size() == 1);
+  CHECK(job.densities[0].name == "default");
+  CHECK(job.conditions[0].lab.test_id == "TX-18");
+}
+
+TEST_CASE("the fingerprint ignores threads and budgets but not what changes an evaluation",
+          "[calibrate][calibration_config]") {
+  const std::string base = ParseCalibrationJob(TwinJob(), kSourceDir).fingerprint;
+  json job = TwinJob();
+  job["simulation"]["engine"] = {{"threads", 2}};
+  job["optimizer"] = {{"max_evaluations", 7}};
+  job["evaluation"] = {{"workers", 1}, {"threads_per_run", 2}};
+  CHECK(ParseCalibrationJob(job, kSourceDir).fingerprint == base);
+  job = TwinJob();
+  job["parameters"]["friction"]["upper"] = 0.9;
+  CHECK(ParseCalibrationJob(job, kSourceDir).fingerprint != base);
+  job = TwinJob();
+  job["synthetic_reference"]["seed"] = 8;
+  CHECK(ParseCalibrationJob(job, kSourceDir).fingerprint != base);
+}
+
+TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
+          "[calibrate][calibration_config]") {
+  json job = TwinJob();
+  job["optimiser"] = 1;
+  CHECK(ErrorOf(job).find("unknown key 'optimiser' (allowed: format, simulation,") == 0);
+
+  job = TwinJob();
+  job["parameters"]["frction"] = 0.5;
+  CHECK(ErrorOf(job).find("unknown key 'parameters.frction' (allowed: friction,") == 0);
+
+  job = TwinJob();
+  job["parameters"]["friction"] = {{"initial", 0.3}, {"lower", 0.1}};
+  CHECK(ErrorOf(job) ==
+        "parameters.friction.upper: required for a calibrated parameter (or give {\"fixed\": "
+        "value})");
+
+  job = TwinJob();
+  job["parameters"]["friction"]["lower"] = 2.0;
+  CHECK(ErrorOf(job) == "parameters.friction.lower = 2: must be < parameters.friction.upper = 1");
+
+  job = TwinJob();
+  job["parameters"]["kn_N_per_m"]["lower"] = -1.0;
+  CHECK(ErrorOf(job) == "parameters.kn_N_per_m.lower = -1: must be > 0");
+
+  job = TwinJob();
+  job["parameters"] = {{"friction", 0.5}};
+  CHECK(ErrorOf(job).find("parameters: every parameter is fixed") == 0);
+
+  job = TwinJob();
+  job["simulation"]["test"]["confining_kPa"] = 100;
+  CHECK(ErrorOf(job).find("simulation.test.confining_kPa: set per condition") == 0);
+
+  job = TwinJob();
+  job["simulation"]["sample"]["porosity"] = 0.4;
+  CHECK(ErrorOf(job) == "simulation.sample.porosity: set per density in densities[].porosity");
+
+  job = TwinJob();
+  job["simulation"]["sample"]["seed"] = 7;
+  CHECK(ErrorOf(job) ==
+        "synthetic_reference.seed = 7: must differ from simulation.sample.seed = 7 (the "
+        "reference must not share the calibration's packings)");
+
+  job = TwinJob();
+  job["synthetic_reference"].erase("seed");
+  CHECK(ErrorOf(job).find("synthetic_reference.seed: required") == 0);
+
+  job = TwinJob();
+  job["conditions"][0]["lab_metadata"] = "data/lab/fundao/TX-18.json";
+  CHECK(ErrorOf(job).find("conditions[0].lab_metadata: this job has a synthetic_reference") == 0);
+
+  job = LabJob();
+  job["conditions"].push_back({{"confining_kPa", 100}, {"drainage", "drained"}});
+  CHECK(ErrorOf(job).find("conditions[2].lab_metadata: required") == 0);
+
+  job = LabJob();
+  job["conditions"][0]["lab_metadata"] = "data/lab/fundao/TX-99.json";
+  CHECK(ErrorOf(job).find("conditions[0].lab_metadata: " + kSourceDir +
+                          "/data/lab/fundao/TX-99.json: cannot open file") == 0);
+
+  job = LabJob();
+  job["conditions"][0]["confining_kPa"] = 100;
+  CHECK(ErrorOf(job).find("unknown key 'conditions[0].confining_kPa' (allowed: name, "
+                          "lab_metadata, density, axial_strain_end_pct)") == 0);
+
+  job = TwinJob();
+  job["conditions"][1]["name"] = "drained_100kPa";
+  CHECK(ErrorOf(job).find("conditions[1].name = \"drained_100kPa\": repeats another") == 0);
+
+  job = TwinJob();
+  job["conditions"][0]["name"] = "a/b";
+  CHECK(ErrorOf(job).find("conditions[0].name = \"a/b\": must be a non-empty name") == 0);
+
+  job = TwinJob();
+  job["conditions"][0]["drainage"] = "partly";
+  CHECK(ErrorOf(job) ==
+        "conditions[0].drainage = \"partly\": must be \"drained\" or \"undrained\"");
+
+  job = TwinJob();
+  job["densities"].push_back({{"name", "dense"}, {"porosity", 0.38}});
+  CHECK(ErrorOf(job) == "conditions[0].density: required when the job has 2 densities");
+  job["conditions"][0]["density"] = "medium";
+  CHECK(ErrorOf(job) ==
+        "conditions[0].density = \"medium\": must be one of the densities: loose, dense");
+
+  job = TwinJob();
+  job["densities"][0]["porosity"] = {{"initial", 0.42}, {"lower", 0.38}, {"upper", 0.45}};
+  CHECK(ErrorOf(job).find("synthetic_reference.porosity.loose: required") == 0);
+
+  job = TwinJob();
+  job["optimizer"] = {{"local_algorithm", "bobyqa2"}};
+  CHECK(ErrorOf(job).find("optimizer.local_algorithm = \"bobyqa2\": must be one of bobyqa,") == 0);
+
+  job = TwinJob();
+  job["optimizer"] = {{"local_algorithm", "none"}};
+  CHECK(ErrorOf(job) ==
+        "optimizer.local_algorithm = none: must be set when optimizer.global_algorithm is none");
+
+  job = TwinJob();
+  job["objective"] = {{"weights", {{"deviator_nrmse", 0}, {"peak", 0}, {"modulus", 0}}}};
+  CHECK(ErrorOf(job) == "objective.weights: all weights are 0: at least one must be > 0");
+
+  job = TwinJob();
+  job["objective"] = {{"modulus", "E100"}};
+  CHECK(ErrorOf(job) == "objective.modulus = \"E100\": must be \"E50\" or \"initial_tangent\"");
+
+  job = TwinJob();
+  job["simulation"]["sample"]["porosity_x"] = 1;
+  CHECK(ErrorOf(job).find("unknown key 'simulation.sample.porosity_x'") == 0);
+
+  job = TwinJob();
+  job["simulation"]["contact"] = {{"kn_over_ks", -1}};
+  CHECK(ErrorOf(job) == "simulation.contact.kn_over_ks = -1: must be > 0");
+}
+
+TEST_CASE("every shipped calibration job parses", "[calibrate][calibration_config]") {
+  int files = 0;
+  for (const char* folder : {"/experiments/table2", "/experiments/fundao"}) {
+    for (const auto& entry : std::filesystem::directory_iterator(kSourceDir + folder)) {
+      if (entry.path().extension() != ".json") continue;
+      INFO(entry.path().string());
+      CHECK_NOTHROW(LoadCalibrationJob(entry.path().string()));
+      ++files;
+    }
+  }
+  CHECK(files >= 6);
+  const CalibrationJob fundao = LoadCalibrationJob(kSourceDir + "/experiments/fundao/fundao.json");
+  int drained = 0, undrained = 0;
+  for (const ConditionSpec& c : fundao.conditions) {
+    (c.drainage == kernel::Drainage::kDrained ? drained : undrained) += 1;
+  }
+  CHECK(drained == 9);
+  CHECK(undrained == 4);
+  const CalibrationJob twin =
+      LoadCalibrationJob(kSourceDir + "/experiments/table2/twin_table2.json");
+  CHECK(twin.reference == ReferenceKind::kSynthetic);
+  CHECK(twin.conditions.size() == 6);
+  CHECK(twin.synthetic.values[3] == 5000.0);
+}
+
+}  // namespace
+}  // namespace triaxcal::calibrate

@@ -1,0 +1,361 @@
+// Tests of calibrate/calibration through the same journaling, objective, optimiser and output
+// path as a real calibration, with a cheap fake simulator in place of the DEM (the real one is
+// exercised by calibrate_command_test.cpp): a twin is recovered and the parameters the data cannot
+// see are flagged; a killed job (exception, SIGKILL, Ctrl-C) resumes to the same answer bit for
+// bit; failed simulations are journaled and penalised without ending the job.
+#include "calibrate/calibration.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "calibrate/calibration_outputs.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const std::string kSourceDir = TRIAXCAL_SOURCE_DIR;
+
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name) {
+    static std::atomic<int> counter{0};
+    path_ = fs::temp_directory_path() / ("triaxcal_calibration_test_" + std::to_string(::getpid()) +
+                                         "_" + name + "_" + std::to_string(counter++));
+    fs::remove_all(path_);
+  }
+  ~TempDir() { fs::remove_all(path_); }
+  std::string str() const { return path_.string(); }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string ReadText(const fs::path& path) {
+  std::ifstream in(path);
+  std::ostringstream out;
+  out << in.rdbuf();
+  return out.str();
+}
+
+std::uint64_t Bits(double value) {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  return bits;
+}
+
+// The twin of these tests: two drained conditions; friction, kn, kn/ks and the bond strength
+// free. The fake below ignores kn/ks (volumetric weight 0 hides it anyway) and never breaks a
+// bond, so those two must be flagged.
+json FakeTwinJob() {
+  return json::parse(R"({
+    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": 0.3},
+                   "test": {"axial_strain_end_pct": 5, "measurement_radius_mm": 5}},
+    "densities": [{"name": "loose", "porosity": 0.42}],
+    "conditions": [{"confining_kPa": 100, "drainage": "drained"},
+                   {"confining_kPa": 300, "drainage": "drained"}],
+    "synthetic_reference": {"seed": 7, "parameters": {"friction": 0.5, "kn_N_per_m": 6e4,
+                                                      "bond_tensile_N": 5000}},
+    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0},
+                   "kn_N_per_m": {"initial": 2e4, "lower": 1e4, "upper": 1e6, "log": true},
+                   "kn_over_ks": {"initial": 2.0, "lower": 1.0, "upper": 4.0},
+                   "bond_tensile_N": {"initial": 100, "lower": 1, "upper": 1e4, "log": true}},
+    "optimizer": {"max_evaluations": 200}
+  })");
+}
+
+// A deterministic stand-in for the DEM: a hyperbolic-tangent deviator curve whose initial slope
+// comes from kn (E = kn / 2 mm) and whose strength from friction and porosity,
+//   q(eps) = s q_ult tanh(E eps / q_ult),  q_ult = sigma (1 + 3 mu) (1 + 2 (0.42 - n)),
+// with a seed-dependent factor s = 1 + 0.01 (seed mod 5 - 2) standing for sample-to-sample
+// scatter. Above friction `fail_above` it reports an unstable run.
+struct FakeDem {
+  int calls = 0;        // calls, the reference's not counted
+  int throw_at = -1;    // throw on this call (a kill); -1 never
+  int sigkill_at = -1;  // raise SIGKILL on this call
+  int stop_at = -1;     // raise *stop and return stopped runs on this call
+  std::atomic<bool>* stop = nullptr;
+  double fail_above = 10.0;
+};
+
+struct SimulatedKill {};
+
+ConditionSimulator MakeFake(const CalibrationJob& job, FakeDem* fake) {
+  return [&job, fake](const std::vector<double>& v, double /*shear ratio*/, std::uint64_t seed) {
+    if (seed != job.synthetic.seed) {
+      const int call = fake->calls++;
+      if (call == fake->throw_at) throw SimulatedKill{};
+      if (call == fake->sigkill_at) ::raise(SIGKILL);
+      if (call == fake->stop_at) fake->stop->store(true);
+    }
+    const bool stopped = fake->stop != nullptr && fake->stop->load();
+    std::vector<SimulatedCondition> out(job.conditions.size());
+    for (std::size_t c = 0; c < job.conditions.size(); ++c) {
+      kernel::TriaxialResult& r = out[c].result;
+      if (stopped) {
+        r.status = kernel::TriaxialStatus::kStopped;
+        r.message = "stopped";
+        continue;
+      }
+      if (v[0] > fake->fail_above) {
+        r.status = kernel::TriaxialStatus::kUnstable;
+        r.message = "fake: unstable above friction " + FormatValue(fake->fail_above);
+        continue;
+      }
+      const double sigma = job.conditions[c].confining_stress;
+      const double porosity = v[job.densities[job.conditions[c].density].porosity_parameter];
+      const double e_modulus = v[1] / 2e-3;
+      const double q_ult = sigma * (1.0 + 3.0 * v[0]) * (1.0 + 2.0 * (0.42 - porosity));
+      const double s = 1.0 + 0.01 * (static_cast<double>(seed % 5) - 2.0);
+      const int rows = static_cast<int>(std::lround(job.conditions[c].axial_strain_end / 1e-3));
+      for (int i = 0; i <= rows; ++i) {
+        kernel::CurvePoint p;
+        p.step = i;
+        p.axial_strain = 1e-3 * i;
+        p.deviator = s * q_ult * std::tanh(e_modulus * p.axial_strain / q_ult);
+        p.radial_stress = sigma;
+        p.axial_stress = sigma + p.deviator;
+        p.mean_effective = sigma + p.deviator / 3.0;
+        p.volumetric_strain = 0.2 * p.axial_strain;
+        r.curve.push_back(p);
+      }
+      r.status = kernel::TriaxialStatus::kCompleted;
+      r.message = "completed";
+      r.particles = 250;
+      r.bonds_installed = v[3] > 0.0 ? 500 : 0;
+      out[c].bonds.bonds_installed = r.bonds_installed;
+      out[c].bonds.max_bond_tension_N = 0.3;
+      out[c].bonds.max_bond_shear_N = 0.4;
+      out[c].bonds.max_normal_force_N = 2.0;
+      out[c].bonds.max_shear_force_N = 0.6;
+    }
+    return out;
+  };
+}
+
+CalibrationResult Calibrate(const CalibrationJob& job, FakeDem* fake, const std::string& out,
+                            const std::atomic<bool>* stop = nullptr) {
+  CalibrationOptions options;
+  options.out_dir = out;
+  options.stop_requested = stop;
+  return RunCalibration(job, MakeFake(job, fake), options);
+}
+
+const ParameterIdentifiability& Find(const CalibrationResult& result, const std::string& name) {
+  for (const ParameterIdentifiability& p : result.identifiability->parameters) {
+    if (p.name == name) return p;
+  }
+  FAIL("no parameter " << name);
+  return result.identifiability->parameters.front();
+}
+
+bool HasFlag(const ParameterIdentifiability& p, const std::string& flag) {
+  for (const std::string& f : p.flags) {
+    if (f == flag) return true;
+  }
+  return false;
+}
+
+// What must be equal between an uninterrupted and a resumed calibration.
+void CheckSameAnswer(const CalibrationResult& a, const CalibrationResult& b) {
+  REQUIRE(a.best_point.size() == b.best_point.size());
+  for (std::size_t j = 0; j < a.best_point.size(); ++j) {
+    CHECK(Bits(a.best_point[j]) == Bits(b.best_point[j]));
+  }
+  CHECK(Bits(a.best_objective) == Bits(b.best_objective));
+  CHECK(a.best_record == b.best_record);
+  CHECK(a.records.size() == b.records.size());
+  CHECK(a.optimizer.message == b.optimizer.message);
+  REQUIRE(a.identifiability.has_value());
+  REQUIRE(b.identifiability.has_value());
+  for (std::size_t j = 0; j < a.identifiability->parameters.size(); ++j) {
+    const ParameterIdentifiability& x = a.identifiability->parameters[j];
+    const ParameterIdentifiability& y = b.identifiability->parameters[j];
+    CHECK(x.flags == y.flags);
+    CHECK(x.standard_error.has_value() == y.standard_error.has_value());
+    if (x.standard_error && y.standard_error)
+      CHECK(Bits(*x.standard_error) == Bits(*y.standard_error));
+  }
+}
+
+TEST_CASE("a fake twin is recovered and the parameters the data cannot see are flagged",
+          "[calibrate][calibration]") {
+  const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
+  TempDir out("recover");
+  FakeDem fake;
+  const CalibrationResult result = Calibrate(job, &fake, out.str());
+  // The fake's scatter (calibration seed 1: s = 0.99; reference seed 7: s = 1) shifts the exact
+  // answer to mu = (2.5 / 0.99 - 1) / 3 = 0.508 and kn to 6e4 / 0.99 = 60600 N/m; 2 % covers that
+  // and the optimiser's tolerance.
+  CHECK(result.best_values[0] == Approx(0.5).epsilon(0.02));
+  CHECK(result.best_values[1] == Approx(6e4).epsilon(0.02));
+  REQUIRE(result.identifiability.has_value());
+  const ParameterIdentifiability& mu = Find(result, "friction");
+  const ParameterIdentifiability& kn = Find(result, "kn_N_per_m");
+  const ParameterIdentifiability& ratio = Find(result, "kn_over_ks");
+  const ParameterIdentifiability& bond = Find(result, "bond_tensile_N");
+  CHECK(mu.identifiable);
+  CHECK(kn.identifiable);
+  CHECK(mu.standard_error.has_value());
+  CHECK(HasFlag(ratio, "insensitive"));
+  CHECK(HasFlag(bond, "insensitive"));
+  REQUIRE(HasFlag(bond, "bond_never_breaks"));
+  CHECK(bond.reasons.back().find("no bond broke in any condition (1000 bonds installed") == 0);
+  // The reference was written as lab-format files labelled synthetic, and read back.
+  CHECK(result.reference_tests[0].data_set == "synthetic");
+  CHECK(result.reference_tests[0].test_id == "SYNTHETIC-drained_100kPa");
+  CHECK(fs::exists(out.path() / "reference" / "drained_300kPa" / "reference.csv"));
+  // The journal holds every evaluation, with the phase and per-condition metrics.
+  const JournalContents journal = ReadJournal((out.path() / kJournalFile).string());
+  CHECK(journal.records.size() == result.records.size());
+  CHECK(journal.records.front().payload["phase"] == "optimisation");
+  CHECK(journal.records[journal.records.size() - 3].payload["phase"] == "identifiability");
+  CHECK(journal.records.back().payload["phase"] == "scatter");
+  CHECK(journal.records.back().payload["packing_seed"] == 3);
+  // Scatter seeds 2 and 3 scale the fake's curves by 1.00 and 1.01 against the calibration's
+  // 0.99: the fit would move by about 1-2 % in friction and kn.
+  REQUIRE(mu.scatter_standard_error.has_value());
+  CHECK(*mu.relative_scatter_standard_error > 0.005);
+  CHECK(*mu.relative_scatter_standard_error < 0.05);
+  CHECK(journal.records.front().payload["conditions"][1]["name"] == "drained_300kPa");
+
+  WriteCalibrationOutputs(job, result, out.str(), /*complete=*/true);
+  const std::string history = ReadText(out.path() / "history.csv");
+  CHECK(history.rfind("evaluation,objective,best_objective,friction,kn_N_per_m,kn_over_ks,"
+                      "bond_tensile_N,phase,status\n",
+                      0) == 0);
+  CHECK(ReadText(out.path() / "conditions.csv")
+            .rfind("condition,lab_metadata,confining_kPa,drainage,density,porosity,reference,"
+                   "axial_strain_end_pct\ndrained_100kPa,reference/drained_100kPa/reference.json,"
+                   "100,drained,loose,0.42,synthetic,5\n",
+                   0) == 0);
+  for (const char* file :
+       {"fit_table.csv", "calibration.json", "identifiability.json", "sensitivity.csv",
+        "correlation.csv", "evaluations.csv", "fit/drained_100kPa/curve.csv",
+        "fit/drained_300kPa/comparison.csv", "fit/drained_300kPa/summary.json"}) {
+    CHECK(fs::exists(out.path() / file));
+  }
+  const json summary = json::parse(ReadText(out.path() / "calibration.json"));
+  CHECK(summary["reference"] == "synthetic");
+  CHECK(summary["parameters"]["friction"]["synthetic_true_value"] == 0.5);
+  CHECK(std::fabs(summary["parameters"]["friction"]["recovery_error_pct"].get<double>()) < 2.0);
+}
+
+TEST_CASE("a calibration killed at any point resumes to the same answer",
+          "[calibrate][calibration]") {
+  const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
+  TempDir reference_dir("reference");
+  FakeDem reference_fake;
+  const CalibrationResult reference = Calibrate(job, &reference_fake, reference_dir.str());
+  const int total = reference_fake.calls;
+  REQUIRE(total == static_cast<int>(reference.records.size()));
+  REQUIRE(total > 30);
+  // Killed early, in the middle of the search, and during the identifiability differences.
+  for (int kill_at : {3, total / 2, total - 2}) {
+    CAPTURE(kill_at);
+    TempDir out("kill");
+    FakeDem dying;
+    dying.throw_at = kill_at;
+    CHECK_THROWS_AS(Calibrate(job, &dying, out.str()), SimulatedKill);
+    FakeDem resumed_fake;
+    const CalibrationResult resumed = Calibrate(job, &resumed_fake, out.str());
+    CheckSameAnswer(reference, resumed);
+    // Only what the killed job had not finished was simulated again.
+    CHECK(resumed_fake.calls == total - kill_at);
+    CHECK(resumed.computed_evaluations == total - kill_at);
+  }
+}
+
+TEST_CASE("a calibration killed by SIGKILL resumes to the same answer",
+          "[calibrate][calibration]") {
+  const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
+  TempDir reference_dir("sigkill_reference");
+  FakeDem reference_fake;
+  const CalibrationResult reference = Calibrate(job, &reference_fake, reference_dir.str());
+  constexpr int kKillAt = 17;
+  TempDir out("sigkill");
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    try {
+      FakeDem dying;
+      dying.sigkill_at = kKillAt;
+      Calibrate(job, &dying, out.str());
+      ::_exit(3);  // not killed: kKillAt too large
+    } catch (...) {
+      ::_exit(4);
+    }
+  }
+  int status = 0;
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  REQUIRE(WIFSIGNALED(status));
+  REQUIRE(WTERMSIG(status) == SIGKILL);
+  CHECK(ReadJournal((out.path() / kJournalFile).string()).records.size() == kKillAt);
+  FakeDem resumed_fake;
+  const CalibrationResult resumed = Calibrate(job, &resumed_fake, out.str());
+  CheckSameAnswer(reference, resumed);
+  CHECK(resumed_fake.calls == reference_fake.calls - kKillAt);
+}
+
+TEST_CASE("a stop request abandons the running evaluation unjournaled; resume completes it",
+          "[calibrate][calibration]") {
+  const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
+  TempDir reference_dir("stop_reference");
+  FakeDem reference_fake;
+  const CalibrationResult reference = Calibrate(job, &reference_fake, reference_dir.str());
+  TempDir out("stop");
+  std::atomic<bool> stop{false};
+  FakeDem stopping;
+  stopping.stop = &stop;
+  stopping.stop_at = 9;
+  CHECK_THROWS_AS(Calibrate(job, &stopping, out.str(), &stop), CalibrationInterrupted);
+  // The stopped evaluation is not a failure: it is not in the journal.
+  CHECK(ReadJournal((out.path() / kJournalFile).string()).records.size() == 9);
+  FakeDem resumed_fake;
+  CheckSameAnswer(reference, Calibrate(job, &resumed_fake, out.str()));
+}
+
+TEST_CASE("failed simulations are journaled with their reason and penalised",
+          "[calibrate][calibration]") {
+  json document = FakeTwinJob();
+  // Start just below the failing region: BOBYQA's first step (0.1 of the box) lands in it. (A
+  // start inside it would stall a local method on the flat penalty.)
+  document["parameters"] = json::parse(R"({"friction": {"initial": 0.85, "lower": 0.1,
+                                                        "upper": 1.0}})");
+  const CalibrationJob job = ParseCalibrationJob(document, kSourceDir);
+  TempDir out("failures");
+  FakeDem fake;
+  fake.fail_above = 0.9;
+  const CalibrationResult result = Calibrate(job, &fake, out.str());
+  int failed = 0;
+  for (const JournalRecord& r : result.records) {
+    if (r.status != "failed") continue;
+    ++failed;
+    CHECK(r.value == job.objective.failure_penalty);
+    CHECK(r.payload["failures"][0].get<std::string>().find(
+              "drained_100kPa: simulation unstable: fake: unstable above friction 0.9") == 0);
+  }
+  CHECK(failed >= 1);
+  CHECK(result.best_values[0] == Approx(0.508).epsilon(0.02));
+  CHECK(result.best_objective < 0.01);
+  WriteCalibrationOutputs(job, result, out.str(), true);
+  CHECK(ReadText(out.path() / "history.csv").find(",inf,") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace triaxcal::calibrate

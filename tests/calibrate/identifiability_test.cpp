@@ -1,0 +1,192 @@
+// Tests of calibrate/identifiability: the Gauss-Newton covariance and correlations against hand
+// calculations, and each flag on a Jacobian built to trigger it.
+#include "calibrate/identifiability.h"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "kernel/core/error.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+// A 2 x 2 inverse and a few square roots: round-off only.
+constexpr double kTight = 1e-10;
+
+IdentifiabilityInput TwoParameters(const std::vector<std::vector<double>>& jacobian,
+                                   const std::vector<double>& residuals) {
+  IdentifiabilityInput in;
+  in.parameters = {"friction", "kn_N_per_m"};
+  in.values = {2.0, 6e4};
+  in.scales = {2.0, 6e4};
+  in.residuals = residuals;
+  in.jacobian = jacobian;
+  in.unavailable_reason = {"", ""};
+  in.outputs = {"a:peak_kPa", "a:modulus_MPa"};
+  in.output_sensitivity = {{1.0, 0.2}, {0.1, 0.9}};
+  return in;
+}
+
+bool HasFlag(const ParameterIdentifiability& p, const std::string& flag) {
+  for (const std::string& f : p.flags) {
+    if (f == flag) return true;
+  }
+  return false;
+}
+
+TEST_CASE("the Gauss-Newton covariance matches a hand calculation",
+          "[calibrate][identifiability]") {
+  // J = [[1, 0], [0, 2], [1, 1]], r = [0.1, -0.2, 0.1]:
+  //   sigma^2 = 0.06 / (3 - 2); J^T J = [[2, 1], [1, 5]], inverse [[5, -1], [-1, 2]] / 9.
+  const IdentifiabilityResult result = AnalyseIdentifiability(
+      TwoParameters({{1, 0}, {0, 2}, {1, 1}}, {0.1, -0.2, 0.1}), IdentifiabilityOptions());
+  CHECK(result.residual_variance == Approx(0.06).epsilon(kTight));
+  CHECK(result.residuals == 3);
+  const ParameterIdentifiability& mu = result.parameters[0];
+  const ParameterIdentifiability& kn = result.parameters[1];
+  CHECK(*mu.relative_standard_error == Approx(std::sqrt(0.06 * 5.0 / 9.0)).epsilon(kTight));
+  CHECK(*mu.standard_error == Approx(2.0 * std::sqrt(0.06 * 5.0 / 9.0)).epsilon(kTight));
+  CHECK(*kn.standard_error == Approx(6e4 * std::sqrt(0.06 * 2.0 / 9.0)).epsilon(kTight));
+  CHECK(result.parameter_correlation[0][1] == Approx(-1.0 / std::sqrt(10.0)).epsilon(kTight));
+  CHECK(result.parameter_correlation[0][0] == Approx(1.0).epsilon(kTight));
+  CHECK(result.sensitivity_correlation[0][1] == Approx(1.0 / std::sqrt(10.0)).epsilon(kTight));
+  CHECK(mu.sensitivity_norm == Approx(std::sqrt(2.0)).epsilon(kTight));
+  CHECK(mu.largest_output_sensitivity == 1.0);
+  CHECK(mu.most_sensitive_output == "a:peak_kPa");
+  CHECK(mu.identifiable);
+  CHECK(kn.identifiable);
+  CHECK(std::isfinite(result.condition_number));
+}
+
+TEST_CASE("the sample-scatter error is the fit's linearised shift",
+          "[calibrate][identifiability]") {
+  // A residual shift dr = -J d moves the least-squares fit by exactly d (relative units).
+  const std::vector<std::vector<double>> j = {{1, 0}, {0, 2}, {1, 1}};
+  // Small residuals: the Gauss-Newton errors (0.2 % and 0.1 %) stay below every threshold here.
+  IdentifiabilityInput in = TwoParameters(j, {0.001, -0.002, 0.001});
+  const double d[] = {0.1, -0.05};
+  std::vector<double> shift(3);
+  for (int i = 0; i < 3; ++i) shift[i] = -(j[i][0] * d[0] + j[i][1] * d[1]);
+  in.scatter_residual_shifts = {shift, shift};
+  const IdentifiabilityResult result = AnalyseIdentifiability(in, IdentifiabilityOptions());
+  const ParameterIdentifiability& mu = result.parameters[0];
+  const ParameterIdentifiability& kn = result.parameters[1];
+  REQUIRE(mu.scatter_shifts.size() == 2);
+  CHECK(mu.scatter_shifts[0] == Approx(0.1 * 2.0).epsilon(kTight));
+  CHECK(kn.scatter_shifts[1] == Approx(-0.05 * 6e4).epsilon(kTight));
+  CHECK(*mu.scatter_standard_error == Approx(0.2).epsilon(kTight));
+  CHECK(*kn.relative_scatter_standard_error == Approx(0.05).epsilon(kTight));
+  // 10 % and 5 %: below the default 25 %, so not flagged; above 7 %, friction is.
+  CHECK(mu.identifiable);
+  IdentifiabilityOptions strict;
+  strict.max_relative_uncertainty = 0.07;
+  const IdentifiabilityResult flagged = AnalyseIdentifiability(in, strict);
+  CHECK(HasFlag(flagged.parameters[0], "uncertain"));
+  CHECK(flagged.parameters[0].reasons.back().find("another sample (packing seed) would move it "
+                                                  "by 10 %") == 0);
+  CHECK(flagged.parameters[1].identifiable);
+}
+
+TEST_CASE("nearly proportional sensitivities are flagged as a trade-off",
+          "[calibrate][identifiability]") {
+  const IdentifiabilityResult result = AnalyseIdentifiability(
+      TwoParameters({{1, 1.01}, {1, 0.99}, {1, 1}}, {0.01, -0.01, 0.0}), IdentifiabilityOptions());
+  for (const ParameterIdentifiability& p : result.parameters) {
+    CHECK(HasFlag(p, "trade_off"));
+    CHECK_FALSE(p.identifiable);
+  }
+  CHECK(result.parameter_correlation[0][1] < -0.99);
+  bool named = false;
+  for (const std::string& reason : result.parameters[0].reasons) {
+    named |= reason.find("trades off with kn_N_per_m (correlation -1)") == 0;
+  }
+  CHECK(named);
+}
+
+TEST_CASE("exactly proportional sensitivities make J^T J singular",
+          "[calibrate][identifiability]") {
+  const IdentifiabilityResult result = AnalyseIdentifiability(
+      TwoParameters({{1, 2}, {2, 4}, {3, 6}}, {0.01, -0.01, 0.0}), IdentifiabilityOptions());
+  CHECK(std::isinf(result.condition_number));
+  for (const ParameterIdentifiability& p : result.parameters) {
+    CHECK(HasFlag(p, "singular"));
+    CHECK_FALSE(p.standard_error.has_value());
+  }
+}
+
+TEST_CASE("a parameter no output responds to is insensitive, the other still analysed",
+          "[calibrate][identifiability]") {
+  IdentifiabilityInput in = TwoParameters({{1, 0}, {0, 0}, {1, 0}}, {0.1, -0.2, 0.1});
+  in.output_sensitivity = {{1.0, 0.0}, {0.1, 0.0}};
+  const IdentifiabilityResult result = AnalyseIdentifiability(in, IdentifiabilityOptions());
+  const ParameterIdentifiability& kn = result.parameters[1];
+  CHECK(HasFlag(kn, "insensitive"));
+  CHECK(kn.reasons[0] == "no output changes at all when kn_N_per_m changes by +-5 %");
+  CHECK_FALSE(kn.standard_error.has_value());
+  // The other parameter: sigma^2 = 0.06 / 1, J^T J = [2].
+  CHECK(*result.parameters[0].relative_standard_error ==
+        Approx(std::sqrt(0.06 / 2.0)).epsilon(kTight));
+  CHECK(std::isnan(result.parameter_correlation[0][1]));
+}
+
+TEST_CASE("weak output sensitivities and large uncertainties are flagged",
+          "[calibrate][identifiability]") {
+  IdentifiabilityInput in = TwoParameters({{1, 0}, {0, 1e-3}, {1, 0}}, {0.1, -0.2, 0.1});
+  in.output_sensitivity = {{1.0, 0.004}, {0.1, -0.002}};
+  const IdentifiabilityResult result = AnalyseIdentifiability(in, IdentifiabilityOptions());
+  const ParameterIdentifiability& kn = result.parameters[1];
+  CHECK(HasFlag(kn, "insensitive"));
+  CHECK(kn.reasons[0] ==
+        "the largest normalised sensitivity of any output to kn_N_per_m is 0.004 (a:peak_kPa), "
+        "below 0.01: the data barely see this parameter");
+  // Its column is small, so its standard error is large: sqrt(0.06) / 1e-3 = 245 (relative).
+  CHECK(HasFlag(kn, "uncertain"));
+  CHECK(*kn.relative_standard_error == Approx(std::sqrt(0.06) / 1e-3).epsilon(kTight));
+}
+
+TEST_CASE("a failed finite difference is reported as unavailable", "[calibrate][identifiability]") {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  IdentifiabilityInput in = TwoParameters({{1, nan}, {0, nan}, {1, nan}}, {0.1, -0.2, 0.1});
+  in.unavailable_reason[1] = "both finite-difference simulations failed";
+  const IdentifiabilityResult result = AnalyseIdentifiability(in, IdentifiabilityOptions());
+  CHECK(result.parameters[1].flags == std::vector<std::string>({"unavailable"}));
+  CHECK(result.parameters[1].reasons[0] == "both finite-difference simulations failed");
+  CHECK(result.parameters[0].identifiable);
+}
+
+TEST_CASE("a bond that never breaks is diagnosed with the forces and the strength",
+          "[calibrate][identifiability]") {
+  BondActivity a;
+  a.condition = "c100";
+  a.bonds_installed = 1200;
+  a.max_bond_tension_N = 0.2;
+  a.max_bond_shear_N = 0.5;
+  a.max_normal_force_N = 2.5;
+  const std::optional<std::string> reason = DiagnoseBondStrength({a, a}, 5000.0, 5000.0);
+  REQUIRE(reason.has_value());
+  CHECK(reason->find("no bond broke in any condition (2400 bonds installed") != std::string::npos);
+  CHECK(reason->find("largest bond tension seen was 0.2 N") != std::string::npos);
+  CHECK(reason->find("largest bond shear force 0.5 N") != std::string::npos);
+  CHECK(reason->find("1e+04 times larger") != std::string::npos);
+  a.broken_shear = 3;
+  CHECK_FALSE(DiagnoseBondStrength({a}, 5000.0, 5000.0).has_value());
+  BondActivity none;
+  CHECK(DiagnoseBondStrength({none}, 1.0, 1.0)->find("no bond was installed") == 0);
+}
+
+TEST_CASE("default identifiability options are valid; bad ones are rejected by key",
+          "[calibrate][identifiability]") {
+  CHECK_NOTHROW(IdentifiabilityOptions().Validate());
+  IdentifiabilityOptions o;
+  o.relative_step = 0.0;
+  CHECK_THROWS_WITH(o.Validate(), "identifiability.relative_step = 0: must be in (0, 0.5]");
+  o = IdentifiabilityOptions();
+  o.correlation_threshold = 1.0;
+  CHECK_THROWS_WITH(o.Validate(), "identifiability.correlation_threshold = 1: must be in (0, 1)");
+}
+
+}  // namespace
+}  // namespace triaxcal::calibrate
