@@ -35,6 +35,9 @@ constexpr const char* kPhaseScatter = "scatter";
 // A consolidated porosity further than this from its target is noted in the report: the
 // tolerance the triaxial issue sets on the sheared sample.
 constexpr double kPorosityDriftNote = 0.005;
+// A unit coordinate this close to 0 or 1 counts as on the bound: the optimiser's x tolerance
+// (1e-3 by default) cannot tell it from the bound.
+constexpr double kOnBound = 1e-4;
 
 using Clock = std::chrono::steady_clock;
 
@@ -177,6 +180,8 @@ std::vector<LabTest> SyntheticReferences(const CalibrationJob& job,
     TRIAXCAL_CHECK(runs.size() == job.conditions.size());
     for (std::size_t c = 0; c < runs.size(); ++c) {
       const kernel::TriaxialResult& r = runs[c].result;
+      // Runs stop only when asked to (Ctrl-C): nothing is written, the next start redoes it.
+      if (r.status == kernel::TriaxialStatus::kStopped) throw CalibrationInterrupted();
       if (r.status != kernel::TriaxialStatus::kCompleted) {
         throw std::runtime_error("synthetic reference of condition '" + job.conditions[c].name +
                                  "' failed (" + kernel::TriaxialStatusName(r.status) +
@@ -662,6 +667,22 @@ void Calibration::Identifiability(CalibrationResult* result) {
       }
     }
   }
+  // An optimum on a bound: the data want a value outside the box, so neither the value nor its
+  // linearised uncertainty means what it would inside.
+  for (std::size_t j = 0; j < p; ++j) {
+    if (u_star[j] > kOnBound && u_star[j] < 1.0 - kOnBound) continue;
+    const ParameterSpec& spec = space.parameters()[space.free()[j]];
+    const bool lower = u_star[j] <= kOnBound;
+    for (ParameterIdentifiability& par : analysis.parameters) {
+      if (par.name != spec.name) continue;
+      AddFlag(&par, "at_bound",
+              "the optimum lies on the " + std::string(lower ? "lower" : "upper") + " bound " +
+                  Short(lower ? spec.lower : spec.upper) +
+                  ": the data push the parameter outside the box, so its value and uncertainty "
+                  "are not a calibration (widen the bounds, or the model cannot follow the "
+                  "data there)");
+    }
+  }
   for (std::size_t j = 0; j < p; ++j) {
     for (const Side* side : {&plus[j], &minus[j]}) {
       if (side->record->status == "ok" && side->record->value < result->best_objective) {
@@ -722,17 +743,25 @@ CalibrationResult Calibration::Run() {
   }
   if (const JournalRecord* best = journal_->Find(result.best_point)) {
     const json& conditions = best->payload["conditions"];
+    const bool searched = job_.simulation.base.sample.auto_generation_friction;
+    std::string drift;
     for (std::size_t c = 0; c < conditions.size() && c < job_.conditions.size(); ++c) {
       const double target =
           result.best_values[job_.densities[job_.conditions[c].density].porosity_parameter];
       const double reached = Number(conditions[c], "porosity_consolidated");
       if (std::isfinite(reached) && std::fabs(reached - target) > kPorosityDriftNote) {
-        result.notes.push_back("condition " + job_.conditions[c].name +
-                               ": with the best parameters the packing consolidated to porosity " +
-                               Short(reached) + ", not its target " + Short(target) +
-                               " (the candidate's stiffness and friction re-compact the packing "
-                               "made at the generation stiffness)");
+        drift += (drift.empty() ? "" : ", ") + job_.conditions[c].name + " " + Short(reached) +
+                 " (target " + Short(target) + ")";
       }
+    }
+    if (!drift.empty()) {
+      result.notes.push_back(
+          "consolidated porosity more than " + Short(kPorosityDriftNote) +
+          " from its target at the best parameters: " + drift +
+          (searched ? "; the candidate's stiffness and friction re-compact the packings made at "
+                      "the generation stiffness"
+                    : "; the job fixes simulation.sample.generation_friction, so the packings "
+                      "are not made to the target porosity (\"auto\" searches for it)"));
     }
   }
   const bool stopped = result.optimizer.status == OptimizerStatus::kStopped;

@@ -293,7 +293,9 @@ std::string HistoryCsv(const CalibrationJob& job, const std::vector<JournalRecor
 ordered_json CalibrationSummaryJson(const CalibrationJob& job, const CalibrationResult& result,
                                     bool complete) {
   int optimisation = 0, identifiability = 0, failed = 0;
+  double evaluation_time = 0.0;  // over every resume: what the whole calibration cost
   for (const JournalRecord& r : result.records) {
+    evaluation_time += r.wall_time_s;
     (r.payload.value("phase", "") == "optimisation" ? optimisation : identifiability) += 1;
     failed += r.status == "ok" ? 0 : 1;
   }
@@ -357,6 +359,7 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                         {"optimiser_calls", result.optimizer.evaluations}}},
                       {"optimizer_phases", phases},
                       {"wall_time_s", result.wall_time_s},
+      {"evaluations_wall_time_s", evaluation_time},
                       {"notes", result.notes}};
   if (job.reference == ReferenceKind::kSynthetic) {
     out["synthetic_note"] =

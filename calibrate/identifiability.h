@@ -33,6 +33,7 @@
 //   singular        J^T J is singular in a direction this parameter takes part in;
 //   bond_never_breaks  (added by the calibration from the simulations' force statistics; see
 //                   DiagnoseBondStrength)
+//   at_bound        (added by the calibration) the optimum lies on one of the parameter's bounds;
 //   unavailable     a finite-difference simulation failed, so no sensitivity could be formed.
 #pragma once
 

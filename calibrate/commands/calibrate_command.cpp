@@ -243,7 +243,9 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
     stopped = result.optimizer.status == OptimizerStatus::kStopped;
   } catch (const CalibrationInterrupted&) {
     stopped = true;
-    result.records = ReadJournal((fs::path(out) / kJournalFile).string()).records;
+    const fs::path journal = fs::path(out) / kJournalFile;
+    // Stopped while the references or packings were made, the journal may not exist yet.
+    if (fs::exists(journal)) result.records = ReadJournal(journal.string()).records;
   }
   if (stopped) {
     WriteFilesAtomically(

@@ -189,7 +189,8 @@ TEST_CASE("triaxcal calibrate: a tiny twin recovers friction; a killed run resum
   CHECK(temporaries == 0);
   const std::string history = ReadText(out / "history.csv");
 
-  SECTION("SIGKILL mid-run, then the same command again") {
+  // Not SECTIONs: each would rerun the uninterrupted calibration above.
+  {  // SIGKILL mid-run, then the same command again.
     const fs::path killed = dir.path() / "killed";
     const int status = RunAndSignal(job, killed, 4, SIGKILL);
     REQUIRE(WIFSIGNALED(status));
@@ -204,7 +205,7 @@ TEST_CASE("triaxcal calibrate: a tiny twin recovers friction; a killed run resum
     CHECK(again["parameters"]["friction"]["value"] == friction["value"]);
     CHECK(again["evaluations"]["replayed_from_journal"].get<int>() >= 4);
   }
-  SECTION("Ctrl-C mid-run exits 130; the same command again finishes it") {
+  {  // Ctrl-C mid-run exits 130; the same command again finishes it.
     const fs::path stopped = dir.path() / "stopped";
     const int status = RunAndSignal(job, stopped, 3, SIGINT);
     REQUIRE(WIFEXITED(status));

@@ -330,6 +330,25 @@ TEST_CASE("a stop request abandons the running evaluation unjournaled; resume co
   CheckSameAnswer(reference, Calibrate(job, &resumed_fake, out.str()));
 }
 
+TEST_CASE("an optimum on a bound is flagged at_bound", "[calibrate][calibration]") {
+  // The true friction 0.5 lies above the box [0.1, 0.4]: the search ends on the upper bound.
+  json document = FakeTwinJob();
+  document["parameters"] = json::parse(R"({"friction": {"initial": 0.3, "lower": 0.1,
+                                                        "upper": 0.4},
+                                           "kn_N_per_m": {"initial": 6e4, "lower": 1e4,
+                                                          "upper": 1e6, "log": true}})");
+  const CalibrationJob job = ParseCalibrationJob(document, kSourceDir);
+  TempDir out("bound");
+  FakeDem fake;
+  const CalibrationResult result = Calibrate(job, &fake, out.str());
+  CHECK(result.best_values[0] == 0.4);
+  const ParameterIdentifiability& mu = Find(result, "friction");
+  REQUIRE(HasFlag(mu, "at_bound"));
+  CHECK_FALSE(mu.identifiable);
+  CHECK(mu.reasons.back().find("the optimum lies on the upper bound 0.4") == 0);
+  CHECK_FALSE(HasFlag(Find(result, "kn_N_per_m"), "at_bound"));
+}
+
 TEST_CASE("failed simulations are journaled with their reason and penalised",
           "[calibrate][calibration]") {
   json document = FakeTwinJob();
