@@ -359,7 +359,7 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                         {"optimiser_calls", result.optimizer.evaluations}}},
                       {"optimizer_phases", phases},
                       {"wall_time_s", result.wall_time_s},
-      {"evaluations_wall_time_s", evaluation_time},
+                      {"evaluations_wall_time_s", evaluation_time},
                       {"notes", result.notes}};
   if (job.reference == ReferenceKind::kSynthetic) {
     out["synthetic_note"] =

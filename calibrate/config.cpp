@@ -212,8 +212,8 @@ void ParseContact(const Section& s, RunConfig* config) {
   // the first touch in one mode, which no job means.
   if ((o.contact.bond.tensile > 0.0) != (o.contact.bond.shear > 0.0)) {
     Fail(s.KeyPath("bond_shear_N"), o.contact.bond.shear,
-         std::string("must be ") + (o.contact.bond.tensile > 0.0 ? "> 0" : "0") +
-             " when " + s.KeyPath("bond_tensile_N") + " = " + FormatValue(o.contact.bond.tensile) +
+         std::string("must be ") + (o.contact.bond.tensile > 0.0 ? "> 0" : "0") + " when " +
+             s.KeyPath("bond_tensile_N") + " = " + FormatValue(o.contact.bond.tensile) +
              " (both strengths 0 = no bonds)");
   }
   const double gap_mm = s.Number("bond_gap_mm", MetresToMillimetres(d.bond_gap));

@@ -11,9 +11,10 @@
 //
 // How a candidate's conditions share the cores (BatchOptions): one single-threaded run per core
 // at a time, unless the job's "evaluation" section says otherwise. Measured on this project's
-// 2-core machine (experiments/README.md, "Calibration"): two single-threaded runs side by side
-// finish a batch faster than the same runs one after the other with 2 threads each, because a
-// run's serial parts (neighbour rebuilds, wall tallies, output) do not use the second core.
+// 2-core machine (experiments/README.md, "Splitting the cores"): two single-threaded paper-size
+// runs side by side step 2.76e7 particles/s together, one 2-thread run 2.05e7, so a batch
+// finishes 1.3 times sooner split; and 2-thread runs slow down badly when other work shares the
+// cores (each step's barrier waits for a descheduled thread).
 #include <unistd.h>
 
 #include <atomic>
