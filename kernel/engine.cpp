@@ -253,13 +253,10 @@ struct ParticleView {
 };
 
 // Local damping (PFC): each component of the force is reduced by alpha |F| against the motion
-// (not at all for a component at rest).
+// (not at all for a component at rest). A select, not a branch: the sign of v is random.
 inline double LocallyDamped(double f, double v, double alpha) {
-  return v != 0.0 ? f - std::copysign(alpha * std::fabs(f), v) : f;
-}
-inline Vec3 LocallyDamped(const Vec3& f, const Vec3& v, double alpha) {
-  return {LocallyDamped(f.x, v.x, alpha), LocallyDamped(f.y, v.y, alpha),
-          LocallyDamped(f.z, v.z, alpha)};
+  const double reduction = std::copysign(alpha * std::fabs(f), v);
+  return f - (v != 0.0 ? reduction : 0.0);
 }
 
 void Engine::ComputePairForces() {
@@ -316,29 +313,25 @@ void Engine::IntegrateParticles() {
   const double alpha = options_.local_damping;
   const Vec3 g = options_.gravity;
   const ParticleView p(particles_);
-  const double* __restrict cfx = contacts_.contribution_fx.data();
-  const double* __restrict cfy = contacts_.contribution_fy.data();
-  const double* __restrict cfz = contacts_.contribution_fz.data();
-  const double* __restrict ctx = contacts_.contribution_tx.data();
-  const double* __restrict cty = contacts_.contribution_ty.data();
-  const double* __restrict ctz = contacts_.contribution_tz.data();
+  const Contribution* __restrict slot = contacts_.contribution.data();
   const std::int32_t* __restrict slots = contacts_.contribution_begin.data();
   const std::uint8_t* __restrict mask = wall_mask_.data();
   const Vec3* __restrict reference = position_ref_.data();
   const int walls = wall_count();
   const long n = static_cast<long>(particles_.size());
+  const bool has_gravity = g.x != 0.0 || g.y != 0.0 || g.z != 0.0;
   double max_d2 = 0.0;
 
-#pragma omp parallel num_threads(threads_) firstprivate(dt, alpha, g, p, cfx, cfy, cfz, ctx, cty, \
-                                                             ctz, slots, mask, reference, walls)
+#pragma omp parallel num_threads(threads_) \
+    firstprivate(dt, alpha, g, has_gravity, p, slot, slots, mask, reference, walls)
   {
     // Sums first: each particle adds its contribution slots in their fixed order.
 #pragma omp for schedule(static)
     for (long i = 0; i < n; ++i) {
       Vec3 f, t;
       for (std::int32_t s = slots[i]; s < slots[i + 1]; ++s) {
-        f += Vec3(cfx[s], cfy[s], cfz[s]);
-        t += Vec3(ctx[s], cty[s], ctz[s]);
+        f += Vec3(slot[s].fx, slot[s].fy, slot[s].fz);
+        t += Vec3(slot[s].tx, slot[s].ty, slot[s].tz);
       }
       if (mask[i]) {
         // Returned by value: taking the accumulators' addresses would force them to memory.
@@ -353,15 +346,27 @@ void Engine::IntegrateParticles() {
     // schedule gives each thread the particles whose sums it just wrote.
 #pragma omp for schedule(static) reduction(max : max_d2)
     for (long i = 0; i < n; ++i) {
-      const Vec3 f = p.force[i] + g * (1.0 / p.inv_mass[i]);
-      p.force[i] = f;
-      Vec3& v = p.velocity[i];
-      Vec3& w = p.angular_velocity[i];
-      v += LocallyDamped(f, v, alpha) * (p.inv_mass[i] * dt);
-      w += LocallyDamped(p.torque[i], w, alpha) * (p.inv_inertia[i] * dt);
-      Vec3& x = p.position[i];
-      x += v * dt;
-      max_d2 = std::max(max_d2, SquaredNorm(x - reference[i]));
+      // Component arrays (Vec3 is three packed doubles), so the compiler vectorizes the
+      // components and hoists the gravity test; without gravity no mass (a division) is needed.
+      double* __restrict f = &p.force[0].x + 3 * i;
+      const double* __restrict t = &p.torque[0].x + 3 * i;
+      double* __restrict v = &p.velocity[0].x + 3 * i;
+      double* __restrict w = &p.angular_velocity[0].x + 3 * i;
+      double* __restrict x = &p.position[0].x + 3 * i;
+      const double* __restrict x0 = &reference[0].x + 3 * i;
+      const double mass = has_gravity ? 1.0 / p.inv_mass[i] : 0.0;
+      const double dv = p.inv_mass[i] * dt, dw = p.inv_inertia[i] * dt;
+      const double gravity[3] = {g.x, g.y, g.z};
+      double d2 = 0.0;
+      for (int c = 0; c < 3; ++c) {
+        f[c] += gravity[c] * mass;
+        v[c] += LocallyDamped(f[c], v[c], alpha) * dv;
+        w[c] += LocallyDamped(t[c], w[c], alpha) * dw;
+        x[c] += v[c] * dt;
+        const double d = x[c] - x0[c];
+        d2 += d * d;
+      }
+      max_d2 = std::max(max_d2, d2);
     }
   }
   max_displacement_ = std::sqrt(max_d2);

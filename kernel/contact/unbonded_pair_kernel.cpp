@@ -37,12 +37,7 @@ void ComputeUnbondedPairForces(const Particles& particles, const LinearContactPa
   std::uint8_t* __restrict active = list->active.data();
   const std::int32_t* __restrict slot_first = list->slot_first.data();
   const std::int32_t* __restrict slot_second = list->slot_second.data();
-  double* __restrict cfx = list->contribution_fx.data();
-  double* __restrict cfy = list->contribution_fy.data();
-  double* __restrict cfz = list->contribution_fz.data();
-  double* __restrict ctx = list->contribution_tx.data();
-  double* __restrict cty = list->contribution_ty.data();
-  double* __restrict ctz = list->contribution_tz.data();
+  Contribution* __restrict slot = list->contribution.data();
   // Whole blocks: the arrays are padded (ContactList::Resize), so no pair is left for a
   // differently compiled remainder loop.
   const long blocks = static_cast<long>((list->size() + kPairBlock - 1) / kPairBlock);
@@ -51,7 +46,7 @@ void ComputeUnbondedPairForces(const Particles& particles, const LinearContactPa
 
 #pragma omp parallel for num_threads(threads) schedule(static)                                 \
     firstprivate(pos, vel, omega, radius, first, second, shear_x, shear_y, shear_z, active,    \
-                 slot_first, slot_second, cfx, cfy, cfz, ctx, cty, ctz, kn, ks_dt, mu)
+                 slot_first, slot_second, slot, kn, ks_dt, mu)
   for (long b = 0; b < blocks; ++b) {
     const long k0 = b * kPairBlock;
     BlockInput in;
@@ -133,19 +128,9 @@ void ComputeUnbondedPairForces(const Particles& particles, const LinearContactPa
     for (int l = 0; l < kPairBlock; ++l) {
       const long k = k0 + l;
       active[k] = out.touching[l] != 0.0;
-      const std::int32_t s1 = slot_first[k], s2 = slot_second[k];
-      cfx[s1] = out.fx[l];
-      cfy[s1] = out.fy[l];
-      cfz[s1] = out.fz[l];
-      ctx[s1] = out.t1x[l];
-      cty[s1] = out.t1y[l];
-      ctz[s1] = out.t1z[l];
-      cfx[s2] = -out.fx[l];
-      cfy[s2] = -out.fy[l];
-      cfz[s2] = -out.fz[l];
-      ctx[s2] = out.t2x[l];
-      cty[s2] = out.t2y[l];
-      ctz[s2] = out.t2z[l];
+      slot[slot_first[k]] = {out.fx[l], out.fy[l], out.fz[l], out.t1x[l], out.t1y[l], out.t1z[l]};
+      slot[slot_second[k]] = {-out.fx[l], -out.fy[l], -out.fz[l],
+                              out.t2x[l], out.t2y[l], out.t2z[l]};
     }
   }
 }

@@ -41,6 +41,8 @@ struct Vec3 {
     return *this;
   }
 };
+// The integrator walks Vec3 arrays as flat doubles (kernel/engine.cpp).
+static_assert(sizeof(Vec3) == 3 * sizeof(double), "Vec3 must be three packed doubles");
 
 constexpr bool operator==(const Vec3& a, const Vec3& b) {
   return a.x == b.x && a.y == b.y && a.z == b.z;

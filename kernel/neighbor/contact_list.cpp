@@ -198,10 +198,7 @@ void ContactList::AssignSlots(std::size_t n) {
   for (std::size_t k = pair_count; k < slot_first.size(); ++k) {
     slot_first[k] = slot_second[k] = slots;  // the spare slot
   }
-  for (auto* v : {&contribution_fx, &contribution_fy, &contribution_fz, &contribution_tx,
-                  &contribution_ty, &contribution_tz}) {
-    v->resize(slots + 1);
-  }
+  contribution.resize(slots + 1);
 }
 
 void ContactList::Resize(std::size_t pairs) {

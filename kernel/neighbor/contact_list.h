@@ -5,7 +5,7 @@
 //
 // For thread-count-independent force sums, forces are not accumulated concurrently: pass 1
 // writes each pair's contribution to each of its two particles into a slot reserved for it
-// (`contribution_*`, grouped by particle: first the pairs where the particle is first, then those
+// (`contribution`, grouped by particle: first the pairs where the particle is first, then those
 // where it is second), pass 2 lets each particle sum its own slots in order.
 #pragma once
 
@@ -22,6 +22,13 @@ namespace triaxcal::kernel {
 // consecutive pairs with whole vector loads and stores (kernel/contact/unbonded_pair_kernel.cpp).
 constexpr std::size_t kPairPadding = 8;
 
+// What one pair gives one of its particles: force on it, N, and torque on it, N m. One record per
+// slot, so the force pass writes, and the particle's sum reads, one contiguous 48-byte record
+// instead of six scattered doubles.
+struct Contribution {
+  double fx, fy, fz, tx, ty, tz;
+};
+
 struct ContactList {
   std::vector<std::int32_t> first, second;  // sorted by (first, second), first < second
 
@@ -34,9 +41,8 @@ struct ContactList {
   std::vector<std::int32_t> slot_first, slot_second;
   // Particle i's slots are [contribution_begin[i], contribution_begin[i + 1]).
   std::vector<std::int32_t> contribution_begin;
-  // The last step's contributions: force on the particle, N, and torque on it, N m.
-  std::vector<double> contribution_fx, contribution_fy, contribution_fz;
-  std::vector<double> contribution_tx, contribution_ty, contribution_tz;
+  // The last step's contributions.
+  std::vector<Contribution> contribution;
 
   // Pairs whose first particle is i: [own_begin[i], own_begin[i + 1]).
   std::vector<std::int32_t> own_begin;
@@ -65,7 +71,7 @@ struct ContactList {
   // Force of pair k on its first particle in the last step, N.
   Vec3 force(std::size_t k) const {
     const std::int32_t s = slot_first[k];
-    return {contribution_fx[s], contribution_fy[s], contribution_fz[s]};
+    return {contribution[s].fx, contribution[s].fy, contribution[s].fz};
   }
   // Records pair k's force on its first particle (the second gets -force) and both torques.
   void set_force(std::size_t k, const Vec3& f, const Vec3& t_first, const Vec3& t_second) {
@@ -73,12 +79,7 @@ struct ContactList {
     SetContribution(slot_second[k], -f, t_second);
   }
   void SetContribution(std::int32_t s, const Vec3& f, const Vec3& t) {
-    contribution_fx[s] = f.x;
-    contribution_fy[s] = f.y;
-    contribution_fz[s] = f.z;
-    contribution_tx[s] = t.x;
-    contribution_ty[s] = t.y;
-    contribution_tz[s] = t.z;
+    contribution[s] = {f.x, f.y, f.z, t.x, t.y, t.z};
   }
   // Sizes every per-pair array to `pairs` (new forces are written by the next force pass).
   void Resize(std::size_t pairs);
