@@ -92,6 +92,16 @@ void CreateFolder(const fs::path& folder) {
 
 // --- Synthetic references, as lab-format files ------------------------------------------------
 
+// "seed 1001" or "seeds 1001, 1002 (curves averaged)".
+std::string ReferenceSeedsText(const CalibrationJob& job) {
+  const std::vector<std::uint64_t>& seeds = job.synthetic.seeds;
+  std::string out = seeds.size() == 1 ? "seed " : "seeds ";
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    out += (i > 0 ? ", " : "") + std::to_string(seeds[i]);
+  }
+  return seeds.size() == 1 ? out : out + " (curves averaged)";
+}
+
 // The lab-format metadata of a synthetic reference: every key the loader requires, each saying
 // loudly that this is not laboratory data.
 ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
@@ -102,8 +112,8 @@ ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
       "friction " + Short(v[0]) + ", kn " + Short(v[1]) + " N/m, kn/ks " + Short(v[2]) +
       ", bond tensile " + Short(v[3]) + " N (shear " +
       Short(v[3] * job.synthetic.bond_shear_over_tensile) + " N), porosity " +
-      Short(v[job.densities[condition.density].porosity_parameter]) + ", packing seed " +
-      std::to_string(job.synthetic.seed);
+      Short(v[job.densities[condition.density].porosity_parameter]) + ", packing " +
+      ReferenceSeedsText(job);
   const double p0 = result.curve.empty() ? condition.confining_stress / 1000.0
                                          : result.curve.front().mean_effective / 1000.0;
   return ordered_json{
@@ -143,8 +153,8 @@ ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
       {"attribution", "SYNTHETIC (triaxcal twin experiment)"},
       {"notes",
        {"SYNTHETIC: made by triaxcal at the synthetic reference's parameters with "
-        "packing seed " +
-        std::to_string(job.synthetic.seed) +
+        "packing " +
+        ReferenceSeedsText(job) +
         ", different from the calibration's; never mix with laboratory data."}},
       {"conversion", {"curve.csv of the reference run, columns renamed to the lab format"}}};
 }
@@ -173,11 +183,14 @@ std::vector<LabTest> SyntheticReferences(const CalibrationJob& job,
   }
   if (missing) {
     if (log)
-      log("simulating the synthetic reference curves (packing seed " +
-          std::to_string(job.synthetic.seed) + ")");
-    const std::vector<SimulatedCondition> runs =
-        simulate(job.synthetic.values, job.synthetic.bond_shear_over_tensile, job.synthetic.seed);
-    TRIAXCAL_CHECK(runs.size() == job.conditions.size());
+      log("simulating the synthetic reference curves (packing " + ReferenceSeedsText(job) + ")");
+    std::vector<std::vector<SimulatedCondition>> per_packing;
+    for (const std::uint64_t seed : job.synthetic.seeds) {
+      per_packing.push_back(
+          simulate(job.synthetic.values, job.synthetic.bond_shear_over_tensile, seed));
+      TRIAXCAL_CHECK(per_packing.back().size() == job.conditions.size());
+    }
+    const std::vector<SimulatedCondition> runs = AverageOverPackings(per_packing);
     for (std::size_t c = 0; c < runs.size(); ++c) {
       const kernel::TriaxialResult& r = runs[c].result;
       // Runs stop only when asked to (Ctrl-C): nothing is written, the next start redoes it.
@@ -239,6 +252,9 @@ class Calibration {
     return options_.stop_requested != nullptr && options_.stop_requested->load();
   }
   EvaluationOutcome Evaluate(const std::vector<double>& u);
+  // A candidate simulated with the packings of `seeds`, averaged (AverageOverPackings).
+  std::vector<SimulatedCondition> SimulateOver(const std::vector<double>& values,
+                                               const std::vector<std::uint64_t>& seeds) const;
   json ConditionPayload(std::size_t c, const SimulatedCondition& sim,
                         const ConditionFit& fit) const;
   FitCurve MakeFitCurve(std::size_t c, const SimulatedCondition& sim,
@@ -371,26 +387,37 @@ double Calibration::BestOptimisationValue() const {
   return best;
 }
 
+std::vector<SimulatedCondition> Calibration::SimulateOver(
+    const std::vector<double>& values, const std::vector<std::uint64_t>& seeds) const {
+  std::vector<std::vector<SimulatedCondition>> per_packing;
+  for (const std::uint64_t seed : seeds) {
+    if (StopRequested()) throw CalibrationInterrupted();
+    per_packing.push_back(simulate_(values, job_.bond_shear_over_tensile, seed));
+    TRIAXCAL_CHECK(per_packing.back().size() == job_.conditions.size());
+    for (const SimulatedCondition& sim : per_packing.back()) {
+      if (sim.result.status == kernel::TriaxialStatus::kStopped && StopRequested()) {
+        throw CalibrationInterrupted();
+      }
+    }
+  }
+  return AverageOverPackings(per_packing);
+}
+
 EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   if (StopRequested()) throw CalibrationInterrupted();
   const Clock::time_point start = Clock::now();
   // A point with one coordinate more than the parameters carries another packing seed (the
-  // sample-scatter evaluations of the identifiability step); the journal keys on it too.
+  // sample-scatter evaluations of the identifiability step: one other packing, compared with
+  // the mean over objective.packing_seeds); the journal keys on it too.
   std::vector<double> u = x;
-  std::uint64_t seed = job_.simulation.base.sample.seed;
+  std::vector<std::uint64_t> seeds = job_.packing_seeds;
   if (u.size() == job_.parameters.dimension() + 1) {
-    seed = static_cast<std::uint64_t>(u.back());
+    seeds = {static_cast<std::uint64_t>(u.back())};
     u.pop_back();
   }
+  const std::uint64_t seed = seeds.front();
   const std::vector<double> values = job_.parameters.Values(u);
-  const std::vector<SimulatedCondition> sims =
-      simulate_(values, job_.bond_shear_over_tensile, seed);
-  TRIAXCAL_CHECK(sims.size() == job_.conditions.size());
-  for (const SimulatedCondition& sim : sims) {
-    if (sim.result.status == kernel::TriaxialStatus::kStopped && StopRequested()) {
-      throw CalibrationInterrupted();
-    }
-  }
+  const std::vector<SimulatedCondition> sims = SimulateOver(values, seeds);
   std::vector<ConditionFit> fits;
   json conditions = json::array();
   json failures = json::array();
@@ -418,6 +445,7 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   }
   outcome.payload = {{"phase", phase_},
                      {"packing_seed", seed},
+                     {"packing_seeds", seeds},
                      {"parameters", parameters},
                      {"conditions", conditions},
                      {"failures", failures}};
@@ -450,8 +478,7 @@ std::vector<FitCurve> Calibration::BestCurves(const std::vector<double>& u) {
   Log("re-simulating the best point for its curves (no matching " + std::string(kBestFitFile) +
       ")");
   const std::vector<double> values = job_.parameters.Values(u);
-  const std::vector<SimulatedCondition> sims =
-      simulate_(values, job_.bond_shear_over_tensile, job_.simulation.base.sample.seed);
+  const std::vector<SimulatedCondition> sims = SimulateOver(values, job_.packing_seeds);
   std::vector<FitCurve> curves;
   for (std::size_t c = 0; c < sims.size(); ++c) {
     ConditionFit fit;
@@ -805,7 +832,136 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
          Fnv1a64Hex(key.dump()) + ".packing";
 }
 
+// Linear interpolation of the curve's rows at axial strain e (within its range), every column.
+kernel::CurvePoint CurveAt(const std::vector<kernel::CurvePoint>& curve, double e) {
+  std::size_t hi = 1;
+  while (hi + 1 < curve.size() && curve[hi].axial_strain < e) ++hi;
+  const kernel::CurvePoint& a = curve[hi - 1];
+  const kernel::CurvePoint& b = curve[hi];
+  const double span = b.axial_strain - a.axial_strain;
+  const double t = span > 0.0 ? std::min(std::max((e - a.axial_strain) / span, 0.0), 1.0) : 0.0;
+  auto mix = [t](double x, double y) { return x + t * (y - x); };
+  kernel::CurvePoint p = t < 0.5 ? a : b;
+  p.axial_strain = e;
+  p.axial_stress = mix(a.axial_stress, b.axial_stress);
+  p.radial_stress = mix(a.radial_stress, b.radial_stress);
+  p.deviator = mix(a.deviator, b.deviator);
+  p.mean_effective = mix(a.mean_effective, b.mean_effective);
+  p.volumetric_strain = mix(a.volumetric_strain, b.volumetric_strain);
+  p.excess_pore_pressure = mix(a.excess_pore_pressure, b.excess_pore_pressure);
+  p.coordination_number = mix(a.coordination_number, b.coordination_number);
+  p.porosity = mix(a.porosity, b.porosity);
+  p.inertial_number = mix(a.inertial_number, b.inertial_number);
+  p.force_ratio = mix(a.force_ratio, b.force_ratio);
+  return p;
+}
+
 }  // namespace
+
+std::vector<SimulatedCondition> AverageOverPackings(
+    const std::vector<std::vector<SimulatedCondition>>& per_packing) {
+  TRIAXCAL_CHECK(!per_packing.empty());
+  if (per_packing.size() == 1) return per_packing.front();
+  const std::size_t count = per_packing.front().size();
+  const double n = static_cast<double>(per_packing.size());
+  std::vector<SimulatedCondition> out(count);
+  for (std::size_t c = 0; c < count; ++c) {
+    const SimulatedCondition* failed = nullptr;
+    for (const std::vector<SimulatedCondition>& packing : per_packing) {
+      TRIAXCAL_CHECK(packing.size() == count);
+      const kernel::TriaxialResult& r = packing[c].result;
+      if (r.status != kernel::TriaxialStatus::kCompleted || r.curve.size() < 2) {
+        failed = &packing[c];
+        break;
+      }
+    }
+    if (failed != nullptr) {
+      out[c] = *failed;
+      continue;
+    }
+    const SimulatedCondition& first = per_packing.front()[c];
+    SimulatedCondition& mean = out[c];
+    mean = first;
+    double end = std::numeric_limits<double>::infinity();
+    for (const std::vector<SimulatedCondition>& packing : per_packing) {
+      end = std::min(end, packing[c].result.curve.back().axial_strain);
+    }
+    // The mean row at strain e, given the first packing's row there.
+    auto mean_row = [&](kernel::CurvePoint sum, double e) {
+      double intact = static_cast<double>(sum.bonds_intact);
+      double tensile = static_cast<double>(sum.bonds_broken_tensile);
+      double shear = static_cast<double>(sum.bonds_broken_shear);
+      for (std::size_t k = 1; k < per_packing.size(); ++k) {
+        const kernel::CurvePoint p = CurveAt(per_packing[k][c].result.curve, e);
+        sum.axial_stress += p.axial_stress;
+        sum.radial_stress += p.radial_stress;
+        sum.deviator += p.deviator;
+        sum.mean_effective += p.mean_effective;
+        sum.volumetric_strain += p.volumetric_strain;
+        sum.excess_pore_pressure += p.excess_pore_pressure;
+        sum.coordination_number += p.coordination_number;
+        sum.porosity += p.porosity;
+        sum.inertial_number += p.inertial_number;
+        sum.force_ratio += p.force_ratio;
+        intact += static_cast<double>(p.bonds_intact);
+        tensile += static_cast<double>(p.bonds_broken_tensile);
+        shear += static_cast<double>(p.bonds_broken_shear);
+      }
+      sum.axial_stress /= n;
+      sum.radial_stress /= n;
+      sum.deviator /= n;
+      sum.mean_effective /= n;
+      sum.volumetric_strain /= n;
+      sum.excess_pore_pressure /= n;
+      sum.coordination_number /= n;
+      sum.porosity /= n;
+      sum.inertial_number /= n;
+      sum.force_ratio /= n;
+      // Bond counts on the curve: the mean sample's, rounded.
+      sum.bonds_intact = std::lround(intact / n);
+      sum.bonds_broken_tensile = std::lround(tensile / n);
+      sum.bonds_broken_shear = std::lround(shear / n);
+      return sum;
+    };
+    mean.result.curve.clear();
+    for (const kernel::CurvePoint& row : first.result.curve) {
+      if (row.axial_strain > end) {
+        // Every run stops at the first step at or past the end strain, so the curves end a
+        // hair apart (8.00001 % and 8.00004 %): the last mean row is at the shortest end, not
+        // dropped, or the mean would stop one output interval short of every run.
+        if (mean.result.curve.back().axial_strain < end) {
+          mean.result.curve.push_back(mean_row(CurveAt(first.result.curve, end), end));
+        }
+        break;
+      }
+      mean.result.curve.push_back(mean_row(row, row.axial_strain));
+    }
+    // Totals over the packings (the bond diagnosis counts every bond of every sample).
+    mean.bonds = first.bonds;
+    mean.result.porosity_consolidated = 0.0;
+    double particles = 0.0;
+    for (std::size_t k = 0; k < per_packing.size(); ++k) {
+      const SimulatedCondition& s = per_packing[k][c];
+      mean.result.porosity_consolidated += s.result.porosity_consolidated / n;
+      particles += static_cast<double>(s.result.particles) / n;
+      if (k == 0) continue;
+      mean.bonds.bonds_installed += s.bonds.bonds_installed;
+      mean.bonds.broken_tensile += s.bonds.broken_tensile;
+      mean.bonds.broken_shear += s.bonds.broken_shear;
+      mean.bonds.max_bond_tension_N = std::max(mean.bonds.max_bond_tension_N,
+                                               s.bonds.max_bond_tension_N);
+      mean.bonds.max_bond_shear_N = std::max(mean.bonds.max_bond_shear_N, s.bonds.max_bond_shear_N);
+      mean.bonds.max_normal_force_N =
+          std::max(mean.bonds.max_normal_force_N, s.bonds.max_normal_force_N);
+      mean.bonds.max_shear_force_N = std::max(mean.bonds.max_shear_force_N, s.bonds.max_shear_force_N);
+      mean.result.bonds_installed += s.result.bonds_installed;
+      mean.result.shear_steps += s.result.shear_steps;
+      mean.result.wall_time_s += s.result.wall_time_s;
+    }
+    mean.result.particles = static_cast<decltype(mean.result.particles)>(std::lround(particles));
+  }
+  return out;
+}
 
 DemSimulator::DemSimulator(const CalibrationJob& job, DemSimulatorOptions options)
     : job_(&job), options_(std::move(options)) {}

@@ -102,6 +102,18 @@ class DemSimulator {
   std::map<std::string, PackingOrFailure> packings_;  // by file name
 };
 
+// The mean response of one candidate over several packings: per condition, the curves of every
+// packing (same order in each element of `per_packing`) averaged row by row at the first
+// packing's strains (the others interpolated linearly there; the mean ends at the shortest
+// curve's end strain, with a last row interpolated there), every curve column alike; bond
+// counts and shear steps summed, the largest forces the largest of any packing, consolidated
+// porosities and particle counts averaged, wall times summed; the other run facts (generation
+// and consolidation steps, generated porosity, time step) are the first packing's. A
+// condition any of whose packings did not complete takes that packing's result (its failure).
+// One packing is returned unchanged.
+std::vector<SimulatedCondition> AverageOverPackings(
+    const std::vector<std::vector<SimulatedCondition>>& per_packing);
+
 // A ConditionSimulator bound to a DemSimulator (which must outlive it).
 ConditionSimulator AsConditionSimulator(DemSimulator* simulator);
 

@@ -27,13 +27,17 @@ const std::vector<std::string> kLabConditionKeys = {"name", "lab_metadata", "den
                                                     "axial_strain_end_pct"};
 const std::vector<std::string> kSyntheticConditionKeys = {"name", "density", "confining_kPa",
                                                           "drainage", "axial_strain_end_pct"};
-const std::vector<std::string> kSyntheticKeys = {"seed", "parameters", "porosity"};
+const std::vector<std::string> kSyntheticKeys = {"seed", "seeds", "parameters", "porosity"};
 const std::vector<std::string> kModelParameterKeys = {kFrictionName, kNormalStiffnessName,
                                                       kStiffnessRatioName, kBondTensileName,
                                                       "bond_shear_over_tensile"};
 const std::vector<std::string> kFreeParameterKeys = {"initial", "lower", "upper", "log"};
-const std::vector<std::string> kObjectiveKeys = {
-    "grid_points", "modulus", "initial_tangent_strain_pct", "failure_penalty", "weights"};
+const std::vector<std::string> kObjectiveKeys = {"grid_points",     "modulus",
+                                                 "initial_tangent_strain_pct",
+                                                 "failure_penalty", "weights",
+                                                 "packing_seeds"};
+// At most this many packings per condition and candidate: each costs a full run.
+constexpr std::size_t kMaxPackingSeeds = 16;
 const std::vector<std::string> kWeightKeys = {"deviator_nrmse", "peak", "modulus", "volumetric",
                                               "pore_pressure"};
 const std::vector<std::string> kOptimizerKeys = {"global_algorithm",
@@ -45,7 +49,8 @@ const std::vector<std::string> kOptimizerKeys = {"global_algorithm",
                                                  "relative_f_tolerance",
                                                  "stop_value",
                                                  "seed",
-                                                 "initial_step_fraction"};
+                                                 "initial_step_fraction",
+                                                 "local_restarts"};
 const std::vector<std::string> kIdentifiabilityKeys = {"enabled",
                                                        "relative_step",
                                                        "correlation_threshold",
@@ -187,6 +192,7 @@ void ParseOptimizer(const ConfigSection& s, OptimizerOptions* o) {
   }
   o->seed = s.Unsigned("seed", d.seed);
   o->initial_step_fraction = s.Number("initial_step_fraction", d.initial_step_fraction);
+  o->local_restarts = static_cast<int>(s.Integer("local_restarts", d.local_restarts, 0, 100));
   o->Validate();  // its messages use the job's key names ("optimizer.max_evaluations = 0: ...")
 }
 
@@ -212,6 +218,51 @@ void ParseObjective(const ConfigSection& s, ObjectiveOptions* o) {
   o->volumetric_weight = w.Number("volumetric", d.volumetric_weight);
   o->pore_pressure_weight = w.Number("pore_pressure", d.pore_pressure_weight);
   o->Validate();
+}
+
+// A list of 1 to kMaxPackingSeeds distinct integer seeds at `key` of `s` (`what` says what
+// their mean is), none of them in `forbidden` (whose owner `forbidden_name` names).
+std::vector<std::uint64_t> ParseSeedList(const ConfigSection& s, const std::string& name,
+                                         const std::string& what,
+                                         const std::vector<std::uint64_t>& forbidden,
+                                         const std::string& forbidden_name) {
+  const json* seeds = s.Find(name);
+  TRIAXCAL_CHECK(seeds != nullptr);
+  const std::string key = s.KeyPath(name);
+  if (!seeds->is_array() || seeds->empty() || seeds->size() > kMaxPackingSeeds) {
+    ConfigSection::FailValue(
+        key, *seeds,
+        "must be a list of 1 to " + std::to_string(kMaxPackingSeeds) + " packing seeds (" + what +
+            ")");
+  }
+  std::vector<std::uint64_t> out;
+  for (std::size_t i = 0; i < seeds->size(); ++i) {
+    const std::string item_key = key + "[" + std::to_string(i) + "]";
+    const json& value = (*seeds)[i];
+    const bool integer = value.is_number_unsigned() ||
+                         (value.is_number_integer() && value.get<std::int64_t>() >= 0);
+    if (!integer) ConfigSection::FailValue(item_key, value, "must be an integer >= 0");
+    const std::uint64_t seed = value.get<std::uint64_t>();
+    if (std::find(out.begin(), out.end(), seed) != out.end()) {
+      throw ConfigError(item_key + " = " + std::to_string(seed) + ": repeats another seed");
+    }
+    if (std::find(forbidden.begin(), forbidden.end(), seed) != forbidden.end()) {
+      throw ConfigError(item_key + " = " + std::to_string(seed) + ": must differ from " +
+                        forbidden_name + " (the reference must not share the calibration's "
+                        "packings)");
+    }
+    out.push_back(seed);
+  }
+  return out;
+}
+
+// objective.packing_seeds: a non-empty list of distinct integer seeds (default: the one
+// simulation.sample.seed), none of them the synthetic reference's.
+std::vector<std::uint64_t> ParsePackingSeeds(const ConfigSection& s, std::uint64_t sample_seed,
+                                             const std::vector<std::uint64_t>& reference_seeds) {
+  if (!s.Has("packing_seeds")) return {sample_seed};
+  return ParseSeedList(s, "packing_seeds", "the simulated curves of a candidate are their mean",
+                       reference_seeds, "synthetic_reference's seeds");
 }
 
 // `taken`: the seeds the calibration (and a twin's reference) already use.
@@ -526,18 +577,27 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   json resolved_synthetic;
   if (synthetic != nullptr) {
     const ConfigSection s(synthetic, "synthetic_reference", kSyntheticKeys);
-    if (!s.Has("seed")) {
+    if (s.Has("seed") == s.Has("seeds")) {
       throw ConfigError(
-          "synthetic_reference.seed: required (a packing seed different from "
-          "simulation.sample.seed, so the fit faces sample-to-sample scatter)");
+          "synthetic_reference: exactly one of 'seed' (a packing seed) or 'seeds' (a list of "
+          "them, whose curves are averaged) is required, each different from "
+          "simulation.sample.seed, so the fit faces sample-to-sample scatter");
     }
-    job.synthetic.seed = s.Unsigned("seed", 0);
-    if (job.synthetic.seed == base.sample.seed) {
-      throw ConfigError(
-          "synthetic_reference.seed = " + std::to_string(job.synthetic.seed) +
-          ": must differ from simulation.sample.seed = " + std::to_string(base.sample.seed) +
-          " (the reference must not share the calibration's packings)");
+    if (s.Has("seed")) {
+      job.synthetic.seeds = {s.Unsigned("seed", 0)};
+      if (job.synthetic.seeds.front() == base.sample.seed) {
+        throw ConfigError("synthetic_reference.seed = " +
+                          std::to_string(job.synthetic.seeds.front()) +
+                          ": must differ from simulation.sample.seed = " +
+                          std::to_string(base.sample.seed) +
+                          " (the reference must not share the calibration's packings)");
+      }
+    } else {
+      job.synthetic.seeds =
+          ParseSeedList(s, "seeds", "the reference curves are their mean", {base.sample.seed},
+                        "simulation.sample.seed = " + std::to_string(base.sample.seed));
     }
+    job.synthetic.seed = job.synthetic.seeds.front();
     const ConfigSection p = s.Child("parameters", kModelParameterKeys);
     const std::vector<ParameterSpec>& all = job.parameters.parameters();
     job.synthetic.values.resize(all.size());
@@ -585,16 +645,26 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
         }
       }
     }
-    resolved_synthetic = {{"seed", job.synthetic.seed},
-                          {"parameters", resolved_values},
-                          {"porosity", resolved_porosity}};
+    resolved_synthetic = {{"parameters", resolved_values}, {"porosity", resolved_porosity}};
+    // One seed stays "seed", as jobs before "seeds" wrote it (their journals resume).
+    if (job.synthetic.seeds.size() == 1) {
+      resolved_synthetic["seed"] = job.synthetic.seed;
+    } else {
+      resolved_synthetic["seeds"] = job.synthetic.seeds;
+    }
   }
 
   // --- objective, optimizer, identifiability, evaluation -----------------------------------------
   ParseObjective(top.Child("objective", kObjectiveKeys), &job.objective);
+  job.packing_seeds = ParsePackingSeeds(
+      top.Child("objective", kObjectiveKeys), base.sample.seed,
+      synthetic != nullptr ? job.synthetic.seeds : std::vector<std::uint64_t>{});
   ParseOptimizer(top.Child("optimizer", kOptimizerKeys), &job.optimizer);
-  std::vector<std::uint64_t> taken = {base.sample.seed};
-  if (synthetic != nullptr) taken.push_back(job.synthetic.seed);
+  std::vector<std::uint64_t> taken = {job.packing_seeds.front()};
+  for (std::size_t i = 1; i < job.packing_seeds.size(); ++i) taken.push_back(job.packing_seeds[i]);
+  if (synthetic != nullptr) {
+    taken.insert(taken.end(), job.synthetic.seeds.begin(), job.synthetic.seeds.end());
+  }
   ParseIdentifiability(top.Child("identifiability", kIdentifiabilityKeys), taken,
                        &job.identifiability);
   const ConfigSection e = top.Child("evaluation", kEvaluationKeys);
@@ -640,7 +710,8 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
                              {"peak", o.peak_weight},
                              {"modulus", o.modulus_weight},
                              {"volumetric", o.volumetric_weight},
-                             {"pore_pressure", o.pore_pressure_weight}}}};
+                             {"pore_pressure", o.pore_pressure_weight}}},
+                           {"packing_seeds", job.packing_seeds}};
   resolved["optimizer"] = {{"global_algorithm", AlgorithmJson(opt.global_algorithm)},
                            {"global_max_evaluations", opt.global_max_evaluations},
                            {"local_algorithm", AlgorithmJson(opt.local_algorithm)},
@@ -650,7 +721,8 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
                            {"relative_f_tolerance", opt.relative_f_tolerance},
                            {"stop_value", opt.stop_value ? json(*opt.stop_value) : json()},
                            {"seed", opt.seed},
-                           {"initial_step_fraction", opt.initial_step_fraction}};
+                           {"initial_step_fraction", opt.initial_step_fraction},
+                           {"local_restarts", opt.local_restarts}};
   resolved["identifiability"] = {{"enabled", id.enabled},
                                  {"relative_step", id.relative_step},
                                  {"correlation_threshold", id.correlation_threshold},
@@ -666,6 +738,12 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   fingerprinted.erase("evaluation");
   fingerprinted["optimizer"].erase("max_evaluations");
   fingerprinted["optimizer"].erase("global_max_evaluations");
+  // Restarts only append evaluations to the same deterministic search, like a larger budget.
+  fingerprinted["optimizer"].erase("local_restarts");
+  // One packing seed, the sample's, is what jobs without the key did: their journals resume.
+  if (job.packing_seeds == std::vector<std::uint64_t>{base.sample.seed}) {
+    fingerprinted["objective"].erase("packing_seeds");
+  }
   // The identifiability thresholds change only the report, not any evaluation.
   fingerprinted["identifiability"].erase("correlation_threshold");
   fingerprinted["identifiability"].erase("min_output_sensitivity");

@@ -38,12 +38,15 @@
 //   "objective":   {"grid_points": 50, "modulus": "E50" | "initial_tangent",
 //                   "initial_tangent_strain_pct": 0.1, "failure_penalty": 10,
 //                   "weights": {"deviator_nrmse": 1, "peak": 1, "modulus": 1, "volumetric": 0,
-//                               "pore_pressure": 0}}   (calibrate/objective.h)
+//                               "pore_pressure": 0},
+//                   "packing_seeds": [simulation.sample.seed]}   (calibrate/objective.h; the
+//                   seeds: 1-16 distinct integers, not the synthetic reference's; a candidate's
+//                   curves are the mean over their packings)
 //   "optimizer":   {"global_algorithm": null, "global_max_evaluations": 1000,
 //                   "local_algorithm": "bobyqa", "max_evaluations": 300,
 //                   "relative_x_tolerance": 0, "absolute_x_tolerance": 0.001,
 //                   "relative_f_tolerance": 0.0001, "stop_value": null, "seed": 1,
-//                   "initial_step_fraction": 0.1}
+//                   "initial_step_fraction": 0.1, "local_restarts": 0}
 //                  (calibrate/optimizer.h; algorithm names there; null or "none" skips a phase;
 //                  x tolerances are in the unit box of calibrate/parameter_space.h)
 //   "identifiability": {"enabled": true, "relative_step": 0.05, "correlation_threshold": 0.9,
@@ -100,7 +103,10 @@ struct ConditionSpec {
 };
 
 struct SyntheticReference {
+  // The reference's packing seeds ("seed": one; "seeds": several, whose curves are averaged per
+  // condition like a candidate's over objective.packing_seeds). seed == seeds.front().
   std::uint64_t seed = 0;
+  std::vector<std::uint64_t> seeds;
   // Values of every parameter of CalibrationJob::parameters (same order).
   std::vector<double> values;
   double bond_shear_over_tensile = 1.0;
@@ -121,6 +127,11 @@ struct CalibrationJob {
   ParameterSpace parameters;
   double bond_shear_over_tensile = 1.0;
   ObjectiveOptions objective;
+  // objective.packing_seeds: every candidate is simulated with the packings of each of these
+  // seeds and its curves averaged per condition before they are compared (calibrate/
+  // calibration.h AverageOverPackings); default {simulation.sample.seed}. More seeds cut the
+  // calibration side's sample-to-sample scatter by sqrt(count), at count times the cost.
+  std::vector<std::uint64_t> packing_seeds;
   OptimizerOptions optimizer;
   IdentifiabilityOptions identifiability;
   BatchOptions evaluation;

@@ -324,6 +324,10 @@ void OptimizerOptions::Validate() const {
   if (stop_value && !std::isfinite(*stop_value)) {
     throw ConfigError("optimizer.stop_value = " + FormatValue(*stop_value) + ": must be finite");
   }
+  if (local_restarts < 0 || local_restarts > 100) {
+    throw ConfigError("optimizer.local_restarts = " + std::to_string(local_restarts) +
+                      ": must be an integer in [0, 100]");
+  }
   if (!(initial_step_fraction > 0.0 && initial_step_fraction <= 0.5)) {
     throw ConfigError("optimizer.initial_step_fraction = " + FormatValue(initial_step_fraction) +
                       ": must be in (0, 0.5]");
@@ -366,6 +370,25 @@ OptimizerSummary Minimize(const std::function<double(const std::vector<double>&)
     const std::vector<double> start = std::isfinite(state.best_value) ? state.best_x : x0;
     record(RunPhase(*options.local_algorithm, options.max_evaluations, start, lower, upper, options,
                     &state));
+    int budget_left = options.max_evaluations - summary.phases.back().evaluations;
+    for (int restart = 1; restart <= options.local_restarts; ++restart) {
+      const OptimizerStatus status = summary.phases.back().status;
+      // Only a phase that stopped on a tolerance (or round-off) is restarted: a spent budget,
+      // a stop request, a reached stop value or a failure ends the search.
+      if (status != OptimizerStatus::kConverged && status != OptimizerStatus::kRoundoffLimited) {
+        break;
+      }
+      if (budget_left <= 0 || !std::isfinite(state.best_value)) break;
+      const double before = state.best_value;
+      OptimizerPhaseSummary phase = RunPhase(*options.local_algorithm, budget_left, state.best_x,
+                                             lower, upper, options, &state);
+      phase.message = "restart " + std::to_string(restart) + " of " + phase.message;
+      budget_left -= phase.evaluations;
+      record(phase);
+      // A restart that did not improve the best value meaningfully: converged for good.
+      const double gain = before - state.best_value;
+      if (!(gain > options.relative_f_tolerance * std::fabs(before))) break;
+    }
   }
 
   summary.best_x = std::isfinite(state.best_value) ? state.best_x : x0;

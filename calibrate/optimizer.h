@@ -76,6 +76,15 @@ struct OptimizerOptions {
   // Must be in (0, 0.5]: BOBYQA needs twice the step to fit inside the bounds. 0.1 explores a
   // tenth of the box before the model narrows in.
   double initial_step_fraction = 0.1;
+  // Restarts of the local phase: when it stops on a tolerance (not on its budget), it is started
+  // again from the best point with a fresh initial step, at most this many times, until a
+  // restart improves the best value by no more than relative_f_tolerance of it (or by nothing
+  // when that is 0). Every restart spends the same max_evaluations budget (the local phase's
+  // total). 0 = no restart. On a DEM objective BOBYQA's trust region shrinks to the scale of the
+  // objective's roughness and stops short in long shallow valleys (friction-bond, kn-kn/ks): a
+  // restart rebuilds the model at the full step and walks on (experiments/README.md, "Diagnosis
+  // of the small twins").
+  int local_restarts = 0;
 
   // Throws ConfigError naming the field, its value and the rule, e.g.
   // "optimizer.max_evaluations = 0: must be > 0".

@@ -177,7 +177,8 @@ TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
 
   job = TwinJob();
   job["synthetic_reference"].erase("seed");
-  CHECK(ErrorOf(job).find("synthetic_reference.seed: required") == 0);
+  CHECK(ErrorOf(job).find("synthetic_reference: exactly one of 'seed' (a packing seed) or "
+                          "'seeds'") == 0);
 
   job = TwinJob();
   job["conditions"][0]["lab_metadata"] = "data/lab/fundao/TX-18.json";
