@@ -3,26 +3,23 @@
 // batch_summary.csv, and a second invocation skips the finished jobs and reruns the others.
 #include "calibrate/batch.h"
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <catch2/catch.hpp>
-#include <cstdlib>
 #include <filesystem>
-#include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "kernel/core/error.h"
+#include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-const std::string kBinary = TRIAXCAL_BINARY;
+using testing::ReadText;
+using testing::RunTriaxcalToLog;
+using testing::TempDir;
 
 std::string ErrorOf(const std::string& text) {
   try {
@@ -31,38 +28,6 @@ std::string ErrorOf(const std::string& text) {
     return error.what();
   }
   return "";
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::temp_directory_path() /
-              ("triaxcal_batch_test_" + std::to_string(::getpid()) + "_" + name)) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  std::string Write(const std::string& name, const std::string& text) const {
-    std::ofstream(path_ / name) << text;
-    return (path_ / name).string();
-  }
-
- private:
-  fs::path path_;
-};
-
-int RunTriaxcal(const std::string& args, const fs::path& log) {
-  const std::string command = kBinary + " " + args + " >" + log.string() + " 2>&1 </dev/null";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 // batch_summary.csv as {name: row cells}; the test's messages hold no commas or quotes except
@@ -147,7 +112,8 @@ TEST_CASE("triaxcal batch: a failed job is reported and the rest go on; a rerun 
       {"kind": "calibrate", "job": "no_calibration.json"},
       {"kind": "sweep", "job": "sweep.json", "threads": 1}]})");
   const fs::path out = dir.path() / "out";
-  CHECK(RunTriaxcal("batch " + list + " --out " + out.string(), dir.path() / "first.log") == 1);
+  CHECK(RunTriaxcalToLog("batch " + list + " --out " + out.string(), dir.path() / "first.log") ==
+        1);
   auto rows = SummaryRows(out / "batch_summary.csv");
   INFO(ReadText(dir.path() / "first.log"));
   REQUIRE(rows.size() == 5);
@@ -167,7 +133,8 @@ TEST_CASE("triaxcal batch: a failed job is reported and the rest go on; a rerun 
   // The missing job appears; the second invocation runs it and the other unfinished one, and
   // skips the three that finished.
   dir.Write("missing.json", kTinyRun);
-  CHECK(RunTriaxcal("batch " + list + " --out " + out.string(), dir.path() / "second.log") == 1);
+  CHECK(RunTriaxcalToLog("batch " + list + " --out " + out.string(), dir.path() / "second.log") ==
+        1);
   rows = SummaryRows(out / "batch_summary.csv");
   REQUIRE(rows.size() == 5);
   CHECK(rows[0][4] == "completed");
@@ -182,8 +149,8 @@ TEST_CASE("triaxcal batch: a failed job is reported and the rest go on; a rerun 
 
   // A changed job file runs again.
   dir.Write("tiny.json", std::string(kTinyRun) + "\n");
-  CHECK(RunTriaxcal("batch " + list + " --out " + out.string() + " --quiet",
-                    dir.path() / "third.log") == 1);
+  CHECK(RunTriaxcalToLog("batch " + list + " --out " + out.string() + " --quiet",
+                         dir.path() / "third.log") == 1);
   rows = SummaryRows(out / "batch_summary.csv");
   CHECK(rows[1][4] == "completed");
   CHECK(rows[1][7] == "false");

@@ -11,18 +11,23 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
+
+#include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using testing::kBinary;
+using testing::Outcome;
+using testing::ReadText;
+using testing::RunTriaxcal;
+using testing::TempDir;
 
-const std::string kBinary = TRIAXCAL_BINARY;
 const std::string kSourceDir = TRIAXCAL_SOURCE_DIR;
 
 // The tiny twin: 12 x 24 mm, radius 0.85-1.41 mm (~250 spheres), generation friction fixed (no
@@ -42,50 +47,6 @@ const char* const kTinyTwin = R"({
   "parameters": {"friction": {"initial": 0.25, "lower": 0.1, "upper": 1.0}},
   "optimizer": {"local_algorithm": "bobyqa", "max_evaluations": 30}
 })";
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::temp_directory_path() /
-              ("triaxcal_calibrate_command_test_" + std::to_string(::getpid()) + "_" + name)) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  std::string Write(const std::string& name, const std::string& text) const {
-    std::ofstream(path_ / name) << text;
-    return (path_ / name).string();
-  }
-
- private:
-  fs::path path_;
-};
-
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-Outcome RunTriaxcal(const TempDir& dir, const std::string& args) {
-  const fs::path out = dir.path() / "stdout.txt", err = dir.path() / "stderr.txt";
-  const std::string command =
-      kBinary + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
-  const int status = std::system(command.c_str());
-  Outcome outcome;
-  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  outcome.out = ReadText(out);
-  outcome.err = ReadText(err);
-  return outcome;
-}
 
 // Lines of a journal (header included); 0 if absent.
 int JournalLines(const fs::path& path) {

@@ -11,19 +11,22 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "calibrate/config.h"
+#include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {
 namespace {
 
 namespace fs = std::filesystem;
-
-const std::string kBinary = TRIAXCAL_BINARY;
+using testing::kBinary;
+using testing::Outcome;
+using testing::ReadText;
+using testing::RunTriaxcal;
+using testing::TempDir;
 
 // A tiny sample (10 x 20 mm, ~150 spheres) at two pressures to 1 % strain: well under a second.
 const char* const kTinyJob = R"({
@@ -36,52 +39,6 @@ const char* const kLongJob = R"({
   "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45, "generation_friction": 0.3},
   "test": {"confining_kPa": [100, 200], "inertial_number": 1e-5, "measurement_radius_mm": 4},
   "engine": {"threads": 1}})";
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::temp_directory_path() /
-              ("triaxcal_run_command_test_" + std::to_string(::getpid()) + "_" + name)) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  std::string Write(const std::string& name, const std::string& text) const {
-    std::ofstream(path_ / name) << text;
-    return (path_ / name).string();
-  }
-
- private:
-  fs::path path_;
-};
-
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-// Runs `triaxcal <args>` with stdout and stderr captured in files of `dir` (not a terminal, so
-// no progress line).
-Outcome RunTriaxcal(const TempDir& dir, const std::string& args) {
-  const fs::path out = dir.path() / "stdout.txt", err = dir.path() / "stderr.txt";
-  const std::string command =
-      kBinary + " " + args + " >" + out.string() + " 2>" + err.string() + " </dev/null";
-  const int status = std::system(command.c_str());
-  Outcome outcome;
-  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  outcome.out = ReadText(out);
-  outcome.err = ReadText(err);
-  return outcome;
-}
 
 int CountTemporaries(const fs::path& root) {
   int count = 0;

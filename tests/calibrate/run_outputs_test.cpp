@@ -3,8 +3,6 @@
 // and a write that fails midway leaves nothing behind.
 #include "calibrate/run_outputs.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -15,10 +13,14 @@
 #include <string>
 #include <vector>
 
+#include "tests/calibrate/test_support.h"
+
 namespace triaxcal::calibrate {
 namespace {
 
 namespace fs = std::filesystem;
+using testing::ReadText;
+using testing::TempDir;
 
 constexpr double kPi = 3.14159265358979323846;
 // The fixture's values go through one or two unit conversions (x100, /1000) and one
@@ -80,36 +82,6 @@ std::vector<std::string> Lines(const std::string& text) {
   for (std::string line; std::getline(in, line);) lines.push_back(line);
   return lines;
 }
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-// A fresh, empty temporary directory, removed again at scope exit.
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::temp_directory_path() /
-              ("triaxcal_run_outputs_test_" + std::to_string(::getpid()) + "_" + name)) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  std::vector<std::string> Entries() const {
-    std::vector<std::string> names;
-    for (const auto& entry : fs::recursive_directory_iterator(path_)) {
-      names.push_back(fs::relative(entry.path(), path_).string());
-    }
-    return names;
-  }
-
- private:
-  fs::path path_;
-};
 
 }  // namespace
 

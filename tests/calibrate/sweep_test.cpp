@@ -21,14 +21,18 @@
 #include "calibrate/journal.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
+#include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {
 namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using testing::kBinary;
+using testing::ReadText;
+using testing::RunTriaxcalToLog;
+using testing::TempDir;
 
-const std::string kBinary = TRIAXCAL_BINARY;
 const std::string kSourceDir = TRIAXCAL_SOURCE_DIR;
 
 // A tiny sample (10 x 20 mm, ~140 spheres) with a fixed generation friction, to 1 % strain: about
@@ -55,38 +59,6 @@ std::string ErrorOf(const json& document) {
 
 std::string ErrorOf(const std::string& design, const std::string& parameters) {
   return ErrorOf(TinySweep(design, parameters));
-}
-
-std::string ReadText(const fs::path& path) {
-  std::ifstream in(path);
-  std::ostringstream out;
-  out << in.rdbuf();
-  return out.str();
-}
-
-class TempDir {
- public:
-  explicit TempDir(const std::string& name)
-      : path_(fs::temp_directory_path() /
-              ("triaxcal_sweep_test_" + std::to_string(::getpid()) + "_" + name)) {
-    fs::remove_all(path_);
-    fs::create_directories(path_);
-  }
-  ~TempDir() { fs::remove_all(path_); }
-  const fs::path& path() const { return path_; }
-  std::string Write(const std::string& name, const std::string& text) const {
-    std::ofstream(path_ / name) << text;
-    return (path_ / name).string();
-  }
-
- private:
-  fs::path path_;
-};
-
-int RunTriaxcal(const std::string& args, const fs::path& log) {
-  const std::string command = kBinary + " " + args + " >" + log.string() + " 2>&1 </dev/null";
-  const int status = std::system(command.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
 // Keeps the header and the first `records` records of a journal: what a kill leaves.
@@ -354,12 +326,12 @@ TEST_CASE("triaxcal sweep: killed with SIGKILL mid-sweep, resumed, the same tabl
   CHECK(records < 6);
   CHECK_FALSE(fs::exists(killed / "table.csv"));
 
-  CHECK(RunTriaxcal("sweep " + sweep + " --out " + killed.string(), dir.path() / "resumed.log") ==
-        0);
+  CHECK(RunTriaxcalToLog("sweep " + sweep + " --out " + killed.string(),
+                         dir.path() / "resumed.log") == 0);
   CHECK_THAT(ReadText(dir.path() / "resumed.log"),
              Catch::Contains("resuming: " + std::to_string(records) + " of 6 points"));
-  CHECK(RunTriaxcal("sweep " + sweep + " --out " + fresh.string() + " --quiet",
-                    dir.path() / "fresh.log") == 0);
+  CHECK(RunTriaxcalToLog("sweep " + sweep + " --out " + fresh.string() + " --quiet",
+                         dir.path() / "fresh.log") == 0);
   CHECK(ReadText(killed / "table.csv") == ReadText(fresh / "table.csv"));
 }
 
