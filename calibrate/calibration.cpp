@@ -92,16 +92,6 @@ void CreateFolder(const fs::path& folder) {
 
 // --- Synthetic references, as lab-format files ------------------------------------------------
 
-// "seed 1001" or "seeds 1001, 1002 (curves averaged)".
-std::string ReferenceSeedsText(const CalibrationJob& job) {
-  const std::vector<std::uint64_t>& seeds = job.synthetic.seeds;
-  std::string out = seeds.size() == 1 ? "seed " : "seeds ";
-  for (std::size_t i = 0; i < seeds.size(); ++i) {
-    out += (i > 0 ? ", " : "") + std::to_string(seeds[i]);
-  }
-  return seeds.size() == 1 ? out : out + " (curves averaged)";
-}
-
 // The lab-format metadata of a synthetic reference: every key the loader requires, each saying
 // loudly that this is not laboratory data.
 ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
@@ -113,7 +103,7 @@ ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
       ", bond tensile " + Short(v[3]) + " N (shear " +
       Short(v[3] * job.synthetic.bond_shear_over_tensile) + " N), porosity " +
       Short(v[job.densities[condition.density].porosity_parameter]) + ", packing " +
-      ReferenceSeedsText(job);
+      SeedsDescription(job.synthetic);
   const double p0 = result.curve.empty() ? condition.confining_stress / 1000.0
                                          : result.curve.front().mean_effective / 1000.0;
   return ordered_json{
@@ -154,7 +144,7 @@ ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
       {"notes",
        {"SYNTHETIC: made by triaxcal at the synthetic reference's parameters with "
         "packing " +
-        ReferenceSeedsText(job) +
+        SeedsDescription(job.synthetic) +
         ", different from the calibration's; never mix with laboratory data."}},
       {"conversion", {"curve.csv of the reference run, columns renamed to the lab format"}}};
 }
@@ -171,6 +161,30 @@ std::string SyntheticCurveCsv(const std::vector<kernel::CurvePoint>& curve) {
   return out;
 }
 
+// One parameter set simulated on the packing of each seed and averaged (AverageOverPackings).
+// `stop_requested` (may be empty) is asked before each packing: when it says stop, or a run
+// stopped because it did, this throws CalibrationInterrupted.
+std::vector<SimulatedCondition> SimulateOverPackings(const ConditionSimulator& simulate,
+                                                     const CalibrationJob& job,
+                                                     const std::vector<double>& values,
+                                                     double bond_shear_over_tensile,
+                                                     const std::vector<std::uint64_t>& seeds,
+                                                     const std::function<bool()>& stop_requested) {
+  const auto stopping = [&] { return stop_requested && stop_requested(); };
+  std::vector<std::vector<SimulatedCondition>> per_packing;
+  for (const std::uint64_t seed : seeds) {
+    if (stopping()) throw CalibrationInterrupted();
+    per_packing.push_back(simulate(values, bond_shear_over_tensile, seed));
+    TRIAXCAL_CHECK(per_packing.back().size() == job.conditions.size());
+    for (const SimulatedCondition& sim : per_packing.back()) {
+      if (sim.result.status == kernel::TriaxialStatus::kStopped && stopping()) {
+        throw CalibrationInterrupted();
+      }
+    }
+  }
+  return AverageOverPackings(per_packing);
+}
+
 // Loads (simulating and writing first where missing) the synthetic reference of every condition.
 std::vector<LabTest> SyntheticReferences(const CalibrationJob& job,
                                          const ConditionSimulator& simulate, const fs::path& out,
@@ -183,14 +197,11 @@ std::vector<LabTest> SyntheticReferences(const CalibrationJob& job,
   }
   if (missing) {
     if (log)
-      log("simulating the synthetic reference curves (packing " + ReferenceSeedsText(job) + ")");
-    std::vector<std::vector<SimulatedCondition>> per_packing;
-    for (const std::uint64_t seed : job.synthetic.seeds) {
-      per_packing.push_back(
-          simulate(job.synthetic.values, job.synthetic.bond_shear_over_tensile, seed));
-      TRIAXCAL_CHECK(per_packing.back().size() == job.conditions.size());
-    }
-    const std::vector<SimulatedCondition> runs = AverageOverPackings(per_packing);
+      log("simulating the synthetic reference curves (packing " + SeedsDescription(job.synthetic) +
+          ")");
+    const std::vector<SimulatedCondition> runs =
+        SimulateOverPackings(simulate, job, job.synthetic.values,
+                             job.synthetic.bond_shear_over_tensile, job.synthetic.seeds, nullptr);
     for (std::size_t c = 0; c < runs.size(); ++c) {
       const kernel::TriaxialResult& r = runs[c].result;
       // Runs stop only when asked to (Ctrl-C): nothing is written, the next start redoes it.
@@ -389,18 +400,8 @@ double Calibration::BestOptimisationValue() const {
 
 std::vector<SimulatedCondition> Calibration::SimulateOver(
     const std::vector<double>& values, const std::vector<std::uint64_t>& seeds) const {
-  std::vector<std::vector<SimulatedCondition>> per_packing;
-  for (const std::uint64_t seed : seeds) {
-    if (StopRequested()) throw CalibrationInterrupted();
-    per_packing.push_back(simulate_(values, job_.bond_shear_over_tensile, seed));
-    TRIAXCAL_CHECK(per_packing.back().size() == job_.conditions.size());
-    for (const SimulatedCondition& sim : per_packing.back()) {
-      if (sim.result.status == kernel::TriaxialStatus::kStopped && StopRequested()) {
-        throw CalibrationInterrupted();
-      }
-    }
-  }
-  return AverageOverPackings(per_packing);
+  return SimulateOverPackings(simulate_, job_, values, job_.bond_shear_over_tensile, seeds,
+                              [this] { return StopRequested(); });
 }
 
 EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
@@ -832,6 +833,16 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
          Fnv1a64Hex(key.dump()) + ".packing";
 }
 
+// The real-valued curve columns that interpolation and the mean over packings carry (the bond
+// counts are integers: averaged apart and rounded).
+using CurveColumn = double kernel::CurvePoint::*;
+constexpr CurveColumn kAveragedColumns[] = {
+    &kernel::CurvePoint::axial_stress,         &kernel::CurvePoint::radial_stress,
+    &kernel::CurvePoint::deviator,             &kernel::CurvePoint::mean_effective,
+    &kernel::CurvePoint::volumetric_strain,    &kernel::CurvePoint::excess_pore_pressure,
+    &kernel::CurvePoint::coordination_number,  &kernel::CurvePoint::porosity,
+    &kernel::CurvePoint::inertial_number,      &kernel::CurvePoint::force_ratio};
+
 // Linear interpolation of the curve's rows at axial strain e (within its range), every column.
 kernel::CurvePoint CurveAt(const std::vector<kernel::CurvePoint>& curve, double e) {
   std::size_t hi = 1;
@@ -840,19 +851,11 @@ kernel::CurvePoint CurveAt(const std::vector<kernel::CurvePoint>& curve, double 
   const kernel::CurvePoint& b = curve[hi];
   const double span = b.axial_strain - a.axial_strain;
   const double t = span > 0.0 ? std::min(std::max((e - a.axial_strain) / span, 0.0), 1.0) : 0.0;
-  auto mix = [t](double x, double y) { return x + t * (y - x); };
   kernel::CurvePoint p = t < 0.5 ? a : b;
   p.axial_strain = e;
-  p.axial_stress = mix(a.axial_stress, b.axial_stress);
-  p.radial_stress = mix(a.radial_stress, b.radial_stress);
-  p.deviator = mix(a.deviator, b.deviator);
-  p.mean_effective = mix(a.mean_effective, b.mean_effective);
-  p.volumetric_strain = mix(a.volumetric_strain, b.volumetric_strain);
-  p.excess_pore_pressure = mix(a.excess_pore_pressure, b.excess_pore_pressure);
-  p.coordination_number = mix(a.coordination_number, b.coordination_number);
-  p.porosity = mix(a.porosity, b.porosity);
-  p.inertial_number = mix(a.inertial_number, b.inertial_number);
-  p.force_ratio = mix(a.force_ratio, b.force_ratio);
+  for (const CurveColumn column : kAveragedColumns) {
+    p.*column = a.*column + t * (b.*column - a.*column);
+  }
   return p;
 }
 
@@ -893,30 +896,12 @@ std::vector<SimulatedCondition> AverageOverPackings(
       double shear = static_cast<double>(sum.bonds_broken_shear);
       for (std::size_t k = 1; k < per_packing.size(); ++k) {
         const kernel::CurvePoint p = CurveAt(per_packing[k][c].result.curve, e);
-        sum.axial_stress += p.axial_stress;
-        sum.radial_stress += p.radial_stress;
-        sum.deviator += p.deviator;
-        sum.mean_effective += p.mean_effective;
-        sum.volumetric_strain += p.volumetric_strain;
-        sum.excess_pore_pressure += p.excess_pore_pressure;
-        sum.coordination_number += p.coordination_number;
-        sum.porosity += p.porosity;
-        sum.inertial_number += p.inertial_number;
-        sum.force_ratio += p.force_ratio;
+        for (const CurveColumn column : kAveragedColumns) sum.*column += p.*column;
         intact += static_cast<double>(p.bonds_intact);
         tensile += static_cast<double>(p.bonds_broken_tensile);
         shear += static_cast<double>(p.bonds_broken_shear);
       }
-      sum.axial_stress /= n;
-      sum.radial_stress /= n;
-      sum.deviator /= n;
-      sum.mean_effective /= n;
-      sum.volumetric_strain /= n;
-      sum.excess_pore_pressure /= n;
-      sum.coordination_number /= n;
-      sum.porosity /= n;
-      sum.inertial_number /= n;
-      sum.force_ratio /= n;
+      for (const CurveColumn column : kAveragedColumns) sum.*column /= n;
       // Bond counts on the curve: the mean sample's, rounded.
       sum.bonds_intact = std::lround(intact / n);
       sum.bonds_broken_tensile = std::lround(tensile / n);
@@ -948,12 +933,13 @@ std::vector<SimulatedCondition> AverageOverPackings(
       mean.bonds.bonds_installed += s.bonds.bonds_installed;
       mean.bonds.broken_tensile += s.bonds.broken_tensile;
       mean.bonds.broken_shear += s.bonds.broken_shear;
-      mean.bonds.max_bond_tension_N = std::max(mean.bonds.max_bond_tension_N,
-                                               s.bonds.max_bond_tension_N);
+      mean.bonds.max_bond_tension_N =
+          std::max(mean.bonds.max_bond_tension_N, s.bonds.max_bond_tension_N);
       mean.bonds.max_bond_shear_N = std::max(mean.bonds.max_bond_shear_N, s.bonds.max_bond_shear_N);
       mean.bonds.max_normal_force_N =
           std::max(mean.bonds.max_normal_force_N, s.bonds.max_normal_force_N);
-      mean.bonds.max_shear_force_N = std::max(mean.bonds.max_shear_force_N, s.bonds.max_shear_force_N);
+      mean.bonds.max_shear_force_N =
+          std::max(mean.bonds.max_shear_force_N, s.bonds.max_shear_force_N);
       mean.result.bonds_installed += s.result.bonds_installed;
       mean.result.shear_steps += s.result.shear_steps;
       mean.result.wall_time_s += s.result.wall_time_s;

@@ -367,6 +367,15 @@ std::string Fnv1a64Hex(const std::string& text) {
   return out;
 }
 
+std::string SeedsDescription(const SyntheticReference& reference) {
+  const std::vector<std::uint64_t>& seeds = reference.seeds;
+  std::string out = seeds.size() == 1 ? "seed " : "seeds ";
+  for (std::size_t i = 0; i < seeds.size(); ++i) {
+    out += (i > 0 ? ", " : "") + std::to_string(seeds[i]);
+  }
+  return seeds.size() == 1 ? out : out + " (curves averaged)";
+}
+
 CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_folder) {
   const ConfigSection top(&document, "", kTopKeys);
   if (top.Has("format") && *top.Find("format") != kCalibrationJobFormat) {
@@ -660,8 +669,7 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
       top.Child("objective", kObjectiveKeys), base.sample.seed,
       synthetic != nullptr ? job.synthetic.seeds : std::vector<std::uint64_t>{});
   ParseOptimizer(top.Child("optimizer", kOptimizerKeys), &job.optimizer);
-  std::vector<std::uint64_t> taken = {job.packing_seeds.front()};
-  for (std::size_t i = 1; i < job.packing_seeds.size(); ++i) taken.push_back(job.packing_seeds[i]);
+  std::vector<std::uint64_t> taken = job.packing_seeds;
   if (synthetic != nullptr) {
     taken.insert(taken.end(), job.synthetic.seeds.begin(), job.synthetic.seeds.end());
   }

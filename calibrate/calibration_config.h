@@ -112,6 +112,9 @@ struct SyntheticReference {
   double bond_shear_over_tensile = 1.0;
 };
 
+// "seed 1001" or "seeds 1001, 1002 (curves averaged)", for logs, notes and metadata.
+std::string SeedsDescription(const SyntheticReference& reference);
+
 struct CalibrationJob {
   // The simulation settings shared by every condition (confining stress, drainage, strain end and
   // porosity are set per condition).

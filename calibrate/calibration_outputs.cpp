@@ -13,14 +13,6 @@
 namespace triaxcal::calibrate {
 namespace {
 
-// "1001" or "1001, 1002, 1003".
-std::string SeedList(const std::vector<std::uint64_t>& seeds) {
-  std::string out;
-  for (std::size_t i = 0; i < seeds.size(); ++i) out += (i > 0 ? ", " : "") + std::to_string(seeds[i]);
-  return out;
-}
-
-
 namespace fs = std::filesystem;
 using nlohmann::json;
 using nlohmann::ordered_json;
@@ -372,10 +364,8 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
   if (job.reference == ReferenceKind::kSynthetic) {
     out["synthetic_note"] =
         "SYNTHETIC twin experiment: the reference curves were simulated by triaxcal at "
-        "synthetic_true_value with packing seed" +
-        std::string(job.synthetic.seeds.size() == 1 ? " " : "s ") + SeedList(job.synthetic.seeds) +
-        (job.synthetic.seeds.size() == 1 ? "" : " (curves averaged)") +
-        "; no laboratory data is involved";
+        "synthetic_true_value with packing " +
+        SeedsDescription(job.synthetic) + "; no laboratory data is involved";
   }
   return out;
 }

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "kernel/core/error.h"
+#include "tests/calibrate/job_fixtures.h"
 
 namespace triaxcal::calibrate {
 namespace {
@@ -16,30 +17,8 @@ using nlohmann::json;
 
 const std::string kSourceDir = TRIAXCAL_SOURCE_DIR;
 
-// A small valid twin: two synthetic conditions, friction and kn free.
-json TwinJob() {
-  return json::parse(R"({
-    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": 0.3},
-                   "test": {"axial_strain_end_pct": 4, "measurement_radius_mm": 5}},
-    "densities": [{"name": "loose", "porosity": 0.42}],
-    "conditions": [{"confining_kPa": 100, "drainage": "drained"},
-                   {"confining_kPa": 200, "drainage": "undrained", "name": "u200"}],
-    "synthetic_reference": {"seed": 7, "parameters": {"friction": 0.5}},
-    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0},
-                   "kn_N_per_m": {"initial": 3e4, "lower": 1e4, "upper": 1e6, "log": true}}
-  })");
-}
-
-// A lab job on two real Fundao tests.
-json LabJob() {
-  return json::parse(R"({
-    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": 0.3},
-                   "test": {"axial_strain_end_pct": 10, "measurement_radius_mm": 5}},
-    "conditions": [{"lab_metadata": "data/lab/fundao/TX-18.json"},
-                   {"lab_metadata": "data/lab/fundao/TX-02.json", "axial_strain_end_pct": 5}],
-    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0}}
-  })");
-}
+using testing::LabJob;
+using testing::TwinJob;
 
 std::string ErrorOf(const json& job, const std::string& folder = kSourceDir) {
   try {

@@ -14,6 +14,7 @@
 #include "calibrate/calibration_config.h"
 #include "calibrate/optimizer.h"
 #include "kernel/core/error.h"
+#include "tests/calibrate/job_fixtures.h"
 
 namespace triaxcal::calibrate {
 namespace {
@@ -24,30 +25,8 @@ const std::string kSourceDir = TRIAXCAL_SOURCE_DIR;
 
 // --- Job files ----------------------------------------------------------------------------------
 
-// A small valid twin (as in calibration_config_test.cpp): two synthetic conditions, friction and
-// kn free, reference seed 7, the sample seed left at its default (1).
-json TwinJob() {
-  return json::parse(R"({
-    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": 0.3},
-                   "test": {"axial_strain_end_pct": 4, "measurement_radius_mm": 5}},
-    "densities": [{"name": "loose", "porosity": 0.42}],
-    "conditions": [{"confining_kPa": 100, "drainage": "drained"},
-                   {"confining_kPa": 200, "drainage": "undrained", "name": "u200"}],
-    "synthetic_reference": {"seed": 7, "parameters": {"friction": 0.5}},
-    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0},
-                   "kn_N_per_m": {"initial": 3e4, "lower": 1e4, "upper": 1e6, "log": true}}
-  })");
-}
-
-// A lab job on one real Fundao test: no synthetic reference, so no reference seeds.
-json LabJob() {
-  return json::parse(R"({
-    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": 0.3},
-                   "test": {"axial_strain_end_pct": 10, "measurement_radius_mm": 5}},
-    "conditions": [{"lab_metadata": "data/lab/fundao/TX-18.json"}],
-    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0}}
-  })");
-}
+using testing::LabJob;
+using testing::TwinJob;
 
 json WithPackingSeeds(json job, const json& seeds) {
   job["objective"]["packing_seeds"] = seeds;
