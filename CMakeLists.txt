@@ -16,8 +16,11 @@ option(TRIAXCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanit
 
 add_compile_options(-Wall -Wextra)
 # sqrt() need not set errno: without this the compiler must treat it as a call with side effects
-# and cannot vectorize the contact-force loop. Results are unchanged.
-add_compile_options(-fno-math-errno)
+# and cannot vectorize the contact-force loop. Floating-point operations do not trap (we never
+# enable FP exceptions): without this GCC may not execute a division or square root that sits
+# under a condition in every lane, which only AVX-512 can mask, so with AVX2 or SSE2 the
+# contact-force loop stayed scalar (2.7x slower on a Zen 3 machine). Neither changes any result.
+add_compile_options(-fno-math-errno -fno-trapping-math)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 if(TRIAXCAL_NATIVE)
   add_compile_options(-march=native)
