@@ -6,7 +6,7 @@
 #include <cmath>
 #include <limits>
 
-#include "kernel/contact/unbonded_pair_kernel.h"
+#include "kernel/contact/undamped_pair_kernel.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::kernel {
@@ -261,8 +261,12 @@ inline double LocallyDamped(double f, double v, double alpha) {
 
 void Engine::ComputePairForces() {
   const LinearContactParams& law = model_.linear;
-  if (bonds_remaining_ == 0 && law.normal_damping_ratio == 0.0 && law.shear_damping_ratio == 0.0) {
-    ComputeUnbondedPairForces(particles_, law, time_step_, threads_, &contacts_);
+  if (law.normal_damping_ratio == 0.0 && law.shear_damping_ratio == 0.0) {
+    const BondBreaks broke = ComputeUndampedPairForces(particles_, law, model_.bond, time_step_,
+                                                       threads_, bonds_remaining_ > 0, &contacts_);
+    bond_breaks_.tensile += broke.tensile;
+    bond_breaks_.shear += broke.shear;
+    bonds_remaining_ -= broke.tensile + broke.shear;
     return;
   }
   const double dt = time_step_;

@@ -52,12 +52,6 @@ struct ContactModel {
   void Validate() const;
 };
 
-// Bond breaks since the engine was made, by mode.
-struct BondBreaks {
-  long tensile = 0;
-  long shear = 0;
-};
-
 // Wall-clock seconds spent in each part of the step (omp_get_wtime).
 struct StepTiming {
   double neighbor_s = 0.0;
@@ -177,7 +171,7 @@ class Engine {
   double time_ = 0.0;
   long step_count_ = 0;
   BondBreaks bond_breaks_;
-  // Bonds still intact; while 0 (and without dashpots) the SIMD kernel computes pair forces.
+  // Bonds still intact; while 0 the force pass skips the bond arithmetic.
   long bonds_remaining_ = 0;
   StepTiming timing_;
 };

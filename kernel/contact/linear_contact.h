@@ -48,6 +48,12 @@ struct BondStrength {
   double shear = 0.0;
 };
 
+// Bond breaks, by mode.
+struct BondBreaks {
+  long tensile = 0;
+  long shear = 0;
+};
+
 // What a contact remembers between steps. Survives neighbour-list rebuilds and reordering.
 struct ContactHistory {
   // Shear force on the first body, N (the incremental spring's state).

@@ -19,7 +19,7 @@
 namespace triaxcal::kernel {
 
 // Pair data is stored as one array per component so that the force pass reads and writes
-// consecutive pairs with whole vector loads and stores (kernel/contact/unbonded_pair_kernel.cpp).
+// consecutive pairs with whole vector loads and stores (kernel/contact/undamped_pair_kernel.cpp).
 constexpr std::size_t kPairPadding = 8;
 
 // What one pair gives one of its particles: force on it, N, and torque on it, N m. One record per

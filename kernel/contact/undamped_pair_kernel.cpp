@@ -1,4 +1,4 @@
-#include "kernel/contact/unbonded_pair_kernel.h"
+#include "kernel/contact/undamped_pair_kernel.h"
 
 #include <cmath>
 
@@ -12,19 +12,22 @@ struct alignas(64) BlockInput {
   double dvx[kPairBlock], dvy[kPairBlock], dvz[kPairBlock];  // v_j - v_i, m/s
   double wix[kPairBlock], wiy[kPairBlock], wiz[kPairBlock];  // omega_i, rad/s
   double wjx[kPairBlock], wjy[kPairBlock], wjz[kPairBlock];  // omega_j, rad/s
+  double bonded[kPairBlock];                                 // 1 if a bond joins them
 };
 
 struct alignas(64) BlockOutput {
-  double touching[kPairBlock];
+  double active[kPairBlock], bonded[kPairBlock];  // the flags after this step, 0 or 1
+  double event[kPairBlock];  // 0 none, 1 bond broke in tension, 2 bond broke in shear
   double fx[kPairBlock], fy[kPairBlock], fz[kPairBlock];     // on the first particle, N
   double t1x[kPairBlock], t1y[kPairBlock], t1z[kPairBlock];  // torque on the first, N m
   double t2x[kPairBlock], t2y[kPairBlock], t2z[kPairBlock];  // torque on the second, N m
 };
 
-}  // namespace
-
-void ComputeUnbondedPairForces(const Particles& particles, const LinearContactParams& params,
-                               double dt, int threads, ContactList* list) {
+// kBonds = false when no pair is bonded: the bond arithmetic folds away (about 10 % of the pass).
+template <bool kBonds>
+BondBreaks UndampedPairForces(const Particles& particles, const LinearContactParams& params,
+                              const BondStrength& bond, double dt, int threads,
+                              ContactList* list) {
   const Vec3* __restrict pos = particles.position.data();
   const Vec3* __restrict vel = particles.velocity.data();
   const Vec3* __restrict omega = particles.angular_velocity.data();
@@ -35,6 +38,7 @@ void ComputeUnbondedPairForces(const Particles& particles, const LinearContactPa
   double* __restrict shear_y = list->shear_y.data();
   double* __restrict shear_z = list->shear_z.data();
   std::uint8_t* __restrict active = list->active.data();
+  std::uint8_t* __restrict bonded = list->bonded.data();
   const std::int32_t* __restrict slot_first = list->slot_first.data();
   const std::int32_t* __restrict slot_second = list->slot_second.data();
   Contribution* __restrict slot = list->contribution.data();
@@ -43,10 +47,13 @@ void ComputeUnbondedPairForces(const Particles& particles, const LinearContactPa
   const long blocks = static_cast<long>((list->size() + kPairBlock - 1) / kPairBlock);
   const double kn = params.normal_stiffness, ks_dt = params.shear_stiffness * dt;
   const double mu = params.friction;
+  const double tensile = bond.tensile, shear2 = bond.shear * bond.shear;
+  long broke_tensile = 0, broke_shear = 0;
 
 #pragma omp parallel for num_threads(threads) schedule(static)                                 \
     firstprivate(pos, vel, omega, radius, first, second, shear_x, shear_y, shear_z, active,    \
-                 slot_first, slot_second, slot, kn, ks_dt, mu)
+                 bonded, slot_first, slot_second, slot, kn, ks_dt, mu, tensile, shear2)         \
+    reduction(+ : broke_tensile, broke_shear)
   for (long b = 0; b < blocks; ++b) {
     const long k0 = b * kPairBlock;
     BlockInput in;
@@ -67,6 +74,7 @@ void ComputeUnbondedPairForces(const Particles& particles, const LinearContactPa
       in.wjx[l] = omega[j].x;
       in.wjy[l] = omega[j].y;
       in.wjz[l] = omega[j].z;
+      if constexpr (kBonds) in.bonded[l] = bonded[k0 + l] ? 1.0 : 0.0;
     }
 #pragma omp simd
     for (int l = 0; l < kPairBlock; ++l) {
@@ -98,25 +106,39 @@ void ComputeUnbondedPairForces(const Particles& particles, const LinearContactPa
       sx = (sx - off * nx) * keep + ks_dt * (vx - vn * nx);
       sy = (sy - off * ny) * keep + ks_dt * (vy - vn * ny);
       sz = (sz - off * nz) * keep + ks_dt * (vz - vn * nz);
-      // Coulomb limit.
+      // Bond (linear_contact.h): a tension above the tensile strength breaks it and nothing
+      // remains; a shear force above the shear strength breaks it and the contact goes on as
+      // frictional if it still overlaps. An intact bond carries tension and does not slide.
+      // The flags are doubles, 0 or 1, combined by arithmetic: GCC does not vectorize the
+      // same logic written with bools here.
+      const double was_bonded = kBonds ? in.bonded[l] : 0.0;
       const double fn = kn * overlap;
-      const double limit = mu * fn;
       const double m2 = sx * sx + sy * sy + sz * sz;
+      const double tension_break = -fn > tensile ? was_bonded : 0.0;
+      const double shear_break = m2 > shear2 ? was_bonded - tension_break : 0.0;
+      const double bonded_now = was_bonded - tension_break - shear_break;
+      // Frictional: never bonded, or just broken in shear, and overlapping.
+      const double frictional = touching ? 1.0 - bonded_now - tension_break : 0.0;
+      const bool carries = bonded_now + frictional != 0.0;
+      // Coulomb limit.
+      const double limit = mu * fn;
       const double slide = m2 > limit * limit ? limit / std::sqrt(m2) : 1.0;
-      const double t = touching ? slide : 0.0;
+      const double t = bonded_now != 0.0 ? 1.0 : (frictional != 0.0 ? slide : 0.0);
       sx *= t;
       sy *= t;
       sz *= t;
-      const double fnt = touching ? fn : 0.0;
+      const double fnt = carries ? fn : 0.0;
       shear_x[k] = sx;
       shear_y[k] = sy;
       shear_z[k] = sz;
-      out.touching[l] = touching ? 1.0 : 0.0;
+      out.active[l] = bonded_now + frictional;
+      out.bonded[l] = bonded_now;
+      out.event[l] = tension_break + 2.0 * shear_break;
       out.fx[l] = sx - fnt * nx;
       out.fy[l] = sy - fnt * ny;
       out.fz[l] = sz - fnt * nz;
       const double lx = ny * sz - nz * sy, ly = nz * sx - nx * sz, lz = nx * sy - ny * sx;
-      const double ti = touching ? arm_i : 0.0, tj = touching ? arm_j : 0.0;
+      const double ti = carries ? arm_i : 0.0, tj = carries ? arm_j : 0.0;
       out.t1x[l] = lx * ti;
       out.t1y[l] = ly * ti;
       out.t1z[l] = lz * ti;
@@ -127,12 +149,30 @@ void ComputeUnbondedPairForces(const Particles& particles, const LinearContactPa
     // Scatter to the particles' slots (bytes and scattered stores stay out of the vector loop).
     for (int l = 0; l < kPairBlock; ++l) {
       const long k = k0 + l;
-      active[k] = out.touching[l] != 0.0;
+      active[k] = out.active[l] != 0.0;
+      if constexpr (kBonds) {
+        bonded[k] = out.bonded[l] != 0.0;
+        broke_tensile += out.event[l] == 1.0;
+        broke_shear += out.event[l] == 2.0;
+      }
       slot[slot_first[k]] = {out.fx[l], out.fy[l], out.fz[l], out.t1x[l], out.t1y[l], out.t1z[l]};
       slot[slot_second[k]] = {-out.fx[l], -out.fy[l], -out.fz[l],
                               out.t2x[l], out.t2y[l], out.t2z[l]};
     }
   }
+  BondBreaks breaks;
+  breaks.tensile = broke_tensile;
+  breaks.shear = broke_shear;
+  return breaks;
+}
+
+}  // namespace
+
+BondBreaks ComputeUndampedPairForces(const Particles& particles, const LinearContactParams& params,
+                                     const BondStrength& bond, double dt, int threads,
+                                     bool any_bonded, ContactList* list) {
+  return any_bonded ? UndampedPairForces<true>(particles, params, bond, dt, threads, list)
+                    : UndampedPairForces<false>(particles, params, bond, dt, threads, list);
 }
 
 }  // namespace triaxcal::kernel
