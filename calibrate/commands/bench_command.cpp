@@ -1,4 +1,4 @@
-// `triaxcal bench [--threads N] [--steps N] [--seed N] [--json]`
+// `triaxcal bench [--threads N] [--steps N] [--seed N] [--bonds] [--json]`
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -21,6 +21,8 @@ int RunBenchCommand(const std::vector<std::string>& args) {
       options.threads = static_cast<int>(reader.Integer(1, 1024));
     } else if (reader.Option("--steps")) {
       options.steps = reader.Integer(1, 1000000000);
+    } else if (reader.Flag("--bonds")) {
+      options.bond_strength = 5e3;  // Table 2's printed strength: the bonded law, no breaks
     } else if (reader.Option("--seed")) {
       options.sample.seed = static_cast<std::uint64_t>(reader.Integer(0, 1000000000));
     } else {
@@ -40,6 +42,8 @@ int RunBenchCommand(const std::vector<std::string>& args) {
         {"contacts_per_particle", r.contacts_per_particle},
         {"contacts_per_particle_end", r.contacts_per_particle_end},
         {"listed_pairs", r.listed_pairs},
+        {"bonds_installed", r.bonds_installed},
+        {"bonds_broken", r.bonds_broken},
         {"time_step_s", r.time_step_s},
         {"wall_time_s", r.wall_time_s},
         {"cpu_time_s", r.cpu_time_s},
@@ -60,6 +64,10 @@ int RunBenchCommand(const std::vector<std::string>& args) {
                 r.porosity, r.contacts_per_particle, r.contacts_per_particle_end, r.listed_pairs);
     std::printf("  time step %.3e s, sample generation %.1f s\n", r.time_step_s,
                 r.generation_time_s);
+    if (r.bonds_installed > 0) {
+      std::printf("  contact bonds: %ld installed, %ld broken in the timed steps\n",
+                  r.bonds_installed, r.bonds_broken);
+    }
     std::printf("  particle-steps per second: %.3e  (%.2f s wall, %.2f s CPU for the timed steps)\n",
                 r.particle_steps_per_s, r.wall_time_s, r.cpu_time_s);
     std::printf("  time split: neighbour search %.1f %% (%ld rebuilds), contact forces %.1f %%,\n"

@@ -23,6 +23,7 @@ void KernelBenchOptions::Validate() const {
   RequireInRange("bench.threads", threads, 1, 1024);
   RequireInRange("bench.steps", steps, 1, 1e9);
   RequireNonNegative("bench.axial_strain_rate", axial_strain_rate);
+  RequireNonNegative("bench.bond_strength", bond_strength);
   sample.Validate();
 }
 
@@ -50,6 +51,13 @@ KernelBenchResult RunKernelBench(const KernelBenchOptions& options) {
   engine->planes()[0].velocity = Vec3(0, 0, speed);
   engine->planes()[1].velocity = Vec3(0, 0, -speed);
   engine->Step();  // one untimed step so the list and the walls' state are current
+  if (options.bond_strength > 0.0) {
+    ContactModel bonded = engine->contact_model();
+    bonded.bond.tensile = bonded.bond.shear = options.bond_strength;
+    engine->set_contact_model(bonded);
+    result.bonds_installed = engine->InstallBonds(0.0);
+  }
+  const BondBreaks breaks_before = engine->bond_breaks();
   result.contacts_per_particle = ContactsPerParticle(*engine);
   engine->ResetTiming();
   const double t1 = omp_get_wtime();
@@ -68,6 +76,8 @@ KernelBenchResult RunKernelBench(const KernelBenchOptions& options) {
       static_cast<double>(result.particles) * options.steps / result.wall_time_s;
   result.timing = engine->timing();
   result.listed_pairs = static_cast<long>(engine->contacts().size());
+  result.bonds_broken = engine->bond_breaks().tensile + engine->bond_breaks().shear -
+                        breaks_before.tensile - breaks_before.shear;
   return result;
 }
 

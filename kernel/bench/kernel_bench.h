@@ -14,6 +14,10 @@ struct KernelBenchOptions {
   long steps = 5000;
   // Platen speed during the timed steps, as an axial strain rate, 1/s (about I = 1e-3).
   double axial_strain_rate = 2.0;
+  // Contact-bond strength, N (tensile and shear): > 0 installs a bond at every contact of the
+  // jammed packing before the timed steps (Table 2 prints 5 kN: none breaks), so the bonded
+  // contact law is what is timed. 0 = no bonds, the benchmark.
+  double bond_strength = 0.0;
   SampleOptions sample;
   void Validate() const;
 };
@@ -32,6 +36,8 @@ struct KernelBenchResult {
   double generation_time_s = 0.0;
   StepTiming timing;  // of the timed steps
   long listed_pairs = 0;
+  long bonds_installed = 0;
+  long bonds_broken = 0;  // during the timed steps
 };
 
 KernelBenchResult RunKernelBench(const KernelBenchOptions& options);
