@@ -238,11 +238,7 @@ std::vector<std::uint64_t> ParseSeedList(const ConfigSection& s, const std::stri
   std::vector<std::uint64_t> out;
   for (std::size_t i = 0; i < seeds->size(); ++i) {
     const std::string item_key = key + "[" + std::to_string(i) + "]";
-    const json& value = (*seeds)[i];
-    const bool integer = value.is_number_unsigned() ||
-                         (value.is_number_integer() && value.get<std::int64_t>() >= 0);
-    if (!integer) ConfigSection::FailValue(item_key, value, "must be an integer >= 0");
-    const std::uint64_t seed = value.get<std::uint64_t>();
+    const std::uint64_t seed = ConfigSection::UnsignedOf(item_key, (*seeds)[i]);
     if (std::find(out.begin(), out.end(), seed) != out.end()) {
       throw ConfigError(item_key + " = " + std::to_string(seed) + ": repeats another seed");
     }
@@ -286,11 +282,7 @@ void ParseIdentifiability(const ConfigSection& s, const std::vector<std::uint64_
     }
     for (std::size_t i = 0; i < seeds->size(); ++i) {
       const std::string key = s.KeyPath("scatter_seeds") + "[" + std::to_string(i) + "]";
-      const json& value = (*seeds)[i];
-      const bool integer = value.is_number_unsigned() ||
-                           (value.is_number_integer() && value.get<std::int64_t>() >= 0);
-      if (!integer) ConfigSection::FailValue(key, value, "must be an integer >= 0");
-      const std::uint64_t seed = value.get<std::uint64_t>();
+      const std::uint64_t seed = ConfigSection::UnsignedOf(key, (*seeds)[i]);
       if (is_taken(seed)) {
         throw ConfigError(key + " = " + std::to_string(seed) +
                           ": must differ from the calibration's packing seed" +

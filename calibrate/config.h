@@ -152,16 +152,21 @@ class ConfigSection {
   // A non-negative integer that fits 64 bits.
   std::uint64_t Unsigned(const std::string& key, std::uint64_t default_value) const {
     const nlohmann::json* value = Find(key);
-    if (value == nullptr) return default_value;
-    const std::string name = KeyPath(key);
-    if (value->is_number_unsigned()) return value->get<std::uint64_t>();
-    if (value->is_number_integer()) {  // signed storage (a value set from C++, not parsed)
-      const auto v = value->get<std::int64_t>();
-      if (v < 0) FailValue(name, *value, "must be >= 0");
+    return value == nullptr ? default_value : UnsignedOf(KeyPath(key), *value);
+  }
+
+  // The same for a value found elsewhere (a list item), `name` its key path; 7.0 reads as 7.
+  static std::uint64_t UnsignedOf(const std::string& name, const nlohmann::json& value) {
+    if (value.is_number_unsigned()) return value.get<std::uint64_t>();
+    if (value.is_number_integer()) {  // signed storage (a value set from C++, not parsed)
+      const auto v = value.get<std::int64_t>();
+      if (v < 0) FailValue(name, value, "must be an integer >= 0");
       return static_cast<std::uint64_t>(v);
     }
-    const double v = IntegralFloat(name, *value);
-    if (v < 0.0) FailValue(name, *value, "must be >= 0");
+    const double v = value.is_number_float() ? value.get<double>() : -1.0;
+    if (!(v >= 0.0 && v <= kLargestExactInteger && v == std::floor(v))) {
+      FailValue(name, value, "must be an integer >= 0");
+    }
     return static_cast<std::uint64_t>(v);
   }
 

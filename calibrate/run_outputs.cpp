@@ -92,7 +92,8 @@ ordered_json SummaryDefinitions() {
        "2 Nc / Nb in the measurement sphere at the sample centre (eq. 2); "
        "_initial first row, _max largest, _final last row"},
       {"max_inertial_number", "largest I = strain_rate d_mean / sqrt(p' / rho) of the rows"},
-      {"particle_steps_per_s", "particles x (consolidation + shear steps) / wall_time_s"},
+      {"particle_steps_per_s",
+       "particles x (generation + consolidation + shear steps) / wall_time_s (the whole run)"},
       {"status",
        "completed, stopped (Ctrl-C: the curve so far), unreachable_porosity, "
        "servo_did_not_converge or unstable; complete is true only for completed"}};

@@ -216,9 +216,9 @@ TEST_CASE("unknown keys are rejected at every level", "[calibrate][config]") {
 }
 
 TEST_CASE("values of the wrong type are rejected naming the key", "[calibrate][config]") {
-  CHECK(ErrorOf(R"({"sample": {"seed": "abc"}})") == "sample.seed = \"abc\": must be an integer");
-  CHECK(ErrorOf(R"({"sample": {"seed": 1.5}})") == "sample.seed = 1.5: must be an integer");
-  CHECK(ErrorOf(R"({"sample": {"seed": -1}})") == "sample.seed = -1: must be >= 0");
+  CHECK(ErrorOf(R"({"sample": {"seed": "abc"}})") == "sample.seed = \"abc\": must be an integer >= 0");
+  CHECK(ErrorOf(R"({"sample": {"seed": 1.5}})") == "sample.seed = 1.5: must be an integer >= 0");
+  CHECK(ErrorOf(R"({"sample": {"seed": -1}})") == "sample.seed = -1: must be an integer >= 0");
   CHECK(ErrorOf(R"({"contact": {"friction": "0.5"}})") ==
         "contact.friction = \"0.5\": must be a number");
   CHECK(ErrorOf(R"({"contact": {"friction": true}})") ==

@@ -197,6 +197,11 @@ TEST_CASE("bad objective.packing_seeds are rejected naming the key, the value an
         "objective.packing_seeds[2] = \"3\": must be an integer >= 0");
   CHECK(ErrorOf(WithPackingSeeds(TwinJob(), json::parse("[4, 1, 4]"))) ==
         "objective.packing_seeds[2] = 4: repeats another seed");
+  // An integral float reads as the integer, as `simulation.sample.seed` = 7.0 does.
+  CHECK(ErrorOf(WithPackingSeeds(TwinJob(), json::parse("[4, 1, 4.0]"))) ==
+        "objective.packing_seeds[2] = 4: repeats another seed");
+  CHECK(ErrorOf(WithPackingSeeds(TwinJob(), json::parse("[1, 7.0]")))
+            .find("objective.packing_seeds[1] = 7: must differ") == 0);
   // The twin's reference seed is 7: the calibration must not share its packing.
   CHECK(ErrorOf(WithPackingSeeds(TwinJob(), json::parse("[1, 7]")))
             .find("objective.packing_seeds[1] = 7: must differ from synthetic_reference's "
