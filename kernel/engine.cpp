@@ -381,9 +381,13 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {
   const Particles& p = particles_;
   const Vec3 x = p.position[i], v = p.velocity[i], w = p.angular_velocity[i];
   const double radius = p.radius[i];
+  const int planes = static_cast<int>(planes_.size());
   for (int wall = 0; wall < walls; ++wall) {
     if (!(wall_mask_[i] & (1u << wall))) continue;
-    const WallContactGeometry geo = ProbeWall(wall, x, radius);
+    // The probes inline here (ProbeWall is for the rebuild): this runs for every particle near
+    // a wall in every step.
+    const WallContactGeometry geo =
+        wall < planes ? planes_[wall].Probe(x, radius) : cylinders_[wall - planes].Probe(x, radius);
     ContactHistory& h = wall_history_[wall][i];
     WallContactRecord& rec = wall_record_[wall][i];
     if (!geo.in_reach || geo.overlap <= 0.0) {
@@ -391,10 +395,23 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {
       rec = WallContactRecord();
       continue;
     }
+    const LinearContactParams& law = WallParams(wall);
+    if (law.friction == 0.0 && law.normal_damping_ratio == 0.0) {
+      // A frictionless wall (the paper's): LinearContact caps the shear spring at mu Fn = 0 in
+      // every step, so only the normal spring acts and there is no torque. The same numbers,
+      // without the shear arithmetic (a shear dashpot acts only while not sliding: never).
+      const double fn = law.normal_stiffness * geo.overlap;
+      h.shear_force = Vec3();
+      h.active = 1;
+      rec.force = geo.normal * -fn;
+      rec.normal_spring = fn;
+      load.force += rec.force;
+      continue;
+    }
     const double arm = radius - 0.5 * geo.overlap;
     const Vec3 vrel = geo.surface_velocity - (v + Cross(w, geo.normal * arm));
     const ContactForce c =
-        LinearContact(geo.normal, geo.overlap, vrel, p.inv_mass[i], WallParams(wall), {}, dt, &h);
+        LinearContact(geo.normal, geo.overlap, vrel, p.inv_mass[i], law, {}, dt, &h);
     rec.force = c.force;
     rec.normal_spring = c.normal_spring;
     load.force += c.force;
