@@ -714,10 +714,9 @@ void Calibration::Identifiability(CalibrationResult* result) {
   for (std::size_t j = 0; j < p; ++j) {
     for (const Side* side : {&plus[j], &minus[j]}) {
       if (side->record->status == "ok" && side->record->value < result->best_objective) {
-        result->notes.push_back(
-            "the finite-difference point " + input.parameters[j] + " = " + Short(side->theta) +
-            " has a lower objective (" + Short(side->record->value) + ") than the optimum (" +
-            Short(result->best_objective) + "): the optimiser stopped short of the minimum");
+        result->notes.push_back(FlagNotAtMinimum(input.parameters[j], side->theta,
+                                                 side->record->value, result->best_objective,
+                                                 &analysis));
       }
     }
   }

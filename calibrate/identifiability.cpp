@@ -86,6 +86,13 @@ std::string Number(double value) {
   return text;
 }
 
+// Six digits: objectives near a minimum differ in the third.
+std::string Precise(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
 }  // namespace
 
 void IdentifiabilityOptions::Validate() const {
@@ -115,6 +122,23 @@ void AddFlag(ParameterIdentifiability* parameter, const std::string& flag,
   parameter->identifiable = false;
   parameter->flags.push_back(flag);
   parameter->reasons.push_back(reason);
+}
+
+std::string FlagNotAtMinimum(const std::string& parameter, double value, double objective,
+                             double best, IdentifiabilityResult* analysis) {
+  const std::string sentence = "the finite-difference point " + parameter + " = " +
+                               Precise(value) + " has a lower objective (" + Precise(objective) +
+                               ") than the optimum (" + Precise(best) +
+                               "): the optimiser stopped short of the minimum";
+  for (ParameterIdentifiability& par : analysis->parameters) {
+    if (par.name != parameter) continue;
+    if (std::find(par.flags.begin(), par.flags.end(), "not_at_minimum") != par.flags.end()) break;
+    AddFlag(&par, "not_at_minimum",
+            sentence + " along it, so the value is not the best fit and the standard errors "
+                       "(which assume a minimum) do not bound its error; continue the search "
+                       "(a larger budget, optimizer.local_restarts, a global phase)");
+  }
+  return sentence;
 }
 
 IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,

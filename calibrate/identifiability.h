@@ -123,6 +123,13 @@ struct IdentifiabilityResult {
 void AddFlag(ParameterIdentifiability* parameter, const std::string& flag,
              const std::string& reason);
 
+// A finite-difference point of `parameter` (at `value`) that scored `objective` below the
+// optimum's `best`: the optimiser stopped short along it. Flags the parameter `not_at_minimum`
+// (once): its value is not the best fit, and its linearised standard errors, which assume a
+// minimum, do not bound its error. Returns the sentence for the report's notes.
+std::string FlagNotAtMinimum(const std::string& parameter, double value, double objective,
+                             double best, IdentifiabilityResult* analysis);
+
 // The analysis described in the file comment. Sizes must agree (checked).
 IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,
                                              const IdentifiabilityOptions& options);

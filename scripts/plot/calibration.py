@@ -54,13 +54,22 @@ def parameter_columns(history):
             and history.is_numeric(c)]
 
 
+def phases(history):
+    """Each evaluation's phase ("optimisation", "identifiability", "scatter"), or all
+    "optimisation" for a history without the column."""
+    rows = history.row_dicts()
+    return np.array([r.get("phase", "optimisation") or "optimisation" for r in rows])
+
+
 def best_evaluation(history):
-    """The row (dict of text) with the smallest finite objective, or None."""
+    """The optimisation row (dict of text) with the smallest finite objective, or None.
+    Identifiability points are not candidates of the search, and scatter points are simulated
+    on other packings, so neither can be the calibration's best (calibration.json agrees)."""
     objective = history.column("objective")
-    finite = np.isfinite(objective)
-    if not finite.any():
+    candidate = np.isfinite(objective) & (phases(history) == "optimisation")
+    if not candidate.any():
         return None
-    k = int(np.argmin(np.where(finite, objective, np.inf)))
+    k = int(np.argmin(np.where(candidate, objective, np.inf)))
     return history.row_dicts()[k]
 
 
@@ -111,8 +120,15 @@ def plot_convergence(cal_dir, out):
         best = np.fmin.accumulate(np.where(finite, objective, np.inf))
     fig, axes = common.new_figure()
     ax = axes[0][0]
-    ax.plot(evaluation[finite], objective[finite], "o", color="0.55", markersize=4,
-            label="objective of each evaluation")
+    phase = phases(history)
+    styles = {"optimisation": ("o", "0.55", "objective of each evaluation"),
+              "identifiability": ("^", "#ff7f0e", "finite-difference point (identifiability)"),
+              "scatter": ("s", "#2ca02c", "other packing (sample scatter; not comparable)")}
+    for name, (marker, color, label) in styles.items():
+        shown_phase = finite & (phase == name)
+        if shown_phase.any():
+            ax.plot(evaluation[shown_phase], objective[shown_phase], marker, color=color,
+                    markersize=4, label=label)
     shown = np.isfinite(best)
     ax.step(evaluation[shown], best[shown], where="post", color="#1f77b4", linewidth=1.8,
             label="best so far")

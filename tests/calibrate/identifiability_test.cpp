@@ -177,6 +177,28 @@ TEST_CASE("a bond that never breaks is diagnosed with the forces and the strengt
   CHECK(DiagnoseBondStrength({none}, 1.0, 1.0)->find("no bond was installed") == 0);
 }
 
+TEST_CASE("a finite-difference point below the optimum flags its parameter not_at_minimum",
+          "[calibrate][identifiability]") {
+  IdentifiabilityResult analysis;
+  analysis.parameters.resize(2);
+  analysis.parameters[0].name = "friction";
+  analysis.parameters[1].name = "kn_N_per_m";
+  const std::string note = FlagNotAtMinimum("friction", 0.303284, 0.00555706, 0.00577817, &analysis);
+  CHECK(note ==
+        "the finite-difference point friction = 0.303284 has a lower objective (0.00555706) than "
+        "the optimum (0.00577817): the optimiser stopped short of the minimum");
+  const ParameterIdentifiability& friction = analysis.parameters[0];
+  CHECK_FALSE(friction.identifiable);
+  REQUIRE(friction.flags == std::vector<std::string>{"not_at_minimum"});
+  CHECK_THAT(friction.reasons[0], Catch::StartsWith(note) &&
+                                      Catch::Contains("do not bound its error"));
+  CHECK(analysis.parameters[1].identifiable);  // the other parameter is left alone
+  CHECK(analysis.parameters[1].flags.empty());
+  // Both sides below the optimum: one flag, the second sentence still returned for the notes.
+  FlagNotAtMinimum("friction", 0.2744, 0.0055, 0.00577817, &analysis);
+  CHECK(friction.flags.size() == 1);
+}
+
 TEST_CASE("default identifiability options are valid; bad ones are rejected by key",
           "[calibrate][identifiability]") {
   CHECK_NOTHROW(IdentifiabilityOptions().Validate());
