@@ -163,10 +163,8 @@ class ConfigSection {
       if (v < 0) FailValue(name, value, "must be an integer >= 0");
       return static_cast<std::uint64_t>(v);
     }
-    const double v = value.is_number_float() ? value.get<double>() : -1.0;
-    if (!(v >= 0.0 && v <= kLargestExactInteger && v == std::floor(v))) {
-      FailValue(name, value, "must be an integer >= 0");
-    }
+    const double v = IntegralFloat(name, value, "must be an integer >= 0");
+    if (v < 0.0) FailValue(name, value, "must be an integer >= 0");
     return static_cast<std::uint64_t>(v);
   }
 
@@ -207,12 +205,12 @@ class ConfigSection {
   // Largest integer a double holds exactly; an integer written as 2e5 is accepted up to here.
   static constexpr double kLargestExactInteger = 9007199254740992.0;  // 2^53
 
-  static double IntegralFloat(const std::string& name, const nlohmann::json& value) {
-    if (!value.is_number_float()) FailValue(name, value, "must be an integer");
+  // A float holding an integer (2e5), else the error `rule`.
+  static double IntegralFloat(const std::string& name, const nlohmann::json& value,
+                              const std::string& rule = "must be an integer") {
+    if (!value.is_number_float()) FailValue(name, value, rule);
     const double v = value.get<double>();
-    if (!(std::fabs(v) <= kLargestExactInteger) || v != std::floor(v)) {
-      FailValue(name, value, "must be an integer");
-    }
+    if (!(std::fabs(v) <= kLargestExactInteger) || v != std::floor(v)) FailValue(name, value, rule);
     return v;
   }
 

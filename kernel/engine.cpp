@@ -396,18 +396,6 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {
       continue;
     }
     const LinearContactParams& law = WallParams(wall);
-    if (law.friction == 0.0 && law.normal_damping_ratio == 0.0) {
-      // A frictionless wall (the paper's): LinearContact caps the shear spring at mu Fn = 0 in
-      // every step, so only the normal spring acts and there is no torque. The same numbers,
-      // without the shear arithmetic (a shear dashpot acts only while not sliding: never).
-      const double fn = law.normal_stiffness * geo.overlap;
-      h.shear_force = Vec3();
-      h.active = 1;
-      rec.force = geo.normal * -fn;
-      rec.normal_spring = fn;
-      load.force += rec.force;
-      continue;
-    }
     const double arm = radius - 0.5 * geo.overlap;
     const Vec3 vrel = geo.surface_velocity - (v + Cross(w, geo.normal * arm));
     const ContactForce c =

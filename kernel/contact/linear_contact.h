@@ -89,6 +89,17 @@ inline ContactForce LinearContact(const Vec3& normal, double overlap,
     return out;
   }
 
+  if (params.friction == 0.0 && params.normal_damping_ratio == 0.0 && !history->bonded) {
+    // Frictionless and undamped (the paper's walls): the Coulomb limit mu Fn = 0 caps the shear
+    // spring at zero in every step, and a shear dashpot acts only while not sliding, never; so
+    // only the normal spring acts. The numbers the general path gives, without its arithmetic.
+    out.normal_spring = params.normal_stiffness * overlap;
+    out.force = normal * -out.normal_spring;
+    history->shear_force = Vec3();
+    history->active = 1;
+    return out;
+  }
+
   const double normal_speed = Dot(relative_velocity, normal);  // > 0: separating
   const Vec3 tangential_velocity = relative_velocity - normal * normal_speed;
 
