@@ -10,6 +10,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <mutex>
 #include <system_error>
 #include <utility>
 
@@ -951,6 +952,91 @@ std::vector<SimulatedCondition> AverageOverPackings(
 DemSimulator::DemSimulator(const CalibrationJob& job, DemSimulatorOptions options)
     : job_(&job), options_(std::move(options)) {}
 
+DemSimulator::PackingOrFailure DemSimulator::PreparePacking(const std::string& name,
+                                                            const std::string& path,
+                                                            const kernel::TriaxialOptions& o,
+                                                            int threads,
+                                                            const Logger& log) const {
+  PackingOrFailure entry;
+  kernel::EngineOptions engine = o.engine;
+  engine.threads = threads;
+  const Clock::time_point start = Clock::now();
+  const kernel::PreparedSample prepared =
+      kernel::PrepareSample(o.sample, engine, o.wall_contact, o.confining_stress, o.servo,
+                            options_.keep_going ? options_.keep_going : std::function<bool()>());
+  switch (prepared.status) {
+    case kernel::PreparationStatus::kReady:
+      break;
+    case kernel::PreparationStatus::kUnreachablePorosity:
+      entry.status = kernel::TriaxialStatus::kUnreachablePorosity;
+      break;
+    case kernel::PreparationStatus::kNotConverged:
+      entry.status = kernel::TriaxialStatus::kServoDidNotConverge;
+      break;
+    case kernel::PreparationStatus::kStopped:
+      entry.status = kernel::TriaxialStatus::kStopped;
+      break;
+    case kernel::PreparationStatus::kUnstable:
+      entry.status = kernel::TriaxialStatus::kUnstable;
+      break;
+  }
+  if (prepared.status != kernel::PreparationStatus::kReady) {
+    entry.message = "preparation: " + prepared.message;
+    return entry;
+  }
+  kernel::SavePacking(path, prepared.packing);
+  if (log) {
+    log("packing " + name + ": " + std::to_string(prepared.packing.radii.size()) +
+                 " spheres, porosity " + Short(prepared.packing.porosity) + " (target " +
+                 Short(o.sample.porosity) + ", generation friction " +
+                 Short(prepared.packing.generation_friction) + "), " +
+                 std::to_string(prepared.total_steps) + " steps, " + Short(SecondsSince(start)) +
+                 " s");
+  }
+  return entry;
+}
+
+void DemSimulator::PrepareMissingPackings(const std::vector<kernel::TriaxialOptions>& conditions) {
+  std::vector<std::string> names, paths;
+  std::vector<const kernel::TriaxialOptions*> options;
+  for (std::size_t c = 0; c < conditions.size(); ++c) {
+    const std::string name = PackingKey(*job_, conditions[c], c);
+    const fs::path path = fs::path(options_.packing_folder) / name;
+    // Conditions differing only in drainage share a packing: prepare it once.
+    if (packings_.count(name) != 0 || fs::exists(path) ||
+        std::find(names.begin(), names.end(), name) != names.end()) {
+      continue;
+    }
+    names.push_back(name);
+    paths.push_back(path.string());
+    options.push_back(&conditions[c]);
+  }
+  if (names.empty()) return;
+  CreateFolder(options_.packing_folder);
+  // The cores a candidate's batch would use, shared among the preparations at hand.
+  const BatchSplit batch = ResolveBatchSplit(options_.batch, job_->conditions.size());
+  const int workers = std::min<int>(batch.workers, static_cast<int>(names.size()));
+  const int threads = std::max(1, batch.workers * batch.threads_per_run / workers);
+  std::mutex log_lock;
+  Logger log;
+  if (options_.log) {
+    log = [&](const std::string& line) {
+      std::lock_guard<std::mutex> guard(log_lock);
+      options_.log(line);
+    };
+  }
+  std::vector<PackingOrFailure> prepared(names.size());
+  ForEachConcurrently(names.size(), workers, [&](std::size_t k) {
+    prepared[k] = PreparePacking(names[k], paths[k], *options[k], threads, log);
+  });
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    // A failure is remembered (the file does not exist); a stop is not a property of the packing.
+    if (!fs::exists(paths[k]) && prepared[k].status != kernel::TriaxialStatus::kStopped) {
+      packings_[names[k]] = prepared[k];
+    }
+  }
+}
+
 DemSimulator::PackingOrFailure DemSimulator::PackingFor(std::size_t condition,
                                                         const kernel::TriaxialOptions& o) {
   const std::string name = PackingKey(*job_, o, condition);
@@ -959,44 +1045,10 @@ DemSimulator::PackingOrFailure DemSimulator::PackingFor(std::size_t condition,
   PackingOrFailure entry;
   const fs::path path = fs::path(options_.packing_folder) / name;
   if (!fs::exists(path)) {
-    CreateFolder(options_.packing_folder);
-    kernel::EngineOptions engine = o.engine;
-    engine.threads = options_.preparation_threads;
-    const Clock::time_point start = Clock::now();
-    const kernel::PreparedSample prepared =
-        kernel::PrepareSample(o.sample, engine, o.wall_contact, o.confining_stress, o.servo,
-                              options_.keep_going ? options_.keep_going : std::function<bool()>());
-    switch (prepared.status) {
-      case kernel::PreparationStatus::kReady:
-        break;
-      case kernel::PreparationStatus::kUnreachablePorosity:
-        entry.status = kernel::TriaxialStatus::kUnreachablePorosity;
-        break;
-      case kernel::PreparationStatus::kNotConverged:
-        entry.status = kernel::TriaxialStatus::kServoDidNotConverge;
-        break;
-      case kernel::PreparationStatus::kStopped:
-        entry.status = kernel::TriaxialStatus::kStopped;
-        break;
-      case kernel::PreparationStatus::kUnstable:
-        entry.status = kernel::TriaxialStatus::kUnstable;
-        break;
-    }
-    if (prepared.status != kernel::PreparationStatus::kReady) {
-      entry.message = "preparation: " + prepared.message;
-      // A stop is not a property of the packing: do not remember it.
-      if (prepared.status != kernel::PreparationStatus::kStopped) packings_[name] = entry;
-      return entry;
-    }
-    kernel::SavePacking(path.string(), prepared.packing);
-    if (options_.log) {
-      options_.log("packing " + name + ": " + std::to_string(prepared.packing.radii.size()) +
-                   " spheres, porosity " + Short(prepared.packing.porosity) + " (target " +
-                   Short(o.sample.porosity) + ", generation friction " +
-                   Short(prepared.packing.generation_friction) + "), " +
-                   std::to_string(prepared.total_steps) + " steps, " + Short(SecondsSince(start)) +
-                   " s");
-    }
+    // Not prepared: the preparation was stopped.
+    entry.status = kernel::TriaxialStatus::kStopped;
+    entry.message = "preparation: stopped";
+    return entry;
   }
   // Always the file's copy, so a fresh and a resumed job shear the very same bits.
   entry.packing = std::make_shared<const kernel::Packing>(kernel::LoadPacking(path.string()));
@@ -1010,10 +1062,15 @@ std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<doubl
   const CalibrationJob& job = *job_;
   const std::size_t count = job.conditions.size();
   std::vector<SimulatedCondition> out(count);
+  std::vector<kernel::TriaxialOptions> conditions;
+  for (std::size_t c = 0; c < count; ++c) {
+    conditions.push_back(ConditionOptions(job, c, values, bond_shear_over_tensile, seed));
+  }
+  PrepareMissingPackings(conditions);
   std::vector<kernel::TriaxialOptions> runs;
   std::vector<std::size_t> run_condition;
   for (std::size_t c = 0; c < count; ++c) {
-    kernel::TriaxialOptions o = ConditionOptions(job, c, values, bond_shear_over_tensile, seed);
+    kernel::TriaxialOptions o = conditions[c];
     const PackingOrFailure packing = PackingFor(c, o);
     if (!packing.packing) {
       out[c].result.status = packing.status;

@@ -67,15 +67,14 @@ class CalibrationInterrupted : public std::runtime_error {
 };
 
 struct DemSimulatorOptions {
-  // How a candidate's batch uses the cores (calibrate/evaluation.h).
+  // How a candidate's batch uses the cores (calibrate/evaluation.h). Missing packings are
+  // prepared with the same split, as many at once as runs would be.
   BatchOptions batch;
-  // Engine threads while a packing is prepared (one at a time).
-  int preparation_threads = 1;
   // Where packings are stored; created if missing.
   std::string packing_folder;
   // Polled by the runs; false stops them (status kStopped). May be empty.
   std::function<bool()> keep_going;
-  // Progress messages (packing prepared or loaded). May be empty.
+  // Progress messages (packing prepared), never two at once. May be empty.
   std::function<void(const std::string&)> log;
 };
 
@@ -95,6 +94,16 @@ class DemSimulator {
     kernel::TriaxialStatus status = kernel::TriaxialStatus::kCompleted;
     std::string message;
   };
+  // Prepares and saves the packings of these conditions that are neither remembered nor on
+  // disk, several at once (each packing is the same whatever the split).
+  void PrepareMissingPackings(const std::vector<kernel::TriaxialOptions>& conditions);
+  using Logger = std::function<void(const std::string&)>;
+  // Prepares one packing and saves it as `path`; remembers nothing (runs on a worker thread;
+  // `log` must be safe to call from it).
+  PackingOrFailure PreparePacking(const std::string& name, const std::string& path,
+                                  const kernel::TriaxialOptions& options, int threads,
+                                  const Logger& log) const;
+  // The condition's packing: remembered, else loaded from disk (prepared before).
   PackingOrFailure PackingFor(std::size_t condition, const kernel::TriaxialOptions& options);
 
   const CalibrationJob* job_;

@@ -12,46 +12,36 @@ namespace triaxcal::calibrate {
 
 int AvailableCores() { return std::max(1, omp_get_num_procs()); }
 
-std::vector<kernel::TriaxialResult> RunTriaxialBatch(
-    const std::vector<kernel::TriaxialOptions>& runs, const BatchOptions& options,
-    const std::function<void(std::size_t, const kernel::TriaxialResult&)>& on_done,
-    const std::function<bool()>& keep_going) {
-  std::vector<kernel::TriaxialResult> results(runs.size());
-  if (runs.empty()) return results;
+BatchSplit ResolveBatchSplit(const BatchOptions& options, std::size_t runs) {
   const int cores = AvailableCores();
-  int workers = options.workers > 0 ? options.workers : cores;
-  workers = std::max(1, std::min<int>(workers, static_cast<int>(runs.size())));
-  const int threads =
-      options.threads_per_run > 0 ? options.threads_per_run : std::max(1, cores / workers);
+  BatchSplit split;
+  const int workers = options.workers > 0 ? options.workers : cores;
+  split.workers = std::max(1, std::min(workers, static_cast<int>(std::max<std::size_t>(runs, 1))));
+  split.threads_per_run =
+      options.threads_per_run > 0 ? options.threads_per_run : std::max(1, cores / split.workers);
+  return split;
+}
 
+void ForEachConcurrently(std::size_t count, int workers,
+                         const std::function<void(std::size_t)>& task,
+                         const std::function<bool()>& proceed) {
+  if (count == 0) return;
+  workers = std::max(1, std::min<int>(workers, static_cast<int>(count)));
   std::atomic<std::size_t> next{0};
-  std::mutex report;
+  std::mutex lock;
   std::exception_ptr failure;  // the first exception of any worker, rethrown after the join
   auto work = [&]() {
     for (;;) {
       const std::size_t index = next.fetch_add(1);
-      if (index >= runs.size()) return;
+      if (index >= count) return;
       {
-        std::lock_guard<std::mutex> lock(report);
-        if (failure || (keep_going && !keep_going())) return;
-      }
-      kernel::TriaxialOptions run = runs[index];
-      run.engine.threads = threads;
-      kernel::TriaxialObserver observer;
-      if (keep_going) {
-        observer = [&](const kernel::TriaxialProgress&) {
-          std::lock_guard<std::mutex> lock(report);
-          return keep_going();
-        };
+        std::lock_guard<std::mutex> guard(lock);
+        if (failure || (proceed && !proceed())) return;
       }
       try {
-        results[index] = kernel::RunTriaxialTest(run, observer);
-        if (on_done) {
-          std::lock_guard<std::mutex> lock(report);
-          on_done(index, results[index]);
-        }
+        task(index);
       } catch (...) {
-        std::lock_guard<std::mutex> lock(report);
+        std::lock_guard<std::mutex> guard(lock);
         if (!failure) failure = std::current_exception();
         return;
       }
@@ -62,6 +52,36 @@ std::vector<kernel::TriaxialResult> RunTriaxialBatch(
   work();
   for (std::thread& t : pool) t.join();
   if (failure) std::rethrow_exception(failure);
+}
+
+std::vector<kernel::TriaxialResult> RunTriaxialBatch(
+    const std::vector<kernel::TriaxialOptions>& runs, const BatchOptions& options,
+    const std::function<void(std::size_t, const kernel::TriaxialResult&)>& on_done,
+    const std::function<bool()>& keep_going) {
+  std::vector<kernel::TriaxialResult> results(runs.size());
+  const BatchSplit split = ResolveBatchSplit(options, runs.size());
+  std::mutex report;  // serialises on_done and keep_going
+  std::function<bool()> proceed;
+  if (keep_going) {
+    proceed = [&] {
+      std::lock_guard<std::mutex> guard(report);
+      return keep_going();
+    };
+  }
+  ForEachConcurrently(
+      runs.size(), split.workers,
+      [&](std::size_t index) {
+        kernel::TriaxialOptions run = runs[index];
+        run.engine.threads = split.threads_per_run;
+        kernel::TriaxialObserver observer;
+        if (proceed) observer = [&](const kernel::TriaxialProgress&) { return proceed(); };
+        results[index] = kernel::RunTriaxialTest(run, observer);
+        if (on_done) {
+          std::lock_guard<std::mutex> guard(report);
+          on_done(index, results[index]);
+        }
+      },
+      proceed);
   return results;
 }
 

@@ -36,4 +36,20 @@ std::vector<kernel::TriaxialResult> RunTriaxialBatch(
 // The number of cores this process may use.
 int AvailableCores();
 
+// How many runs at once and how many OpenMP threads each, for a batch of `runs` runs (the
+// options' zeros resolved as documented above).
+struct BatchSplit {
+  int workers = 1;
+  int threads_per_run = 1;
+};
+BatchSplit ResolveBatchSplit(const BatchOptions& options, std::size_t runs);
+
+// Calls task(index) for every index in [0, count), `workers` at a time, each index once; the
+// first exception thrown by a task is rethrown after every worker stopped (no new index starts
+// after it). `proceed` (may be empty) is asked before each index starts, under a lock; false
+// starts no more. RunTriaxialBatch and the calibration's packing preparation run on it.
+void ForEachConcurrently(std::size_t count, int workers,
+                         const std::function<void(std::size_t)>& task,
+                         const std::function<bool()>& proceed = nullptr);
+
 }  // namespace triaxcal::calibrate

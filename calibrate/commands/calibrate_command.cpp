@@ -213,7 +213,6 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
   sim.batch.threads_per_run = job.evaluation.threads_per_run > 0
                                   ? job.evaluation.threads_per_run
                                   : std::max(1, cores / sim.batch.workers);
-  sim.preparation_threads = cores;
   sim.packing_folder = (fs::path(out) / "packings").string();
   sim.keep_going = [] { return !g_stop.load(); };
   const auto start = std::chrono::steady_clock::now();

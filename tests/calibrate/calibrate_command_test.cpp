@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
@@ -175,6 +176,48 @@ TEST_CASE("triaxcal calibrate: a tiny twin recovers friction; a killed run resum
     REQUIRE(resumed.exit_code == 0);
     CHECK(ReadText(stopped / "history.csv") == history);
   }
+}
+
+
+// The tiny twin with one evaluation and no identifiability, its cores split as given: a job that
+// only prepares packings (2 conditions here, plus the reference's 2) and evaluates the start.
+std::string OneEvaluationJob(const std::string& split) {
+  json job = json::parse(kTinyTwin);
+  job["optimizer"]["max_evaluations"] = 1;
+  job["identifiability"] = {{"enabled", false}};
+  job["evaluation"] = json::parse(split);
+  return job.dump();
+}
+
+// Every regular file under `folder`, by name, with its bytes.
+std::map<std::string, std::string> FilesIn(const fs::path& folder) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    files[entry.path().filename().string()] = ReadText(entry.path());
+  }
+  return files;
+}
+
+TEST_CASE("triaxcal calibrate: packings prepared two at a time are those prepared one at a time",
+          "[calibrate][calibrate_command]") {
+  TempDir dir("split");
+  const fs::path together = dir.path() / "together", apart = dir.path() / "apart";
+  const Outcome two = RunTriaxcal(
+      dir, "calibrate " +
+               dir.Write("two.json", OneEvaluationJob(R"({"workers": 2, "threads_per_run": 1})")) +
+               " --out " + together.string());
+  INFO(two.err);
+  REQUIRE(two.exit_code == 0);
+  const Outcome one = RunTriaxcal(
+      dir, "calibrate " +
+               dir.Write("one.json", OneEvaluationJob(R"({"workers": 1, "threads_per_run": 2})")) +
+               " --out " + apart.string());
+  INFO(one.err);
+  REQUIRE(one.exit_code == 0);
+  const auto packings = FilesIn(together / "packings");
+  CHECK(packings.size() == 4);  // 2 conditions for the reference's seed and for the candidates'
+  CHECK(packings == FilesIn(apart / "packings"));
+  CHECK(ReadText(together / "history.csv") == ReadText(apart / "history.csv"));
 }
 
 }  // namespace
