@@ -722,33 +722,48 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
     for (std::size_t k = 0; k < runs.size(); ++k) {
       groups[PackingKey(plan.configs[pending[k]])].push_back(k);
     }
+    std::vector<const std::vector<std::size_t>*> shared;
     for (const auto& [key, members] : groups) {
-      if (members.size() < 2 || !keep_going()) continue;
-      const kernel::TriaxialOptions& first = runs[members.front()];
-      // As many threads as each run of the batch gets (BatchOptions' split): one preparation at a
-      // time could use every core, but on a shared machine a multi-threaded run whose threads
-      // wait for a busy core is several times slower than a single-threaded one (measured: a
-      // run of experiments/quick.json takes 6.3 s on 1 thread, 21 s on 2 threads while another
-      // job holds one of the 2 cores).
+      if (members.size() >= 2) shared.push_back(&members);
+    }
+    // Several at once with the batch's split of the cores (BatchOptions): one preparation at a
+    // time on every core would be slower on a shared machine, where a multi-threaded run whose
+    // threads wait for a busy core is several times slower than a single-threaded one
+    // (measured: a run of experiments/quick.json takes 6.3 s on 1 thread, 21 s on 2 threads
+    // while another job holds one of the 2 cores).
+    const BatchSplit split = ResolveBatchSplit(options.batch, shared.size());
+    std::vector<kernel::PreparedSample> prepared(shared.size());
+    for (kernel::PreparedSample& p : prepared) p.status = kernel::PreparationStatus::kStopped;
+    std::mutex lock;  // keep_going and log are called by one worker at a time, as in a batch
+    const std::function<bool()> proceed = [&] {
+      std::lock_guard<std::mutex> guard(lock);
+      return keep_going();
+    };
+    ForEachConcurrently(shared.size(), split.workers, [&](std::size_t g) {
+      if (!proceed()) return;
+      const kernel::TriaxialOptions& first = runs[shared[g]->front()];
       kernel::EngineOptions engine = first.engine;
-      const int workers =
-          options.batch.workers > 0 ? options.batch.workers : std::max(1, AvailableCores());
-      engine.threads = options.batch.threads_per_run > 0 ? options.batch.threads_per_run
-                                                         : std::max(1, AvailableCores() / workers);
-      log("preparing one packing for " + std::to_string(members.size()) + " points (porosity " +
-          FormatValue(first.sample.porosity) + ", confining " +
-          FormatValue(first.confining_stress / 1000.0) + " kPa)");
-      const kernel::PreparedSample prepared =
-          kernel::PrepareSample(first.sample, engine, first.wall_contact, first.confining_stress,
-                                first.servo, keep_going);
-      if (prepared.status == kernel::PreparationStatus::kStopped) break;
-      if (prepared.status == kernel::PreparationStatus::kReady) {
-        const auto packing = std::make_shared<const kernel::Packing>(prepared.packing);
+      engine.threads = split.threads_per_run;
+      {
+        std::lock_guard<std::mutex> guard(lock);
+        log("preparing one packing for " + std::to_string(shared[g]->size()) +
+            " points (porosity " + FormatValue(first.sample.porosity) + ", confining " +
+            FormatValue(first.confining_stress / 1000.0) + " kPa)");
+      }
+      prepared[g] = kernel::PrepareSample(first.sample, engine, first.wall_contact,
+                                          first.confining_stress, first.servo, proceed);
+    });
+    for (std::size_t g = 0; g < shared.size(); ++g) {
+      const std::vector<std::size_t>& members = *shared[g];
+      // Not started or stopped: the batch below meets the stop too.
+      if (prepared[g].status == kernel::PreparationStatus::kStopped) continue;
+      if (prepared[g].status == kernel::PreparationStatus::kReady) {
+        const auto packing = std::make_shared<const kernel::Packing>(prepared[g].packing);
         for (const std::size_t k : members) runs[k].packing = packing;
         ++shared_packings;
         continue;
       }
-      const kernel::TriaxialResult failed = FailedPreparationResult(prepared);
+      const kernel::TriaxialResult failed = FailedPreparationResult(prepared[g]);
       for (const std::size_t k : members) {
         record(k, failed);
         done[k] = true;
