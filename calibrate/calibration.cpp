@@ -955,8 +955,7 @@ DemSimulator::DemSimulator(const CalibrationJob& job, DemSimulatorOptions option
 DemSimulator::PackingOrFailure DemSimulator::PreparePacking(const std::string& name,
                                                             const std::string& path,
                                                             const kernel::TriaxialOptions& o,
-                                                            int threads,
-                                                            const Logger& log) const {
+                                                            int threads, const Logger& log) const {
   PackingOrFailure entry;
   kernel::EngineOptions engine = o.engine;
   engine.threads = threads;
@@ -987,11 +986,10 @@ DemSimulator::PackingOrFailure DemSimulator::PreparePacking(const std::string& n
   kernel::SavePacking(path, prepared.packing);
   if (log) {
     log("packing " + name + ": " + std::to_string(prepared.packing.radii.size()) +
-                 " spheres, porosity " + Short(prepared.packing.porosity) + " (target " +
-                 Short(o.sample.porosity) + ", generation friction " +
-                 Short(prepared.packing.generation_friction) + "), " +
-                 std::to_string(prepared.total_steps) + " steps, " + Short(SecondsSince(start)) +
-                 " s");
+        " spheres, porosity " + Short(prepared.packing.porosity) + " (target " +
+        Short(o.sample.porosity) + ", generation friction " +
+        Short(prepared.packing.generation_friction) + "), " + std::to_string(prepared.total_steps) +
+        " steps, " + Short(SecondsSince(start)) + " s");
   }
   return entry;
 }

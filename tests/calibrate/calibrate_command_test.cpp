@@ -178,7 +178,6 @@ TEST_CASE("triaxcal calibrate: a tiny twin recovers friction; a killed run resum
   }
 }
 
-
 // The tiny twin with one evaluation and no identifiability, its cores split as given: a job that
 // only prepares packings (2 conditions here, plus the reference's 2) and evaluates the start.
 std::string OneEvaluationJob(const std::string& split) {
