@@ -66,7 +66,11 @@ if(TRIAXCAL_BUILD_TESTS)
   target_compile_definitions(triaxcal_tests PRIVATE
     TRIAXCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRIAXCAL_BINARY="$<TARGET_FILE:triaxcal>")
   add_dependencies(triaxcal_tests triaxcal)
-  catch_discover_tests(triaxcal_tests)
+  # ctest -j runs several multi-threaded tests at once on few cores. libgomp's default waiting
+  # (spinning) then lets a thread spin on a core that the thread it waits for needs: two 2-thread
+  # kernel tests side by side on 2 cores took 259 s each in CI instead of 13-30 s (measured:
+  # three such pairs 106 s spinning, 7.5 s with PASSIVE). Results do not depend on it.
+  catch_discover_tests(triaxcal_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
   # The plotting scripts, headless, on small synthetic fixture outputs (Debian's python3 has
   # matplotlib; a python3 elsewhere on PATH may not).
   add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_plots.py)
