@@ -963,22 +963,7 @@ DemSimulator::PackingOrFailure DemSimulator::PreparePacking(const std::string& n
   const kernel::PreparedSample prepared =
       kernel::PrepareSample(o.sample, engine, o.wall_contact, o.confining_stress, o.servo,
                             options_.keep_going ? options_.keep_going : std::function<bool()>());
-  switch (prepared.status) {
-    case kernel::PreparationStatus::kReady:
-      break;
-    case kernel::PreparationStatus::kUnreachablePorosity:
-      entry.status = kernel::TriaxialStatus::kUnreachablePorosity;
-      break;
-    case kernel::PreparationStatus::kNotConverged:
-      entry.status = kernel::TriaxialStatus::kServoDidNotConverge;
-      break;
-    case kernel::PreparationStatus::kStopped:
-      entry.status = kernel::TriaxialStatus::kStopped;
-      break;
-    case kernel::PreparationStatus::kUnstable:
-      entry.status = kernel::TriaxialStatus::kUnstable;
-      break;
-  }
+  entry.status = kernel::TriaxialStatusOf(prepared.status);
   if (prepared.status != kernel::PreparationStatus::kReady) {
     entry.message = "preparation: " + prepared.message;
     return entry;
@@ -1028,8 +1013,10 @@ void DemSimulator::PrepareMissingPackings(const std::vector<kernel::TriaxialOpti
     prepared[k] = PreparePacking(names[k], paths[k], *options[k], threads, log);
   });
   for (std::size_t k = 0; k < names.size(); ++k) {
-    // A failure is remembered (the file does not exist); a stop is not a property of the packing.
-    if (!fs::exists(paths[k]) && prepared[k].status != kernel::TriaxialStatus::kStopped) {
+    // A failure is remembered (a success is on disk); a stop is not a property of the packing.
+    const kernel::TriaxialStatus status = prepared[k].status;
+    if (status != kernel::TriaxialStatus::kCompleted &&
+        status != kernel::TriaxialStatus::kStopped) {
       packings_[names[k]] = prepared[k];
     }
   }

@@ -378,23 +378,13 @@ kernel::TriaxialResult FailedPreparationResult(const kernel::PreparedSample& pre
   kernel::TriaxialResult result;
   result.preparation_attempts = prepared.attempts;
   result.generation_steps = prepared.total_steps;
-  switch (prepared.status) {
-    case kernel::PreparationStatus::kUnreachablePorosity:
-      result.status = kernel::TriaxialStatus::kUnreachablePorosity;
-      result.message = prepared.message;
-      break;
-    case kernel::PreparationStatus::kNotConverged:
-      result.status = kernel::TriaxialStatus::kServoDidNotConverge;
-      result.message = "preparation: " + prepared.message;
-      break;
-    case kernel::PreparationStatus::kUnstable:
-      result.status = kernel::TriaxialStatus::kUnstable;
-      result.message = "preparation: " + prepared.message;
-      break;
-    case kernel::PreparationStatus::kReady:
-    case kernel::PreparationStatus::kStopped:
-      TRIAXCAL_CHECK(false);  // the caller handles these
-  }
+  TRIAXCAL_CHECK(prepared.status != kernel::PreparationStatus::kReady &&
+                 prepared.status != kernel::PreparationStatus::kStopped);  // the caller's
+  result.status = kernel::TriaxialStatusOf(prepared.status);
+  // As RunTriaxialTest words it: the porosity message names its cause already.
+  result.message = result.status == kernel::TriaxialStatus::kUnreachablePorosity
+                       ? prepared.message
+                       : "preparation: " + prepared.message;
   return result;
 }
 

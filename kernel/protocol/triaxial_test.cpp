@@ -19,6 +19,17 @@ bool Finite(double v) { return std::isfinite(v); }
 
 }  // namespace
 
+TriaxialStatus TriaxialStatusOf(PreparationStatus status) {
+  switch (status) {
+    case PreparationStatus::kReady: return TriaxialStatus::kCompleted;
+    case PreparationStatus::kUnreachablePorosity: return TriaxialStatus::kUnreachablePorosity;
+    case PreparationStatus::kNotConverged: return TriaxialStatus::kServoDidNotConverge;
+    case PreparationStatus::kStopped: return TriaxialStatus::kStopped;
+    case PreparationStatus::kUnstable: return TriaxialStatus::kUnstable;
+  }
+  return TriaxialStatus::kUnstable;  // not reached
+}
+
 std::string TriaxialStatusName(TriaxialStatus status) {
   switch (status) {
     case TriaxialStatus::kCompleted: return "completed";
@@ -86,15 +97,12 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
         [&]() { return progress("preparation", ++prepared_steps, 0.0, 0.0, 0.0); });
     result.preparation_attempts = prepared.attempts;
     result.generation_steps = prepared.total_steps;
-    switch (prepared.status) {
-      case PreparationStatus::kReady: break;
-      case PreparationStatus::kUnreachablePorosity:
-        return finish(TriaxialStatus::kUnreachablePorosity, prepared.message);
-      case PreparationStatus::kNotConverged:
-        return finish(TriaxialStatus::kServoDidNotConverge, "preparation: " + prepared.message);
-      case PreparationStatus::kStopped: return finish(TriaxialStatus::kStopped, prepared.message);
-      case PreparationStatus::kUnstable:
-        return finish(TriaxialStatus::kUnstable, "preparation: " + prepared.message);
+    if (prepared.status != PreparationStatus::kReady) {
+      // The porosity and stop messages name their cause already.
+      const TriaxialStatus status = TriaxialStatusOf(prepared.status);
+      const bool self_explained =
+          status == TriaxialStatus::kUnreachablePorosity || status == TriaxialStatus::kStopped;
+      return finish(status, self_explained ? prepared.message : "preparation: " + prepared.message);
     }
     packing = std::make_shared<const Packing>(prepared.packing);
   }

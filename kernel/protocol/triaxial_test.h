@@ -91,6 +91,9 @@ enum class TriaxialStatus {
   kUnstable,               // NaN or runaway overlaps
 };
 std::string TriaxialStatusName(TriaxialStatus status);
+// The test status a failed (or stopped) sample preparation ends a test with; kCompleted for
+// kReady. One mapping for the test itself and for callers that prepare packings apart.
+TriaxialStatus TriaxialStatusOf(PreparationStatus status);
 
 // What the observer sees while the test runs.
 struct TriaxialProgress {

@@ -200,19 +200,16 @@ std::map<std::string, std::string> FilesIn(const fs::path& folder) {
 TEST_CASE("triaxcal calibrate: packings prepared two at a time are those prepared one at a time",
           "[calibrate][calibrate_command]") {
   TempDir dir("split");
+  // The job with this split, calibrated into `out`.
+  auto calibrate = [&](const std::string& name, const std::string& split, const fs::path& out) {
+    const Outcome o = RunTriaxcal(
+        dir, "calibrate " + dir.Write(name, OneEvaluationJob(split)) + " --out " + out.string());
+    INFO(o.err);
+    REQUIRE(o.exit_code == 0);
+  };
   const fs::path together = dir.path() / "together", apart = dir.path() / "apart";
-  const Outcome two = RunTriaxcal(
-      dir, "calibrate " +
-               dir.Write("two.json", OneEvaluationJob(R"({"workers": 2, "threads_per_run": 1})")) +
-               " --out " + together.string());
-  INFO(two.err);
-  REQUIRE(two.exit_code == 0);
-  const Outcome one = RunTriaxcal(
-      dir, "calibrate " +
-               dir.Write("one.json", OneEvaluationJob(R"({"workers": 1, "threads_per_run": 2})")) +
-               " --out " + apart.string());
-  INFO(one.err);
-  REQUIRE(one.exit_code == 0);
+  calibrate("two.json", R"({"workers": 2, "threads_per_run": 1})", together);
+  calibrate("one.json", R"({"workers": 1, "threads_per_run": 2})", apart);
   const auto packings = FilesIn(together / "packings");
   CHECK(packings.size() == 4);  // 2 conditions for the reference's seed and for the candidates'
   CHECK(packings == FilesIn(apart / "packings"));
