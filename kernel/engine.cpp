@@ -8,6 +8,11 @@
 
 #include "kernel/contact/undamped_pair_kernel.h"
 #include "kernel/core/error.h"
+#include "kernel/state/leapfrog_update.h"
+
+#if defined(__AVX__)
+#include <immintrin.h>
+#endif
 
 namespace triaxcal::kernel {
 namespace {
@@ -102,7 +107,8 @@ WallTally& Engine::WallTallyOf(int wall) {
 
 WallContactGeometry Engine::ProbeWall(int wall, const Vec3& p, double radius) const {
   const int planes = static_cast<int>(planes_.size());
-  return wall < planes ? planes_[wall].Probe(p, radius) : cylinders_[wall - planes].Probe(p, radius);
+  return wall < planes ? planes_[wall].Probe(p, radius)
+                       : cylinders_[wall - planes].Probe(p, radius);
 }
 
 std::int32_t Engine::IndexOfId(std::int32_t id) const {
@@ -156,8 +162,8 @@ bool Engine::NeedsRebuild() const {
   if (2.0 * reach > options_.skin) return true;
   const int planes = static_cast<int>(planes_.size());
   for (int w = 0; w < wall_count(); ++w) {
-    const double now = w < planes ? Dot(planes_[w].point, planes_[w].normal)
-                                  : cylinders_[w - planes].radius;
+    const double now =
+        w < planes ? Dot(planes_[w].point, planes_[w].normal) : cylinders_[w - planes].radius;
     if (reach + std::fabs(now - wall_ref_[w]) > options_.skin) return true;
   }
   return false;
@@ -209,8 +215,8 @@ void Engine::Rebuild() {
   const int planes = static_cast<int>(planes_.size());
   wall_ref_.resize(walls);
   for (int w = 0; w < walls; ++w) {
-    wall_ref_[w] = w < planes ? Dot(planes_[w].point, planes_[w].normal)
-                              : cylinders_[w - planes].radius;
+    wall_ref_[w] =
+        w < planes ? Dot(planes_[w].point, planes_[w].normal) : cylinders_[w - planes].radius;
   }
   max_displacement_ = 0.0;
   radius_growth_ = 0.0;
@@ -241,29 +247,51 @@ long Engine::InstallBonds(double max_gap) {
 // store single bytes (contact flags), which may alias anything, so without local copies the
 // compiler reloads every std::vector's data pointer after each such store.
 struct ParticleView {
-  Vec3 *__restrict position, *__restrict velocity, *__restrict angular_velocity;
-  Vec3 *__restrict force, *__restrict torque;
-  const double *__restrict radius, *__restrict inv_mass, *__restrict inv_inertia;
+  Vec3* __restrict position, * __restrict velocity, * __restrict angular_velocity;
+  Vec3* __restrict force, * __restrict torque;
+  const double* __restrict radius, * __restrict inv_mass, * __restrict inv_inertia;
 
   explicit ParticleView(Particles& p)
-      : position(p.position.data()), velocity(p.velocity.data()),
-        angular_velocity(p.angular_velocity.data()), force(p.force.data()),
-        torque(p.torque.data()), radius(p.radius.data()), inv_mass(p.inv_mass.data()),
+      : position(p.position.data()),
+        velocity(p.velocity.data()),
+        angular_velocity(p.angular_velocity.data()),
+        force(p.force.data()),
+        torque(p.torque.data()),
+        radius(p.radius.data()),
+        inv_mass(p.inv_mass.data()),
         inv_inertia(p.inv_inertia.data()) {}
 };
 
-// Local damping (PFC): each component of the force is reduced by alpha |F| against the motion
-// (not at all for a component at rest). A select, not a branch: the sign of v is random.
-inline double LocallyDamped(double f, double v, double alpha) {
-  const double reduction = std::copysign(alpha * std::fabs(f), v);
-  return f - (v != 0.0 ? reduction : 0.0);
+// f and t (zero on entry) += the contributions [begin, end), in order, component by component.
+// The AVX version adds the same numbers in the same order, four components to a register.
+inline void SumContributions(const Contribution* __restrict begin,
+                             const Contribution* __restrict end, Vec3* f, Vec3* t) {
+#if defined(__AVX__)
+  __m256d fxyz_tx = _mm256_setzero_pd();
+  __m128d ty_tz = _mm_setzero_pd();
+  for (const Contribution* c = begin; c != end; ++c) {
+    fxyz_tx = _mm256_add_pd(fxyz_tx, _mm256_loadu_pd(&c->fx));
+    ty_tz = _mm_add_pd(ty_tz, _mm_loadu_pd(&c->ty));
+  }
+  alignas(32) double sum[6];
+  _mm256_store_pd(sum, fxyz_tx);
+  _mm_store_pd(sum + 4, ty_tz);
+  *f = Vec3(sum[0], sum[1], sum[2]);
+  *t = Vec3(sum[3], sum[4], sum[5]);
+#else
+  for (const Contribution* c = begin; c != end; ++c) {
+    *f += Vec3(c->fx, c->fy, c->fz);
+    *t += Vec3(c->tx, c->ty, c->tz);
+  }
+#endif
 }
 
 void Engine::ComputePairForces() {
   const LinearContactParams& law = model_.linear;
   if (law.normal_damping_ratio == 0.0 && law.shear_damping_ratio == 0.0) {
-    const BondBreaks broke = ComputeUndampedPairForces(particles_, law, model_.bond, time_step_,
-                                                       threads_, bonds_remaining_ > 0, &contacts_);
+    const BondBreaks broke =
+        ComputeUndampedPairForces(particles_, law, model_.bond, time_step_, threads_,
+                                  bonds_remaining_ > 0, &contacts_, &packed_particles_);
     bond_breaks_.tensile += broke.tensile;
     bond_breaks_.shear += broke.shear;
     bonds_remaining_ -= broke.tensile + broke.shear;
@@ -314,63 +342,48 @@ void Engine::ComputePairForces() {
 
 void Engine::IntegrateParticles() {
   const double dt = time_step_;
-  const double alpha = options_.local_damping;
-  const Vec3 g = options_.gravity;
   const ParticleView p(particles_);
   const Contribution* __restrict slot = contacts_.contribution.data();
   const std::int32_t* __restrict slots = contacts_.contribution_begin.data();
   const std::uint8_t* __restrict mask = wall_mask_.data();
-  const Vec3* __restrict reference = position_ref_.data();
   const int walls = wall_count();
   const long n = static_cast<long>(particles_.size());
-  const bool has_gravity = g.x != 0.0 || g.y != 0.0 || g.z != 0.0;
+  const long blocks = (n + kMoveBlock - 1) / kMoveBlock;
+  MotionParams motion;
+  motion.dt = dt;
+  motion.local_damping = options_.local_damping;
+  motion.gravity = options_.gravity;
+  const MotionArrays arrays{
+      p.force,    p.torque,     p.velocity, p.angular_velocity, p.position, position_ref_.data(),
+      p.inv_mass, p.inv_inertia};
   double max_d2 = 0.0;
 
 #pragma omp parallel num_threads(threads_) \
-    firstprivate(dt, alpha, g, has_gravity, p, slot, slots, mask, reference, walls)
+    firstprivate(dt, p, slot, slots, mask, walls, motion, arrays)
   {
-    // Sums first: each particle adds its contribution slots in their fixed order.
+    // Sums first: each particle adds its contribution slots in their fixed order. Both loops
+    // go by the same blocks with the same static schedule, so each thread moves the particles
+    // whose sums it just wrote.
 #pragma omp for schedule(static)
-    for (long i = 0; i < n; ++i) {
-      Vec3 f, t;
-      for (std::int32_t s = slots[i]; s < slots[i + 1]; ++s) {
-        f += Vec3(slot[s].fx, slot[s].fy, slot[s].fz);
-        t += Vec3(slot[s].tx, slot[s].ty, slot[s].tz);
+    for (long b = 0; b < blocks; ++b) {
+      for (long i = b * kMoveBlock; i < std::min(n, (b + 1) * kMoveBlock); ++i) {
+        Vec3 f, t;
+        SumContributions(slot + slots[i], slot + slots[i + 1], &f, &t);
+        if (mask[i]) {
+          // Returned by value: taking the accumulators' addresses would force them to memory.
+          const WallLoad wall = WallContacts(i, walls, dt);
+          f += wall.force;
+          t += wall.torque;
+        }
+        p.force[i] = f;
+        p.torque[i] = t;
       }
-      if (mask[i]) {
-        // Returned by value: taking the accumulators' addresses would force them to memory.
-        const WallLoad wall = WallContacts(i, walls, dt);
-        f += wall.force;
-        t += wall.torque;
-      }
-      p.force[i] = f;
-      p.torque[i] = t;
     }
-    // Then the update, a plain loop over particles the compiler can vectorize. The same static
-    // schedule gives each thread the particles whose sums it just wrote.
 #pragma omp for schedule(static) reduction(max : max_d2)
-    for (long i = 0; i < n; ++i) {
-      // Component arrays (Vec3 is three packed doubles), so the compiler vectorizes the
-      // components and hoists the gravity test; without gravity no mass (a division) is needed.
-      double* __restrict f = &p.force[0].x + 3 * i;
-      const double* __restrict t = &p.torque[0].x + 3 * i;
-      double* __restrict v = &p.velocity[0].x + 3 * i;
-      double* __restrict w = &p.angular_velocity[0].x + 3 * i;
-      double* __restrict x = &p.position[0].x + 3 * i;
-      const double* __restrict x0 = &reference[0].x + 3 * i;
-      const double mass = has_gravity ? 1.0 / p.inv_mass[i] : 0.0;
-      const double dv = p.inv_mass[i] * dt, dw = p.inv_inertia[i] * dt;
-      const double gravity[3] = {g.x, g.y, g.z};
-      double d2 = 0.0;
-      for (int c = 0; c < 3; ++c) {
-        f[c] += gravity[c] * mass;
-        v[c] += LocallyDamped(f[c], v[c], alpha) * dv;
-        w[c] += LocallyDamped(t[c], w[c], alpha) * dw;
-        x[c] += v[c] * dt;
-        const double d = x[c] - x0[c];
-        d2 += d * d;
-      }
-      max_d2 = std::max(max_d2, d2);
+    for (long b = 0; b < blocks; ++b) {
+      const long first = b * kMoveBlock;
+      max_d2 = std::max(max_d2,
+                        MoveParticleBlock(arrays, motion, first, std::min(kMoveBlock, n - first)));
     }
   }
   max_displacement_ = std::sqrt(max_d2);

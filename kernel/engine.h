@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "kernel/contact/linear_contact.h"
+#include "kernel/contact/undamped_pair_kernel.h"
 #include "kernel/core/vec3.h"
 #include "kernel/neighbor/cell_grid.h"
 #include "kernel/neighbor/contact_list.h"
@@ -144,6 +145,7 @@ class Engine {
   int threads_ = 1;
   Particles particles_;
   ContactList contacts_;
+  std::vector<PackedParticle> packed_particles_;  // the force pass's scratch rows
   CellGrid grid_;
   std::vector<PlaneWall> planes_;
   std::vector<CylinderWall> cylinders_;

@@ -13,7 +13,7 @@ using namespace triaxcal::kernel;
 
 namespace {
 
-constexpr double kDt = 2e-6;     // s
+constexpr double kDt = 2e-6;      // s
 constexpr double kSkin = 0.2e-3;  // m
 
 struct Scene {
@@ -34,8 +34,8 @@ Scene MakeScene(bool with_bonds) {
                       1.9e-3 * z + rng.Uniform(-0.1e-3, 0.1e-3));
         s.particles.Add(at, rng.Uniform(0.9e-3, 1.1e-3), 2700, x * 36 + y * 6 + z);
         const std::size_t i = s.particles.size() - 1;
-        s.particles.velocity[i] = Vec3(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05),
-                                       rng.Uniform(-0.05, 0.05));
+        s.particles.velocity[i] =
+            Vec3(rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05), rng.Uniform(-0.05, 0.05));
         s.particles.angular_velocity[i] =
             Vec3(rng.Uniform(-50, 50), rng.Uniform(-50, 50), rng.Uniform(-50, 50));
       }
@@ -120,8 +120,9 @@ void CompareKernelWithLaw(bool with_bonds) {
   BondStrength bond;
   bond.tensile = 3.0;
   bond.shear = 8.0;
-  const BondBreaks kernel_breaks = ComputeUndampedPairForces(
-      scene.particles, law, bond, kDt, 2, with_bonds, &scene.list);
+  std::vector<PackedParticle> packed;
+  const BondBreaks kernel_breaks = ComputeUndampedPairForces(scene.particles, law, bond, kDt, 2,
+                                                             with_bonds, &scene.list, &packed);
 
   BondBreaks law_breaks;
   int touching = 0, sliding = 0, bonded_after = 0;
@@ -159,7 +160,6 @@ TEST_CASE("the SIMD force pass agrees with the contact law on unbonded pairs",
   CompareKernelWithLaw(false);
 }
 
-TEST_CASE("the SIMD force pass agrees with the contact law on bonded pairs",
-          "[kernel][contact]") {
+TEST_CASE("the SIMD force pass agrees with the contact law on bonded pairs", "[kernel][contact]") {
   CompareKernelWithLaw(true);
 }

@@ -1,0 +1,133 @@
+#include "kernel/state/leapfrog_update.h"
+
+#include <algorithm>
+#include <cmath>
+
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#define TRIAXCAL_VECTOR_MOVE 1
+#endif
+
+namespace triaxcal::kernel {
+namespace {
+
+// a * b + c, fused where the vector path fuses (so both round alike), plain elsewhere.
+inline double MulAdd(double a, double b, double c) {
+#if defined(TRIAXCAL_VECTOR_MOVE)
+  return std::fma(a, b, c);
+#else
+  return a * b + c;
+#endif
+}
+
+// Local damping (PFC): each component of the force is reduced by alpha |F| against the motion
+// (not at all for a component at rest). A select, not a branch: the sign of v is random.
+inline double LocallyDamped(double f, double v, double alpha) {
+  const double reduction = std::copysign(alpha * std::fabs(f), v);
+  return f - (v != 0.0 ? reduction : 0.0);
+}
+
+// The largest of the block's squared displacements, from its components d[3 k + c].
+inline double LargestSquare(const double* d, long count) {
+  double largest = 0.0;
+  for (long k = 0; k < count; ++k) {
+    const double* dk = d + 3 * k;
+    largest = std::max(largest, MulAdd(dk[2], dk[2], MulAdd(dk[1], dk[1], dk[0] * dk[0])));
+  }
+  return largest;
+}
+
+double MoveScalar(const MotionArrays& a, const MotionParams& m, long first, long count) {
+  const double gravity[3] = {m.gravity.x, m.gravity.y, m.gravity.z};
+  const bool has_gravity = gravity[0] != 0.0 || gravity[1] != 0.0 || gravity[2] != 0.0;
+  double displacement[3 * kMoveBlock];
+  for (long k = 0; k < count; ++k) {
+    const long i = first + k;
+    double* f = &a.force[i].x;
+    const double* t = &a.torque[i].x;
+    double* v = &a.velocity[i].x;
+    double* w = &a.angular_velocity[i].x;
+    double* x = &a.position[i].x;
+    const double* x0 = &a.reference[i].x;
+    // Without gravity no mass (a division) is needed.
+    const double mass = has_gravity ? 1.0 / a.inv_mass[i] : 0.0;
+    const double dv = a.inv_mass[i] * m.dt, dw = a.inv_inertia[i] * m.dt;
+    for (int c = 0; c < 3; ++c) {
+      f[c] = MulAdd(gravity[c], mass, f[c]);
+      v[c] = MulAdd(LocallyDamped(f[c], v[c], m.local_damping), dv, v[c]);
+      w[c] = MulAdd(LocallyDamped(t[c], w[c], m.local_damping), dw, w[c]);
+      x[c] = MulAdd(v[c], m.dt, x[c]);
+      displacement[3 * k + c] = x[c] - x0[c];
+    }
+  }
+  return LargestSquare(displacement, count);
+}
+
+#if defined(TRIAXCAL_VECTOR_MOVE)
+// Four particles' 3-vectors are twelve consecutive doubles, three registers; a per-particle
+// value (d0, d1, d2, d3) is spread to match them as (d0 d0 d0 d1), (d1 d1 d2 d2), (d2 d3 d3 d3).
+struct Spread {
+  __m256d lo, mid, hi;
+  explicit Spread(__m256d d)
+      : lo(_mm256_permute4x64_pd(d, 0x40)),
+        mid(_mm256_permute4x64_pd(d, 0xA5)),
+        hi(_mm256_permute4x64_pd(d, 0xFE)) {}
+};
+
+inline __m256d LocallyDamped(__m256d f, __m256d v, __m256d alpha) {
+  const __m256d sign = _mm256_set1_pd(-0.0);
+  // copysign(alpha |f|, v): alpha |f| has no sign bit, so OR in v's.
+  const __m256d reduction =
+      _mm256_or_pd(_mm256_mul_pd(alpha, _mm256_andnot_pd(sign, f)), _mm256_and_pd(v, sign));
+  const __m256d moving = _mm256_cmp_pd(v, _mm256_setzero_pd(), _CMP_NEQ_UQ);  // as v != 0.0
+  return _mm256_sub_pd(f, _mm256_and_pd(moving, reduction));
+}
+
+double MoveFour(const MotionArrays& a, const MotionParams& m, long first) {
+  const bool has_gravity = m.gravity.x != 0.0 || m.gravity.y != 0.0 || m.gravity.z != 0.0;
+  const __m256d dt = _mm256_set1_pd(m.dt), alpha = _mm256_set1_pd(m.local_damping);
+  const __m256d inv_mass = _mm256_loadu_pd(a.inv_mass + first);
+  const Spread dv(_mm256_mul_pd(inv_mass, dt));
+  const Spread dw(_mm256_mul_pd(_mm256_loadu_pd(a.inv_inertia + first), dt));
+  const Spread mass(has_gravity ? _mm256_div_pd(_mm256_set1_pd(1.0), inv_mass)
+                                : _mm256_setzero_pd());
+  const __m256d gravity[3] = {_mm256_setr_pd(m.gravity.x, m.gravity.y, m.gravity.z, m.gravity.x),
+                              _mm256_setr_pd(m.gravity.y, m.gravity.z, m.gravity.x, m.gravity.y),
+                              _mm256_setr_pd(m.gravity.z, m.gravity.x, m.gravity.y, m.gravity.z)};
+  const __m256d dv_of[3] = {dv.lo, dv.mid, dv.hi}, dw_of[3] = {dw.lo, dw.mid, dw.hi};
+  const __m256d mass_of[3] = {mass.lo, mass.mid, mass.hi};
+  double* f = &a.force[first].x;
+  const double* t = &a.torque[first].x;
+  double* v = &a.velocity[first].x;
+  double* w = &a.angular_velocity[first].x;
+  double* x = &a.position[first].x;
+  const double* x0 = &a.reference[first].x;
+  alignas(32) double displacement[3 * kMoveBlock];
+  for (int r = 0; r < 3; ++r) {
+    const int o = 4 * r;
+    const __m256d fr = _mm256_fmadd_pd(gravity[r], mass_of[r], _mm256_loadu_pd(f + o));
+    _mm256_storeu_pd(f + o, fr);
+    const __m256d vr = _mm256_loadu_pd(v + o), wr = _mm256_loadu_pd(w + o);
+    const __m256d v_new = _mm256_fmadd_pd(LocallyDamped(fr, vr, alpha), dv_of[r], vr);
+    const __m256d w_new =
+        _mm256_fmadd_pd(LocallyDamped(_mm256_loadu_pd(t + o), wr, alpha), dw_of[r], wr);
+    const __m256d x_new = _mm256_fmadd_pd(v_new, dt, _mm256_loadu_pd(x + o));
+    _mm256_storeu_pd(v + o, v_new);
+    _mm256_storeu_pd(w + o, w_new);
+    _mm256_storeu_pd(x + o, x_new);
+    _mm256_store_pd(displacement + o, _mm256_sub_pd(x_new, _mm256_loadu_pd(x0 + o)));
+  }
+  return LargestSquare(displacement, kMoveBlock);
+}
+#endif
+
+}  // namespace
+
+double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count) {
+#if defined(TRIAXCAL_VECTOR_MOVE)
+  if (count == kMoveBlock) return MoveFour(a, m, first);
+#endif
+  return MoveScalar(a, m, first, count);
+}
+
+}  // namespace triaxcal::kernel

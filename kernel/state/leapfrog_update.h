@@ -1,0 +1,42 @@
+// The particle update of one step (central differences with PFC's local damping), four particles
+// at a time: the hot half of Engine::IntegrateParticles once the forces are summed.
+//
+// Thread-count independence: particles are moved in blocks of kMoveBlock numbered from the start
+// of the arrays, and a block takes the vector path exactly when it is whole, so every particle
+// goes through the same instructions whatever the number of threads. The scalar path (the
+// array's last, partial block, and every block on targets without AVX2 + FMA) computes the same
+// values bit for bit: the same operations in the same order, fused multiply-adds where the
+// vector path fuses.
+#pragma once
+
+#include "kernel/core/vec3.h"
+#include "kernel/state/particles.h"
+
+namespace triaxcal::kernel {
+
+constexpr long kMoveBlock = 4;
+
+struct MotionParams {
+  double dt = 0.0;             // s
+  double local_damping = 0.0;  // alpha, [0, 1)
+  Vec3 gravity;                // m/s^2
+};
+
+// Raw views of the arrays the update reads and writes.
+struct MotionArrays {
+  Vec3* __restrict force;  // in: contact and wall forces; out: plus gravity, N
+  const Vec3* __restrict torque;
+  Vec3* __restrict velocity;
+  Vec3* __restrict angular_velocity;
+  Vec3* __restrict position;
+  const Vec3* __restrict reference;  // positions at the last rebuild
+  const double* __restrict inv_mass;
+  const double* __restrict inv_inertia;
+};
+
+// Moves particles [first, first + count), count <= kMoveBlock, one step: adds gravity to the
+// force, updates velocities (local damping), angular velocities and positions. Returns the
+// largest squared displacement from the reference among them, m^2.
+double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count);
+
+}  // namespace triaxcal::kernel
