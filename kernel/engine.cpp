@@ -10,7 +10,7 @@
 #include "kernel/core/error.h"
 #include "kernel/state/leapfrog_update.h"
 
-#if defined(__AVX__)
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
 #include <immintrin.h>
 #endif
 
@@ -266,7 +266,7 @@ struct ParticleView {
 // The AVX version adds the same numbers in the same order, four components to a register.
 inline void SumContributions(const Contribution* __restrict begin,
                              const Contribution* __restrict end, Vec3* f, Vec3* t) {
-#if defined(__AVX__)
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
   __m256d fxyz_tx = _mm256_setzero_pd();
   __m128d ty_tz = _mm_setzero_pd();
   for (const Contribution* c = begin; c != end; ++c) {

@@ -13,30 +13,23 @@
 #include <vector>
 
 #include "kernel/contact/linear_contact.h"
+#include "kernel/contact/pair_block_io.h"
+#include "kernel/core/simd_path.h"
 #include "kernel/neighbor/contact_list.h"
 #include "kernel/state/particles.h"
 
 namespace triaxcal::kernel {
 
-constexpr int kPairBlock = static_cast<int>(kPairPadding);
-
-// One particle's state as the pass reads it, in three 32-byte rows: the gather loads a pair's
-// particles with six whole-row loads from one 96-byte record (instead of 28 scalar loads from
-// four arrays) and transposes them in registers. Copied from Particles at the start of every
-// pass (about 4 % of the step), so nothing else has to keep a second copy of the state in step.
-struct alignas(32) PackedParticle {
-  double x, y, z, radius;       // m
-  double vx, vy, vz, unused_v;  // m/s
-  double wx, wy, wz, unused_w;  // rad/s
-};
-
 // Computes every listed pair's force and torques into its contribution slots and updates the
 // pairs' history (shear spring, bond, activity). Requires zero damping ratios; `any_bonded`
 // false promises that no listed pair is bonded. `packed` is the caller's scratch buffer, kept
-// between steps so that the step allocates nothing. Returns the bonds that broke in this step.
+// between steps so that the step allocates nothing; `path` picks the gather and scatter (both
+// give the same bits; the portable one is there for tests and non-AVX builds). Returns the bonds
+// that broke in this step.
 BondBreaks ComputeUndampedPairForces(const Particles& particles, const LinearContactParams& params,
                                      const BondStrength& bond, double dt, int threads,
                                      bool any_bonded, ContactList* list,
-                                     std::vector<PackedParticle>* packed);
+                                     std::vector<PackedParticle>* packed,
+                                     SimdPath path = kFastestSimdPath);
 
 }  // namespace triaxcal::kernel

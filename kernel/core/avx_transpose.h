@@ -3,11 +3,12 @@
 // without a scalar load or store per value. Only shuffles: every value arrives bit for bit, so
 // code using these computes exactly what the scalar gather and scatter it replaces computed.
 //
-// Available when the compiler targets AVX (-march=native on any x86-64 CPU of the last decade);
-// callers keep a scalar path for other targets.
+// Available on the AVX path (kernel/core/simd_path.h); callers keep a portable path.
 #pragma once
 
-#if defined(__AVX__)
+#include "kernel/core/simd_path.h"
+
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
 #include <immintrin.h>
 
 namespace triaxcal::kernel {
@@ -38,4 +39,4 @@ inline void Interleave2(__m256d p, __m256d q, __m128d* r0, __m128d* r1, __m128d*
 
 }  // namespace triaxcal::kernel
 
-#endif  // __AVX__
+#endif  // TRIAXCAL_HAVE_AVX_PATH

@@ -3,9 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#if defined(__AVX2__) && defined(__FMA__)
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
 #include <immintrin.h>
-#define TRIAXCAL_VECTOR_MOVE 1
 #endif
 
 namespace triaxcal::kernel {
@@ -13,7 +12,7 @@ namespace {
 
 // a * b + c, fused where the vector path fuses (so both round alike), plain elsewhere.
 inline double MulAdd(double a, double b, double c) {
-#if defined(TRIAXCAL_VECTOR_MOVE)
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
   return std::fma(a, b, c);
 #else
   return a * b + c;
@@ -63,7 +62,7 @@ double MoveScalar(const MotionArrays& a, const MotionParams& m, long first, long
   return LargestSquare(displacement, count);
 }
 
-#if defined(TRIAXCAL_VECTOR_MOVE)
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
 // Four particles' 3-vectors are twelve consecutive doubles, three registers; a per-particle
 // value (d0, d1, d2, d3) is spread to match them as (d0 d0 d0 d1), (d1 d1 d2 d2), (d2 d3 d3 d3).
 struct Spread {
@@ -123,10 +122,12 @@ double MoveFour(const MotionArrays& a, const MotionParams& m, long first) {
 
 }  // namespace
 
-double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count) {
-#if defined(TRIAXCAL_VECTOR_MOVE)
-  if (count == kMoveBlock) return MoveFour(a, m, first);
+double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count,
+                         SimdPath path) {
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
+  if (path == SimdPath::kAvx && count == kMoveBlock) return MoveFour(a, m, first);
 #endif
+  (void)path;
   return MoveScalar(a, m, first, count);
 }
 

@@ -3,12 +3,13 @@
 //
 // Thread-count independence: particles are moved in blocks of kMoveBlock numbered from the start
 // of the arrays, and a block takes the vector path exactly when it is whole, so every particle
-// goes through the same instructions whatever the number of threads. The scalar path (the
-// array's last, partial block, and every block on targets without AVX2 + FMA) computes the same
-// values bit for bit: the same operations in the same order, fused multiply-adds where the
-// vector path fuses.
+// goes through the same instructions whatever the number of threads. The portable path (the
+// array's last, partial block, and every block without the AVX path) computes the same values
+// bit for bit: the same operations in the same order, fused multiply-adds where the vector path
+// fuses (tests/kernel/leapfrog_update_test.cpp).
 #pragma once
 
+#include "kernel/core/simd_path.h"
 #include "kernel/core/vec3.h"
 #include "kernel/state/particles.h"
 
@@ -37,6 +38,7 @@ struct MotionArrays {
 // Moves particles [first, first + count), count <= kMoveBlock, one step: adds gravity to the
 // force, updates velocities (local damping), angular velocities and positions. Returns the
 // largest squared displacement from the reference among them, m^2.
-double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count);
+double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count,
+                         SimdPath path = kFastestSimdPath);
 
 }  // namespace triaxcal::kernel

@@ -4,6 +4,8 @@
 // that hold, break in tension and break in shear, and must agree.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <cstring>
+#include <vector>
 
 #include "kernel/contact/undamped_pair_kernel.h"
 #include "kernel/core/rng.h"
@@ -162,4 +164,57 @@ TEST_CASE("the SIMD force pass agrees with the contact law on unbonded pairs",
 
 TEST_CASE("the SIMD force pass agrees with the contact law on bonded pairs", "[kernel][contact]") {
   CompareKernelWithLaw(true);
+}
+
+namespace {
+
+bool SameBits(const void* a, const void* b, std::size_t bytes) {
+  return std::memcmp(a, b, bytes) == 0;
+}
+
+template <class T>
+bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
+  return a.size() == b.size() && SameBits(a.data(), b.data(), a.size() * sizeof(T));
+}
+
+}  // namespace
+
+// The AVX gather and scatter (packed rows, in-register transposes) must move exactly the values
+// the portable loops move, so the pass gives the same bits on either path: no tolerance. On a
+// build without the AVX path both runs take the portable one and the test says so.
+TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
+          "[kernel][contact]") {
+  if (kFastestSimdPath == SimdPath::kPortable)
+    WARN("built without the AVX path: both runs are portable");
+  LinearContactParams law;
+  law.normal_stiffness = 6e4;
+  law.shear_stiffness = 6e4 / 1.33;
+  law.friction = 0.5;
+  BondStrength bond;
+  bond.tensile = 3.0;
+  bond.shear = 8.0;
+  for (const bool with_bonds : {false, true}) {
+    INFO("bonds: " << with_bonds);
+    Scene fast = MakeScene(with_bonds);
+    Scene portable = MakeScene(with_bonds);
+    std::vector<PackedParticle> packed_fast, packed_portable;
+    const BondBreaks breaks_fast = ComputeUndampedPairForces(
+        fast.particles, law, bond, kDt, 2, with_bonds, &fast.list, &packed_fast, kFastestSimdPath);
+    const BondBreaks breaks_portable =
+        ComputeUndampedPairForces(portable.particles, law, bond, kDt, 2, with_bonds, &portable.list,
+                                  &packed_portable, SimdPath::kPortable);
+    CHECK(breaks_fast.tensile == breaks_portable.tensile);
+    CHECK(breaks_fast.shear == breaks_portable.shear);
+    CHECK(SameBits(packed_fast, packed_portable));
+    CHECK(SameBits(fast.list.shear_x, portable.list.shear_x));
+    CHECK(SameBits(fast.list.shear_y, portable.list.shear_y));
+    CHECK(SameBits(fast.list.shear_z, portable.list.shear_z));
+    CHECK(SameBits(fast.list.active, portable.list.active));
+    CHECK(SameBits(fast.list.bonded, portable.list.bonded));
+    // Every slot but the spare one at the end, which padding pairs overwrite in any order.
+    const std::size_t slots = fast.list.contribution.size() - 1;
+    REQUIRE(portable.list.contribution.size() == slots + 1);
+    CHECK(SameBits(fast.list.contribution.data(), portable.list.contribution.data(),
+                   slots * sizeof(Contribution)));
+  }
 }

@@ -1,0 +1,61 @@
+// Moving data in and out of the SIMD pair pass (undamped_pair_kernel.cpp): the particles' state
+// packed into rows, a block of pairs gathered into lanes, and the block's forces scattered to
+// the particles' contribution slots. Each has a portable version and an AVX one that moves the
+// same values with whole-row loads, in-register transposes and vector stores; they give the
+// same bits (tests/kernel/pair_kernel_test.cpp).
+#pragma once
+
+#include <cstdint>
+
+#include "kernel/core/simd_path.h"
+#include "kernel/neighbor/contact_list.h"
+#include "kernel/state/particles.h"
+
+namespace triaxcal::kernel {
+
+// Pairs per block: the list is padded to a whole number of blocks, so every pair goes through
+// the same instructions whatever the schedule.
+constexpr int kPairBlock = static_cast<int>(kPairPadding);
+
+// One particle's state as the pass reads it, in three 32-byte rows: the gather loads a pair's
+// particles with six whole-row loads from one 96-byte record (instead of 28 scalar loads from
+// four arrays) and transposes them in registers. Copied from Particles at the start of every
+// pass (about 4 % of the step), so nothing else has to keep a second copy of the state in step.
+struct alignas(32) PackedParticle {
+  double x, y, z, radius;       // m
+  double vx, vy, vz, unused_v;  // m/s
+  double wx, wy, wz, unused_w;  // rad/s
+};
+
+// One block's particle data, gathered into lanes so the arithmetic runs on whole vectors.
+struct alignas(64) BlockInput {
+  double dx[kPairBlock], dy[kPairBlock], dz[kPairBlock];     // x_j - x_i, m
+  double ri[kPairBlock], rj[kPairBlock];                     // radii, m
+  double dvx[kPairBlock], dvy[kPairBlock], dvz[kPairBlock];  // v_j - v_i, m/s
+  double wix[kPairBlock], wiy[kPairBlock], wiz[kPairBlock];  // omega_i, rad/s
+  double wjx[kPairBlock], wjy[kPairBlock], wjz[kPairBlock];  // omega_j, rad/s
+  double bonded[kPairBlock];                                 // 1 if a bond joins them
+};
+
+struct alignas(64) BlockOutput {
+  double active[kPairBlock], bonded[kPairBlock];  // the flags after this step, 0 or 1
+  double event[kPairBlock];  // 0 none, 1 bond broke in tension, 2 bond broke in shear
+  double fx[kPairBlock], fy[kPairBlock], fz[kPairBlock];     // on the first particle, N
+  double t1x[kPairBlock], t1y[kPairBlock], t1z[kPairBlock];  // torque on the first, N m
+  double t2x[kPairBlock], t2y[kPairBlock], t2z[kPairBlock];  // torque on the second, N m
+};
+
+// Copies particles [begin, end) into `packed` (sized for all of them).
+void PackParticles(const Particles& particles, long begin, long end, PackedParticle* packed,
+                   SimdPath path);
+
+// Fills `in` (all but the bond flags) for the block's pairs (first[l], second[l]).
+void GatherBlock(const PackedParticle* packed, const std::int32_t* first,
+                 const std::int32_t* second, BlockInput* in, SimdPath path);
+
+// Writes the block's contributions: (f, t1) to each pair's first particle's slot, (-f, t2) to
+// its second's.
+void ScatterBlock(const BlockOutput& out, const std::int32_t* slot_first,
+                  const std::int32_t* slot_second, Contribution* slot, SimdPath path);
+
+}  // namespace triaxcal::kernel
