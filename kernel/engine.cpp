@@ -262,16 +262,36 @@ struct ParticleView {
         inv_inertia(p.inv_inertia.data()) {}
 };
 
-// f and t (zero on entry) += the contributions [begin, end), in order, component by component.
-// The AVX version adds the same numbers in the same order, four components to a register.
-inline void SumContributions(const Contribution* __restrict begin,
-                             const Contribution* __restrict end, Vec3* f, Vec3* t) {
+// The views the sum of a particle's contributions reads (ContactList).
+struct ContributionView {
+  const PairContribution* __restrict contribution;
+  const std::int32_t* __restrict own_begin;
+  const std::int32_t* __restrict incoming_begin;
+  const std::int32_t* __restrict incoming_pair;
+
+  explicit ContributionView(const ContactList& list)
+      : contribution(list.contribution.data()),
+        own_begin(list.own_begin.data()),
+        incoming_begin(list.incoming_begin.data()),
+        incoming_pair(list.incoming_pair.data()) {}
+};
+
+// f and t = the sum of particle i's contributions in their fixed order: the pairs where it is
+// first, then those where it is second, each in list order, component by component. The AVX
+// version adds the same numbers in the same order, four components to a register.
+inline void SumContributions(const ContributionView& v, long i, Vec3* f, Vec3* t) {
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
   __m256d fxyz_tx = _mm256_setzero_pd();
   __m128d ty_tz = _mm_setzero_pd();
-  for (const Contribution* c = begin; c != end; ++c) {
-    fxyz_tx = _mm256_add_pd(fxyz_tx, _mm256_loadu_pd(&c->fx));
-    ty_tz = _mm_add_pd(ty_tz, _mm_loadu_pd(&c->ty));
+  for (std::int32_t k = v.own_begin[i]; k < v.own_begin[i + 1]; ++k) {
+    const Contribution& c = v.contribution[k].first;
+    fxyz_tx = _mm256_add_pd(fxyz_tx, _mm256_loadu_pd(&c.fx));
+    ty_tz = _mm_add_pd(ty_tz, _mm_loadu_pd(&c.ty));
+  }
+  for (std::int32_t s = v.incoming_begin[i]; s < v.incoming_begin[i + 1]; ++s) {
+    const Contribution& c = v.contribution[v.incoming_pair[s]].second;
+    fxyz_tx = _mm256_add_pd(fxyz_tx, _mm256_loadu_pd(&c.fx));
+    ty_tz = _mm_add_pd(ty_tz, _mm_loadu_pd(&c.ty));
   }
   alignas(32) double sum[6];
   _mm256_store_pd(sum, fxyz_tx);
@@ -279,9 +299,15 @@ inline void SumContributions(const Contribution* __restrict begin,
   *f = Vec3(sum[0], sum[1], sum[2]);
   *t = Vec3(sum[3], sum[4], sum[5]);
 #else
-  for (const Contribution* c = begin; c != end; ++c) {
-    *f += Vec3(c->fx, c->fy, c->fz);
-    *t += Vec3(c->tx, c->ty, c->tz);
+  *f = Vec3();
+  *t = Vec3();
+  auto add = [f, t](const Contribution& c) {
+    *f += Vec3(c.fx, c.fy, c.fz);
+    *t += Vec3(c.tx, c.ty, c.tz);
+  };
+  for (std::int32_t k = v.own_begin[i]; k < v.own_begin[i + 1]; ++k) add(v.contribution[k].first);
+  for (std::int32_t s = v.incoming_begin[i]; s < v.incoming_begin[i + 1]; ++s) {
+    add(v.contribution[v.incoming_pair[s]].second);
   }
 #endif
 }
@@ -343,8 +369,7 @@ void Engine::ComputePairForces() {
 void Engine::IntegrateParticles() {
   const double dt = time_step_;
   const ParticleView p(particles_);
-  const Contribution* __restrict slot = contacts_.contribution.data();
-  const std::int32_t* __restrict slots = contacts_.contribution_begin.data();
+  const ContributionView contributions(contacts_);
   const std::uint8_t* __restrict mask = wall_mask_.data();
   const int walls = wall_count();
   const long n = static_cast<long>(particles_.size());
@@ -359,16 +384,16 @@ void Engine::IntegrateParticles() {
   double max_d2 = 0.0;
 
 #pragma omp parallel num_threads(threads_) \
-    firstprivate(dt, p, slot, slots, mask, walls, motion, arrays)
+    firstprivate(dt, p, contributions, mask, walls, motion, arrays)
   {
-    // Sums first: each particle adds its contribution slots in their fixed order. Both loops
+    // Sums first: each particle adds its contributions in their fixed order. Both loops
     // go by the same blocks with the same static schedule, so each thread moves the particles
     // whose sums it just wrote.
 #pragma omp for schedule(static)
     for (long b = 0; b < blocks; ++b) {
       for (long i = b * kMoveBlock; i < std::min(n, (b + 1) * kMoveBlock); ++i) {
         Vec3 f, t;
-        SumContributions(slot + slots[i], slot + slots[i + 1], &f, &t);
+        SumContributions(contributions, i, &f, &t);
         if (mask[i]) {
           // Returned by value: taking the accumulators' addresses would force them to memory.
           const WallLoad wall = WallContacts(i, walls, dt);

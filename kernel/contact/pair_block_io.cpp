@@ -41,11 +41,10 @@ void GatherPortable(const PackedParticle* __restrict p, const std::int32_t* __re
   }
 }
 
-void ScatterPortable(const BlockOutput& out, const std::int32_t* __restrict slot_first,
-                     const std::int32_t* __restrict slot_second, Contribution* __restrict slot) {
+void ScatterPortable(const BlockOutput& out, PairContribution* __restrict records) {
   for (int l = 0; l < kPairBlock; ++l) {
-    slot[slot_first[l]] = {out.fx[l], out.fy[l], out.fz[l], out.t1x[l], out.t1y[l], out.t1z[l]};
-    slot[slot_second[l]] = {-out.fx[l], -out.fy[l], -out.fz[l], out.t2x[l], out.t2y[l], out.t2z[l]};
+    records[l].first = {out.fx[l], out.fy[l], out.fz[l], out.t1x[l], out.t1y[l], out.t1z[l]};
+    records[l].second = {-out.fx[l], -out.fy[l], -out.fz[l], out.t2x[l], out.t2y[l], out.t2z[l]};
   }
 }
 
@@ -114,8 +113,7 @@ void GatherAvx(const PackedParticle* __restrict p, const std::int32_t* __restric
 }
 
 // Four pairs at a time: component registers transposed back into Contribution rows.
-void ScatterAvx(const BlockOutput& out, const std::int32_t* __restrict slot_first,
-                const std::int32_t* __restrict slot_second, Contribution* __restrict slot) {
+void ScatterAvx(const BlockOutput& out, PairContribution* __restrict records) {
   const __m256d sign = _mm256_set1_pd(-0.0);
   for (int l0 = 0; l0 < kPairBlock; l0 += 4) {
     const __m256d fx = _mm256_load_pd(out.fx + l0), fy = _mm256_load_pd(out.fy + l0),
@@ -127,7 +125,7 @@ void ScatterAvx(const BlockOutput& out, const std::int32_t* __restrict slot_firs
     Interleave2(_mm256_load_pd(out.t1y + l0), _mm256_load_pd(out.t1z + l0), &rest[0], &rest[1],
                 &rest[2], &rest[3]);
     for (int q = 0; q < 4; ++q) {
-      Contribution* c = slot + slot_first[l0 + q];
+      Contribution* c = &records[l0 + q].first;
       _mm256_storeu_pd(&c->fx, row[q]);
       _mm_storeu_pd(&c->ty, rest[q]);
     }
@@ -137,7 +135,7 @@ void ScatterAvx(const BlockOutput& out, const std::int32_t* __restrict slot_firs
     Interleave2(_mm256_load_pd(out.t2y + l0), _mm256_load_pd(out.t2z + l0), &rest[0], &rest[1],
                 &rest[2], &rest[3]);
     for (int q = 0; q < 4; ++q) {
-      Contribution* c = slot + slot_second[l0 + q];
+      Contribution* c = &records[l0 + q].second;
       _mm256_storeu_pd(&c->fx, row[q]);
       _mm_storeu_pd(&c->ty, rest[q]);
     }
@@ -165,13 +163,12 @@ void GatherBlock(const PackedParticle* packed, const std::int32_t* first,
   GatherPortable(packed, first, second, in);
 }
 
-void ScatterBlock(const BlockOutput& out, const std::int32_t* slot_first,
-                  const std::int32_t* slot_second, Contribution* slot, SimdPath path) {
+void ScatterBlock(const BlockOutput& out, PairContribution* records, SimdPath path) {
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-  if (path == SimdPath::kAvx) return ScatterAvx(out, slot_first, slot_second, slot);
+  if (path == SimdPath::kAvx) return ScatterAvx(out, records);
 #endif
   (void)path;
-  ScatterPortable(out, slot_first, slot_second, slot);
+  ScatterPortable(out, records);
 }
 
 }  // namespace triaxcal::kernel

@@ -1,6 +1,6 @@
 // Moving data in and out of the SIMD pair pass (undamped_pair_kernel.cpp): the particles' state
-// packed into rows, a block of pairs gathered into lanes, and the block's forces scattered to
-// the particles' contribution slots. Each has a portable version and an AVX one that moves the
+// packed into rows, a block of pairs gathered into lanes, and the block's forces written to the
+// pairs' contribution records. Each has a portable version and an AVX one that moves the
 // same values with whole-row loads, in-register transposes and vector stores; they give the
 // same bits (tests/kernel/pair_kernel_test.cpp).
 #pragma once
@@ -53,9 +53,8 @@ void PackParticles(const Particles& particles, long begin, long end, PackedParti
 void GatherBlock(const PackedParticle* packed, const std::int32_t* first,
                  const std::int32_t* second, BlockInput* in, SimdPath path);
 
-// Writes the block's contributions: (f, t1) to each pair's first particle's slot, (-f, t2) to
-// its second's.
-void ScatterBlock(const BlockOutput& out, const std::int32_t* slot_first,
-                  const std::int32_t* slot_second, Contribution* slot, SimdPath path);
+// Writes the block's contributions to its pairs' records (`records` points at the block's first
+// pair): (f, t1) for each pair's first particle, (-f, t2) for its second.
+void ScatterBlock(const BlockOutput& out, PairContribution* records, SimdPath path);
 
 }  // namespace triaxcal::kernel

@@ -20,9 +20,7 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
   double* __restrict shear_z = list->shear_z.data();
   std::uint8_t* __restrict active = list->active.data();
   std::uint8_t* __restrict bonded = list->bonded.data();
-  const std::int32_t* __restrict slot_first = list->slot_first.data();
-  const std::int32_t* __restrict slot_second = list->slot_second.data();
-  Contribution* __restrict slot = list->contribution.data();
+  PairContribution* __restrict contribution = list->contribution.data();
   // Whole blocks: the arrays are padded (ContactList::Resize), so no pair is left for a
   // differently compiled remainder loop.
   const long blocks = static_cast<long>((list->size() + kPairBlock - 1) / kPairBlock);
@@ -31,9 +29,9 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
   const double tensile = bond.tensile, shear2 = bond.shear * bond.shear;
   long broke_tensile = 0, broke_shear = 0;
 
-#pragma omp parallel num_threads(threads)                                                      \
-    firstprivate(packed, first, second, shear_x, shear_y, shear_z, active, bonded, slot_first, \
-                 slot_second, slot, kn, ks_dt, mu, tensile, shear2, path)
+#pragma omp parallel num_threads(threads)                                                        \
+    firstprivate(packed, first, second, shear_x, shear_y, shear_z, active, bonded, contribution, \
+                 kn, ks_dt, mu, tensile, shear2, path)
   {
     // Each thread packs an equal share of the particles; the barrier at the end of the loop
     // makes every row visible before any pair reads it.
@@ -120,7 +118,7 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
         out.t2y[l] = ly * tj;
         out.t2z[l] = lz * tj;
       }
-      // Flags, counts and the scatter to the particles' slots stay out of the vector loop.
+      // Flags, counts and the contribution records stay out of the vector loop.
       for (int l = 0; l < kPairBlock; ++l) {
         const long k = k0 + l;
         active[k] = out.active[l] != 0.0;
@@ -130,7 +128,7 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
           broke_shear += out.event[l] == 2.0;
         }
       }
-      ScatterBlock(out, slot_first + k0, slot_second + k0, slot, path);
+      ScatterBlock(out, contribution + k0, path);
     }
   }
   BondBreaks breaks;

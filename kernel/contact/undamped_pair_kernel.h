@@ -20,7 +20,7 @@
 
 namespace triaxcal::kernel {
 
-// Computes every listed pair's force and torques into its contribution slots and updates the
+// Computes every listed pair's force and torques into its contribution record and updates the
 // pairs' history (shear spring, bond, activity). Requires zero damping ratios; `any_bonded`
 // false promises that no listed pair is bonded. `packed` is the caller's scratch buffer, kept
 // between steps so that the step allocates nothing; `path` picks the gather and scatter (both

@@ -175,30 +175,6 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   for (std::size_t p = 0; p < pairs; ++p) {
     list->incoming_pair[fill[list->second[p]]++] = static_cast<std::int32_t>(p);
   }
-  list->AssignSlots(n);
-}
-
-void ContactList::AssignSlots(std::size_t n) {
-  contribution_begin.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t count =
-        (own_begin[i + 1] - own_begin[i]) + (incoming_begin[i + 1] - incoming_begin[i]);
-    contribution_begin[i + 1] = contribution_begin[i] + count;
-  }
-  const std::int32_t slots = contribution_begin[n];
-  for (std::size_t i = 0; i < n; ++i) {
-    const std::int32_t own_count = own_begin[i + 1] - own_begin[i];
-    for (std::int32_t k = own_begin[i]; k < own_begin[i + 1]; ++k) {
-      slot_first[k] = contribution_begin[i] + (k - own_begin[i]);
-    }
-    for (std::int32_t s = incoming_begin[i]; s < incoming_begin[i + 1]; ++s) {
-      slot_second[incoming_pair[s]] = contribution_begin[i] + own_count + (s - incoming_begin[i]);
-    }
-  }
-  for (std::size_t k = pair_count; k < slot_first.size(); ++k) {
-    slot_first[k] = slot_second[k] = slots;  // the spare slot
-  }
-  contribution.resize(slots + 1);
 }
 
 void ContactList::Resize(std::size_t pairs) {
@@ -207,12 +183,11 @@ void ContactList::Resize(std::size_t pairs) {
   first.resize(padded);
   second.resize(padded);
   for (auto* v : {&shear_x, &shear_y, &shear_z}) v->resize(padded);
-  slot_first.resize(padded);
-  slot_second.resize(padded);
+  contribution.resize(padded);
   bonded.resize(padded);
   active.resize(padded);
   // Padding pairs repeat pair 0 (or particle 0 with itself in an empty list): their results are
-  // written to the padding slots and never read.
+  // written to their own records and never read.
   for (std::size_t k = pairs; k < padded; ++k) {
     first[k] = pairs > 0 ? first[0] : 0;
     second[k] = pairs > 0 ? second[0] : 0;

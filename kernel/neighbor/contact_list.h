@@ -4,9 +4,10 @@
 // (also after particles were reordered), so shear springs and bonds never notice a rebuild.
 //
 // For thread-count-independent force sums, forces are not accumulated concurrently: pass 1
-// writes each pair's contribution to each of its two particles into a slot reserved for it
-// (`contribution`, grouped by particle: first the pairs where the particle is first, then those
-// where it is second), pass 2 lets each particle sum its own slots in order.
+// writes each pair's contributions to its two particles into the pair's own record
+// (`contribution`, in pair order, so the writes stream), pass 2 lets each particle sum its
+// records in a fixed order: the pairs where it is first, then those where it is second, each in
+// list order.
 #pragma once
 
 #include <cstdint>
@@ -22,11 +23,15 @@ namespace triaxcal::kernel {
 // consecutive pairs with whole vector loads and stores (kernel/contact/undamped_pair_kernel.cpp).
 constexpr std::size_t kPairPadding = 8;
 
-// What one pair gives one of its particles: force on it, N, and torque on it, N m. One record per
-// slot, so the force pass writes, and the particle's sum reads, one contiguous 48-byte record
-// instead of six scattered doubles.
+// What one pair gives one of its particles: force on it, N, and torque on it, N m, as one
+// contiguous 48-byte record that the force pass writes and the particle's sum reads whole.
 struct Contribution {
   double fx, fy, fz, tx, ty, tz;
+};
+
+// What pair k gave its first and its second particle in the last step (second.f = -first.f).
+struct PairContribution {
+  Contribution first, second;
 };
 
 struct ContactList {
@@ -36,13 +41,8 @@ struct ContactList {
   std::vector<double> shear_x, shear_y, shear_z;
   std::vector<std::uint8_t> bonded, active;
 
-  // Where pair k's contributions go: slot_first[k] for its first particle, slot_second[k] for
-  // its second (padding pairs write to the spare slot at the end).
-  std::vector<std::int32_t> slot_first, slot_second;
-  // Particle i's slots are [contribution_begin[i], contribution_begin[i + 1]).
-  std::vector<std::int32_t> contribution_begin;
-  // The last step's contributions.
-  std::vector<Contribution> contribution;
+  // The last step's contributions, one record per pair (padding pairs included).
+  std::vector<PairContribution> contribution;
 
   // Pairs whose first particle is i: [own_begin[i], own_begin[i + 1]).
   std::vector<std::int32_t> own_begin;
@@ -70,21 +70,16 @@ struct ContactList {
   }
   // Force of pair k on its first particle in the last step, N.
   Vec3 force(std::size_t k) const {
-    const std::int32_t s = slot_first[k];
-    return {contribution[s].fx, contribution[s].fy, contribution[s].fz};
+    const Contribution& c = contribution[k].first;
+    return {c.fx, c.fy, c.fz};
   }
   // Records pair k's force on its first particle (the second gets -force) and both torques.
   void set_force(std::size_t k, const Vec3& f, const Vec3& t_first, const Vec3& t_second) {
-    SetContribution(slot_first[k], f, t_first);
-    SetContribution(slot_second[k], -f, t_second);
-  }
-  void SetContribution(std::int32_t s, const Vec3& f, const Vec3& t) {
-    contribution[s] = {f.x, f.y, f.z, t.x, t.y, t.z};
+    contribution[k].first = {f.x, f.y, f.z, t_first.x, t_first.y, t_first.z};
+    contribution[k].second = {-f.x, -f.y, -f.z, t_second.x, t_second.y, t_second.z};
   }
   // Sizes every per-pair array to `pairs` (new forces are written by the next force pass).
   void Resize(std::size_t pairs);
-  // Lays out the contribution slots from first/second (after they are final).
-  void AssignSlots(std::size_t particles);
 };
 
 // Rebuilds `list` for the particles as they are now. `new_index_of_old` maps the particle indices

@@ -66,8 +66,8 @@ struct PairOutcome {
 PairOutcome FromKernel(const ContactList& list, std::size_t k) {
   PairOutcome o;
   o.force = list.force(k);
-  const Contribution& a = list.contribution[list.slot_first[k]];
-  const Contribution& b = list.contribution[list.slot_second[k]];
+  const Contribution& a = list.contribution[k].first;
+  const Contribution& b = list.contribution[k].second;
   o.torque_first = Vec3(a.tx, a.ty, a.tz);
   o.torque_second = Vec3(b.tx, b.ty, b.tz);
   o.shear = Vec3(list.shear_x[k], list.shear_y[k], list.shear_z[k]);
@@ -211,10 +211,6 @@ TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
     CHECK(SameBits(fast.list.shear_z, portable.list.shear_z));
     CHECK(SameBits(fast.list.active, portable.list.active));
     CHECK(SameBits(fast.list.bonded, portable.list.bonded));
-    // Every slot but the spare one at the end, which padding pairs overwrite in any order.
-    const std::size_t slots = fast.list.contribution.size() - 1;
-    REQUIRE(portable.list.contribution.size() == slots + 1);
-    CHECK(SameBits(fast.list.contribution.data(), portable.list.contribution.data(),
-                   slots * sizeof(Contribution)));
+    CHECK(SameBits(fast.list.contribution, portable.list.contribution));
   }
 }
