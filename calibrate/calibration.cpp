@@ -1078,9 +1078,17 @@ std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<doubl
     runs.push_back(std::move(o));
     run_condition.push_back(c);
   }
-  const std::vector<kernel::TriaxialResult> results =
-      RunTriaxialBatch(runs, options_.batch, nullptr, options_.keep_going);
+  // Longest first, as long as the previous candidate's runs took: the next candidate's are
+  // about as long, and a batch of unequal runs started in condition order left a core idle.
+  std::vector<double> expected_seconds;
+  for (const std::size_t c : run_condition) {
+    expected_seconds.push_back(c < last_run_seconds_.size() ? last_run_seconds_[c] : 0.0);
+  }
+  const std::vector<kernel::TriaxialResult> results = RunTriaxialBatch(
+      runs, options_.batch, nullptr, options_.keep_going, LongestFirst(expected_seconds));
+  last_run_seconds_.resize(count, 0.0);
   for (std::size_t k = 0; k < results.size(); ++k) {
+    last_run_seconds_[run_condition[k]] = results[k].wall_time_s;
     SimulatedCondition& sim = out[run_condition[k]];
     sim.result = results[k];
     sim.bonds.condition = job.conditions[run_condition[k]].name;

@@ -109,6 +109,8 @@ class DemSimulator {
   const CalibrationJob* job_;
   DemSimulatorOptions options_;
   std::map<std::string, PackingOrFailure> packings_;  // by file name
+  // Each condition's run time in the last call, s (0 = none yet): the next call's start order.
+  std::vector<double> last_run_seconds_;
 };
 
 // The mean response of one candidate over several packings: per condition, the curves of every

@@ -3,9 +3,11 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <exception>
 #include <atomic>
+#include <exception>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 #include <thread>
 
 namespace triaxcal::calibrate {
@@ -22,18 +24,33 @@ BatchSplit ResolveBatchSplit(const BatchOptions& options, std::size_t runs) {
   return split;
 }
 
+std::vector<std::size_t> LongestFirst(const std::vector<double>& expected_seconds) {
+  std::vector<std::size_t> order(expected_seconds.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return expected_seconds[a] > expected_seconds[b];
+  });
+  return order;
+}
+
 void ForEachConcurrently(std::size_t count, int workers,
                          const std::function<void(std::size_t)>& task,
-                         const std::function<bool()>& proceed) {
+                         const std::function<bool()>& proceed,
+                         const std::vector<std::size_t>& order) {
   if (count == 0) return;
+  if (!order.empty() && order.size() != count) {
+    throw std::invalid_argument("ForEachConcurrently: the order must list each of the " +
+                                std::to_string(count) + " indices once");
+  }
   workers = std::max(1, std::min<int>(workers, static_cast<int>(count)));
   std::atomic<std::size_t> next{0};
   std::mutex lock;
   std::exception_ptr failure;  // the first exception of any worker, rethrown after the join
   auto work = [&]() {
     for (;;) {
-      const std::size_t index = next.fetch_add(1);
-      if (index >= count) return;
+      const std::size_t started = next.fetch_add(1);
+      if (started >= count) return;
+      const std::size_t index = order.empty() ? started : order[started];
       {
         std::lock_guard<std::mutex> guard(lock);
         if (failure || (proceed && !proceed())) return;
@@ -57,7 +74,7 @@ void ForEachConcurrently(std::size_t count, int workers,
 std::vector<kernel::TriaxialResult> RunTriaxialBatch(
     const std::vector<kernel::TriaxialOptions>& runs, const BatchOptions& options,
     const std::function<void(std::size_t, const kernel::TriaxialResult&)>& on_done,
-    const std::function<bool()>& keep_going) {
+    const std::function<bool()>& keep_going, const std::vector<std::size_t>& start_order) {
   std::vector<kernel::TriaxialResult> results(runs.size());
   const BatchSplit split = ResolveBatchSplit(options, runs.size());
   std::mutex report;  // serialises on_done and keep_going
@@ -81,7 +98,7 @@ std::vector<kernel::TriaxialResult> RunTriaxialBatch(
           on_done(index, results[index]);
         }
       },
-      proceed);
+      proceed, start_order);
   return results;
 }
 

@@ -27,11 +27,18 @@ struct BatchOptions {
 // Runs every test. `on_done(index, result)` (may be empty) is called once per finished run, from
 // the worker threads but never concurrently, so it can append to a journal. `keep_going` (may be
 // empty) is polled by every run; when it returns false runs stop (status kStopped) and no new
-// run starts.
+// run starts. `start_order` (a permutation of the run indices; empty = input order) is the order
+// in which runs start; results are in input order whatever it is.
 std::vector<kernel::TriaxialResult> RunTriaxialBatch(
     const std::vector<kernel::TriaxialOptions>& runs, const BatchOptions& options,
     const std::function<void(std::size_t, const kernel::TriaxialResult&)>& on_done = nullptr,
-    const std::function<bool()>& keep_going = nullptr);
+    const std::function<bool()>& keep_going = nullptr,
+    const std::vector<std::size_t>& start_order = {});
+
+// The start order that ends a batch soonest in the usual case: longest expected run first
+// (expected_seconds[i] for run i; 0 = not known, such runs last), ties in input order. With six
+// runs of 17-36 s on two workers, input order left one core idle for ~8 % of the batch.
+std::vector<std::size_t> LongestFirst(const std::vector<double>& expected_seconds);
 
 // The number of cores this process may use.
 int AvailableCores();
@@ -44,12 +51,14 @@ struct BatchSplit {
 };
 BatchSplit ResolveBatchSplit(const BatchOptions& options, std::size_t runs);
 
-// Calls task(index) for every index in [0, count), `workers` at a time, each index once; the
-// first exception thrown by a task is rethrown after every worker stopped (no new index starts
-// after it). `proceed` (may be empty) is asked before each index starts, under a lock; false
-// starts no more. RunTriaxialBatch and the calibration's packing preparation run on it.
+// Calls task(index) for every index in [0, count), `workers` at a time, each index once, starting
+// them in `order` (a permutation of [0, count); empty = increasing); the first exception thrown
+// by a task is rethrown after every worker stopped (no new index starts after it). `proceed`
+// (may be empty) is asked before each index starts, under a lock; false starts no more.
+// RunTriaxialBatch and the calibration's packing preparation run on it.
 void ForEachConcurrently(std::size_t count, int workers,
                          const std::function<void(std::size_t)>& task,
-                         const std::function<bool()>& proceed = nullptr);
+                         const std::function<bool()>& proceed = nullptr,
+                         const std::vector<std::size_t>& order = {});
 
 }  // namespace triaxcal::calibrate
