@@ -107,8 +107,7 @@ WallTally& Engine::WallTallyOf(int wall) {
 
 WallContactGeometry Engine::ProbeWall(int wall, const Vec3& p, double radius) const {
   const int planes = static_cast<int>(planes_.size());
-  return wall < planes ? planes_[wall].Probe(p, radius)
-                       : cylinders_[wall - planes].Probe(p, radius);
+  return wall < planes ? planes_[wall].Probe(p, radius) : cylinders_[wall - planes].Probe(p, radius);
 }
 
 std::int32_t Engine::IndexOfId(std::int32_t id) const {
@@ -162,8 +161,8 @@ bool Engine::NeedsRebuild() const {
   if (2.0 * reach > options_.skin) return true;
   const int planes = static_cast<int>(planes_.size());
   for (int w = 0; w < wall_count(); ++w) {
-    const double now =
-        w < planes ? Dot(planes_[w].point, planes_[w].normal) : cylinders_[w - planes].radius;
+    const double now = w < planes ? Dot(planes_[w].point, planes_[w].normal)
+                                  : cylinders_[w - planes].radius;
     if (reach + std::fabs(now - wall_ref_[w]) > options_.skin) return true;
   }
   return false;
@@ -215,8 +214,8 @@ void Engine::Rebuild() {
   const int planes = static_cast<int>(planes_.size());
   wall_ref_.resize(walls);
   for (int w = 0; w < walls; ++w) {
-    wall_ref_[w] =
-        w < planes ? Dot(planes_[w].point, planes_[w].normal) : cylinders_[w - planes].radius;
+    wall_ref_[w] = w < planes ? Dot(planes_[w].point, planes_[w].normal)
+                              : cylinders_[w - planes].radius;
   }
   max_displacement_ = 0.0;
   radius_growth_ = 0.0;
@@ -247,18 +246,14 @@ long Engine::InstallBonds(double max_gap) {
 // store single bytes (contact flags), which may alias anything, so without local copies the
 // compiler reloads every std::vector's data pointer after each such store.
 struct ParticleView {
-  Vec3* __restrict position, * __restrict velocity, * __restrict angular_velocity;
-  Vec3* __restrict force, * __restrict torque;
-  const double* __restrict radius, * __restrict inv_mass, * __restrict inv_inertia;
+  Vec3 *__restrict position, *__restrict velocity, *__restrict angular_velocity;
+  Vec3 *__restrict force, *__restrict torque;
+  const double *__restrict radius, *__restrict inv_mass, *__restrict inv_inertia;
 
   explicit ParticleView(Particles& p)
-      : position(p.position.data()),
-        velocity(p.velocity.data()),
-        angular_velocity(p.angular_velocity.data()),
-        force(p.force.data()),
-        torque(p.torque.data()),
-        radius(p.radius.data()),
-        inv_mass(p.inv_mass.data()),
+      : position(p.position.data()), velocity(p.velocity.data()),
+        angular_velocity(p.angular_velocity.data()), force(p.force.data()),
+        torque(p.torque.data()), radius(p.radius.data()), inv_mass(p.inv_mass.data()),
         inv_inertia(p.inv_inertia.data()) {}
 };
 
@@ -270,10 +265,8 @@ struct ContributionView {
   const std::int32_t* __restrict incoming_pair;
 
   explicit ContributionView(const ContactList& list)
-      : contribution(list.contribution.data()),
-        own_begin(list.own_begin.data()),
-        incoming_begin(list.incoming_begin.data()),
-        incoming_pair(list.incoming_pair.data()) {}
+      : contribution(list.contribution.data()), own_begin(list.own_begin.data()),
+        incoming_begin(list.incoming_begin.data()), incoming_pair(list.incoming_pair.data()) {}
 };
 
 // f and t = the sum of particle i's contributions in their fixed order: the pairs where it is

@@ -78,9 +78,10 @@ struct ContactForce {
 
 // Evaluates one contact and updates its history. `inv_mass_sum` is 1/m1 + 1/m2 (1/m for a
 // wall), the inverse of the effective mass the dashpots need. `dt` is the time step, s.
-inline ContactForce LinearContact(const Vec3& normal, double overlap, const Vec3& relative_velocity,
-                                  double inv_mass_sum, const LinearContactParams& params,
-                                  const BondStrength& bond, double dt, ContactHistory* history) {
+inline ContactForce LinearContact(const Vec3& normal, double overlap,
+                                  const Vec3& relative_velocity, double inv_mass_sum,
+                                  const LinearContactParams& params, const BondStrength& bond,
+                                  double dt, ContactHistory* history) {
   ContactForce out;
   if (overlap <= 0.0 && !history->bonded) {
     history->shear_force = Vec3();
