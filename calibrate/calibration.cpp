@@ -286,6 +286,7 @@ class Calibration {
   std::optional<Journal> journal_;
   std::string phase_ = kPhaseOptimisation;
   int computed_ = 0;
+  double computed_seconds_ = 0.0;  // time spent on the computed_ evaluations
 };
 
 std::string Calibration::ParameterText(const std::vector<double>& values) const {
@@ -464,12 +465,20 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   const double best = failures.empty() && phase_ == kPhaseOptimisation
                           ? std::min(previous_best, outcome.value)
                           : previous_best;
-  Log("evaluation " + std::to_string(index) + " (" + phase_ + "): " +
+  // Progress: this evaluation against the job's budget, and the time the rest of the budget
+  // would take at this session's mean (an upper bound: the optimiser usually stops sooner).
+  const double seconds = SecondsSince(start);
+  computed_seconds_ += seconds;
+  const int budget = EvaluationBudget(job_);
+  const int left = std::max(0, budget - (index + 1));
+  Log("evaluation " + std::to_string(index) + " of at most " + std::to_string(budget) + " (" +
+      phase_ + "): " +
       (failures.empty() ? "objective " + Short(outcome.value)
                         : "FAILED, penalty " + Short(outcome.value) + " (" +
                               failures[0].get<std::string>() + ")") +
       ", best " + (std::isfinite(best) ? Short(best) : std::string("-")) + "  " +
-      ParameterText(values) + "  [" + Short(SecondsSince(start)) + " s]");
+      ParameterText(values) + "  [" + Short(seconds) + " s; at most " +
+      DurationText(left * computed_seconds_ / computed_) + " left]");
   return outcome;
 }
 
@@ -1105,6 +1114,29 @@ ConditionSimulator AsConditionSimulator(DemSimulator* simulator) {
   return [simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
     return (*simulator)(values, ratio, seed);
   };
+}
+
+int EvaluationBudget(const CalibrationJob& job) {
+  const OptimizerOptions& o = job.optimizer;
+  int budget = (o.global_algorithm ? o.global_max_evaluations : 0) +
+               (o.local_algorithm ? o.max_evaluations : 0);
+  if (job.identifiability.enabled) {
+    budget += 2 * static_cast<int>(job.parameters.free().size()) +
+              static_cast<int>(job.identifiability.scatter_seeds.size());
+  }
+  return budget;
+}
+
+std::string DurationText(double seconds) {
+  char text[32];
+  if (seconds < 120.0) {
+    std::snprintf(text, sizeof text, "%.0f s", seconds);
+  } else if (seconds < 7200.0) {
+    std::snprintf(text, sizeof text, "%.0f min", seconds / 60.0);
+  } else {
+    std::snprintf(text, sizeof text, "%.1f h", seconds / 3600.0);
+  }
+  return text;
 }
 
 CalibrationResult RunCalibration(const CalibrationJob& job, const ConditionSimulator& simulate,

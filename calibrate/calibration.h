@@ -181,6 +181,14 @@ struct CalibrationResult {
 // Journal file name inside out_dir.
 inline constexpr const char* kJournalFile = "journal.jsonl";
 
+// The most evaluations the job can spend, the journal's included: the global phase's budget, the
+// local phase's (restarts share it), and with identifiability two finite differences per free
+// parameter and one run per scatter seed. The optimiser may stop sooner; never later.
+int EvaluationBudget(const CalibrationJob& job);
+
+// A duration for a progress line: "40 s", "12 min", "3.4 h".
+std::string DurationText(double seconds);
+
 // Runs steps 1-5 of the file comment. Throws ConfigError for a bad reference or a journal of
 // another job, CalibrationInterrupted when stopped mid-evaluation (the optimiser's own stop
 // returns with optimizer.status == kStopped instead), std::runtime_error when a synthetic

@@ -2,6 +2,8 @@
 // defaults and fingerprint, and every kind of bad job rejected with key, value and rule.
 #include "calibrate/calibration_config.h"
 
+#include "calibrate/calibration.h"
+
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <string>
@@ -250,6 +252,29 @@ TEST_CASE("every shipped calibration job parses", "[calibrate][calibration_confi
   CHECK(twin.reference == ReferenceKind::kSynthetic);
   CHECK(twin.conditions.size() == 6);
   CHECK(twin.synthetic.values[3] == 5000.0);
+}
+
+// The progress line's "of at most N": every evaluation the job can spend, so the remaining-time
+// estimate is an upper bound.
+TEST_CASE("the evaluation budget counts both optimiser phases and the identifiability runs",
+          "[calibrate][calibration_config]") {
+  json document = TwinJob();  // friction and kn free
+  document["optimizer"] = {{"global_algorithm", "direct-l"},
+                           {"global_max_evaluations", 40},
+                           {"local_algorithm", "bobyqa"},
+                           {"max_evaluations", 150}};
+  document["identifiability"] = {{"scatter_seeds", {2, 3, 4}}};
+  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 40 + 150 + 2 * 2 + 3);
+  document["identifiability"] = {{"enabled", false}};
+  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 190);
+  document["optimizer"].erase("global_algorithm");
+  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 150);
+}
+
+TEST_CASE("durations on progress lines", "[calibrate][calibration_config]") {
+  CHECK(DurationText(40.4) == "40 s");
+  CHECK(DurationText(720.0) == "12 min");
+  CHECK(DurationText(3.4 * 3600.0) == "3.4 h");
 }
 
 }  // namespace
