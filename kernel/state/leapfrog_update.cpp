@@ -36,18 +36,28 @@ inline double LargestSquare(const double* d, long count) {
   return largest;
 }
 
+// The components of particle i's 3-vectors; those of the particles after it follow on.
+struct Components {
+  double* f;
+  const double* t;
+  double* v;
+  double* w;
+  double* x;
+  const double* x0;
+};
+
+Components ComponentsAt(const MotionArrays& a, long i) {
+  return {&a.force[i].x,    &a.torque[i].x,   &a.velocity[i].x, &a.angular_velocity[i].x,
+          &a.position[i].x, &a.reference[i].x};
+}
+
 double MoveScalar(const MotionArrays& a, const MotionParams& m, long first, long count) {
   const double gravity[3] = {m.gravity.x, m.gravity.y, m.gravity.z};
   const bool has_gravity = gravity[0] != 0.0 || gravity[1] != 0.0 || gravity[2] != 0.0;
   double displacement[3 * kMoveBlock];
   for (long k = 0; k < count; ++k) {
     const long i = first + k;
-    double* f = &a.force[i].x;
-    const double* t = &a.torque[i].x;
-    double* v = &a.velocity[i].x;
-    double* w = &a.angular_velocity[i].x;
-    double* x = &a.position[i].x;
-    const double* x0 = &a.reference[i].x;
+    const auto [f, t, v, w, x, x0] = ComponentsAt(a, i);
     // Without gravity no mass (a division) is needed.
     const double mass = has_gravity ? 1.0 / a.inv_mass[i] : 0.0;
     const double dv = a.inv_mass[i] * m.dt, dw = a.inv_inertia[i] * m.dt;
@@ -95,12 +105,7 @@ double MoveFour(const MotionArrays& a, const MotionParams& m, long first) {
                               _mm256_setr_pd(m.gravity.z, m.gravity.x, m.gravity.y, m.gravity.z)};
   const __m256d dv_of[3] = {dv.lo, dv.mid, dv.hi}, dw_of[3] = {dw.lo, dw.mid, dw.hi};
   const __m256d mass_of[3] = {mass.lo, mass.mid, mass.hi};
-  double* f = &a.force[first].x;
-  const double* t = &a.torque[first].x;
-  double* v = &a.velocity[first].x;
-  double* w = &a.angular_velocity[first].x;
-  double* x = &a.position[first].x;
-  const double* x0 = &a.reference[first].x;
+  const auto [f, t, v, w, x, x0] = ComponentsAt(a, first);
   alignas(32) double displacement[3 * kMoveBlock];
   for (int r = 0; r < 3; ++r) {
     const int o = 4 * r;

@@ -111,17 +111,28 @@ void RequireSame(const Vec3& a, const Vec3& b, double scale) {
   CHECK(std::fabs(a.z - b.z) <= 1e-12 * scale);
 }
 
-void CompareKernelWithLaw(bool with_bonds) {
-  Scene scene = MakeScene(with_bonds);
-  const ContactList before = scene.list;
+// The paper's contact law.
+LinearContactParams SceneLaw() {
   LinearContactParams law;
   law.normal_stiffness = 6e4;
   law.shear_stiffness = 6e4 / 1.33;
   law.friction = 0.5;
-  // Strengths inside the range of the scene's forces, so bonds hold, and break both ways.
+  return law;
+}
+
+// Strengths inside the range of the scene's forces, so bonds hold, and break both ways.
+BondStrength SceneBond() {
   BondStrength bond;
   bond.tensile = 3.0;
   bond.shear = 8.0;
+  return bond;
+}
+
+void CompareKernelWithLaw(bool with_bonds) {
+  Scene scene = MakeScene(with_bonds);
+  const ContactList before = scene.list;
+  const LinearContactParams law = SceneLaw();
+  const BondStrength bond = SceneBond();
   std::vector<PackedParticle> packed;
   const BondBreaks kernel_breaks = ComputeUndampedPairForces(scene.particles, law, bond, kDt, 2,
                                                              with_bonds, &scene.list, &packed);
@@ -186,13 +197,8 @@ TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
           "[kernel][contact]") {
   if (kFastestSimdPath == SimdPath::kPortable)
     WARN("built without the AVX path: both runs are portable");
-  LinearContactParams law;
-  law.normal_stiffness = 6e4;
-  law.shear_stiffness = 6e4 / 1.33;
-  law.friction = 0.5;
-  BondStrength bond;
-  bond.tensile = 3.0;
-  bond.shear = 8.0;
+  const LinearContactParams law = SceneLaw();
+  const BondStrength bond = SceneBond();
   for (const bool with_bonds : {false, true}) {
     INFO("bonds: " << with_bonds);
     Scene fast = MakeScene(with_bonds);
