@@ -75,4 +75,13 @@ if(TRIAXCAL_BUILD_TESTS)
   # matplotlib; a python3 elsewhere on PATH may not).
   add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_plots.py)
   set_tests_properties(plot_scripts PROPERTIES TIMEOUT 120 LABELS scripts)
+  # The contact-force loop must be vectorized in both its variants (bonded, unbonded): a scalar
+  # variant gives the same numbers 2.5 times slower, which no other test can see. Checked on the
+  # machine code of optimised builds only (the sanitizers' instrumentation changes the code).
+  if(CMAKE_BUILD_TYPE STREQUAL "Release" AND NOT TRIAXCAL_SANITIZE)
+    add_test(NAME pair_pass_vectorized
+             COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/check_vectorized.py
+                     $<TARGET_FILE:triaxcal_kernel>)
+    set_tests_properties(pair_pass_vectorized PROPERTIES TIMEOUT 60 LABELS scripts)
+  endif()
 endif()

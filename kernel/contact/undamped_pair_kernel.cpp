@@ -5,7 +5,7 @@
 namespace triaxcal::kernel {
 namespace {
 
-// kBonds = false when no pair is bonded: the bond arithmetic folds away (about 10 % of the pass).
+// kBonds = false when no pair is bonded: the bond arithmetic folds away (about 10 % of a step).
 template <bool kBonds>
 BondBreaks UndampedPairForces(const Particles& particles, const LinearContactParams& params,
                               const BondStrength& bond, double dt, int threads, ContactList* list,
@@ -46,7 +46,11 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
       BlockOutput out;
       GatherBlock(packed, first + k0, second + k0, &in, path);
       if constexpr (kBonds) {
-        for (int l = 0; l < kPairBlock; ++l) in.bonded[l] = bonded[k0 + l] ? 1.0 : 0.0;
+        // The pragma matters: without it GCC 12 merges this loop's branches into the control
+        // flow in front of the arithmetic loop below, which then stays scalar ("not vectorized:
+        // control flow in loop"), and the bonded pass ran 2.5 times slower.
+#pragma omp simd
+        for (int l = 0; l < kPairBlock; ++l) in.bonded[l] = bonded[k0 + l] != 0 ? 1.0 : 0.0;
       }
 #pragma omp simd
       for (int l = 0; l < kPairBlock; ++l) {
