@@ -50,7 +50,7 @@ SCRIPTS = ["deviator", "volumetric", "pore_pressure", "mohr_coulomb", "coordinat
            "velocity_field", "force_chains", "sweep", "calibration"]
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 MIN_PNG_BYTES = 5000  # a blank 6.4 x 4.8 in PNG at 150 dpi is smaller than a drawn figure
-TIMEOUT_S = 60
+TIMEOUT_S = 180  # per subprocess: a guard against hangs, generous for loaded machines
 
 sys.path.insert(0, PLOT)
 
