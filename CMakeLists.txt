@@ -72,9 +72,8 @@ if(TRIAXCAL_BUILD_TESTS)
   # three such pairs 106 s spinning, 7.5 s with PASSIVE). Results do not depend on it.
   catch_discover_tests(triaxcal_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
   # The plotting scripts, headless, on small synthetic fixture outputs (Debian's python3 has
-  # matplotlib; a python3 elsewhere on PATH may not).
-  # The timeout only guards against hangs: ~30-50 s alone, over 120 s on 2 cores shared with a
-  # running calibration.
+  # matplotlib; a python3 elsewhere on PATH may not). The timeout only guards against hangs:
+  # ~30-50 s alone, over 120 s on 2 cores shared with a running calibration.
   add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_plots.py)
   set_tests_properties(plot_scripts PROPERTIES TIMEOUT 600 LABELS scripts)
   # The contact-force loop must be vectorized in both its variants (bonded, unbonded): a scalar
