@@ -766,9 +766,17 @@ CalibrationResult Calibration::Run() {
   }
   JournaledObjective objective([this](const std::vector<double>& u) { return Evaluate(u); },
                                &*journal_);
+  // The residuals come from the journal record (computed or replayed), so a resumed
+  // Levenberg-Marquardt search sees the same numbers as the killed one.
+  const ResidualObjective residual_objective = [this, &objective](const std::vector<double>& u) {
+    ResidualValue v;
+    v.value = objective.Evaluate(u);
+    if (const JournalRecord* record = journal_->Find(u)) v.residuals = RecordResiduals(*record);
+    return v;
+  };
   const std::size_t n = job_.parameters.dimension();
   result.optimizer =
-      Minimize(objective.AsObjective(), job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
+      Minimize(residual_objective, job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
                std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
   result.computed_evaluations = objective.computed_evaluations();
   result.replayed_evaluations = objective.replayed_evaluations();

@@ -50,7 +50,8 @@ const std::vector<std::string> kOptimizerKeys = {"global_algorithm",
                                                  "stop_value",
                                                  "seed",
                                                  "initial_step_fraction",
-                                                 "local_restarts"};
+                                                 "local_restarts",
+                                                 "jacobian_step"};
 const std::vector<std::string> kIdentifiabilityKeys = {"enabled",
                                                        "relative_step",
                                                        "correlation_threshold",
@@ -193,6 +194,7 @@ void ParseOptimizer(const ConfigSection& s, OptimizerOptions* o) {
   o->seed = s.Unsigned("seed", d.seed);
   o->initial_step_fraction = s.Number("initial_step_fraction", d.initial_step_fraction);
   o->local_restarts = static_cast<int>(s.Integer("local_restarts", d.local_restarts, 0, 100));
+  o->jacobian_step = s.Number("jacobian_step", d.jacobian_step);
   o->Validate();  // its messages use the job's key names ("optimizer.max_evaluations = 0: ...")
 }
 
@@ -722,7 +724,8 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
                            {"stop_value", opt.stop_value ? json(*opt.stop_value) : json()},
                            {"seed", opt.seed},
                            {"initial_step_fraction", opt.initial_step_fraction},
-                           {"local_restarts", opt.local_restarts}};
+                           {"local_restarts", opt.local_restarts},
+                           {"jacobian_step", opt.jacobian_step}};
   resolved["identifiability"] = {{"enabled", id.enabled},
                                  {"relative_step", id.relative_step},
                                  {"correlation_threshold", id.correlation_threshold},
@@ -740,6 +743,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   fingerprinted["optimizer"].erase("global_max_evaluations");
   // Restarts only append evaluations to the same deterministic search, like a larger budget.
   fingerprinted["optimizer"].erase("local_restarts");
+  // The Jacobian step changes only a Levenberg-Marquardt search (and older journals lack it).
+  if (!(opt.local_algorithm && NeedsResiduals(*opt.local_algorithm))) {
+    fingerprinted["optimizer"].erase("jacobian_step");
+  }
   // One packing seed, the sample's, is what jobs without the key did: their journals resume.
   if (job.packing_seeds == std::vector<std::uint64_t>{base.sample.seed}) {
     fingerprinted["objective"].erase("packing_seeds");

@@ -20,19 +20,22 @@ namespace {
 struct AlgorithmEntry {
   OptimizerAlgorithm algorithm;
   const char* name;
-  nlopt::algorithm nlopt_algorithm;
+  nlopt::algorithm nlopt_algorithm;  // unused where least_squares
   bool global;
+  bool least_squares;  // least_squares.h, not NLopt
 };
 
 // The single table behind names, parsing and the NLopt mapping.
 constexpr AlgorithmEntry kAlgorithms[] = {
-    {OptimizerAlgorithm::kBobyqa, "bobyqa", nlopt::LN_BOBYQA, false},
-    {OptimizerAlgorithm::kSubplex, "subplex", nlopt::LN_SBPLX, false},
-    {OptimizerAlgorithm::kNelderMead, "nelder-mead", nlopt::LN_NELDERMEAD, false},
-    {OptimizerAlgorithm::kCobyla, "cobyla", nlopt::LN_COBYLA, false},
-    {OptimizerAlgorithm::kDirectL, "direct-l", nlopt::GN_DIRECT_L, true},
-    {OptimizerAlgorithm::kCrs2, "crs2", nlopt::GN_CRS2_LM, true},
-    {OptimizerAlgorithm::kIsres, "isres", nlopt::GN_ISRES, true},
+    {OptimizerAlgorithm::kBobyqa, "bobyqa", nlopt::LN_BOBYQA, false, false},
+    {OptimizerAlgorithm::kSubplex, "subplex", nlopt::LN_SBPLX, false, false},
+    {OptimizerAlgorithm::kNelderMead, "nelder-mead", nlopt::LN_NELDERMEAD, false, false},
+    {OptimizerAlgorithm::kCobyla, "cobyla", nlopt::LN_COBYLA, false, false},
+    {OptimizerAlgorithm::kDirectL, "direct-l", nlopt::GN_DIRECT_L, true, false},
+    {OptimizerAlgorithm::kCrs2, "crs2", nlopt::GN_CRS2_LM, true, false},
+    {OptimizerAlgorithm::kIsres, "isres", nlopt::GN_ISRES, true, false},
+    {OptimizerAlgorithm::kLevenbergMarquardt, "levenberg-marquardt", nlopt::NUM_ALGORITHMS, false,
+     true},
 };
 
 const AlgorithmEntry& Entry(OptimizerAlgorithm algorithm) {
@@ -87,7 +90,7 @@ void CheckBoundsAndStart(const std::vector<double>& x0, const std::vector<double
 
 // Shared by all phases of one Minimize call; NLopt reaches it through the callback's data pointer.
 struct EvaluationState {
-  const std::function<double(const std::vector<double>&)>* objective = nullptr;
+  const ResidualObjective* objective = nullptr;
   const std::atomic<bool>* stop_requested = nullptr;
   const std::vector<double>* lower = nullptr;
   const std::vector<double>* upper = nullptr;
@@ -102,62 +105,68 @@ struct EvaluationState {
   double phase_best_value = std::numeric_limits<double>::infinity();
   std::vector<double> best_x;
   double best_value = std::numeric_limits<double>::infinity();
+  std::vector<double> best_residuals;  // at best_x (empty for a value-only objective)
 };
 
-// NLopt's objective callback. Never throws: NLopt's own catch-all would replace the objective's
-// exception by a bare "nlopt failure", so the exception is kept here and re-thrown by Minimize.
-double EvaluateForNlopt(unsigned n, const double* x, double* /*gradient: derivative-free*/,
-                        void* data) {
-  auto* state = static_cast<EvaluationState*>(data);
-  // HUGE_VAL never becomes NLopt's best point, and force_stop ends the phase at once.
-  if (state->error || state->stopped || state->budget_spent) {
-    state->running->force_stop();
-    return HUGE_VAL;
-  }
+// Evaluates one point for any phase. Returns nothing once the phase must end: an earlier error,
+// a stop request or a spent budget (`state` says which). Points are clamped into the box: DIRECT-L
+// maps its unit cube back with round-off (2 + 9e-16 seen for an upper bound of 2). Never throws:
+// the objective's exception is kept in `state` for Minimize to re-throw.
+std::optional<ResidualValue> EvaluatePoint(EvaluationState* state, std::vector<double> point) {
+  if (state->error || state->stopped || state->budget_spent) return std::nullopt;
   if (state->stop_requested != nullptr && state->stop_requested->load()) {
     state->stopped = true;
-    state->running->force_stop();
-    return HUGE_VAL;
+    return std::nullopt;
   }
   if (state->phase_evaluations >= state->phase_budget) {
     state->budget_spent = true;
-    state->running->force_stop();
-    return HUGE_VAL;
+    return std::nullopt;
   }
-  // DIRECT-L maps its unit cube back to the box with round-off (2 + 9e-16 seen for an upper
-  // bound of 2): clamp, so that the objective never sees a point outside the box.
-  std::vector<double> point(x, x + n);
-  for (unsigned i = 0; i < n; ++i) {
+  for (std::size_t i = 0; i < point.size(); ++i) {
     point[i] = std::min(std::max(point[i], (*state->lower)[i]), (*state->upper)[i]);
   }
   // The local phase starts at the global phase's best point, and converged populations repeat
   // it: reuse its value, which a DEM run would take minutes to recompute.
-  if (std::isfinite(state->best_value) && state->best_x.size() == n &&
+  if (std::isfinite(state->best_value) && state->best_x.size() == point.size() &&
       BitwiseEqual(point.data(), state->best_x)) {
     ++state->phase_repeats;
     state->phase_best_value = std::min(state->phase_best_value, state->best_value);
-    return state->best_value;
+    return ResidualValue{state->best_value, state->best_residuals};
   }
   try {
-    const double value = (*state->objective)(point);
+    ResidualValue result = (*state->objective)(point);
     ++state->evaluations;
     ++state->phase_evaluations;
-    if (!std::isfinite(value)) {
-      throw std::domain_error("Minimize: objective returned " + FormatValue(value) +
+    if (!std::isfinite(result.value)) {
+      throw std::domain_error("Minimize: objective returned " + FormatValue(result.value) +
                               " at x = " + FormatVector(point) + ": must be finite");
     }
     // Strictly lower: the first of equal values wins, which keeps the run deterministic.
-    if (value < state->phase_best_value) state->phase_best_value = value;
-    if (value < state->best_value) {
-      state->best_value = value;
+    if (result.value < state->phase_best_value) state->phase_best_value = result.value;
+    if (result.value < state->best_value) {
+      state->best_value = result.value;
       state->best_x = point;
+      state->best_residuals = result.residuals;
     }
-    return value;
+    return result;
   } catch (...) {
     state->error = std::current_exception();
+    return std::nullopt;
+  }
+}
+
+// NLopt's objective callback. Never throws: NLopt's own catch-all would replace the objective's
+// exception by a bare "nlopt failure", so the exception is kept and re-thrown by Minimize.
+double EvaluateForNlopt(unsigned n, const double* x, double* /*gradient: derivative-free*/,
+                        void* data) {
+  auto* state = static_cast<EvaluationState*>(data);
+  const std::optional<ResidualValue> result = EvaluatePoint(state, std::vector<double>(x, x + n));
+  if (!result) {
+    // HUGE_VAL never becomes NLopt's best point, and force_stop ends the phase at once.
     state->running->force_stop();
     return HUGE_VAL;
   }
+  return result->value;
 }
 
 // Maps a normal NLopt return to a status and the reason text.
@@ -183,10 +192,42 @@ std::pair<OptimizerStatus, std::string> DescribeResult(nlopt::result result, int
   }
 }
 
-// Runs one phase from x; the best point seen is tracked in `state`, not taken from NLopt.
-OptimizerPhaseSummary RunPhase(OptimizerAlgorithm algorithm, int budget, std::vector<double> x,
-                               const std::vector<double>& lower, const std::vector<double>& upper,
-                               const OptimizerOptions& options, EvaluationState* state) {
+// Resets the phase counters of `state` for a phase with `budget` evaluations.
+void BeginPhase(int budget, EvaluationState* state) {
+  state->budget_spent = false;
+  state->phase_budget = budget;
+  state->phase_repeats = 0;
+  state->phase_evaluations = 0;
+  state->phase_best_value = std::numeric_limits<double>::infinity();
+}
+
+// Re-throws the objective's exception, lets a stop request or a spent budget override the
+// algorithm's own status, and writes the phase's summary line.
+void FinishPhase(int budget, const EvaluationState& state, OptimizerPhaseSummary* phase) {
+  if (state.error) std::rethrow_exception(state.error);
+  if (state.stopped) {
+    phase->status = OptimizerStatus::kStopped;
+    phase->message = "stopped on request";
+  } else if (state.budget_spent) {
+    phase->status = OptimizerStatus::kMaxEvaluationsReached;
+    phase->message = "maximum evaluations (" + std::to_string(budget) + ") reached";
+  }
+  phase->evaluations = state.phase_evaluations;
+  phase->best_value = state.phase_best_value;
+  phase->message = std::string(Entry(phase->algorithm).name) + ": " + phase->message + " after " +
+                   std::to_string(phase->evaluations) + " evaluations";
+  if (state.phase_repeats > 0) {
+    phase->message += " (and " + std::to_string(state.phase_repeats) +
+                      " repeats of the best point, not re-evaluated)";
+  }
+  phase->message += ", best value " + FormatValue(phase->best_value);
+}
+
+// Runs one NLopt phase from x; the best point seen is tracked in `state`, not taken from NLopt.
+OptimizerPhaseSummary RunNloptPhase(OptimizerAlgorithm algorithm, int budget,
+                                    std::vector<double> x, const std::vector<double>& lower,
+                                    const std::vector<double>& upper,
+                                    const OptimizerOptions& options, EvaluationState* state) {
   const unsigned n = static_cast<unsigned>(x.size());
   nlopt::opt opt(Entry(algorithm).nlopt_algorithm, n);
   opt.set_lower_bounds(lower);
@@ -209,12 +250,7 @@ OptimizerPhaseSummary RunPhase(OptimizerAlgorithm algorithm, int budget, std::ve
   nlopt::srand(static_cast<unsigned long>(options.seed));
 
   state->running = &opt;
-  state->budget_spent = false;
-  state->phase_budget = budget;
-  state->phase_repeats = 0;
-  state->phase_evaluations = 0;
-  state->phase_best_value = std::numeric_limits<double>::infinity();
-
+  BeginPhase(budget, state);
   OptimizerPhaseSummary phase;
   phase.algorithm = algorithm;
   double final_value = 0.0;
@@ -237,24 +273,56 @@ OptimizerPhaseSummary RunPhase(OptimizerAlgorithm algorithm, int budget, std::ve
   }
   state->running = nullptr;
   // Checked whatever optimize() returned: an algorithm may report its budget even when forced.
-  if (state->error) std::rethrow_exception(state->error);
-  if (state->stopped) {
-    phase.status = OptimizerStatus::kStopped;
-    phase.message = "stopped on request";
-  } else if (state->budget_spent) {
-    phase.status = OptimizerStatus::kMaxEvaluationsReached;
-    phase.message = "maximum evaluations (" + std::to_string(budget) + ") reached";
-  }
-  phase.evaluations = state->phase_evaluations;
-  phase.best_value = state->phase_best_value;
-  phase.message = std::string(Entry(algorithm).name) + ": " + phase.message + " after " +
-                  std::to_string(phase.evaluations) + " evaluations";
-  if (state->phase_repeats > 0) {
-    phase.message += " (and " + std::to_string(state->phase_repeats) +
-                     " repeats of the best point, not re-evaluated)";
-  }
-  phase.message += ", best value " + FormatValue(phase.best_value);
+  FinishPhase(budget, *state, &phase);
   return phase;
+}
+
+// Runs one Levenberg-Marquardt phase from x (least_squares.h).
+OptimizerPhaseSummary RunLeastSquaresPhase(int budget, const std::vector<double>& x,
+                                           const std::vector<double>& lower,
+                                           const std::vector<double>& upper,
+                                           const OptimizerOptions& options,
+                                           EvaluationState* state) {
+  BeginPhase(budget, state);
+  LeastSquaresOptions least_squares;
+  least_squares.jacobian_step = options.jacobian_step;
+  least_squares.relative_x_tolerance = options.relative_x_tolerance;
+  least_squares.absolute_x_tolerance = options.absolute_x_tolerance;
+  least_squares.relative_f_tolerance = options.relative_f_tolerance;
+  bool stop_value_reached = false;
+  auto evaluate = [&](const std::vector<double>& point) -> std::optional<ResidualValue> {
+    if (stop_value_reached) return std::nullopt;
+    std::optional<ResidualValue> result = EvaluatePoint(state, point);
+    if (result && options.stop_value && result->value <= *options.stop_value) {
+      stop_value_reached = true;
+    }
+    return result;
+  };
+  const LeastSquaresResult result = LevenbergMarquardt(evaluate, x, lower, upper, least_squares);
+  OptimizerPhaseSummary phase;
+  phase.algorithm = OptimizerAlgorithm::kLevenbergMarquardt;
+  if (stop_value_reached) {
+    phase.status = OptimizerStatus::kStopValueReached;
+    phase.message = "objective reached the stop value " + FormatValue(*options.stop_value);
+  } else if (result.end == LeastSquaresEnd::kStartFailed) {
+    phase.status = OptimizerStatus::kFailure;
+    phase.message = result.message;
+  } else {
+    phase.status = OptimizerStatus::kConverged;
+    phase.message = result.message;
+  }
+  phase.message += " (" + std::to_string(result.iterations) + " Jacobians)";
+  FinishPhase(budget, *state, &phase);
+  return phase;
+}
+
+OptimizerPhaseSummary RunPhase(OptimizerAlgorithm algorithm, int budget, std::vector<double> x,
+                               const std::vector<double>& lower, const std::vector<double>& upper,
+                               const OptimizerOptions& options, EvaluationState* state) {
+  if (NeedsResiduals(algorithm)) {
+    return RunLeastSquaresPhase(budget, x, lower, upper, options, state);
+  }
+  return RunNloptPhase(algorithm, budget, std::move(x), lower, upper, options, state);
 }
 
 }  // namespace
@@ -279,6 +347,8 @@ OptimizerAlgorithm ParseOptimizerAlgorithm(const std::string& key, const std::st
 }
 
 bool IsGlobalAlgorithm(OptimizerAlgorithm algorithm) { return Entry(algorithm).global; }
+
+bool NeedsResiduals(OptimizerAlgorithm algorithm) { return Entry(algorithm).least_squares; }
 
 std::string OptimizerStatusName(OptimizerStatus status) {
   switch (status) {
@@ -332,14 +402,26 @@ void OptimizerOptions::Validate() const {
     throw ConfigError("optimizer.initial_step_fraction = " + FormatValue(initial_step_fraction) +
                       ": must be in (0, 0.5]");
   }
+  if (!(jacobian_step > 0.0 && jacobian_step <= 0.5)) {
+    throw ConfigError("optimizer.jacobian_step = " + FormatValue(jacobian_step) +
+                      ": must be in (0, 0.5]");
+  }
 }
 
-OptimizerSummary Minimize(const std::function<double(const std::vector<double>&)>& objective,
-                          std::vector<double> x0, const std::vector<double>& lower,
-                          const std::vector<double>& upper, const OptimizerOptions& options,
-                          const std::atomic<bool>* stop_requested) {
+namespace {
+
+OptimizerSummary MinimizeResiduals(const ResidualObjective& objective, bool gives_residuals,
+                                   std::vector<double> x0, const std::vector<double>& lower,
+                                   const std::vector<double>& upper,
+                                   const OptimizerOptions& options,
+                                   const std::atomic<bool>* stop_requested) {
   options.Validate();
   CheckBoundsAndStart(x0, lower, upper);
+  if (options.local_algorithm && NeedsResiduals(*options.local_algorithm) && !gives_residuals) {
+    throw ConfigError("optimizer.local_algorithm = \"" +
+                      OptimizerAlgorithmName(*options.local_algorithm) +
+                      "\": needs an objective that gives its residuals (a sum of squares)");
+  }
 
   EvaluationState state;
   state.objective = &objective;
@@ -395,6 +477,26 @@ OptimizerSummary Minimize(const std::function<double(const std::vector<double>&)
   summary.best_value = state.best_value;
   summary.evaluations = state.evaluations;
   return summary;
+}
+
+}  // namespace
+
+OptimizerSummary Minimize(const std::function<double(const std::vector<double>&)>& objective,
+                          std::vector<double> x0, const std::vector<double>& lower,
+                          const std::vector<double>& upper, const OptimizerOptions& options,
+                          const std::atomic<bool>* stop_requested) {
+  const ResidualObjective value_only = [&objective](const std::vector<double>& x) {
+    return ResidualValue{objective(x), {}};
+  };
+  return MinimizeResiduals(value_only, false, std::move(x0), lower, upper, options,
+                           stop_requested);
+}
+
+OptimizerSummary Minimize(const ResidualObjective& objective, std::vector<double> x0,
+                          const std::vector<double>& lower, const std::vector<double>& upper,
+                          const OptimizerOptions& options,
+                          const std::atomic<bool>* stop_requested) {
+  return MinimizeResiduals(objective, true, std::move(x0), lower, upper, options, stop_requested);
 }
 
 }  // namespace triaxcal::calibrate

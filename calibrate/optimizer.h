@@ -1,6 +1,7 @@
-// Derivative-free bounded minimisation for calibration: a thin wrapper over NLopt that the rest
-// of triaxcal reads through OptimizerOptions and OptimizerSummary (STYLE.md, "Do / don't" 10).
-// NLopt itself is included only by optimizer.cpp.
+// Derivative-free bounded minimisation for calibration: a thin wrapper over NLopt (and over the
+// least-squares method of least_squares.h) that the rest of triaxcal reads through
+// OptimizerOptions and OptimizerSummary (STYLE.md, "Do / don't" 10). NLopt itself is included
+// only by optimizer.cpp.
 #pragma once
 
 #include <atomic>
@@ -10,6 +11,8 @@
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "calibrate/least_squares.h"
 
 namespace triaxcal::calibrate {
 
@@ -24,6 +27,9 @@ enum class OptimizerAlgorithm {
   kDirectL,     // "direct-l": NLopt GN_DIRECT_L, locally biased DIRECT; deterministic.
   kCrs2,        // "crs2": NLopt GN_CRS2_LM, controlled random search; uses the seed.
   kIsres,       // "isres": NLopt GN_ISRES, evolution strategy; uses the seed.
+  // "levenberg-marquardt": bounded Levenberg-Marquardt on the residuals (least_squares.h), not
+  // NLopt; local; needs an objective that gives its residuals (the residual Minimize below).
+  kLevenbergMarquardt,
 };
 
 // Every exposed algorithm, in the order above (for tests and help texts).
@@ -39,6 +45,9 @@ OptimizerAlgorithm ParseOptimizerAlgorithm(const std::string& key, const std::st
 
 // True for DIRECT-L, CRS2 and ISRES: they search the whole box and ignore the start point.
 bool IsGlobalAlgorithm(OptimizerAlgorithm algorithm);
+
+// True for Levenberg-Marquardt: it needs the residuals, not only the value.
+bool NeedsResiduals(OptimizerAlgorithm algorithm);
 
 struct OptimizerOptions {
   // Global phase, run first over the whole box; none (the default) skips it. A DEM objective
@@ -85,6 +94,11 @@ struct OptimizerOptions {
   // restart rebuilds the model at the full step and walks on (experiments/README.md, "Diagnosis
   // of the small twins").
   int local_restarts = 0;
+  // Levenberg-Marquardt only: forward-difference step of its Jacobian, as a fraction of each
+  // parameter's bound width, in (0, 0.5]. 0.02 moves kn by ~7 % on a log range of 10-300 kN/m and
+  // friction by 0.018 on [0.1, 1]: steps of the size the identifiability analysis differences
+  // with, well above the roughness of a DEM objective under common random numbers.
+  double jacobian_step = 0.02;
 
   // Throws ConfigError naming the field, its value and the rule, e.g.
   // "optimizer.max_evaluations = 0: must be > 0".
@@ -151,9 +165,19 @@ struct OptimizerSummary {
 //   are made and the summary comes back with status kStopped and the best point so far. It may be
 //   set from another thread or a signal handler.
 // - Not thread-safe across concurrent calls: NLopt's random seed is process-wide.
+// - Levenberg-Marquardt needs the residuals: with this overload it is refused (ConfigError).
 OptimizerSummary Minimize(const std::function<double(const std::vector<double>&)>& objective,
                           std::vector<double> x0, const std::vector<double>& lower,
                           const std::vector<double>& upper, const OptimizerOptions& options,
+                          const std::atomic<bool>* stop_requested = nullptr);
+
+// The same for an objective that also gives its residuals (value = sum of their squares; empty
+// residuals for a failed point, whose value is its penalty). Every algorithm accepts it: the
+// NLopt ones use the value, Levenberg-Marquardt the residuals too.
+using ResidualObjective = std::function<ResidualValue(const std::vector<double>&)>;
+OptimizerSummary Minimize(const ResidualObjective& objective, std::vector<double> x0,
+                          const std::vector<double>& lower, const std::vector<double>& upper,
+                          const OptimizerOptions& options,
                           const std::atomic<bool>* stop_requested = nullptr);
 
 }  // namespace triaxcal::calibrate

@@ -114,6 +114,25 @@ TEST_CASE("the fingerprint ignores threads and budgets but not what changes an e
   CHECK(ParseCalibrationJob(job, kSourceDir).fingerprint != base);
 }
 
+TEST_CASE("the Jacobian step enters the fingerprint of a Levenberg-Marquardt job only",
+          "[calibrate][calibration_config]") {
+  // A BOBYQA job's fingerprint must not change with a key it never reads: journals written
+  // before the key existed must resume.
+  const std::string bobyqa = ParseCalibrationJob(TwinJob(), kSourceDir).fingerprint;
+  json job = TwinJob();
+  job["optimizer"] = {{"jacobian_step", 0.1}};
+  CHECK(ParseCalibrationJob(job, kSourceDir).fingerprint == bobyqa);
+  job["optimizer"] = {{"local_algorithm", "levenberg-marquardt"}};
+  const CalibrationJob lm = ParseCalibrationJob(job, kSourceDir);
+  CHECK(lm.optimizer.local_algorithm == OptimizerAlgorithm::kLevenbergMarquardt);
+  CHECK(lm.optimizer.jacobian_step == 0.02);
+  CHECK(lm.resolved["optimizer"]["jacobian_step"] == 0.02);
+  job["optimizer"]["jacobian_step"] = 0.05;
+  CHECK(ParseCalibrationJob(job, kSourceDir).fingerprint != lm.fingerprint);
+  job["optimizer"]["jacobian_step"] = 0.6;
+  CHECK(ErrorOf(job) == "optimizer.jacobian_step = 0.6: must be in (0, 0.5]");
+}
+
 TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
           "[calibrate][calibration_config]") {
   json job = TwinJob();

@@ -20,6 +20,12 @@ double Rosenbrock(const std::vector<double>& x) {
   return 100.0 * a * a + b * b;
 }
 
+// The same as a least-squares problem: r = (10 (y - x^2), 1 - x), value = Rosenbrock(x) (the
+// formula above, so that a value-only run and this one compare bit for bit).
+ResidualValue RosenbrockResiduals(const std::vector<double>& x) {
+  return {Rosenbrock(x), {10.0 * (x[1] - x[0] * x[0]), 1.0 - x[0]}};
+}
+
 const std::vector<double> kLower = {-2.0, -2.0};
 const std::vector<double> kUpper = {2.0, 2.0};
 // NLopt's and Powell's customary start for Rosenbrock, on the far side of the valley.
@@ -43,12 +49,13 @@ OptimizerOptions SingleAlgorithm(OptimizerAlgorithm algorithm, int budget) {
   return options;
 }
 
-// Records every point asked for, to check the bounds and count calls.
+// Records every point asked for, to check the bounds and count calls. Gives the residuals too, so
+// that every algorithm, Levenberg-Marquardt included, can run on it.
 struct RecordingObjective {
   std::vector<std::vector<double>> points;
-  double operator()(const std::vector<double>& x) {
+  ResidualValue operator()(const std::vector<double>& x) {
     points.push_back(x);
-    return Rosenbrock(x);
+    return RosenbrockResiduals(x);
   }
   bool AllInside(const std::vector<double>& lower, const std::vector<double>& upper) const {
     for (const std::vector<double>& x : points) {
@@ -76,12 +83,13 @@ TEST_CASE("every exposed algorithm finds the Rosenbrock minimum", "[calibrate][o
   // DIRECT-L only subdivides boxes: 5000 evaluations bring it to ~1e-10 (2000 give only 4e-7).
   // CRS2 (5000) and ISRES (20000) are stochastic; checked over five seeds at 1e-4, >= 1e3 times
   // their worst observed error (< 1e-8), since a random search converges less reliably than a
-  // deterministic one.
+  // deterministic one. Levenberg-Marquardt with the default Jacobian step (0.02 of the box, 0.08
+  // here: a 4 % error in the Jacobian) still converges on this zero-residual problem.
   const std::vector<RosenbrockCase> cases = {
       {OptimizerAlgorithm::kBobyqa, 2000, 1e-6},     {OptimizerAlgorithm::kSubplex, 2000, 1e-6},
       {OptimizerAlgorithm::kNelderMead, 2000, 1e-6}, {OptimizerAlgorithm::kCobyla, 50000, 1e-6},
       {OptimizerAlgorithm::kDirectL, 5000, 1e-6},    {OptimizerAlgorithm::kCrs2, 5000, 1e-4},
-      {OptimizerAlgorithm::kIsres, 20000, 1e-4},
+      {OptimizerAlgorithm::kIsres, 20000, 1e-4},    {OptimizerAlgorithm::kLevenbergMarquardt, 2000, 1e-6},
   };
   REQUIRE(cases.size() == AllOptimizerAlgorithms().size());
   for (const RosenbrockCase& test : cases) {
@@ -93,7 +101,7 @@ TEST_CASE("every exposed algorithm finds the Rosenbrock minimum", "[calibrate][o
       options.seed = seed;
       RecordingObjective objective;
       const OptimizerSummary summary =
-          Minimize(std::ref(objective), kStart, kLower, kUpper, options);
+          Minimize(ResidualObjective(std::ref(objective)), kStart, kLower, kUpper, options);
       CAPTURE(summary.message);
       CHECK((summary.status == OptimizerStatus::kConverged ||
              summary.status == OptimizerStatus::kMaxEvaluationsReached));
@@ -124,7 +132,8 @@ TEST_CASE("a global phase then BOBYQA polishes Rosenbrock from the global best",
     options.local_algorithm = OptimizerAlgorithm::kBobyqa;
     options.max_evaluations = 1000;
     RecordingObjective objective;
-    const OptimizerSummary summary = Minimize(std::ref(objective), kStart, kLower, kUpper, options);
+    const OptimizerSummary summary =
+        Minimize(ResidualObjective(std::ref(objective)), kStart, kLower, kUpper, options);
     CAPTURE(summary.message);
     REQUIRE(summary.phases.size() == 2);
     CHECK(summary.phases[0].algorithm == global);
@@ -145,7 +154,7 @@ TEST_CASE("the local phase does not re-evaluate the global best it starts from",
   OptimizerOptions options = SingleAlgorithm(OptimizerAlgorithm::kDirectL, 100);
   options.local_algorithm = OptimizerAlgorithm::kBobyqa;
   RecordingObjective objective;
-  Minimize(std::ref(objective), kStart, kLower, kUpper, options);
+  Minimize(ResidualObjective(std::ref(objective)), kStart, kLower, kUpper, options);
   // BOBYQA starts where the best of DIRECT-L's 100 points was; it must not pay for it twice.
   std::vector<double> global_best = objective.points[0];
   for (std::size_t i = 0; i < 100; ++i) {
@@ -163,7 +172,8 @@ TEST_CASE("an optimum on a bound is found on the bound", "[calibrate][optimizer]
   // clamp onto the bound; the global ones approach it within their resolution); the free one to
   // 1e-4, since f is flat (quadratic) there and only xtol_rel = 1e-10 limits it.
   auto bowl = [](const std::vector<double>& x) {
-    return (x[0] - 3.0) * (x[0] - 3.0) + (x[1] + 0.5) * (x[1] + 0.5);
+    return ResidualValue{(x[0] - 3.0) * (x[0] - 3.0) + (x[1] + 0.5) * (x[1] + 0.5),
+                         {x[0] - 3.0, x[1] + 0.5}};
   };
   constexpr double kActiveTolerance = 1e-6;
   constexpr double kFreeTolerance = 1e-4;
@@ -172,7 +182,7 @@ TEST_CASE("an optimum on a bound is found on the bound", "[calibrate][optimizer]
     // Budgets as in the Rosenbrock test; the bowl is easier.
     const int budget = algorithm == OptimizerAlgorithm::kIsres ? 20000 : 5000;
     std::vector<std::vector<double>> points;
-    auto recorded = [&](const std::vector<double>& x) {
+    const ResidualObjective recorded = [&](const std::vector<double>& x) {
       points.push_back(x);
       return bowl(x);
     };
@@ -222,6 +232,10 @@ TEST_CASE("bad optimizer options are rejected naming field, value and rule",
     options.stop_value = -HUGE_VAL;
     CHECK_THROWS_WITH(options.Validate(), "optimizer.stop_value = -inf: must be finite");
   }
+  SECTION("jacobian_step") {
+    options.jacobian_step = 0.0;
+    CHECK_THROWS_WITH(options.Validate(), "optimizer.jacobian_step = 0: must be in (0, 0.5]");
+  }
   SECTION("initial_step_fraction") {
     options.initial_step_fraction = 0.7;
     CHECK_THROWS_WITH(options.Validate(),
@@ -234,7 +248,7 @@ TEST_CASE("bad optimizer options are rejected naming field, value and rule",
     options.local_algorithm = OptimizerAlgorithm::kDirectL;
     CHECK_THROWS_WITH(options.Validate(),
                       "optimizer.local_algorithm = \"direct-l\": must be one of bobyqa, subplex, "
-                      "nelder-mead, cobyla");
+                      "nelder-mead, cobyla, levenberg-marquardt");
   }
   SECTION("a local algorithm as the global one") {
     options.global_algorithm = OptimizerAlgorithm::kBobyqa;
@@ -275,7 +289,7 @@ TEST_CASE("algorithm names round-trip and a bad name lists the allowed ones",
   CHECK_THROWS_AS(ParseOptimizerAlgorithm("optimizer.local_algorithm", "BOBYQA"), ConfigError);
   CHECK_THROWS_WITH(ParseOptimizerAlgorithm("optimizer.local_algorithm", "BOBYQA"),
                     "optimizer.local_algorithm = \"BOBYQA\": must be one of bobyqa, subplex, "
-                    "nelder-mead, cobyla, direct-l, crs2, isres");
+                    "nelder-mead, cobyla, direct-l, crs2, isres, levenberg-marquardt");
 }
 
 TEST_CASE("bad bounds or start point are rejected", "[calibrate][optimizer]") {
@@ -302,9 +316,9 @@ TEST_CASE("an exception from the objective reaches the caller unchanged",
   for (OptimizerAlgorithm algorithm : AllOptimizerAlgorithms()) {
     CAPTURE(OptimizerAlgorithmName(algorithm));
     int calls = 0;
-    auto crashing = [&calls](const std::vector<double>& x) {
+    const ResidualObjective crashing = [&calls](const std::vector<double>& x) {
       if (++calls == kCrashAt) throw SimulationCrashed("DEM run 5 segfaulted in the servo");
-      return Rosenbrock(x);
+      return RosenbrockResiduals(x);
     };
     const OptimizerOptions options = SingleAlgorithm(algorithm, 1000);
     CHECK_THROWS_AS(Minimize(crashing, kStart, kLower, kUpper, options), SimulationCrashed);
@@ -382,8 +396,8 @@ TEST_CASE("the evaluation budget is a hard limit", "[calibrate][optimizer]") {
   for (OptimizerAlgorithm algorithm : AllOptimizerAlgorithms()) {
     CAPTURE(OptimizerAlgorithmName(algorithm));
     constexpr int kBudget = 50;
-    const OptimizerSummary summary =
-        Minimize(Rosenbrock, kStart, kLower, kUpper, SingleAlgorithm(algorithm, kBudget));
+    const OptimizerSummary summary = Minimize(ResidualObjective(RosenbrockResiduals), kStart, kLower,
+                                              kUpper, SingleAlgorithm(algorithm, kBudget));
     CHECK(summary.status == OptimizerStatus::kMaxEvaluationsReached);
     CHECK(summary.evaluations == kBudget);
     CHECK_THAT(summary.message, Catch::Contains("maximum evaluations (50) reached"));

@@ -1,0 +1,159 @@
+#include "calibrate/least_squares.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+namespace triaxcal::calibrate {
+namespace {
+
+// Marquardt's damping, relative to the diagonal of J^T J: small, so that the first step is
+// nearly Gauss-Newton; each rejection raises it (towards a short gradient step), each acceptance
+// lowers it by Nielsen's rule (H. B. Nielsen, "Damping parameter in Marquardt's method", 1999).
+constexpr double kInitialDamping = 1e-3;
+constexpr double kMinDamping = 1e-12, kMaxDamping = 1e12;
+// A step moves no parameter by more than this fraction of its box: from a far start the first
+// Gauss-Newton step can point many boxes away, and a DEM objective is far from quadratic there.
+constexpr double kMaxStepFraction = 0.5;
+
+bool Usable(const ResidualValue& v, std::size_t m) {
+  if (m == 0 || v.residuals.size() != m || !std::isfinite(v.value)) return false;
+  return std::all_of(v.residuals.begin(), v.residuals.end(),
+                     [](double r) { return std::isfinite(r); });
+}
+
+Eigen::VectorXd AsVector(const std::vector<double>& r) {
+  return Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+}
+
+LeastSquaresResult End(LeastSquaresEnd end, std::string message, int iterations) {
+  LeastSquaresResult result;
+  result.end = end;
+  result.message = std::move(message);
+  result.iterations = iterations;
+  return result;
+}
+
+}  // namespace
+
+LeastSquaresResult LevenbergMarquardt(
+    const std::function<std::optional<ResidualValue>(const std::vector<double>&)>& evaluate,
+    std::vector<double> x, const std::vector<double>& lower, const std::vector<double>& upper,
+    const LeastSquaresOptions& options) {
+  const std::size_t n = x.size();
+  const auto done = [](int iterations) {
+    return End(LeastSquaresEnd::kEvaluatorDone, "stopped by the evaluator", iterations);
+  };
+  const std::optional<ResidualValue> start = evaluate(x);
+  if (!start) return done(0);
+  const std::size_t m = start->residuals.size();
+  if (!Usable(*start, m)) {
+    return End(LeastSquaresEnd::kStartFailed,
+               "the start point gave no usable residuals (a failed simulation?): no model", 0);
+  }
+  Eigen::VectorXd r = AsVector(start->residuals);
+  double f = start->value;
+  double damping = kInitialDamping, growth = 2.0;
+  Eigen::MatrixXd jacobian(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(n));
+  int iterations = 0;
+
+  for (;;) {
+    ++iterations;
+    // Forward differences, backwards at an upper bound; a failed side is tried the other way,
+    // and a column with neither is left zero (the parameter is then held for this iteration).
+    for (std::size_t j = 0; j < n; ++j) {
+      const double h = options.jacobian_step * (upper[j] - lower[j]);
+      const double first = x[j] + h <= upper[j] ? h : -h;
+      jacobian.col(static_cast<Eigen::Index>(j)).setZero();
+      for (const double step : {first, -first}) {
+        std::vector<double> probe = x;
+        probe[j] = std::clamp(x[j] + step, lower[j], upper[j]);
+        if (probe[j] == x[j]) continue;
+        const std::optional<ResidualValue> side = evaluate(probe);
+        if (!side) return done(iterations);
+        if (!Usable(*side, m)) continue;
+        jacobian.col(static_cast<Eigen::Index>(j)) = (AsVector(side->residuals) - r) / (probe[j] - x[j]);
+        break;
+      }
+    }
+    const Eigen::MatrixXd normal = jacobian.transpose() * jacobian;
+    const Eigen::VectorXd gradient = jacobian.transpose() * r;  // half the gradient of F
+    if (!(normal.diagonal().maxCoeff() > 0.0)) {
+      return End(LeastSquaresEnd::kConverged, "no residual changes with any parameter",
+                 iterations);
+    }
+
+    // Steps from this Jacobian until one lowers the objective.
+    for (int rejections = 0;;) {
+      // A parameter on a bound that the descent direction points out of is held, as is one that
+      // changes no residual.
+      std::vector<Eigen::Index> free;
+      for (std::size_t j = 0; j < n; ++j) {
+        const auto k = static_cast<Eigen::Index>(j);
+        const bool pushed_out = (x[j] <= lower[j] && gradient[k] > 0.0) ||
+                                (x[j] >= upper[j] && gradient[k] < 0.0);
+        if (!pushed_out && normal(k, k) > 0.0) free.push_back(k);
+      }
+      if (free.empty()) {
+        return End(LeastSquaresEnd::kConverged,
+                   "every parameter is held on a bound the descent direction leaves",
+                   iterations);
+      }
+      const auto p = static_cast<Eigen::Index>(free.size());
+      Eigen::MatrixXd system(p, p);
+      Eigen::VectorXd rhs(p);
+      for (Eigen::Index a = 0; a < p; ++a) {
+        for (Eigen::Index b = 0; b < p; ++b) system(a, b) = normal(free[a], free[b]);
+        system(a, a) += damping * normal(free[a], free[a]);
+        rhs[a] = -gradient[free[a]];
+      }
+      const Eigen::VectorXd solved = system.ldlt().solve(rhs);
+      Eigen::VectorXd step = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
+      for (Eigen::Index a = 0; a < p; ++a) step[free[a]] = solved[a];
+      double scale = 1.0;
+      for (std::size_t j = 0; j < n; ++j) {
+        const double limit = kMaxStepFraction * (upper[j] - lower[j]);
+        const double size = std::fabs(step[static_cast<Eigen::Index>(j)]);
+        if (size > limit) scale = std::min(scale, limit / size);
+      }
+      std::vector<double> trial(n);
+      Eigen::VectorXd moved(static_cast<Eigen::Index>(n));
+      bool small = true;
+      for (std::size_t j = 0; j < n; ++j) {
+        const auto k = static_cast<Eigen::Index>(j);
+        trial[j] = std::clamp(x[j] + scale * step[k], lower[j], upper[j]);
+        moved[k] = trial[j] - x[j];
+        small = small && std::fabs(moved[k]) <= options.relative_x_tolerance * std::fabs(x[j]) +
+                                                     options.absolute_x_tolerance;
+      }
+      if (small) return End(LeastSquaresEnd::kConverged, "x tolerance reached", iterations);
+      // The reduction the linear model promises for the (clamped) step.
+      const double predicted = r.squaredNorm() - (r + jacobian * moved).squaredNorm();
+      const std::optional<ResidualValue> tried = evaluate(trial);
+      if (!tried) return done(iterations);
+      if (Usable(*tried, m) && tried->value < f && predicted > 0.0) {
+        const double ratio = (f - tried->value) / predicted;
+        const double gain = f - tried->value;
+        const double before = f;
+        damping = std::max(kMinDamping, damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3)));
+        growth = 2.0;
+        x = trial;
+        r = AsVector(tried->residuals);
+        f = tried->value;
+        if (options.relative_f_tolerance > 0.0 && gain <= options.relative_f_tolerance * before) {
+          return End(LeastSquaresEnd::kConverged, "relative f tolerance reached", iterations);
+        }
+        break;
+      }
+      damping = std::min(kMaxDamping, damping * growth);
+      growth *= 2.0;
+      if (++rejections >= options.max_rejections) {
+        return End(LeastSquaresEnd::kConverged,
+                   std::to_string(rejections) + " steps in a row did not lower the objective",
+                   iterations);
+      }
+    }
+  }
+}
+
+}  // namespace triaxcal::calibrate
