@@ -14,7 +14,8 @@ CAL_DIR is the output folder of `triaxcal calibrate`:
 --kind fit                    one column per condition: deviator stress (top) and volumetric strain
                               (drained) or excess pore pressure (undrained) (bottom) against axial
                               strain, the lab curve as markers labelled "lab: <test_id> (<data
-                              set>)" and the fitted DEM curve as a line.
+                              set>)" (a twin's: "SYNTHETIC reference") and the fitted DEM curve
+                              as a line.
 The lab test of a condition is a lab metadata JSON (format triaxcal-lab-test/1) found in
 fit/<condition>/ if there is one, else conditions.csv's lab_metadata, resolved as an absolute path,
 relative to CAL_DIR, to the working directory, or to any folder above CAL_DIR (so a
@@ -168,7 +169,8 @@ def plot_fit(cal_dir, out):
         for i, (column, label) in enumerate(rows):
             ax = axes[i][j]
             if cond.lab.curve.has(column):
-                common.plot_lab_curve(ax, cond.lab, "axial_strain_pct", column)
+                common.plot_lab_curve(ax, cond.lab, "axial_strain_pct", column,
+                                      with_pressure=False)
             else:
                 ax.text(0.5, 0.9, "lab test has no %s" % column, transform=ax.transAxes,
                         ha="center", fontsize=7, color="0.4")
@@ -183,10 +185,15 @@ def plot_fit(cal_dir, out):
             if i == 0:
                 ax.set_title("%s\n%s, %s" % (cond.name, common.pressure_label(cond.confining_kPa),
                                              cond.drainage), fontsize=9)
-                ax.legend(fontsize=7, loc="best")
+                # Short labels inside the panel: the title names condition and pressure, and a
+                # long label outside squeezed the panels to slivers.
+                ax.legend(fontsize=7, loc="best", framealpha=0.8)
             else:
                 ax.set_xlabel("axial strain \u03b5\u2090 (%)", fontsize=8.5)
-    fig.suptitle("Calibration: laboratory curves and the fitted DEM curves", fontsize=10)
+    synthetic = all(c.lab.synthetic for c in conditions)
+    fig.suptitle("Calibration: %s curves and the fitted DEM curves"
+                 % ("SYNTHETIC reference (twin experiment)" if synthetic else "laboratory"),
+                 fontsize=10)
     fig.tight_layout()
     common.add_lab_caption(fig, [c.lab for c in conditions])
     return common.save_figure(fig, out)

@@ -324,8 +324,16 @@ class LabTest:
         return float(self.meta["confining_kPa"])
 
     @property
+    def synthetic(self):
+        """True for a twin experiment's reference (made by triaxcal, data set 'synthetic')."""
+        return self.source == "synthetic"
+
+    @property
     def label(self):
-        """The legend label of a lab overlay: 'lab: <test_id> (<data set>)'."""
+        """The legend label of an overlay: 'lab: <test_id> (<data set>)', or 'SYNTHETIC
+        reference' for a twin's reference curve (never called lab data)."""
+        if self.synthetic:
+            return "SYNTHETIC reference"
         return "lab: %s (%s)" % (self.test_id, self.source)
 
     def attribution_short(self, limit=90):
@@ -358,7 +366,8 @@ def lab_sources_caption(labs):
     seen = {}
     for lab in labs:
         seen.setdefault(lab.source, lab.attribution_short())
-    return "\n".join("Lab data %s: %s" % (k, v) for k, v in seen.items())
+    return "\n".join(("Reference curves %s: %s, not laboratory data" if k == "synthetic"
+                       else "Lab data %s: %s") % (k, v) for k, v in seen.items())
 
 
 def add_lab_caption(fig, labs):
@@ -372,8 +381,10 @@ def add_lab_caption(fig, labs):
 LAB_MARKERS = ["o", "s", "^", "D", "v", "P", "X", "<", ">"]
 
 
-def plot_lab_curve(ax, lab, x_column, y_column, index=0, max_markers=40):
-    """Draws one lab curve as open markers (at most `max_markers`), coloured by its pressure."""
+def plot_lab_curve(ax, lab, x_column, y_column, index=0, max_markers=40, with_pressure=True):
+    """Draws one lab curve as open markers (at most `max_markers`), coloured by its pressure;
+    the legend label names the pressure unless `with_pressure` is False (a panel whose title
+    already does)."""
     x = lab.curve.column(x_column)
     y = lab.curve.column(y_column)
     step = max(1, int(math.ceil(len(x) / float(max_markers))))
@@ -381,7 +392,8 @@ def plot_lab_curve(ax, lab, x_column, y_column, index=0, max_markers=40):
     ax.plot(
         x[::step], y[::step], linestyle="none", marker=LAB_MARKERS[index % len(LAB_MARKERS)],
         markersize=4.5, markerfacecolor="none", markeredgecolor=colour, markeredgewidth=1.0,
-        label="%s, %s" % (lab.label, pressure_label(lab.confining_kPa)),
+        label=("%s, %s" % (lab.label, pressure_label(lab.confining_kPa)) if with_pressure
+               else lab.label),
     )
 
 
