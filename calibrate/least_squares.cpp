@@ -12,9 +12,14 @@ namespace {
 // lowers it by Nielsen's rule (H. B. Nielsen, "Damping parameter in Marquardt's method", 1999).
 constexpr double kInitialDamping = 1e-3;
 constexpr double kMinDamping = 1e-12, kMaxDamping = 1e12;
-// A step moves no parameter by more than this fraction of its box: from a far start the first
-// Gauss-Newton step can point many boxes away, and a DEM objective is far from quadratic there.
+// A step moves no parameter by more than `radius` times its box width: at most this, from a far
+// start, where the first Gauss-Newton step can point many boxes away. A rejected step halves the
+// radius below the step's own size (on the Table 2 twin the first step from kn = 25 kN/m went to
+// 108 kN/m, past the truth's 60, and raising the damping alone barely shortened it: the damping
+// acts on the direction's weak components first); a step that the model predicted well (ratio
+// above 0.75) lets it grow again.
 constexpr double kMaxStepFraction = 0.5;
+constexpr double kGoodRatio = 0.75;
 
 bool Usable(const ResidualValue& v, std::size_t m) {
   if (m == 0 || v.residuals.size() != m || !std::isfinite(v.value)) return false;
@@ -54,6 +59,7 @@ LeastSquaresResult LevenbergMarquardt(
   Eigen::VectorXd r = AsVector(start->residuals);
   double f = start->value;
   double damping = kInitialDamping, growth = 2.0;
+  double radius = kMaxStepFraction;
   Eigen::MatrixXd jacobian(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(n));
   int iterations = 0;
 
@@ -112,17 +118,19 @@ LeastSquaresResult LevenbergMarquardt(
       for (Eigen::Index a = 0; a < p; ++a) step[free[a]] = solved[a];
       double scale = 1.0;
       for (std::size_t j = 0; j < n; ++j) {
-        const double limit = kMaxStepFraction * (upper[j] - lower[j]);
+        const double limit = radius * (upper[j] - lower[j]);
         const double size = std::fabs(step[static_cast<Eigen::Index>(j)]);
         if (size > limit) scale = std::min(scale, limit / size);
       }
       std::vector<double> trial(n);
       Eigen::VectorXd moved(static_cast<Eigen::Index>(n));
       bool small = true;
+      double moved_fraction = 0.0;  // the step's largest move, as a fraction of the box
       for (std::size_t j = 0; j < n; ++j) {
         const auto k = static_cast<Eigen::Index>(j);
         trial[j] = std::clamp(x[j] + scale * step[k], lower[j], upper[j]);
         moved[k] = trial[j] - x[j];
+        moved_fraction = std::max(moved_fraction, std::fabs(moved[k]) / (upper[j] - lower[j]));
         small = small && std::fabs(moved[k]) <= options.relative_x_tolerance * std::fabs(x[j]) +
                                                      options.absolute_x_tolerance;
       }
@@ -137,6 +145,7 @@ LeastSquaresResult LevenbergMarquardt(
         const double before = f;
         damping = std::max(kMinDamping, damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3)));
         growth = 2.0;
+        if (ratio > kGoodRatio) radius = std::min(kMaxStepFraction, std::max(radius, 2.0 * moved_fraction));
         x = trial;
         r = AsVector(tried->residuals);
         f = tried->value;
@@ -147,6 +156,7 @@ LeastSquaresResult LevenbergMarquardt(
       }
       damping = std::min(kMaxDamping, damping * growth);
       growth *= 2.0;
+      radius = 0.5 * moved_fraction;
       if (++rejections >= options.max_rejections) {
         return End(LeastSquaresEnd::kConverged,
                    std::to_string(rejections) + " steps in a row did not lower the objective",

@@ -395,12 +395,13 @@ TEST_CASE("the evaluation budget is a hard limit", "[calibrate][optimizer]") {
   // minutes, so Minimize enforces the budget itself.
   for (OptimizerAlgorithm algorithm : AllOptimizerAlgorithms()) {
     CAPTURE(OptimizerAlgorithmName(algorithm));
-    constexpr int kBudget = 50;
+    // 30: below what any of them needs here (Levenberg-Marquardt converges in 48).
+    constexpr int kBudget = 30;
     const OptimizerSummary summary = Minimize(ResidualObjective(RosenbrockResiduals), kStart, kLower,
                                               kUpper, SingleAlgorithm(algorithm, kBudget));
     CHECK(summary.status == OptimizerStatus::kMaxEvaluationsReached);
     CHECK(summary.evaluations == kBudget);
-    CHECK_THAT(summary.message, Catch::Contains("maximum evaluations (50) reached"));
+    CHECK_THAT(summary.message, Catch::Contains("maximum evaluations (30) reached"));
   }
 }
 
