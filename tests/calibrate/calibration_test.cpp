@@ -256,15 +256,46 @@ TEST_CASE("a fake twin is recovered and the parameters the data cannot see are f
   CHECK(std::fabs(summary["parameters"]["friction"]["recovery_error_pct"].get<double>()) < 2.0);
 }
 
+TEST_CASE("Levenberg-Marquardt recovers the fake twin in fewer evaluations than BOBYQA",
+          "[calibrate][calibration]") {
+  json document = FakeTwinJob();
+  document["optimizer"] = {{"local_algorithm", "levenberg-marquardt"}, {"max_evaluations", 200}};
+  const CalibrationJob job = ParseCalibrationJob(document, kSourceDir);
+  TempDir out("recover_lm");
+  FakeDem fake;
+  const CalibrationResult result = Calibrate(job, &fake, out.str());
+  CAPTURE(result.optimizer.message);
+  // The same answer as BOBYQA's (2 %: see the test above).
+  CHECK(result.best_values[0] == Approx(0.5).epsilon(0.02));
+  CHECK(result.best_values[1] == Approx(6e4).epsilon(0.02));
+  CHECK(result.optimizer.status == OptimizerStatus::kConverged);
+  TempDir bobyqa_out("recover_bobyqa");
+  FakeDem bobyqa_fake;
+  const CalibrationResult bobyqa =
+      Calibrate(ParseCalibrationJob(FakeTwinJob(), kSourceDir), &bobyqa_fake, bobyqa_out.str());
+  CAPTURE(bobyqa.optimizer.message);
+  CHECK(result.optimizer.evaluations < bobyqa.optimizer.evaluations);
+  // The parameters the fake ignores (kn/ks, the bond) are flagged as with BOBYQA.
+  REQUIRE(result.identifiability.has_value());
+  CHECK(HasFlag(Find(result, "kn_over_ks"), "insensitive"));
+  CHECK(HasFlag(Find(result, "bond_tensile_N"), "bond_never_breaks"));
+}
+
 TEST_CASE("a calibration killed at any point resumes to the same answer",
           "[calibrate][calibration]") {
-  const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
+  // Both kinds of local search: BOBYQA replays values, Levenberg-Marquardt also the residuals,
+  // which a resumed run reads back from the journal's JSON (they must round-trip bit for bit).
+  json document = FakeTwinJob();
+  const char* algorithm = GENERATE("bobyqa", "levenberg-marquardt");
+  CAPTURE(algorithm);
+  document["optimizer"]["local_algorithm"] = algorithm;
+  const CalibrationJob job = ParseCalibrationJob(document, kSourceDir);
   TempDir reference_dir("reference");
   FakeDem reference_fake;
   const CalibrationResult reference = Calibrate(job, &reference_fake, reference_dir.str());
   const int total = reference_fake.calls;
   REQUIRE(total == static_cast<int>(reference.records.size()));
-  REQUIRE(total > 30);
+  REQUIRE(total > 20);
   // Killed early, in the middle of the search, and during the identifiability differences.
   for (int kill_at : {3, total / 2, total - 2}) {
     CAPTURE(kill_at);
