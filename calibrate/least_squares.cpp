@@ -78,15 +78,15 @@ LeastSquaresResult LevenbergMarquardt(
         const std::optional<ResidualValue> side = evaluate(probe);
         if (!side) return done(iterations);
         if (!Usable(*side, m)) continue;
-        jacobian.col(static_cast<Eigen::Index>(j)) = (AsVector(side->residuals) - r) / (probe[j] - x[j]);
+        jacobian.col(static_cast<Eigen::Index>(j)) =
+            (AsVector(side->residuals) - r) / (probe[j] - x[j]);
         break;
       }
     }
     const Eigen::MatrixXd normal = jacobian.transpose() * jacobian;
     const Eigen::VectorXd gradient = jacobian.transpose() * r;  // half the gradient of F
     if (!(normal.diagonal().maxCoeff() > 0.0)) {
-      return End(LeastSquaresEnd::kConverged, "no residual changes with any parameter",
-                 iterations);
+      return End(LeastSquaresEnd::kConverged, "no residual changes with any parameter", iterations);
     }
 
     // Steps from this Jacobian until one lowers the objective.
@@ -96,14 +96,13 @@ LeastSquaresResult LevenbergMarquardt(
       std::vector<Eigen::Index> free;
       for (std::size_t j = 0; j < n; ++j) {
         const auto k = static_cast<Eigen::Index>(j);
-        const bool pushed_out = (x[j] <= lower[j] && gradient[k] > 0.0) ||
-                                (x[j] >= upper[j] && gradient[k] < 0.0);
+        const bool pushed_out =
+            (x[j] <= lower[j] && gradient[k] > 0.0) || (x[j] >= upper[j] && gradient[k] < 0.0);
         if (!pushed_out && normal(k, k) > 0.0) free.push_back(k);
       }
       if (free.empty()) {
         return End(LeastSquaresEnd::kConverged,
-                   "every parameter is held on a bound the descent direction leaves",
-                   iterations);
+                   "every parameter is held on a bound the descent direction leaves", iterations);
       }
       const auto p = static_cast<Eigen::Index>(free.size());
       Eigen::MatrixXd system(p, p);
@@ -132,7 +131,7 @@ LeastSquaresResult LevenbergMarquardt(
         moved[k] = trial[j] - x[j];
         moved_fraction = std::max(moved_fraction, std::fabs(moved[k]) / (upper[j] - lower[j]));
         small = small && std::fabs(moved[k]) <= options.relative_x_tolerance * std::fabs(x[j]) +
-                                                     options.absolute_x_tolerance;
+                                                    options.absolute_x_tolerance;
       }
       if (small) return End(LeastSquaresEnd::kConverged, "x tolerance reached", iterations);
       // The reduction the linear model promises for the (clamped) step.
@@ -143,9 +142,11 @@ LeastSquaresResult LevenbergMarquardt(
         const double ratio = (f - tried->value) / predicted;
         const double gain = f - tried->value;
         const double before = f;
-        damping = std::max(kMinDamping, damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3)));
+        damping = std::max(kMinDamping,
+                           damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3)));
         growth = 2.0;
-        if (ratio > kGoodRatio) radius = std::min(kMaxStepFraction, std::max(radius, 2.0 * moved_fraction));
+        if (ratio > kGoodRatio)
+          radius = std::min(kMaxStepFraction, std::max(radius, 2.0 * moved_fraction));
         x = trial;
         r = AsVector(tried->residuals);
         f = tried->value;

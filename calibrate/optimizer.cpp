@@ -224,8 +224,8 @@ void FinishPhase(int budget, const EvaluationState& state, OptimizerPhaseSummary
 }
 
 // Runs one NLopt phase from x; the best point seen is tracked in `state`, not taken from NLopt.
-OptimizerPhaseSummary RunNloptPhase(OptimizerAlgorithm algorithm, int budget,
-                                    std::vector<double> x, const std::vector<double>& lower,
+OptimizerPhaseSummary RunNloptPhase(OptimizerAlgorithm algorithm, int budget, std::vector<double> x,
+                                    const std::vector<double>& lower,
                                     const std::vector<double>& upper,
                                     const OptimizerOptions& options, EvaluationState* state) {
   const unsigned n = static_cast<unsigned>(x.size());
@@ -488,8 +488,7 @@ OptimizerSummary Minimize(const std::function<double(const std::vector<double>&)
   const ResidualObjective value_only = [&objective](const std::vector<double>& x) {
     return ResidualValue{objective(x), {}};
   };
-  return MinimizeResiduals(value_only, false, std::move(x0), lower, upper, options,
-                           stop_requested);
+  return MinimizeResiduals(value_only, false, std::move(x0), lower, upper, options, stop_requested);
 }
 
 OptimizerSummary Minimize(const ResidualObjective& objective, std::vector<double> x0,

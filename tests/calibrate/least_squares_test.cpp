@@ -118,8 +118,8 @@ TEST_CASE("a failed evaluation (no residuals) rejects the step and the search go
     }
     return v;
   };
-  const LeastSquaresResult result = LevenbergMarquardt(recorded, {-1.0, -1.0}, {-2.0, -2.0},
-                                                       {4.0, 4.0}, LeastSquaresOptions{});
+  const LeastSquaresResult result =
+      LevenbergMarquardt(recorded, {-1.0, -1.0}, {-2.0, -2.0}, {4.0, 4.0}, LeastSquaresOptions{});
   CAPTURE(result.message, failed);
   CHECK(result.end == LeastSquaresEnd::kConverged);
   CHECK(failed >= 1);

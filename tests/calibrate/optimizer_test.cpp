@@ -86,10 +86,14 @@ TEST_CASE("every exposed algorithm finds the Rosenbrock minimum", "[calibrate][o
   // deterministic one. Levenberg-Marquardt with the default Jacobian step (0.02 of the box, 0.08
   // here: a 4 % error in the Jacobian) still converges on this zero-residual problem.
   const std::vector<RosenbrockCase> cases = {
-      {OptimizerAlgorithm::kBobyqa, 2000, 1e-6},     {OptimizerAlgorithm::kSubplex, 2000, 1e-6},
-      {OptimizerAlgorithm::kNelderMead, 2000, 1e-6}, {OptimizerAlgorithm::kCobyla, 50000, 1e-6},
-      {OptimizerAlgorithm::kDirectL, 5000, 1e-6},    {OptimizerAlgorithm::kCrs2, 5000, 1e-4},
-      {OptimizerAlgorithm::kIsres, 20000, 1e-4},    {OptimizerAlgorithm::kLevenbergMarquardt, 2000, 1e-6},
+      {OptimizerAlgorithm::kBobyqa, 2000, 1e-6},
+      {OptimizerAlgorithm::kSubplex, 2000, 1e-6},
+      {OptimizerAlgorithm::kNelderMead, 2000, 1e-6},
+      {OptimizerAlgorithm::kCobyla, 50000, 1e-6},
+      {OptimizerAlgorithm::kDirectL, 5000, 1e-6},
+      {OptimizerAlgorithm::kCrs2, 5000, 1e-4},
+      {OptimizerAlgorithm::kIsres, 20000, 1e-4},
+      {OptimizerAlgorithm::kLevenbergMarquardt, 2000, 1e-6},
   };
   REQUIRE(cases.size() == AllOptimizerAlgorithms().size());
   for (const RosenbrockCase& test : cases) {
@@ -397,8 +401,8 @@ TEST_CASE("the evaluation budget is a hard limit", "[calibrate][optimizer]") {
     CAPTURE(OptimizerAlgorithmName(algorithm));
     // 30: below what any of them needs here (Levenberg-Marquardt converges in 48).
     constexpr int kBudget = 30;
-    const OptimizerSummary summary = Minimize(ResidualObjective(RosenbrockResiduals), kStart, kLower,
-                                              kUpper, SingleAlgorithm(algorithm, kBudget));
+    const OptimizerSummary summary = Minimize(ResidualObjective(RosenbrockResiduals), kStart,
+                                              kLower, kUpper, SingleAlgorithm(algorithm, kBudget));
     CHECK(summary.status == OptimizerStatus::kMaxEvaluationsReached);
     CHECK(summary.evaluations == kBudget);
     CHECK_THAT(summary.message, Catch::Contains("maximum evaluations (30) reached"));
