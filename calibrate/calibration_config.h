@@ -46,9 +46,10 @@
 //                   "local_algorithm": "bobyqa", "max_evaluations": 300,
 //                   "relative_x_tolerance": 0, "absolute_x_tolerance": 0.001,
 //                   "relative_f_tolerance": 0.0001, "stop_value": null, "seed": 1,
-//                   "initial_step_fraction": 0.1, "local_restarts": 0}
+//                   "initial_step_fraction": 0.1, "local_restarts": 0, "jacobian_step": 0.02}
 //                  (calibrate/optimizer.h; algorithm names there; null or "none" skips a phase;
-//                  x tolerances are in the unit box of calibrate/parameter_space.h)
+//                  x tolerances are in the unit box of calibrate/parameter_space.h;
+//                  jacobian_step: levenberg-marquardt only, calibrate/least_squares.h)
 //   "identifiability": {"enabled": true, "relative_step": 0.05, "correlation_threshold": 0.9,
 //                   "min_output_sensitivity": 0.01, "max_relative_uncertainty": 0.25,
 //                   "scatter_seeds": [two seeds after simulation.sample.seed that no other
