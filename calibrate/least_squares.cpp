@@ -31,6 +31,52 @@ Eigen::VectorXd AsVector(const std::vector<double>& r) {
   return Eigen::Map<const Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
 }
 
+using Evaluator = std::function<std::optional<ResidualValue>(const std::vector<double>&)>;
+
+// Fills `jacobian` by forward differences at x (residuals r), backwards at an upper bound; a
+// failed side is tried the other way, and a column with neither is left zero (the parameter is
+// then held for this iteration). False when the evaluator ended the search.
+bool FillJacobian(const Evaluator& evaluate, const std::vector<double>& x, const Eigen::VectorXd& r,
+                  const std::vector<double>& lower, const std::vector<double>& upper,
+                  double jacobian_step, Eigen::MatrixXd* jacobian) {
+  const std::size_t m = static_cast<std::size_t>(r.size());
+  for (std::size_t j = 0; j < x.size(); ++j) {
+    const double h = jacobian_step * (upper[j] - lower[j]);
+    const double first = x[j] + h <= upper[j] ? h : -h;
+    auto column = jacobian->col(static_cast<Eigen::Index>(j));
+    column.setZero();
+    for (const double step : {first, -first}) {
+      std::vector<double> probe = x;
+      probe[j] = std::clamp(x[j] + step, lower[j], upper[j]);
+      if (probe[j] == x[j]) continue;
+      const std::optional<ResidualValue> side = evaluate(probe);
+      if (!side) return false;
+      if (!Usable(*side, m)) continue;
+      column = (AsVector(side->residuals) - r) / (probe[j] - x[j]);
+      break;
+    }
+  }
+  return true;
+}
+
+// The damped Gauss-Newton step of the `free` parameters (the others stay 0):
+// (N_ff + damping diag(N_ff)) d_f = -g_f, with N = J^T J and g = J^T r.
+Eigen::VectorXd DampedStep(const Eigen::MatrixXd& normal, const Eigen::VectorXd& gradient,
+                           const std::vector<Eigen::Index>& free, double damping) {
+  const auto p = static_cast<Eigen::Index>(free.size());
+  Eigen::MatrixXd system(p, p);
+  Eigen::VectorXd rhs(p);
+  for (Eigen::Index a = 0; a < p; ++a) {
+    for (Eigen::Index b = 0; b < p; ++b) system(a, b) = normal(free[a], free[b]);
+    system(a, a) += damping * normal(free[a], free[a]);
+    rhs[a] = -gradient[free[a]];
+  }
+  const Eigen::VectorXd solved = system.ldlt().solve(rhs);
+  Eigen::VectorXd step = Eigen::VectorXd::Zero(gradient.size());
+  for (Eigen::Index a = 0; a < p; ++a) step[free[a]] = solved[a];
+  return step;
+}
+
 LeastSquaresResult End(LeastSquaresEnd end, std::string message, int iterations) {
   LeastSquaresResult result;
   result.end = end;
@@ -41,10 +87,10 @@ LeastSquaresResult End(LeastSquaresEnd end, std::string message, int iterations)
 
 }  // namespace
 
-LeastSquaresResult LevenbergMarquardt(
-    const std::function<std::optional<ResidualValue>(const std::vector<double>&)>& evaluate,
-    std::vector<double> x, const std::vector<double>& lower, const std::vector<double>& upper,
-    const LeastSquaresOptions& options) {
+LeastSquaresResult LevenbergMarquardt(const Evaluator& evaluate, std::vector<double> x,
+                                      const std::vector<double>& lower,
+                                      const std::vector<double>& upper,
+                                      const LeastSquaresOptions& options) {
   const std::size_t n = x.size();
   const auto done = [](int iterations) {
     return End(LeastSquaresEnd::kEvaluatorDone, "stopped by the evaluator", iterations);
@@ -65,23 +111,8 @@ LeastSquaresResult LevenbergMarquardt(
 
   for (;;) {
     ++iterations;
-    // Forward differences, backwards at an upper bound; a failed side is tried the other way,
-    // and a column with neither is left zero (the parameter is then held for this iteration).
-    for (std::size_t j = 0; j < n; ++j) {
-      const double h = options.jacobian_step * (upper[j] - lower[j]);
-      const double first = x[j] + h <= upper[j] ? h : -h;
-      jacobian.col(static_cast<Eigen::Index>(j)).setZero();
-      for (const double step : {first, -first}) {
-        std::vector<double> probe = x;
-        probe[j] = std::clamp(x[j] + step, lower[j], upper[j]);
-        if (probe[j] == x[j]) continue;
-        const std::optional<ResidualValue> side = evaluate(probe);
-        if (!side) return done(iterations);
-        if (!Usable(*side, m)) continue;
-        jacobian.col(static_cast<Eigen::Index>(j)) =
-            (AsVector(side->residuals) - r) / (probe[j] - x[j]);
-        break;
-      }
+    if (!FillJacobian(evaluate, x, r, lower, upper, options.jacobian_step, &jacobian)) {
+      return done(iterations);
     }
     const Eigen::MatrixXd normal = jacobian.transpose() * jacobian;
     const Eigen::VectorXd gradient = jacobian.transpose() * r;  // half the gradient of F
@@ -104,17 +135,7 @@ LeastSquaresResult LevenbergMarquardt(
         return End(LeastSquaresEnd::kConverged,
                    "every parameter is held on a bound the descent direction leaves", iterations);
       }
-      const auto p = static_cast<Eigen::Index>(free.size());
-      Eigen::MatrixXd system(p, p);
-      Eigen::VectorXd rhs(p);
-      for (Eigen::Index a = 0; a < p; ++a) {
-        for (Eigen::Index b = 0; b < p; ++b) system(a, b) = normal(free[a], free[b]);
-        system(a, a) += damping * normal(free[a], free[a]);
-        rhs[a] = -gradient[free[a]];
-      }
-      const Eigen::VectorXd solved = system.ldlt().solve(rhs);
-      Eigen::VectorXd step = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
-      for (Eigen::Index a = 0; a < p; ++a) step[free[a]] = solved[a];
+      const Eigen::VectorXd step = DampedStep(normal, gradient, free, damping);
       double scale = 1.0;
       for (std::size_t j = 0; j < n; ++j) {
         const double limit = radius * (upper[j] - lower[j]);
@@ -139,8 +160,8 @@ LeastSquaresResult LevenbergMarquardt(
       const std::optional<ResidualValue> tried = evaluate(trial);
       if (!tried) return done(iterations);
       if (Usable(*tried, m) && tried->value < f && predicted > 0.0) {
-        const double ratio = (f - tried->value) / predicted;
         const double gain = f - tried->value;
+        const double ratio = gain / predicted;
         const double before = f;
         damping = std::max(kMinDamping,
                            damping * std::max(1.0 / 3.0, 1.0 - std::pow(2.0 * ratio - 1.0, 3)));
