@@ -1,18 +1,56 @@
-// `triaxcal bench [--threads N] [--steps N] [--seed N] [--bonds] [--json]`
+// `triaxcal bench [--threads N] [--steps N] [--seed N] [--bonds] [--reference-loop] [--json]`
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "calibrate/commands/commands.h"
 #include "calibrate/commands/arguments.h"
+#include "calibrate/commands/commands.h"
 #include "kernel/bench/kernel_bench.h"
+#include "kernel/bench/reference_loop.h"
 
 namespace triaxcal::calibrate {
+
+namespace {
+
+// `--reference-loop`: the plain loop of kernel/bench/reference_loop.h on the same sample.
+int PrintReferenceLoop(const kernel::KernelBenchOptions& options, bool json) {
+  const kernel::ReferenceLoopResult r = kernel::RunReferenceLoop(options);
+  if (json) {
+    const nlohmann::json out = {{"loop", "reference"},
+                                {"particles", r.particles},
+                                {"threads", 1},
+                                {"steps", r.steps},
+                                {"listed_pairs", r.listed_pairs},
+                                {"touching_per_particle", r.touching_per_particle},
+                                {"touching_per_particle_end", r.touching_per_particle_end},
+                                {"rebuilds", r.rebuilds},
+                                {"wall_time_s", r.wall_time_s},
+                                {"particle_steps_per_s", r.particle_steps_per_s},
+                                {"top_platen_force_N", r.top_platen_force_n},
+                                {"engine_top_platen_force_N", r.engine_top_platen_force_n}};
+    std::printf("%s\n", out.dump(2).c_str());
+  } else {
+    std::printf("triaxcal bench --reference-loop: %ld particles, 1 thread, %ld steps\n",
+                r.particles, r.steps);
+    std::printf("  plain scalar loop, forces added straight into both particles, no bonds\n");
+    std::printf(
+        "  touching contacts per particle %.2f (end %.2f), listed pairs %ld, %ld rebuilds\n",
+        r.touching_per_particle, r.touching_per_particle_end, r.listed_pairs, r.rebuilds);
+    std::printf("  particle-steps per second: %.3e  (%.2f s wall)\n", r.particle_steps_per_s,
+                r.wall_time_s);
+    std::printf("  top platen force at the end: %.1f N (the engine from the same start: %.1f N)\n",
+                r.top_platen_force_n, r.engine_top_platen_force_n);
+  }
+  return 0;
+}
+
+}  // namespace
 
 int RunBenchCommand(const std::vector<std::string>& args) {
   kernel::KernelBenchOptions options;
   bool json = false;
+  bool reference_loop = false;
   ArgumentReader reader("bench", args);
   while (reader.More()) {
     if (reader.Flag("--json")) {
@@ -23,12 +61,15 @@ int RunBenchCommand(const std::vector<std::string>& args) {
       options.steps = reader.Integer(1, 1000000000);
     } else if (reader.Flag("--bonds")) {
       options.bond_strength = 5e3;  // Table 2's printed strength: the bonded law, no breaks
+    } else if (reader.Flag("--reference-loop")) {
+      reference_loop = true;
     } else if (reader.Option("--seed")) {
       options.sample.seed = static_cast<std::uint64_t>(reader.Integer(0, 1000000000));
     } else {
       reader.Unknown();
     }
   }
+  if (reference_loop) return PrintReferenceLoop(options, json);
   const kernel::KernelBenchResult r = kernel::RunKernelBench(options);
   const kernel::StepTiming& t = r.timing;
   const double timed = t.neighbor_s + t.contact_s + t.integrate_s + t.other_s;

@@ -27,7 +27,7 @@ void KernelBenchOptions::Validate() const {
   sample.Validate();
 }
 
-KernelBenchResult RunKernelBench(const KernelBenchOptions& options) {
+std::unique_ptr<Engine> BuildBenchEngine(const KernelBenchOptions& options, SampleReport* report) {
   options.Validate();
   EngineOptions engine_options;
   engine_options.threads = options.threads;
@@ -38,19 +38,25 @@ KernelBenchResult RunKernelBench(const KernelBenchOptions& options) {
   model.linear.friction = 0.5;
   LinearContactParams wall = model.linear;
   wall.friction = 0.0;
-
-  KernelBenchResult result;
-  const double t0 = omp_get_wtime();
-  SampleReport report;
-  auto engine = BuildCylindricalSample(options.sample, engine_options, model, wall, &report);
-  result.generation_time_s = omp_get_wtime() - t0;
+  auto engine = BuildCylindricalSample(options.sample, engine_options, model, wall, report);
 
   // Compress: both platens move towards the middle at half the axial speed each.
   const double height = options.sample.height;
   const double speed = 0.5 * options.axial_strain_rate * height;
-  engine->planes()[0].velocity = Vec3(0, 0, speed);
-  engine->planes()[1].velocity = Vec3(0, 0, -speed);
+  const SampleWalls walls;
+  engine->planes()[walls.bottom].velocity = Vec3(0, 0, speed);
+  engine->planes()[walls.top].velocity = Vec3(0, 0, -speed);
   engine->Step();  // one untimed step so the list and the walls' state are current
+  return engine;
+}
+
+KernelBenchResult RunKernelBench(const KernelBenchOptions& options) {
+  KernelBenchResult result;
+  const double t0 = omp_get_wtime();
+  SampleReport report;
+  auto engine = BuildBenchEngine(options, &report);
+  result.generation_time_s = omp_get_wtime() - t0;
+
   if (options.bond_strength > 0.0) {
     ContactModel bonded = engine->contact_model();
     bonded.bond.tensile = bonded.bond.shear = options.bond_strength;

@@ -4,6 +4,8 @@
 // is timed. A benchmark, never a test: it reports, it does not assert.
 #pragma once
 
+#include <memory>
+
 #include "kernel/engine.h"
 #include "kernel/protocol/cylindrical_sample.h"
 
@@ -39,6 +41,11 @@ struct KernelBenchResult {
   long bonds_installed = 0;
   long bonds_broken = 0;  // during the timed steps
 };
+
+// The bench's sample in a new engine, platens moving, after one untimed step (so the contact list
+// and the walls' state are current). `report` may be null.
+std::unique_ptr<Engine> BuildBenchEngine(const KernelBenchOptions& options,
+                                         SampleReport* report = nullptr);
 
 KernelBenchResult RunKernelBench(const KernelBenchOptions& options);
 
