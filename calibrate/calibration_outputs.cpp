@@ -230,6 +230,7 @@ ordered_json IdentifiabilityJson(const CalibrationResult& result) {
          {"relative_standard_error", Nullable(p.relative_standard_error)},
          {"scatter_standard_error", Nullable(p.scatter_standard_error)},
          {"relative_scatter_standard_error", Nullable(p.relative_scatter_standard_error)},
+         {"scatter_standard_error_upper90", Nullable(p.scatter_standard_error_upper90)},
          {"scatter_shifts", p.scatter_shifts},
          {"sensitivity_norm", p.sensitivity_norm},
          {"largest_output_sensitivity", p.largest_output_sensitivity},
@@ -260,6 +261,9 @@ ordered_json IdentifiabilityJson(const CalibrationResult& result) {
          "sample scatter: the optimum simulated with other packing seeds shifts the residuals by "
          "dr_k; the fit would move by -(J^T J)^-1 J^T dr_k (linearised); the RMS of those shifts "
          "over the seeds (scatter_shifts, physical units)"},
+        {"scatter_standard_error_upper90",
+         "one-sided 90 % upper confidence bound on the scatter standard error given the number of "
+         "seeds: RMS sqrt(k / chi2_k(0.10)) for k seeds (3.1 x the RMS for 2 seeds)"},
         {"parameter_correlation", "Cov_jk / sqrt(Cov_jj Cov_kk) of that covariance"},
         {"sensitivity_correlation", "cosine similarity of the columns of J"},
         {"flags",
@@ -317,6 +321,7 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
           p["relative_standard_error"] = Nullable(id.relative_standard_error);
           p["scatter_standard_error"] = Nullable(id.scatter_standard_error);
           p["relative_scatter_standard_error"] = Nullable(id.relative_scatter_standard_error);
+          p["scatter_standard_error_upper90"] = Nullable(id.scatter_standard_error_upper90);
           p["identifiable"] = id.identifiable;
           p["flags"] = id.flags;
           p["reasons"] = id.reasons;

@@ -141,6 +141,34 @@ std::string FlagNotAtMinimum(const std::string& parameter, double value, double 
   return sentence;
 }
 
+namespace {
+
+// Regularised lower incomplete gamma function P(a, x) by its power series (Abramowitz & Stegun
+// 6.5.29), which converges for every x; the quantiles used here lie near or below the mean, where
+// it needs few terms.
+double LowerRegularisedGamma(double a, double x) {
+  if (x <= 0.0) return 0.0;
+  double term = 1.0 / a, sum = term;
+  for (int n = 1; n < 100000 && term > sum * 1e-17; ++n) {
+    term *= x / (a + n);
+    sum += term;
+  }
+  return std::min(1.0, sum * std::exp(-x + a * std::log(x) - std::lgamma(a)));
+}
+
+}  // namespace
+
+double ChiSquaredQuantile(double p, int k) {
+  TRIAXCAL_CHECK(p > 0.0 && p < 1.0 && k >= 1);
+  // Bisection on the distribution function P(k/2, x/2), which increases with x.
+  double lo = 0.0, hi = k + 40.0 * std::sqrt(2.0 * k) + 100.0;
+  for (int i = 0; i < 200 && hi - lo > 1e-12 * hi; ++i) {
+    const double mid = 0.5 * (lo + hi);
+    (LowerRegularisedGamma(0.5 * k, 0.5 * mid) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
 IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,
                                              const IdentifiabilityOptions& options) {
   const std::size_t p = input.parameters.size();
@@ -286,7 +314,10 @@ IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,
     if (par.scatter_shifts.empty() || in_null[a]) continue;
     double sum = 0.0;
     for (double shift : par.scatter_shifts) sum += shift * shift;
-    par.scatter_standard_error = std::sqrt(sum / static_cast<double>(par.scatter_shifts.size()));
+    const int seeds = static_cast<int>(par.scatter_shifts.size());
+    par.scatter_standard_error = std::sqrt(sum / seeds);
+    par.scatter_standard_error_upper90 =
+        *par.scatter_standard_error * std::sqrt(seeds / ChiSquaredQuantile(0.10, seeds));
     if (par.value != 0.0) {
       par.relative_scatter_standard_error = *par.scatter_standard_error / std::fabs(par.value);
     }

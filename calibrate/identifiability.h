@@ -22,6 +22,10 @@
 // and the scatter standard error of theta_j is s_j sqrt(mean_k d(theta_j / s_j)_k^2) over the
 // extra seeds (IdentifiabilityOptions::scatter_seeds, simulated at the optimum). In a twin
 // experiment the reference itself is such another sample, so this is the size of error to expect.
+// With k seeds that RMS is itself a rough estimate (k = 2 by default): if the shifts are normal
+// with standard deviation sigma, k RMS^2 / sigma^2 is chi-squared with k degrees of freedom, so
+// sigma < RMS sqrt(k / chi2_k(0.10)) with 90 % confidence (scatter_standard_error_upper90; for
+// k = 2 the bound is 3.1 times the RMS, for k = 6 1.6 times).
 //
 // Flags (a parameter may carry several; any flag makes it "not identifiable"):
 //   insensitive     no output changes by min_output_sensitivity per unit relative change, or
@@ -98,11 +102,18 @@ struct ParameterIdentifiability {
   // From the sample scatter (physical units), and the shift each extra seed would cause.
   std::optional<double> scatter_standard_error;
   std::optional<double> relative_scatter_standard_error;
+  // One-sided 90 % upper confidence bound on the scatter standard error from the number of
+  // seeds (see the file comment), physical units.
+  std::optional<double> scatter_standard_error_upper90;
   std::vector<double> scatter_shifts;
   bool identifiable = true;
   std::vector<std::string> flags;    // "insensitive", "trade_off", ...
   std::vector<std::string> reasons;  // one sentence per flag, same order
 };
+
+// The p-quantile of the chi-squared distribution with k >= 1 degrees of freedom, 0 < p < 1
+// (relative accuracy ~1e-10).
+double ChiSquaredQuantile(double p, int k);
 
 struct IdentifiabilityResult {
   std::vector<ParameterIdentifiability> parameters;

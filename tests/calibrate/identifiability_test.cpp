@@ -61,6 +61,18 @@ TEST_CASE("the Gauss-Newton covariance matches a hand calculation",
   CHECK(std::isfinite(result.condition_number));
 }
 
+TEST_CASE("chi-squared quantiles match tabulated values", "[calibrate][identifiability]") {
+  // Closed forms where they exist: k = 2 is exponential, x = -2 ln(1 - p).
+  CHECK(ChiSquaredQuantile(0.10, 2) == Approx(-2.0 * std::log(0.9)).epsilon(1e-9));
+  CHECK(ChiSquaredQuantile(0.95, 2) == Approx(-2.0 * std::log(0.05)).epsilon(1e-9));
+  // Tabulated (Abramowitz & Stegun table 26.8, 4-5 significant figures).
+  CHECK(ChiSquaredQuantile(0.10, 1) == Approx(0.01579).epsilon(1e-3));
+  CHECK(ChiSquaredQuantile(0.10, 6) == Approx(2.2041).epsilon(1e-4));
+  CHECK(ChiSquaredQuantile(0.10, 10) == Approx(4.8652).epsilon(1e-4));
+  CHECK(ChiSquaredQuantile(0.50, 1) == Approx(0.45494).epsilon(1e-4));
+  CHECK(ChiSquaredQuantile(0.95, 10) == Approx(18.307).epsilon(1e-4));
+}
+
 TEST_CASE("the sample-scatter error is the fit's linearised shift",
           "[calibrate][identifiability]") {
   // A residual shift dr = -J d moves the least-squares fit by exactly d (relative units).
@@ -79,6 +91,9 @@ TEST_CASE("the sample-scatter error is the fit's linearised shift",
   CHECK(kn.scatter_shifts[1] == Approx(-0.05 * 6e4).epsilon(kTight));
   CHECK(*mu.scatter_standard_error == Approx(0.2).epsilon(kTight));
   CHECK(*kn.relative_scatter_standard_error == Approx(0.05).epsilon(kTight));
+  // Two seeds: the 90 % bound is RMS sqrt(2 / chi2_2(0.10)), chi2_2(0.10) = -2 ln 0.9 exactly.
+  CHECK(*mu.scatter_standard_error_upper90 ==
+        Approx(0.2 * std::sqrt(2.0 / (-2.0 * std::log(0.9)))).epsilon(1e-8));
   // 10 % and 5 %: below the default 25 %, so not flagged; above 7 %, friction is.
   CHECK(mu.identifiable);
   IdentifiabilityOptions strict;
