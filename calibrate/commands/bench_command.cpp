@@ -8,6 +8,7 @@
 #include "calibrate/commands/commands.h"
 #include "kernel/bench/kernel_bench.h"
 #include "kernel/bench/reference_loop.h"
+#include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
 
@@ -68,6 +69,10 @@ int RunBenchCommand(const std::vector<std::string>& args) {
     } else {
       reader.Unknown();
     }
+  }
+  if (reference_loop && (options.threads != 1 || options.bond_strength > 0.0)) {
+    throw ConfigError("--reference-loop: the reference loop is single-threaded and unbonded; "
+                      "leave out --threads and --bonds");
   }
   if (reference_loop) return PrintReferenceLoop(options, json);
   const kernel::KernelBenchResult r = kernel::RunKernelBench(options);
