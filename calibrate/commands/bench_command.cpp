@@ -71,8 +71,9 @@ int RunBenchCommand(const std::vector<std::string>& args) {
     }
   }
   if (reference_loop && (options.threads != 1 || options.bond_strength > 0.0)) {
-    throw ConfigError("--reference-loop: the reference loop is single-threaded and unbonded; "
-                      "leave out --threads and --bonds");
+    throw ConfigError(
+        "--reference-loop: the reference loop is single-threaded and unbonded; "
+        "leave out --threads and --bonds");
   }
   if (reference_loop) return PrintReferenceLoop(options, json);
   const kernel::KernelBenchResult r = kernel::RunKernelBench(options);
