@@ -23,9 +23,11 @@
 // extra seeds (IdentifiabilityOptions::scatter_seeds, simulated at the optimum). In a twin
 // experiment the reference itself is such another sample, so this is the size of error to expect.
 // With k seeds that RMS is itself a rough estimate (k = 2 by default): if the shifts are normal
-// with standard deviation sigma, k RMS^2 / sigma^2 is chi-squared with k degrees of freedom, so
-// sigma < RMS sqrt(k / chi2_k(0.10)) with 90 % confidence (scatter_standard_error_upper90; for
-// k = 2 the bound is 3.1 times the RMS, for k = 6 1.6 times).
+// with mean 0 and standard deviation sigma, k RMS^2 / sigma^2 is chi-squared with k degrees of
+// freedom, so sigma < RMS sqrt(k / chi2_k(0.10)) with 90 % confidence
+// (scatter_standard_error_upper90; for k = 2 the bound is 3.1 times the RMS, for k = 6 1.6
+// times). Approximate: every shift also carries the calibration packing's own deviation, an
+// offset common to all seeds, so the shifts are not quite independent.
 //
 // Flags (a parameter may carry several; any flag makes it "not identifiable"):
 //   insensitive     no output changes by min_output_sensitivity per unit relative change, or
