@@ -5,6 +5,7 @@
 #include "kernel/core/constants.h"
 #include "kernel/core/error.h"
 #include "kernel/measure/measurements.h"
+#include "kernel/measure/stability.h"
 #include "kernel/wall/servo.h"
 
 namespace triaxcal::kernel {
@@ -78,6 +79,14 @@ ConsolidationOutcome ConsolidateIsotropically(Engine* engine, double target,
         out.status = ConsolidationStatus::kUnstable;
         out.message = "non-finite wall stress during consolidation";
         break;
+      }
+      if (s == kCheckInterval || s % kStabilityCheckInterval == 0) {
+        std::string unstable = UnstableStepMessage(*engine, "consolidation");
+        if (!unstable.empty()) {
+          out.status = ConsolidationStatus::kUnstable;
+          out.message = std::move(unstable);
+          break;
+        }
       }
       if (et < tol && eb < tol && er < tol &&
           UnbalancedForceRatio(*engine) < servo.force_ratio_tolerance) {

@@ -8,6 +8,7 @@
 #include "kernel/core/constants.h"
 #include "kernel/core/error.h"
 #include "kernel/measure/measurements.h"
+#include "kernel/measure/stability.h"
 #include "kernel/wall/servo.h"
 
 namespace triaxcal::kernel {
@@ -250,6 +251,10 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
         return finish(TriaxialStatus::kUnstable,
                       "non-finite stress at axial strain " + FormatValue(now));
       }
+    }
+    if (step % kStabilityCheckInterval == 0) {
+      const std::string unstable = UnstableStepMessage(*engine, "shearing");
+      if (!unstable.empty()) return finish(TriaxialStatus::kUnstable, unstable);
     }
     if (step % kObserverInterval == 0) {
       const double q = result.curve.back().deviator;

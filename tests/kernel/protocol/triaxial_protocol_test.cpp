@@ -77,6 +77,24 @@ TEST_CASE("an unreachable porosity is refused with the reachable range", "[kerne
                             Catch::Contains("reachable range"));
 }
 
+TEST_CASE("an unstable time step ends the test as unstable at the first check",
+          "[kernel][protocol]") {
+  // sqrt(m_min / k_max) is a one-contact estimate; with five or more contacts and ks = kn a
+  // particle's rotation is faster than 2 / dt at the largest accepted safety, 1. Before the
+  // stability check the motion stayed finite and consolidation ran all its 200,000 steps
+  // (80 s) to "did not converge".
+  TriaxialOptions o = SmallTest();
+  o.packing = SharedPacking();
+  o.engine.time_step_safety = 1.0;
+  o.contact.linear.shear_stiffness = o.contact.linear.normal_stiffness;
+  const TriaxialResult r = RunTriaxialTest(o);
+  CHECK(r.status == TriaxialStatus::kUnstable);
+  CHECK_THAT(r.message, Catch::Contains("above the stability limit") &&
+                            Catch::Contains("during consolidation") &&
+                            Catch::Contains("engine.time_step_safety (now 1;"));
+  CHECK(r.consolidation_steps <= 50);
+}
+
 TEST_CASE("consolidation brings every wall to the confining stress", "[kernel][protocol]") {
   const TriaxialResult r = Shear(Drainage::kDrained);
   const CurvePoint& start = r.curve.front();
