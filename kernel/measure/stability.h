@@ -32,7 +32,7 @@ StepStability StabilityLimit(const Engine& engine);
 
 // "" if the engine's time step is within StabilityLimit, else why not, naming `stage` and the
 // setting to change. The protocols ask every kStabilityCheckInterval steps (one check costs
-// about two steps' worth of work on a paper-size sample).
+// about three steps' work on a paper-size sample: ~0.3 % of the run).
 std::string UnstableStepMessage(const Engine& engine, const std::string& stage);
 constexpr long kStabilityCheckInterval = 1000;
 
