@@ -93,6 +93,19 @@ std::string Precise(double value) {
   return text;
 }
 
+// Regularised lower incomplete gamma function P(a, x) by its power series (Abramowitz & Stegun
+// 6.5.29), which converges for every x; the quantiles used here lie near or below the mean, where
+// it needs few terms.
+double LowerRegularisedGamma(double a, double x) {
+  if (x <= 0.0) return 0.0;
+  double term = 1.0 / a, sum = term;
+  for (int n = 1; n < 100000 && term > sum * 1e-17; ++n) {
+    term *= x / (a + n);
+    sum += term;
+  }
+  return std::min(1.0, sum * std::exp(-x + a * std::log(x) - std::lgamma(a)));
+}
+
 }  // namespace
 
 void IdentifiabilityOptions::Validate() const {
@@ -140,23 +153,6 @@ std::string FlagNotAtMinimum(const std::string& parameter, double value, double 
   }
   return sentence;
 }
-
-namespace {
-
-// Regularised lower incomplete gamma function P(a, x) by its power series (Abramowitz & Stegun
-// 6.5.29), which converges for every x; the quantiles used here lie near or below the mean, where
-// it needs few terms.
-double LowerRegularisedGamma(double a, double x) {
-  if (x <= 0.0) return 0.0;
-  double term = 1.0 / a, sum = term;
-  for (int n = 1; n < 100000 && term > sum * 1e-17; ++n) {
-    term *= x / (a + n);
-    sum += term;
-  }
-  return std::min(1.0, sum * std::exp(-x + a * std::log(x) - std::lgamma(a)));
-}
-
-}  // namespace
 
 double ChiSquaredQuantile(double p, int k) {
   TRIAXCAL_CHECK(p > 0.0 && p < 1.0 && k >= 1);

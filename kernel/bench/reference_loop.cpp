@@ -9,6 +9,7 @@
 #include "kernel/core/error.h"
 #include "kernel/neighbor/cell_grid.h"
 #include "kernel/neighbor/contact_list.h"
+#include "kernel/state/leapfrog_update.h"
 
 namespace triaxcal::kernel {
 namespace {
@@ -21,11 +22,6 @@ double TouchingPerParticle(const Particles& p, const ContactList& list) {
     touching += SquaredNorm(p.position[j] - p.position[i]) < reach * reach;
   }
   return p.size() > 0 ? 2.0 * static_cast<double>(touching) / static_cast<double>(p.size()) : 0.0;
-}
-
-// PFC's local damping of one component, as in the engine (leapfrog_update.cpp).
-inline double Damped(double f, double v, double alpha) {
-  return f - (v != 0.0 ? std::copysign(alpha * std::fabs(f), v) : 0.0);
 }
 
 // The loop's whole state: its own copy of the particles, list and walls.
@@ -42,15 +38,10 @@ class ReferenceLoop {
     TRIAXCAL_CHECK(engine.contact_model().bond.tensile == 0.0);
     for (const auto& w : planes_) TRIAXCAL_CHECK(w.contact.friction == 0.0);
     for (const auto& w : cylinders_) TRIAXCAL_CHECK(w.contact.friction == 0.0);
-    const ContactList& from = engine.contacts();
-    list_.Resize(from.size());
-    for (std::size_t k = 0; k < from.size(); ++k) {
-      list_.first[k] = from.first[k];
-      list_.second[k] = from.second[k];
-      list_.set_history(k, from.history(k));
-    }
-    Rebuild();  // hands the engine's histories over to a list of its own
-    rebuilds_ = 0;
+    // The engine's list, histories included, rebuilt for the current positions (the engine's
+    // was built at its last rebuild), so the displacement test starts from here.
+    list_ = engine.contacts();
+    BuildList();
     force_.resize(p_.size());
     torque_.resize(p_.size());
   }
@@ -65,19 +56,19 @@ class ReferenceLoop {
   double top_platen_force() const { return top_platen_force_; }
 
  private:
-  void Rebuild() {
+  void BuildList() {
     double r_max = 0.0;
     for (const double r : p_.radius) r_max = std::max(r_max, r);
     grid_.Build(p_, 2.0 * r_max + skin_);
     RebuildContactList(p_, grid_, skin_, {}, 1, &list_);
     reference_ = p_.position;
-    ++rebuilds_;
+    max_displacement_ = 0.0;
   }
 
   void Step() {
     if (2.0 * max_displacement_ > skin_) {
-      Rebuild();
-      max_displacement_ = 0.0;
+      BuildList();
+      ++rebuilds_;
     }
     const long n = static_cast<long>(p_.size());
     Vec3* __restrict f = force_.data();
@@ -153,11 +144,11 @@ class ReferenceLoop {
       Vec3& vi = p_.velocity[i];
       Vec3& wi = p_.angular_velocity[i];
       const double im = p_.inv_mass[i] * dt_, ii = p_.inv_inertia[i] * dt_;
-      vi = Vec3(vi.x + Damped(fi.x, vi.x, alpha_) * im, vi.y + Damped(fi.y, vi.y, alpha_) * im,
-                vi.z + Damped(fi.z, vi.z, alpha_) * im);
+      vi = Vec3(vi.x + LocallyDamped(fi.x, vi.x, alpha_) * im, vi.y + LocallyDamped(fi.y, vi.y, alpha_) * im,
+                vi.z + LocallyDamped(fi.z, vi.z, alpha_) * im);
       const Vec3 ti = t[i];
-      wi = Vec3(wi.x + Damped(ti.x, wi.x, alpha_) * ii, wi.y + Damped(ti.y, wi.y, alpha_) * ii,
-                wi.z + Damped(ti.z, wi.z, alpha_) * ii);
+      wi = Vec3(wi.x + LocallyDamped(ti.x, wi.x, alpha_) * ii, wi.y + LocallyDamped(ti.y, wi.y, alpha_) * ii,
+                wi.z + LocallyDamped(ti.z, wi.z, alpha_) * ii);
       p_.position[i] += vi * dt_;
       largest = std::max(largest, SquaredNorm(p_.position[i] - reference_[i]));
     }
@@ -186,7 +177,6 @@ ReferenceLoopResult RunReferenceLoop(const KernelBenchOptions& bench) {
   KernelBenchOptions options = bench;
   options.threads = 1;
   options.bond_strength = 0.0;
-  options.Validate();
   auto engine = BuildBenchEngine(options);
   ReferenceLoop loop(*engine, engine->options().skin);
 

@@ -19,13 +19,6 @@ inline double MulAdd(double a, double b, double c) {
 #endif
 }
 
-// Local damping (PFC): each component of the force is reduced by alpha |F| against the motion
-// (not at all for a component at rest). A select, not a branch: the sign of v is random.
-inline double LocallyDamped(double f, double v, double alpha) {
-  const double reduction = std::copysign(alpha * std::fabs(f), v);
-  return f - (v != 0.0 ? reduction : 0.0);
-}
-
 // The largest of the block's squared displacements, from its components d[3 k + c].
 inline double LargestSquare(const double* d, long count) {
   double largest = 0.0;

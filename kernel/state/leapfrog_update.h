@@ -9,6 +9,8 @@
 // fuses (tests/kernel/leapfrog_update_test.cpp).
 #pragma once
 
+#include <cmath>
+
 #include "kernel/core/simd_path.h"
 #include "kernel/core/vec3.h"
 #include "kernel/state/particles.h"
@@ -34,6 +36,13 @@ struct MotionArrays {
   const double* __restrict inv_mass;
   const double* __restrict inv_inertia;
 };
+
+// Local damping (PFC): each component of the force is reduced by alpha |F| against the motion
+// (not at all for a component at rest). A select, not a branch: the sign of v is random.
+inline double LocallyDamped(double f, double v, double alpha) {
+  const double reduction = std::copysign(alpha * std::fabs(f), v);
+  return f - (v != 0.0 ? reduction : 0.0);
+}
 
 // Moves particles [first, first + count), count <= kMoveBlock, one step: adds gravity to the
 // force, updates velocities (local damping), angular velocities and positions. Returns the
