@@ -13,6 +13,7 @@
 #include <system_error>
 
 #include "kernel/core/error.h"
+#include "kernel/measure/stability.h"
 
 namespace triaxcal::calibrate {
 namespace {
@@ -92,6 +93,13 @@ ordered_json SummaryDefinitions() {
        "2 Nc / Nb in the measurement sphere at the sample centre (eq. 2); "
        "_initial first row, _max largest, _final last row"},
       {"max_inertial_number", "largest I = strain_rate d_mean / sqrt(p' / rho) of the rows"},
+      {"stability_limit_s",
+       "largest stable time step of the contact network: 2 / omega_max (all touching or bonded "
+       "contacts and walls as linear springs, rotation included; Lanczos), lowered for local "
+       "and viscous damping; the smallest over the shear checks (first step, every " +
+           std::to_string(kernel::kStabilityCheckInterval) +
+           " steps, last). Above it the run is unstable (it ends so); "
+           "time_step_over_stability_limit is time_step_s over it"},
       {"particle_steps_per_s",
        "particles x (generation + consolidation + shear steps) / wall_time_s (the whole run)"},
       {"status",
@@ -264,6 +272,9 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
   const std::string name = "run at " + Cell(ToKilopascals(confining_stress)) + " kPa";
   const CurveMetrics m = ComputeCurveMetrics(result.curve, drainage, confining_stress, name);
   const bool complete = result.status == kernel::TriaxialStatus::kCompleted;
+  const ordered_json step_over_limit = result.stability_limit > 0.0
+                                           ? ordered_json(result.time_step / result.stability_limit)
+                                           : ordered_json();
   return ordered_json{{"format", kRunSummaryFormat},
                       {"status", kernel::TriaxialStatusName(result.status)},
                       {"complete", complete},
@@ -279,6 +290,8 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
                       {"shear_steps", result.shear_steps},
                       {"bonds_installed", result.bonds_installed},
                       {"time_step_s", UnlessZero(result.time_step)},
+                      {"stability_limit_s", UnlessZero(result.stability_limit)},
+                      {"time_step_over_stability_limit", step_over_limit},
                       {"axial_strain_rate_per_s", UnlessZero(result.axial_strain_rate)},
                       {"confining_consolidated_kPa",
                        UnlessZero(ToKilopascals(result.confining_stress_consolidated))},

@@ -1,46 +1,53 @@
 #include "kernel/measure/stability.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <limits>
-#include <vector>
 
 #include "kernel/core/error.h"
+#include "kernel/core/rng.h"
 
 namespace triaxcal::kernel {
 namespace {
 
-using Matrix3 = Eigen::Matrix3d;
+constexpr long kCheckEvery = 5;
 
-// kn n n^T + ks (I - n n^T) and the rotational ks a^2 (I - n n^T) of one contact, added to a
-// particle's sums.
-struct StiffnessSums {
-  Matrix3 translational = Matrix3::Zero();
-  Matrix3 rotational = Matrix3::Zero();
-  int contacts = 0;
+Vec3 Segment(const Eigen::VectorXd& x, long at) { return {x[at], x[at + 1], x[at + 2]}; }
 
-  void Add(const Vec3& normal, double kn, double ks, double arm) {
-    const Eigen::Vector3d n(normal.x, normal.y, normal.z);
-    const Matrix3 nn = n * n.transpose();
-    const Matrix3 tangential = Matrix3::Identity() - nn;
-    translational += kn * nn + ks * tangential;
-    rotational += ks * arm * arm * tangential;
-    ++contacts;
-  }
+void AddTo(Eigen::VectorXd* y, long at, const Vec3& v) {
+  (*y)[at] += v.x;
+  (*y)[at + 1] += v.y;
+  (*y)[at + 2] += v.z;
+}
+
+// The largest eigenvalue of the k x k Lanczos tridiagonal matrix and the last component of its
+// eigenvector (which, times the next off-diagonal, is the Ritz pair's residual).
+struct TopRitz {
+  double value, last_component;
 };
 
-double LargestEigenvalue(const Matrix3& m) {
-  Eigen::SelfAdjointEigenSolver<Matrix3> solver;
-  solver.computeDirect(m, Eigen::EigenvaluesOnly);
-  return solver.eigenvalues().maxCoeff();
+TopRitz TopRitzPair(const std::vector<double>& alpha, const std::vector<double>& beta) {
+  const long k = static_cast<long>(alpha.size());
+  Eigen::VectorXd diagonal = Eigen::Map<const Eigen::VectorXd>(alpha.data(), k);
+  Eigen::VectorXd sub = Eigen::Map<const Eigen::VectorXd>(beta.data(), k - 1);
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> solver;
+  solver.computeFromTridiagonal(diagonal, sub, Eigen::ComputeEigenvectors);
+  // Eigenvalues come in increasing order.
+  return {solver.eigenvalues()[k - 1], solver.eigenvectors()(k - 1, k - 1)};
 }
 
 }  // namespace
 
-StepStability StabilityLimit(const Engine& engine) {
+NetworkStiffness::NetworkStiffness(const Engine& engine) {
   const Particles& p = engine.particles();
   const std::size_t n = p.size();
-  std::vector<StiffnessSums> sums(n);
+  inv_sqrt_mass_.resize(n);
+  inv_sqrt_inertia_.resize(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    inv_sqrt_mass_[i] = std::sqrt(p.inv_mass[i]);
+    inv_sqrt_inertia_[i] = std::sqrt(p.inv_inertia[i]);
+  }
   const LinearContactParams& law = engine.contact_model().linear;
   const ContactList& list = engine.contacts();
   for (std::size_t k = 0; k < list.size(); ++k) {
@@ -49,10 +56,10 @@ StepStability StabilityLimit(const Engine& engine) {
     const Vec3 d = p.position[j] - p.position[i];
     const double dist = Norm(d);
     if (!(dist > 0.0)) continue;
-    const Vec3 normal = d * (1.0 / dist);
     const double overlap = p.radius[i] + p.radius[j] - dist;
-    sums[i].Add(normal, law.normal_stiffness, law.shear_stiffness, p.radius[i] - 0.5 * overlap);
-    sums[j].Add(normal, law.normal_stiffness, law.shear_stiffness, p.radius[j] - 0.5 * overlap);
+    springs_.push_back({i, j, d * (1.0 / dist), p.radius[i] - 0.5 * overlap,
+                        p.radius[j] - 0.5 * overlap, law.normal_stiffness, law.shear_stiffness});
+    NoteDamping(law, 1.0 / (p.inv_mass[i] + p.inv_mass[j]));
   }
   const int planes = static_cast<int>(engine.planes().size());
   const int walls = planes + static_cast<int>(engine.cylinders().size());
@@ -64,37 +71,124 @@ StepStability StabilityLimit(const Engine& engine) {
       const WallContactGeometry g =
           w < planes ? engine.planes()[w].Probe(p.position[i], p.radius[i])
                      : engine.cylinders()[w - planes].Probe(p.position[i], p.radius[i]);
-      sums[i].Add(g.normal, wall_law.normal_stiffness, wall_law.shear_stiffness,
-                  p.radius[i] - 0.5 * g.overlap);
+      springs_.push_back({static_cast<std::int32_t>(i), -1, g.normal, p.radius[i] - 0.5 * g.overlap,
+                          0.0, wall_law.normal_stiffness, wall_law.shear_stiffness});
+      NoteDamping(wall_law, 1.0 / p.inv_mass[i]);
     }
   }
-  StepStability out;
-  out.limit_s = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (sums[i].contacts == 0) continue;
-    const double mass = 1.0 / p.inv_mass[i], inertia = 1.0 / p.inv_inertia[i];
-    const double omega_t2 = LargestEigenvalue(sums[i].translational) / mass;
-    const double omega_r2 = LargestEigenvalue(sums[i].rotational) / inertia;
-    const double limit = 2.0 / std::sqrt(std::max(omega_t2, omega_r2));
-    if (limit < out.limit_s) {
-      out.limit_s = limit;
-      out.particle_id = p.id[i];
-      out.contacts = sums[i].contacts;
-      out.rotational = omega_r2 > omega_t2;
+}
+
+void NetworkStiffness::NoteDamping(const LinearContactParams& law, double effective_mass) {
+  // The engine's dashpots (linear_contact.h): c = 2 zeta sqrt(m* k).
+  damping_time_ =
+      std::max({damping_time_,
+                2.0 * law.normal_damping_ratio * std::sqrt(effective_mass / law.normal_stiffness),
+                2.0 * law.shear_damping_ratio * std::sqrt(effective_mass / law.shear_stiffness)});
+}
+
+// For a spring between i and j (n from i towards j, arms a_i and a_j to the contact point), the
+// relative displacement of j's surface against i's there is
+//   delta = (u_j - u_i) - (a_i theta_i + a_j theta_j) x n
+// (the engine's relative velocity, integrated), the force on i is f = kn (n.delta) n + ks
+// (delta - (n.delta) n), on j -f, and each torque is the arm cross the force; as the gradient of
+// the energy delta.f / 2: K q gives -f on u_i, +f on u_j, -a_i n x f on theta_i and -a_j n x f
+// on theta_j. A wall is a j that does not move.
+void NetworkStiffness::Apply(const Eigen::VectorXd& x, Eigen::VectorXd* y) const {
+  y->setZero(x.size());
+  for (const Spring& s : springs_) {
+    const long bi = 6L * s.i;
+    const Vec3 ui = Segment(x, bi) * inv_sqrt_mass_[s.i];
+    const Vec3 ti = Segment(x, bi + 3) * inv_sqrt_inertia_[s.i];
+    Vec3 du = -ui;
+    Vec3 turn = ti * s.arm_i;
+    if (s.j >= 0) {
+      const long bj = 6L * s.j;
+      du += Segment(x, bj) * inv_sqrt_mass_[s.j];
+      turn += Segment(x, bj + 3) * (inv_sqrt_inertia_[s.j] * s.arm_j);
     }
+    const Vec3 delta = du - Cross(turn, s.normal);
+    const double dn = Dot(delta, s.normal);
+    const Vec3 f = s.normal * (s.kn * dn) + (delta - s.normal * dn) * s.ks;
+    const Vec3 nxf = Cross(s.normal, f);
+    AddTo(y, bi, f * -inv_sqrt_mass_[s.i]);
+    AddTo(y, bi + 3, nxf * (-s.arm_i * inv_sqrt_inertia_[s.i]));
+    if (s.j >= 0) {
+      const long bj = 6L * s.j;
+      AddTo(y, bj, f * inv_sqrt_mass_[s.j]);
+      AddTo(y, bj + 3, nxf * (-s.arm_j * inv_sqrt_inertia_[s.j]));
+    }
+  }
+}
+
+NetworkStability NetworkStabilityLimit(const Engine& engine, int max_iterations,
+                                       double relative_tolerance) {
+  const NetworkStiffness a(engine);
+  NetworkStability out;
+  out.springs = a.springs();
+  out.limit_s = out.undamped_limit_s = std::numeric_limits<double>::infinity();
+  const long n = a.dimension();
+  if (a.springs() == 0 || n == 0) return out;
+
+  // A fixed pseudo-random start: it has a component along every mode (with probability one),
+  // and the same state always gives the same answer.
+  Rng rng(20261218);
+  Eigen::VectorXd v(n), v_previous = Eigen::VectorXd::Zero(n), w(n);
+  for (long k = 0; k < n; ++k) v[k] = rng.Uniform(-1.0, 1.0);
+  v /= v.norm();
+
+  // Plain Lanczos, no reorthogonalisation: lost orthogonality makes copies of converged Ritz
+  // values, which does not disturb the largest one.
+  std::vector<double> alpha, beta;
+  double beta_last = 0.0;
+  TopRitz top{0.0, 1.0};
+  const long limit = std::min<long>(max_iterations, n);
+  for (long k = 0; k < limit; ++k) {
+    a.Apply(v, &w);
+    const double alpha_k = w.dot(v);
+    w -= alpha_k * v + beta_last * v_previous;
+    alpha.push_back(alpha_k);
+    beta_last = w.norm();
+    out.iterations = static_cast<int>(k + 1);
+    // The small eigenproblem costs O(k^3): solved every kCheckEvery iterations, at the end and
+    // when the Krylov space is exhausted (beta 0: the Ritz values are then exact).
+    const bool last = k + 1 == limit || beta_last == 0.0;
+    if (last || (k + 1) % kCheckEvery == 0) {
+      top = TopRitzPair(alpha, beta);
+      out.residual = beta_last * std::fabs(top.last_component);
+      if (last || out.residual <= relative_tolerance * top.value) break;
+    }
+    beta.push_back(beta_last);
+    v_previous = v;
+    v = w / beta_last;
+  }
+  out.omega_max_rad_s = std::sqrt(std::max(top.value, 0.0));
+  if (out.omega_max_rad_s > 0.0) {
+    out.undamped_limit_s = 2.0 / out.omega_max_rad_s;
+    // Damping (the file comment): local damping first raises the frequency, then the dashpots
+    // damp what it leaves.
+    const double omega = out.omega_max_rad_s * std::sqrt(1.0 + engine.options().local_damping);
+    const double zeta = 0.5 * a.damping_time() * omega;
+    out.limit_s = 2.0 * (std::sqrt(1.0 + zeta * zeta) - zeta) / omega;
   }
   return out;
 }
 
-std::string UnstableStepMessage(const Engine& engine, const std::string& stage) {
-  const StepStability s = StabilityLimit(engine);
-  if (engine.time_step() <= s.limit_s) return "";
-  return "time step " + FormatValue(engine.time_step()) + " s above the stability limit " +
-         FormatValue(s.limit_s) + " s during " + stage + " (particle " +
-         std::to_string(s.particle_id) + ", " + std::to_string(s.contacts) + " contacts, its " +
-         (s.rotational ? "rotational" : "translational") +
-         " mode): lower engine.time_step_safety (now " +
-         FormatValue(engine.options().time_step_safety) + "; default 0.2)";
+std::string UnstableStepMessage(const Engine& engine, const NetworkStability& network,
+                                const std::string& stage) {
+  const double dt = engine.time_step();
+  if (dt <= network.limit_s) return "";
+  const EngineOptions& options = engine.options();
+  const std::string setting =
+      options.time_step > 0.0
+          ? "engine.time_step (now " + FormatValue(options.time_step) + " s; at most " +
+                FormatValue(network.limit_s) + " s for these contacts)"
+          : "engine.time_step_safety (now " + FormatValue(options.time_step_safety) +
+                "; at most about " + FormatValue(options.time_step_safety * network.limit_s / dt) +
+                " for these contacts; default 0.2)";
+  return "time step " + FormatValue(dt) + " s above the stability limit " +
+         FormatValue(network.limit_s) + " s (2 / omega_max of the contact network, " +
+         std::to_string(network.springs) + " contact springs) during " + stage + ": lower " +
+         setting;
 }
 
 }  // namespace triaxcal::kernel

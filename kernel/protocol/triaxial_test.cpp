@@ -252,8 +252,12 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
                       "non-finite stress at axial strain " + FormatValue(now));
       }
     }
-    if (step % kStabilityCheckInterval == 0) {
-      const std::string unstable = UnstableStepMessage(*engine, "shearing");
+    if (step == 1 || step % kStabilityCheckInterval == 0) {
+      // From the first step on the bonds are in the list (they count as springs).
+      const NetworkStability network = NetworkStabilityLimit(*engine);
+      result.stability_limit =
+          step == 1 ? network.limit_s : std::min(result.stability_limit, network.limit_s);
+      const std::string unstable = UnstableStepMessage(*engine, network, "shearing");
       if (!unstable.empty()) return finish(TriaxialStatus::kUnstable, unstable);
     }
     if (step % kObserverInterval == 0) {
@@ -266,6 +270,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
       }
     }
   }
+  result.stability_limit = std::min(result.stability_limit, NetworkStabilityLimit(*engine).limit_s);
   return finish(TriaxialStatus::kCompleted, "completed");
 }
 

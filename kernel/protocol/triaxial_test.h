@@ -119,6 +119,10 @@ struct TriaxialResult {
   long shear_steps = 0;
   long bonds_installed = 0;
   double time_step = 0.0;                 // s
+  // The contact network's stability limit 2 / omega_max (kernel/measure/stability.h), the
+  // smallest of those checked while shearing (first step, every kStabilityCheckInterval, last),
+  // s; 0 if shearing did not start.
+  double stability_limit = 0.0;
   double axial_strain_rate = 0.0;         // 1/s
   double confining_stress_consolidated = 0.0;  // mean radial stress at the end of consolidation
   std::vector<CurvePoint> curve;

@@ -48,6 +48,7 @@ kernel::TriaxialResult FixtureResult(kernel::Drainage drainage = kernel::Drainag
   result.consolidation_steps = 1234;
   result.shear_steps = 800;
   result.time_step = 2e-6;
+  result.stability_limit = 5e-6;
   result.axial_strain_rate = 2.5;
   result.confining_stress_consolidated = 100e3;
   result.wall_time_s = 2.0;
@@ -168,6 +169,9 @@ TEST_CASE("summary.json has every documented key and the fixture's values",
                           "coordination_max",
                           "coordination_final",
                           "max_inertial_number",
+                          "time_step_s",
+                          "stability_limit_s",
+                          "time_step_over_stability_limit",
                           "wall_time_s",
                           "particle_steps_per_s",
                           "definitions",
@@ -187,6 +191,9 @@ TEST_CASE("summary.json has every documented key and the fixture's values",
   CHECK(s["E50_MPa"].get<double>() == Approx(15.0).epsilon(kExactTolerance));
   CHECK(s["residual_deviator_kPa"].get<double>() == Approx(95.0).epsilon(kExactTolerance));
   CHECK(s["particle_steps_per_s"].get<double>() == 1017000.0);
+  CHECK(s["stability_limit_s"].get<double>() == 5e-6);
+  CHECK(s["time_step_over_stability_limit"].get<double>() == Approx(0.4).epsilon(kExactTolerance));
+  CHECK(s["definitions"].contains("stability_limit_s"));
   CHECK_THAT(s["definitions"]["residual_deviator_kPa"].get<std::string>(),
              Catch::Contains("last 1 % of axial strain"));
   CHECK_THAT(s["definitions"]["initial_modulus_MPa"].get<std::string>(),

@@ -95,6 +95,26 @@ TEST_CASE("an unstable time step ends the test as unstable at the first check",
   CHECK(r.consolidation_steps <= 50);
 }
 
+TEST_CASE("the reported stability limit is where the test's time step becomes unstable",
+          "[kernel][protocol]") {
+  const TriaxialResult r = Shear(Drainage::kDrained);
+  REQUIRE(r.stability_limit > 0.0);
+  // The default safety 0.2 stays well inside the limit: 0.35-0.42 of it measured on paper-size
+  // samples (kn / ks 1-1.33, 100-600 kPa).
+  const double fraction = r.time_step / r.stability_limit;
+  CHECK(fraction > 0.25);
+  CHECK(fraction < 0.6);
+  // 10 % above the safety the limit allows is refused at consolidation's first check.
+  TriaxialOptions o = SmallTest();
+  o.packing = SharedPacking();
+  o.engine.time_step_safety = 1.1 * 0.2 / fraction;
+  const TriaxialResult u = RunTriaxialTest(o);
+  CHECK(u.status == TriaxialStatus::kUnstable);
+  CHECK_THAT(u.message, Catch::Contains("above the stability limit") &&
+                            Catch::Contains("during consolidation"));
+  CHECK(u.consolidation_steps <= 50);
+}
+
 TEST_CASE("consolidation brings every wall to the confining stress", "[kernel][protocol]") {
   const TriaxialResult r = Shear(Drainage::kDrained);
   const CurvePoint& start = r.curve.front();
