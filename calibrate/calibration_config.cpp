@@ -738,6 +738,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
 
   json fingerprinted = resolved;
   fingerprinted["simulation"]["engine"].erase("threads");
+  // Off is what jobs without the key did: their journals resume.
+  if (job.simulation.base.time_step_limit_fraction == 0.0) {
+    fingerprinted["simulation"]["engine"].erase("time_step_limit_fraction");
+  }
   fingerprinted.erase("evaluation");
   fingerprinted["optimizer"].erase("max_evaluations");
   fingerprinted["optimizer"].erase("global_max_evaluations");

@@ -124,8 +124,9 @@ const std::vector<std::string> kTestKeys = {"drainage",
 const std::vector<std::string> kServoKeys = {"gain", "tolerance_pct", "force_ratio_tolerance",
                                              "max_consolidation_steps", "max_speed_fraction",
                                              "integral_fraction"};
-const std::vector<std::string> kEngineKeys = {"threads", "time_step_safety", "time_step_s",
-                                              "skin_mm", "reorder_particles"};
+const std::vector<std::string> kEngineKeys = {"threads",     "time_step_safety",
+                                              "time_step_s", "time_step_limit_fraction",
+                                              "skin_mm",     "reorder_particles"};
 
 void ParseSample(const Section& s, RunConfig* config) {
   kernel::SampleOptions& o = config->base.sample;
@@ -397,6 +398,14 @@ void ParseEngine(const Section& s, RunConfig* config) {
   RequireInOpenClosedRange(s.KeyPath("time_step_safety"), o.time_step_safety, 0.0, 1.0);
   o.time_step = s.Number("time_step_s", d.time_step);
   RequireNonNegative(s.KeyPath("time_step_s"), o.time_step);
+  double& fraction = config->base.time_step_limit_fraction;
+  fraction = s.Number("time_step_limit_fraction", 0.0);
+  RequireInRange(s.KeyPath("time_step_limit_fraction"), fraction, 0.0, 1.0);
+  if (fraction > 0.0 && o.time_step > 0.0) {
+    throw ConfigError(s.KeyPath("time_step_limit_fraction") + " = " + FormatValue(fraction) +
+                      " and " + s.KeyPath("time_step_s") + " = " + FormatValue(o.time_step) +
+                      " both choose the time step: set one of them");
+  }
   const double skin_mm = s.Number("skin_mm", MetresToMillimetres(d.skin));
   RequirePositive(s.KeyPath("skin_mm"), skin_mm);
   o.skin = MillimetresToMetres(skin_mm);
@@ -556,6 +565,7 @@ json ResolvedJson(const RunConfig& config) {
   json engine = {{"threads", o.engine.threads},
                  {"time_step_safety", o.engine.time_step_safety},
                  {"time_step_s", o.engine.time_step},
+                 {"time_step_limit_fraction", o.time_step_limit_fraction},
                  {"skin_mm", MetresToMillimetres(o.engine.skin)},
                  {"reorder_particles", o.engine.reorder_particles}};
   return json{{"sample", sample}, {"contact", contact}, {"walls", linear(o.wall_contact)},

@@ -96,6 +96,11 @@ class Engine {
   void ScaleRadii(double factor);
   // Forces a contact-list rebuild before the next step.
   void RequestRebuild() { rebuild_requested_ = true; }
+  // Brings the contact list up to date now, as Step() does first: for measurements of the
+  // contacts before the first step.
+  void RefreshContactList() {
+    if (NeedsRebuild()) Rebuild();
+  }
 
   void set_contact_model(const ContactModel& model);
   const ContactModel& contact_model() const { return model_; }

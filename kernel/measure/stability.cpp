@@ -50,13 +50,14 @@ NetworkStiffness::NetworkStiffness(const Engine& engine) {
   }
   const LinearContactParams& law = engine.contact_model().linear;
   const ContactList& list = engine.contacts();
+  // Springs are the contacts as the positions are now (touching, or bonded), not the last force
+  // pass's flags: so a freshly built engine can be measured (after RefreshContactList()).
   for (std::size_t k = 0; k < list.size(); ++k) {
-    if (!list.active[k]) continue;
     const std::int32_t i = list.first[k], j = list.second[k];
     const Vec3 d = p.position[j] - p.position[i];
     const double dist = Norm(d);
-    if (!(dist > 0.0)) continue;
     const double overlap = p.radius[i] + p.radius[j] - dist;
+    if (!(dist > 0.0) || (overlap <= 0.0 && !list.bonded[k])) continue;
     springs_.push_back({i, j, d * (1.0 / dist), p.radius[i] - 0.5 * overlap,
                         p.radius[j] - 0.5 * overlap, law.normal_stiffness, law.shear_stiffness});
     NoteDamping(law, 1.0 / (p.inv_mass[i] + p.inv_mass[j]));
@@ -67,10 +68,10 @@ NetworkStiffness::NetworkStiffness(const Engine& engine) {
     const LinearContactParams& wall_law =
         w < planes ? engine.planes()[w].contact : engine.cylinders()[w - planes].contact;
     for (std::size_t i = 0; i < n; ++i) {
-      if (!engine.wall_history(w, i).active) continue;
       const WallContactGeometry g =
           w < planes ? engine.planes()[w].Probe(p.position[i], p.radius[i])
                      : engine.cylinders()[w - planes].Probe(p.position[i], p.radius[i]);
+      if (!g.in_reach || g.overlap <= 0.0) continue;
       springs_.push_back({static_cast<std::int32_t>(i), -1, g.normal, p.radius[i] - 0.5 * g.overlap,
                           0.0, wall_law.normal_stiffness, wall_law.shear_stiffness});
       NoteDamping(wall_law, 1.0 / p.inv_mass[i]);

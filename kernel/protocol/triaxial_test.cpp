@@ -46,6 +46,11 @@ void TriaxialOptions::Validate() const {
   sample.Validate();
   engine.Validate();
   contact.Validate();
+  RequireInRange("engine.time_step_limit_fraction", time_step_limit_fraction, 0.0, 1.0);
+  if (time_step_limit_fraction > 0.0 && engine.time_step > 0.0) {
+    throw ConfigError("engine.time_step_limit_fraction = " + FormatValue(time_step_limit_fraction) +
+                      " and a fixed engine.time_step both choose the time step: set one");
+  }
   RequireNonNegative("bond_gap", bond_gap);
   RequirePositive("wall.normal_stiffness", wall_contact.normal_stiffness);
   RequirePositive("wall.shear_stiffness", wall_contact.shear_stiffness);
@@ -116,6 +121,14 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   unbonded.bond = BondStrength();
   std::unique_ptr<Engine> engine =
       BuildEngineFromPacking(*packing, options.engine, unbonded, options.wall_contact);
+  if (options.time_step_limit_fraction > 0.0) {
+    engine->RefreshContactList();
+    const NetworkStability network = NetworkStabilityLimit(*engine);
+    if (std::isfinite(network.limit_s)) {
+      engine->SetTimeStep(
+          std::min(options.time_step_limit_fraction * network.limit_s, engine->CriticalTimeStep()));
+    }
+  }
   result.time_step = engine->time_step();
   SampleGauge gauge(engine.get());
   double diameter_sum = 0.0;

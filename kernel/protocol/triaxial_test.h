@@ -32,6 +32,11 @@ struct TriaxialOptions {
   // per condition). Must have been prepared at this confining stress.
   std::shared_ptr<const Packing> packing;
   EngineOptions engine;
+  // > 0: after the engine is built on the prepared packing, its time step is this fraction of
+  // the contact network's stability limit there (kernel/measure/stability.h) instead of
+  // engine.time_step_safety x sqrt(m_min / k_max) (which the preparation keeps using); the
+  // checks during the test refuse a step the contacts outgrow. 0 = off.
+  double time_step_limit_fraction = 0.0;
   // Particle-particle contacts (kn, ks, friction, dashpots) and bond strengths; bond strength 0
   // means no bonds.
   ContactModel contact;

@@ -109,6 +109,7 @@ void CheckSameConfig(const RunConfig& a, const RunConfig& b) {
   CHECK(x.engine.skin == y.engine.skin);
   CHECK(x.engine.local_damping == y.engine.local_damping);
   CHECK(x.engine.reorder_particles == y.engine.reorder_particles);
+  CHECK(x.time_step_limit_fraction == y.time_step_limit_fraction);
 }
 
 std::string TempPath(const std::string& name) {
@@ -273,11 +274,17 @@ TEST_CASE("values out of range are rejected naming key, value and range", "[cali
   CHECK(ErrorOf(R"({"engine": {"threads": -1}})") ==
         "engine.threads = -1: must be an integer in [0, 1024]");
   CHECK(ErrorOf(R"({"engine": {"skin_mm": 0}})") == "engine.skin_mm = 0: must be > 0");
+  CHECK(ErrorOf(R"({"engine": {"time_step_limit_fraction": 1.5}})") ==
+        "engine.time_step_limit_fraction = 1.5: must be in [0, 1]");
+  CHECK(ErrorOf(R"({"engine": {"time_step_limit_fraction": 0.8, "time_step_s": 1e-7}})") ==
+        "engine.time_step_limit_fraction = 0.8 and engine.time_step_s = 1e-07 both choose the "
+        "time step: set one of them");
   CHECK(ErrorOf(R"({"walls": {"friction": -0.1}})") == "walls.friction = -0.1: must be >= 0");
 }
 
 TEST_CASE("the resolved job reproduces the parsed options exactly", "[calibrate][config]") {
-  for (const char* text : {"{}", kIssueExample, kEveryKey}) {
+  for (const char* text :
+       {"{}", kIssueExample, kEveryKey, R"({"engine": {"time_step_limit_fraction": 0.8}})"}) {
     INFO(text);
     const RunConfig parsed = ParseRunConfig(json::parse(text));
     const json resolved = ResolvedJson(parsed);

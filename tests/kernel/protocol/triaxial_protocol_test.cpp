@@ -99,8 +99,8 @@ TEST_CASE("the reported stability limit is where the test's time step becomes un
           "[kernel][protocol]") {
   const TriaxialResult r = Shear(Drainage::kDrained);
   REQUIRE(r.stability_limit > 0.0);
-  // The default safety 0.2 stays well inside the limit: 0.35-0.42 of it measured on paper-size
-  // samples (kn / ks 1-1.33, 100-600 kPa).
+  // The default safety 0.2 stays well inside the limit: 0.46-0.55 of it measured on paper-size
+  // samples (kn / ks 1-1.33, 100-600 kPa), 0.43 on this one.
   const double fraction = r.time_step / r.stability_limit;
   CHECK(fraction > 0.25);
   CHECK(fraction < 0.6);
@@ -113,6 +113,24 @@ TEST_CASE("the reported stability limit is where the test's time step becomes un
   CHECK_THAT(u.message, Catch::Contains("above the stability limit") &&
                             Catch::Contains("during consolidation"));
   CHECK(u.consolidation_steps <= 50);
+}
+
+TEST_CASE("a time step chosen as a fraction of the stability limit is that fraction of it",
+          "[kernel][protocol]") {
+  TriaxialOptions o = SmallTest();
+  o.packing = SharedPacking();
+  o.time_step_limit_fraction = 0.8;
+  const TriaxialResult r = RunTriaxialTest(o);
+  REQUIRE(r.status == TriaxialStatus::kCompleted);
+  // Set from the contacts of the prepared packing; the shear checks' smallest limit differs a
+  // little (measured 0.83 of it here: consolidation stiffens the contacts).
+  CHECK(r.time_step / r.stability_limit == Approx(0.8).margin(0.1));
+  // The default, 0.2 x sqrt(m_min / k_max), is 0.43 of the limit on this sample: 1.9 times the
+  // step, half the steps, the same strain.
+  const TriaxialResult d = Shear(Drainage::kDrained);
+  CHECK(r.time_step > 1.7 * d.time_step);
+  CHECK(r.shear_steps < d.shear_steps / 1.7);
+  CHECK(r.curve.back().axial_strain == Approx(d.curve.back().axial_strain).margin(1e-4));
 }
 
 TEST_CASE("consolidation brings every wall to the confining stress", "[kernel][protocol]") {
