@@ -843,6 +843,8 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
   key.erase("contact");
   key.erase("test");
   key["engine"].erase("threads");
+  // Read only after preparation (kernel::TriaxialOptions); absent from older jobs' keys.
+  key["engine"].erase("time_step_limit_fraction");
   key["porosity_bits"] = Hex(o.sample.porosity);
   key["confining_bits"] = Hex(o.confining_stress);
   key["seed"] = o.sample.seed;
