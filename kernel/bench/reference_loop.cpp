@@ -144,10 +144,12 @@ class ReferenceLoop {
       Vec3& vi = p_.velocity[i];
       Vec3& wi = p_.angular_velocity[i];
       const double im = p_.inv_mass[i] * dt_, ii = p_.inv_inertia[i] * dt_;
-      vi = Vec3(vi.x + LocallyDamped(fi.x, vi.x, alpha_) * im, vi.y + LocallyDamped(fi.y, vi.y, alpha_) * im,
+      vi = Vec3(vi.x + LocallyDamped(fi.x, vi.x, alpha_) * im,
+                vi.y + LocallyDamped(fi.y, vi.y, alpha_) * im,
                 vi.z + LocallyDamped(fi.z, vi.z, alpha_) * im);
       const Vec3 ti = t[i];
-      wi = Vec3(wi.x + LocallyDamped(ti.x, wi.x, alpha_) * ii, wi.y + LocallyDamped(ti.y, wi.y, alpha_) * ii,
+      wi = Vec3(wi.x + LocallyDamped(ti.x, wi.x, alpha_) * ii,
+                wi.y + LocallyDamped(ti.y, wi.y, alpha_) * ii,
                 wi.z + LocallyDamped(ti.z, wi.z, alpha_) * ii);
       p_.position[i] += vi * dt_;
       largest = std::max(largest, SquaredNorm(p_.position[i] - reference_[i]));

@@ -266,7 +266,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
       }
     }
     if (step == 1 || step % kStabilityCheckInterval == 0) {
-      // From the first step on the bonds are in the list (they count as springs).
+      // The first shear step checks the network with its bonds, which count as springs.
       const NetworkStability network = NetworkStabilityLimit(*engine);
       result.stability_limit =
           step == 1 ? network.limit_s : std::min(result.stability_limit, network.limit_s);

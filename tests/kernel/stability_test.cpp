@@ -190,7 +190,6 @@ TEST_CASE("central differences are stable just below the network limit and not j
     }
     engine->Run(1);
     REQUIRE(engine->InstallBonds(1e-12) == 54);
-    engine->Run(1);  // the force pass marks the bonded pairs active
     return engine;
   };
   auto energy_growth = [&](double time_step, const Damping& damping) {
