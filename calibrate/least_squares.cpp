@@ -1,5 +1,7 @@
 #include "calibrate/least_squares.h"
 
+#include "kernel/core/eigen.h"  // before Eigen's modules: see there
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>

@@ -24,7 +24,8 @@
 //   within 3 % of the stepped limit for zeta 0.05-0.2 with and without local damping.
 #pragma once
 
-#include <Eigen/Core>
+#include "kernel/core/eigen.h"  // first: see there
+
 #include <cstdint>
 #include <string>
 #include <vector>
