@@ -259,32 +259,26 @@ struct ParticleView {
 
 // The views the sum of a particle's contributions reads (ContactList).
 struct ContributionView {
-  const PairContribution* __restrict contribution;
-  const std::int32_t* __restrict own_begin;
-  const std::int32_t* __restrict incoming_begin;
-  const std::int32_t* __restrict incoming_pair;
+  const Contribution* __restrict contribution;
+  const std::int32_t* __restrict run_begin;
 
   explicit ContributionView(const ContactList& list)
-      : contribution(list.contribution.data()), own_begin(list.own_begin.data()),
-        incoming_begin(list.incoming_begin.data()), incoming_pair(list.incoming_pair.data()) {}
+      : contribution(list.contribution.data()), run_begin(list.run_begin.data()) {}
 };
 
 // f and t = the sum of particle i's contributions in their fixed order: the pairs where it is
-// first, then those where it is second, each in list order, component by component. The AVX
-// version adds the same numbers in the same order, four components to a register.
+// first, then those where it is second, each in list order, component by component; the
+// records lie in that order (ContactList). The AVX version adds the same numbers in the same
+// order, four components to a register.
 inline void SumContributions(const ContributionView& v, long i, Vec3* f, Vec3* t) {
+  const Contribution* begin = v.contribution + v.run_begin[i];
+  const Contribution* end = v.contribution + v.run_begin[i + 1];
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
   __m256d fxyz_tx = _mm256_setzero_pd();
   __m128d ty_tz = _mm_setzero_pd();
-  for (std::int32_t k = v.own_begin[i]; k < v.own_begin[i + 1]; ++k) {
-    const Contribution& c = v.contribution[k].first;
-    fxyz_tx = _mm256_add_pd(fxyz_tx, _mm256_loadu_pd(&c.fx));
-    ty_tz = _mm_add_pd(ty_tz, _mm_loadu_pd(&c.ty));
-  }
-  for (std::int32_t s = v.incoming_begin[i]; s < v.incoming_begin[i + 1]; ++s) {
-    const Contribution& c = v.contribution[v.incoming_pair[s]].second;
-    fxyz_tx = _mm256_add_pd(fxyz_tx, _mm256_loadu_pd(&c.fx));
-    ty_tz = _mm_add_pd(ty_tz, _mm_loadu_pd(&c.ty));
+  for (const Contribution* c = begin; c < end; ++c) {
+    fxyz_tx = _mm256_add_pd(fxyz_tx, _mm256_loadu_pd(&c->fx));
+    ty_tz = _mm_add_pd(ty_tz, _mm_loadu_pd(&c->ty));
   }
   alignas(32) double sum[6];
   _mm256_store_pd(sum, fxyz_tx);
@@ -294,13 +288,9 @@ inline void SumContributions(const ContributionView& v, long i, Vec3* f, Vec3* t
 #else
   *f = Vec3();
   *t = Vec3();
-  auto add = [f, t](const Contribution& c) {
-    *f += Vec3(c.fx, c.fy, c.fz);
-    *t += Vec3(c.tx, c.ty, c.tz);
-  };
-  for (std::int32_t k = v.own_begin[i]; k < v.own_begin[i + 1]; ++k) add(v.contribution[k].first);
-  for (std::int32_t s = v.incoming_begin[i]; s < v.incoming_begin[i + 1]; ++s) {
-    add(v.contribution[v.incoming_pair[s]].second);
+  for (const Contribution* c = begin; c < end; ++c) {
+    *f += Vec3(c->fx, c->fy, c->fz);
+    *t += Vec3(c->tx, c->ty, c->tz);
   }
 #endif
 }

@@ -41,10 +41,13 @@ void GatherPortable(const PackedParticle* __restrict p, const std::int32_t* __re
   }
 }
 
-void ScatterPortable(const BlockOutput& out, PairContribution* __restrict records) {
+void ScatterPortable(const BlockOutput& out, Contribution* __restrict records,
+                     const std::int32_t* __restrict own_slot,
+                     const std::int32_t* __restrict incoming_slot) {
   for (int l = 0; l < kPairBlock; ++l) {
-    records[l].first = {out.fx[l], out.fy[l], out.fz[l], out.t1x[l], out.t1y[l], out.t1z[l]};
-    records[l].second = {-out.fx[l], -out.fy[l], -out.fz[l], out.t2x[l], out.t2y[l], out.t2z[l]};
+    records[own_slot[l]] = {out.fx[l], out.fy[l], out.fz[l], out.t1x[l], out.t1y[l], out.t1z[l]};
+    records[incoming_slot[l]] = {-out.fx[l], -out.fy[l], -out.fz[l],
+                                 out.t2x[l], out.t2y[l], out.t2z[l]};
   }
 }
 
@@ -113,7 +116,9 @@ void GatherAvx(const PackedParticle* __restrict p, const std::int32_t* __restric
 }
 
 // Four pairs at a time: component registers transposed back into Contribution rows.
-void ScatterAvx(const BlockOutput& out, PairContribution* __restrict records) {
+void ScatterAvx(const BlockOutput& out, Contribution* __restrict records,
+                const std::int32_t* __restrict own_slot,
+                const std::int32_t* __restrict incoming_slot) {
   const __m256d sign = _mm256_set1_pd(-0.0);
   for (int l0 = 0; l0 < kPairBlock; l0 += 4) {
     const __m256d fx = _mm256_load_pd(out.fx + l0), fy = _mm256_load_pd(out.fy + l0),
@@ -125,7 +130,7 @@ void ScatterAvx(const BlockOutput& out, PairContribution* __restrict records) {
     Interleave2(_mm256_load_pd(out.t1y + l0), _mm256_load_pd(out.t1z + l0), &rest[0], &rest[1],
                 &rest[2], &rest[3]);
     for (int q = 0; q < 4; ++q) {
-      Contribution* c = &records[l0 + q].first;
+      Contribution* c = &records[own_slot[l0 + q]];
       _mm256_storeu_pd(&c->fx, row[q]);
       _mm_storeu_pd(&c->ty, rest[q]);
     }
@@ -135,7 +140,7 @@ void ScatterAvx(const BlockOutput& out, PairContribution* __restrict records) {
     Interleave2(_mm256_load_pd(out.t2y + l0), _mm256_load_pd(out.t2z + l0), &rest[0], &rest[1],
                 &rest[2], &rest[3]);
     for (int q = 0; q < 4; ++q) {
-      Contribution* c = &records[l0 + q].second;
+      Contribution* c = &records[incoming_slot[l0 + q]];
       _mm256_storeu_pd(&c->fx, row[q]);
       _mm_storeu_pd(&c->ty, rest[q]);
     }
@@ -163,12 +168,13 @@ void GatherBlock(const PackedParticle* packed, const std::int32_t* first,
   GatherPortable(packed, first, second, in);
 }
 
-void ScatterBlock(const BlockOutput& out, PairContribution* records, SimdPath path) {
+void ScatterBlock(const BlockOutput& out, Contribution* records, const std::int32_t* own_slot,
+                  const std::int32_t* incoming_slot, SimdPath path) {
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-  if (path == SimdPath::kAvx) return ScatterAvx(out, records);
+  if (path == SimdPath::kAvx) return ScatterAvx(out, records, own_slot, incoming_slot);
 #endif
   (void)path;
-  ScatterPortable(out, records);
+  ScatterPortable(out, records, own_slot, incoming_slot);
 }
 
 }  // namespace triaxcal::kernel

@@ -53,8 +53,10 @@ void PackParticles(const Particles& particles, long begin, long end, PackedParti
 void GatherBlock(const PackedParticle* packed, const std::int32_t* first,
                  const std::int32_t* second, BlockInput* in, SimdPath path);
 
-// Writes the block's contributions to its pairs' records (`records` points at the block's first
-// pair): (f, t1) for each pair's first particle, (-f, t2) for its second.
-void ScatterBlock(const BlockOutput& out, PairContribution* records, SimdPath path);
+// Writes the block's contributions to its pairs' records (ContactList): (f, t1) for each pair's
+// first particle to records[own_slot[l]], (-f, t2) for its second to records[incoming_slot[l]]
+// (the slot pointers point at the block's first pair).
+void ScatterBlock(const BlockOutput& out, Contribution* records, const std::int32_t* own_slot,
+                  const std::int32_t* incoming_slot, SimdPath path);
 
 }  // namespace triaxcal::kernel

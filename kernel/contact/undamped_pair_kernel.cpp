@@ -20,7 +20,9 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
   double* __restrict shear_z = list->shear_z.data();
   std::uint8_t* __restrict active = list->active.data();
   std::uint8_t* __restrict bonded = list->bonded.data();
-  PairContribution* __restrict contribution = list->contribution.data();
+  Contribution* __restrict records = list->contribution.data();
+  const std::int32_t* __restrict own_slot = list->own_slot.data();
+  const std::int32_t* __restrict incoming_slot = list->incoming_slot.data();
   // Whole blocks: the arrays are padded (ContactList::Resize), so no pair is left for a
   // differently compiled remainder loop.
   const long blocks = static_cast<long>((list->size() + kPairBlock - 1) / kPairBlock);
@@ -30,8 +32,8 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
   long broke_tensile = 0, broke_shear = 0;
 
 #pragma omp parallel num_threads(threads)                                                        \
-    firstprivate(packed, first, second, shear_x, shear_y, shear_z, active, bonded, contribution, \
-                 kn, ks_dt, mu, tensile, shear2, path)
+    firstprivate(packed, first, second, shear_x, shear_y, shear_z, active, bonded, records, \
+                 own_slot, incoming_slot, kn, ks_dt, mu, tensile, shear2, path)
   {
     // Each thread packs an equal share of the particles; the barrier at the end of the loop
     // makes every row visible before any pair reads it.
@@ -132,7 +134,7 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
           broke_shear += out.event[l] == 2.0;
         }
       }
-      ScatterBlock(out, contribution + k0, path);
+      ScatterBlock(out, records, own_slot + k0, incoming_slot + k0, path);
     }
   }
   BondBreaks breaks;

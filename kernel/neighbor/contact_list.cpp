@@ -160,20 +160,23 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
     }
   }
 
-  list->own_begin.assign(n + 1, 0);
-  list->incoming_begin.assign(n + 1, 0);
+  // Each particle's run: its own pairs (first == i), then its incoming ones (second == i), each
+  // in list order, which is the order its sum adds them.
+  std::vector<std::int32_t> own_count(n, 0), incoming_count(n, 0);
   for (std::size_t p = 0; p < pairs; ++p) {
-    ++list->own_begin[list->first[p] + 1];
-    ++list->incoming_begin[list->second[p] + 1];
+    ++own_count[list->first[p]];
+    ++incoming_count[list->second[p]];
   }
+  list->run_begin.assign(n + 1, 0);
   for (std::size_t i = 0; i < n; ++i) {
-    list->own_begin[i + 1] += list->own_begin[i];
-    list->incoming_begin[i + 1] += list->incoming_begin[i];
+    list->run_begin[i + 1] = list->run_begin[i] + own_count[i] + incoming_count[i];
   }
-  list->incoming_pair.resize(pairs);
-  std::vector<std::int32_t> fill(list->incoming_begin.begin(), list->incoming_begin.end() - 1);
+  std::vector<std::int32_t> own_fill(list->run_begin.begin(), list->run_begin.end() - 1);
+  std::vector<std::int32_t> incoming_fill(n);
+  for (std::size_t i = 0; i < n; ++i) incoming_fill[i] = list->run_begin[i] + own_count[i];
   for (std::size_t p = 0; p < pairs; ++p) {
-    list->incoming_pair[fill[list->second[p]]++] = static_cast<std::int32_t>(p);
+    list->own_slot[p] = own_fill[list->first[p]]++;
+    list->incoming_slot[p] = incoming_fill[list->second[p]]++;
   }
 }
 
@@ -183,15 +186,20 @@ void ContactList::Resize(std::size_t pairs) {
   first.resize(padded);
   second.resize(padded);
   for (auto* v : {&shear_x, &shear_y, &shear_z}) v->resize(padded);
-  contribution.resize(padded);
+  contribution.resize(2 * padded);
+  own_slot.resize(padded);
+  incoming_slot.resize(padded);
   bonded.resize(padded);
   active.resize(padded);
   // Padding pairs repeat pair 0 (or particle 0 with itself in an empty list): their results are
-  // written to their own records and never read.
+  // written to their own records (slots 2 pairs .. 2 padded - 1, after every particle's run) and
+  // never read.
   for (std::size_t k = pairs; k < padded; ++k) {
     first[k] = pairs > 0 ? first[0] : 0;
     second[k] = pairs > 0 ? second[0] : 0;
     bonded[k] = 0;
+    own_slot[k] = static_cast<std::int32_t>(pairs + k);
+    incoming_slot[k] = static_cast<std::int32_t>(padded + k);
   }
 }
 

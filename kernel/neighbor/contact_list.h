@@ -4,10 +4,11 @@
 // (also after particles were reordered), so shear springs and bonds never notice a rebuild.
 //
 // For thread-count-independent force sums, forces are not accumulated concurrently: pass 1
-// writes each pair's contributions to its two particles into the pair's own record
-// (`contribution`, in pair order, so the writes stream), pass 2 lets each particle sum its
-// records in a fixed order: the pairs where it is first, then those where it is second, each in
-// list order.
+// writes each pair's contributions to its two particles into records of their own, pass 2 lets
+// each particle sum its records in a fixed order: the pairs where it is first, then those where
+// it is second, each in list order. The records lie in exactly that order, one contiguous run per
+// particle, so a particle's sum is one loop over consecutive records: the force pass's stores go
+// where the sum's loads want them, instead of the sum chasing pair indices through two loops.
 #pragma once
 
 #include <cstdint>
@@ -21,17 +22,17 @@ namespace triaxcal::kernel {
 
 // Pair data is stored as one array per component so that the force pass reads and writes
 // consecutive pairs with whole vector loads and stores (kernel/contact/undamped_pair_kernel.cpp).
-constexpr std::size_t kPairPadding = 8;
+// The force pass works on blocks of this many pairs: 32 gives each operation of the block four
+// AVX-512 vectors (eight AVX2), independent square-root and division chains that the core
+// overlaps; with 8 pairs it waited on one chain at a time (32 measured ~12 % faster per step than
+// 8, 64 no faster than 32, on a Zen 5 machine). Results do not depend on it: each pair's
+// arithmetic is the same whatever the block.
+constexpr std::size_t kPairPadding = 32;
 
 // What one pair gives one of its particles: force on it, N, and torque on it, N m, as one
 // contiguous 48-byte record that the force pass writes and the particle's sum reads whole.
 struct Contribution {
   double fx, fy, fz, tx, ty, tz;
-};
-
-// What pair k gave its first and its second particle in the last step (second.f = -first.f).
-struct PairContribution {
-  Contribution first, second;
 };
 
 struct ContactList {
@@ -41,14 +42,12 @@ struct ContactList {
   std::vector<double> shear_x, shear_y, shear_z;
   std::vector<std::uint8_t> bonded, active;
 
-  // The last step's contributions, one record per pair (padding pairs included).
-  std::vector<PairContribution> contribution;
-
-  // Pairs whose first particle is i: [own_begin[i], own_begin[i + 1]).
-  std::vector<std::int32_t> own_begin;
-  // Pairs whose second particle is i: incoming_pair[incoming_begin[i] .. incoming_begin[i + 1]).
-  std::vector<std::int32_t> incoming_begin, incoming_pair;
-
+  // The last step's contributions: pair k's to its first particle in contribution[own_slot[k]],
+  // to its second in contribution[incoming_slot[k]]. Particle i's records are
+  // [run_begin[i], run_begin[i + 1]): its own pairs', then its incoming pairs', each in list
+  // order. Padding pairs (see below) write to slots of their own after the last run.
+  std::vector<Contribution> contribution;
+  std::vector<std::int32_t> own_slot, incoming_slot, run_begin;
   // Number of listed pairs. The arrays are longer: padded with copies of a harmless pair to a
   // whole number of kPairPadding, so the SIMD force pass needs no scalar remainder loop.
   std::size_t size() const { return pair_count; }
@@ -70,15 +69,16 @@ struct ContactList {
   }
   // Force of pair k on its first particle in the last step, N.
   Vec3 force(std::size_t k) const {
-    const Contribution& c = contribution[k].first;
+    const Contribution& c = contribution[own_slot[k]];
     return {c.fx, c.fy, c.fz};
   }
   // Records pair k's force on its first particle (the second gets -force) and both torques.
   void set_force(std::size_t k, const Vec3& f, const Vec3& t_first, const Vec3& t_second) {
-    contribution[k].first = {f.x, f.y, f.z, t_first.x, t_first.y, t_first.z};
-    contribution[k].second = {-f.x, -f.y, -f.z, t_second.x, t_second.y, t_second.z};
+    contribution[own_slot[k]] = {f.x, f.y, f.z, t_first.x, t_first.y, t_first.z};
+    contribution[incoming_slot[k]] = {-f.x, -f.y, -f.z, t_second.x, t_second.y, t_second.z};
   }
-  // Sizes every per-pair array to `pairs` (new forces are written by the next force pass).
+  // Sizes every per-pair array to `pairs` and gives the padding pairs their slots (the real
+  // pairs' slots and new forces are written by RebuildContactList and the next force pass).
   void Resize(std::size_t pairs);
 };
 

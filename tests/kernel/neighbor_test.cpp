@@ -65,6 +65,50 @@ TEST_CASE("the cell grid lists exactly the pairs a brute-force search finds",
   }
 }
 
+TEST_CASE("each particle's contribution records form one run in the order its sum adds them",
+          "[kernel][neighbor]") {
+  EngineOptions options;
+  options.skin = 0.2e-3;
+  Engine engine(options, Model(6e4, 4.5e4, 0.5));
+  AddRandomCloud(&engine, 1500, 11);
+  engine.SetTimeStep(1e-9);
+  engine.Step();
+  const ContactList& c = engine.contacts();
+  const std::size_t n = engine.particles().size(), pairs = c.size();
+  REQUIRE(pairs > 1000);
+  // Expected run of particle i: slots of the pairs where i is first, then where it is second,
+  // each in list order (the fixed summation order that thread-count independence rests on).
+  std::vector<std::vector<std::int32_t>> own(n), incoming(n);
+  for (std::size_t k = 0; k < pairs; ++k) {
+    own[c.first[k]].push_back(c.own_slot[k]);
+    incoming[c.second[k]].push_back(c.incoming_slot[k]);
+  }
+  REQUIRE(c.run_begin.size() == n + 1);
+  CHECK(c.run_begin[0] == 0);
+  CHECK(static_cast<std::size_t>(c.run_begin[n]) == 2 * pairs);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<std::int32_t> run = own[i];
+    run.insert(run.end(), incoming[i].begin(), incoming[i].end());
+    std::vector<std::int32_t> expected(run.size());
+    for (std::size_t m = 0; m < run.size(); ++m) {
+      expected[m] = c.run_begin[i] + static_cast<std::int32_t>(m);
+    }
+    INFO("particle " << i);
+    REQUIRE(run == expected);
+  }
+  // Padding pairs write past every run, each to slots of its own.
+  std::set<std::int32_t> padding_slots;
+  for (std::size_t k = pairs; k < c.own_slot.size(); ++k) {
+    padding_slots.insert(c.own_slot[k]);
+    padding_slots.insert(c.incoming_slot[k]);
+  }
+  CHECK(padding_slots.size() == 2 * (c.own_slot.size() - pairs));
+  if (!padding_slots.empty()) CHECK(*padding_slots.begin() >= static_cast<std::int32_t>(2 * pairs));
+  if (!padding_slots.empty()) {
+    CHECK(*padding_slots.rbegin() < static_cast<std::int32_t>(c.contribution.size()));
+  }
+}
+
 TEST_CASE("contact history survives rebuilds and reordering", "[kernel][neighbor]") {
   // The same sheared packing run twice: rebuilding at every step must give the same motion as
   // rebuilding only when the skin requires it.

@@ -66,8 +66,8 @@ struct PairOutcome {
 PairOutcome FromKernel(const ContactList& list, std::size_t k) {
   PairOutcome o;
   o.force = list.force(k);
-  const Contribution& a = list.contribution[k].first;
-  const Contribution& b = list.contribution[k].second;
+  const Contribution& a = list.contribution[list.own_slot[k]];
+  const Contribution& b = list.contribution[list.incoming_slot[k]];
   o.torque_first = Vec3(a.tx, a.ty, a.tz);
   o.torque_second = Vec3(b.tx, b.ty, b.tz);
   o.shear = Vec3(list.shear_x[k], list.shear_y[k], list.shear_z[k]);
