@@ -22,11 +22,12 @@ namespace triaxcal::kernel {
 
 // Pair data is stored as one array per component so that the force pass reads and writes
 // consecutive pairs with whole vector loads and stores (kernel/contact/undamped_pair_kernel.cpp).
-// The force pass works on blocks of this many pairs: 32 gives each operation of the block four
-// AVX-512 vectors (eight AVX2), independent square-root and division chains that the core
-// overlaps; with 8 pairs it waited on one chain at a time (32 measured ~12 % faster per step than
-// 8, 64 no faster than 32, on a Zen 5 machine). Results do not depend on it: each pair's
-// arithmetic is the same whatever the block.
+// The force pass works on blocks of this many pairs. With 32, a block's arithmetic loop runs four
+// AVX-512 iterations (eight AVX2) back to back, independent square-root and division chains the
+// core can overlap; with 8 it ran one, between the block's gather and scatter calls (32 measured
+// ~12 % faster per step than 8, 64 no faster than 32, on a Zen 5 machine; no hardware counters
+// there to say which effect dominates). Results do not depend on it: each pair's arithmetic is
+// the same whatever the block.
 constexpr std::size_t kPairPadding = 32;
 
 // What one pair gives one of its particles: force on it, N, and torque on it, N m, as one
