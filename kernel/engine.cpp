@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "kernel/contact/undamped_pair_kernel.h"
 #include "kernel/core/error.h"
@@ -365,16 +366,24 @@ void Engine::IntegrateParticles() {
       p.force,    p.torque,     p.velocity, p.angular_velocity, p.position, position_ref_.data(),
       p.inv_mass, p.inv_inertia};
   double max_d2 = 0.0;
+  WallTally tallies[kMaxWalls];
 
-#pragma omp parallel num_threads(threads_) \
+  // Each thread takes one contiguous range of whole blocks (the last may be partial), the same
+  // particles whose rows it packed and, near enough, whose pairs it computed in the force pass.
+  // A particle's sum reads only the pair records and its own state, so a block can be moved as
+  // soon as it is summed.
+#pragma omp parallel num_threads(threads_) reduction(max : max_d2) \
     firstprivate(dt, p, contributions, mask, walls, motion, arrays)
   {
-    // Sums first: each particle adds its contributions in their fixed order. Both loops
-    // go by the same blocks with the same static schedule, so each thread moves the particles
-    // whose sums it just wrote.
-#pragma omp for schedule(static)
-    for (long b = 0; b < blocks; ++b) {
-      for (long i = b * kMoveBlock; i < std::min(n, (b + 1) * kMoveBlock); ++i) {
+    const int team = omp_get_num_threads();
+    const auto range = [n, blocks, team](int t) {
+      return std::pair<long, long>(blocks * t / team * kMoveBlock,
+                                   std::min(n, blocks * (t + 1) / team * kMoveBlock));
+    };
+    const auto [begin, end] = range(omp_get_thread_num());
+    for (long first = begin; first < end; first += kMoveBlock) {
+      const long count = std::min(kMoveBlock, end - first);
+      for (long i = first; i < first + count; ++i) {
         Vec3 f, t;
         SumContributions(contributions, i, &f, &t);
         if (mask[i]) {
@@ -386,14 +395,22 @@ void Engine::IntegrateParticles() {
         p.force[i] = f;
         p.torque[i] = t;
       }
+      max_d2 = std::max(max_d2, MoveParticleBlock(arrays, motion, first, count));
     }
-#pragma omp for schedule(static) reduction(max : max_d2)
-    for (long b = 0; b < blocks; ++b) {
-      const long first = b * kMoveBlock;
-      max_d2 = std::max(max_d2,
-                        MoveParticleBlock(arrays, motion, first, std::min(kMoveBlock, n - first)));
+    // The wall tallies add every particle's wall contact in particle order. Each thread adds
+    // those of its own range, in turn, to the running totals: the same sums in the same order as
+    // one thread adding them all, but read where they were just written (one thread reading
+    // them all made the other core's lines cross over every step: 2 threads ran ~20 % slower).
+#pragma omp for ordered schedule(static, 1)
+    for (int turn = 0; turn < team; ++turn) {
+#pragma omp ordered
+      {
+        const auto [from, to] = range(turn);
+        AddToWallTallies(from, to, tallies);
+      }
     }
   }
+  for (int w = 0; w < walls; ++w) WallTallyOf(w) = tallies[w];
   max_displacement_ = std::sqrt(max_d2);
 }
 
@@ -429,20 +446,24 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {
   return load;
 }
 
-void Engine::TallyAndMoveWalls() {
+void Engine::AddToWallTallies(long from, long to, WallTally* tallies) const {
   for (int w = 0; w < wall_count(); ++w) {
-    WallTally tally;
     const double kn = WallParams(w).normal_stiffness;
-    for (const std::int32_t i : wall_candidates_[w]) {  // particle order: thread-independent
+    const std::vector<std::int32_t>& candidates = wall_candidates_[w];  // in particle order
+    auto c = std::lower_bound(candidates.begin(), candidates.end(), from);
+    for (; c != candidates.end() && *c < to; ++c) {
+      const std::int32_t i = *c;
       if (!wall_history_[w][i].active) continue;
       const WallContactRecord& rec = wall_record_[w][i];
-      tally.force -= rec.force;
-      tally.normal_force += rec.normal_spring;
-      tally.contacts += 1;
-      tally.stiffness += kn;
+      tallies[w].force -= rec.force;
+      tallies[w].normal_force += rec.normal_spring;
+      tallies[w].contacts += 1;
+      tallies[w].stiffness += kn;
     }
-    WallTallyOf(w) = tally;
   }
+}
+
+void Engine::MoveWalls() {
   for (auto& wall : planes_) wall.Move(time_step_);
   for (auto& wall : cylinders_) wall.Move(time_step_);
 }
@@ -455,7 +476,7 @@ void Engine::Step() {
   double t1 = omp_get_wtime();
   IntegrateParticles();
   double t2 = omp_get_wtime();
-  TallyAndMoveWalls();
+  MoveWalls();
   double t3 = omp_get_wtime();
   timing_.contact_s += t1 - t0;
   timing_.integrate_s += t2 - t1;

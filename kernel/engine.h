@@ -57,8 +57,8 @@ struct ContactModel {
 struct StepTiming {
   double neighbor_s = 0.0;
   double contact_s = 0.0;
-  double integrate_s = 0.0;  // pass 2, wall contacts included
-  double other_s = 0.0;      // wall tallies and motion
+  double integrate_s = 0.0;  // pass 2, wall contacts and tallies included
+  double other_s = 0.0;      // wall motion
   long rebuilds = 0;
 };
 
@@ -140,7 +140,9 @@ class Engine {
     Vec3 force, torque;
   };
   WallLoad WallContacts(long i, int walls, double dt);
-  void TallyAndMoveWalls();
+  // Adds the wall contacts of particles [from, to) to each wall's tally (after pass 2).
+  void AddToWallTallies(long from, long to, WallTally* tallies) const;
+  void MoveWalls();
   WallContactGeometry ProbeWall(int wall, const Vec3& p, double radius) const;
   const LinearContactParams& WallParams(int wall) const;
   WallTally& WallTallyOf(int wall);

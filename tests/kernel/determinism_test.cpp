@@ -1,5 +1,6 @@
-// Results must not depend on the thread count: the same packing stepped with 1 and 2 OpenMP
-// threads must be bitwise identical.
+// Results must not depend on the thread count: the same packing stepped with 1, 2 and 3 OpenMP
+// threads must be bitwise identical (3: ranges of unequal length, and more turns in the wall
+// tallies' ordered sum than there are cores here).
 #include <catch2/catch.hpp>
 #include <cstring>
 
@@ -53,16 +54,19 @@ bool BitwiseEqual(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 
 }  // namespace
 
-TEST_CASE("1 and 2 threads give bitwise-identical states after 1000 steps",
+TEST_CASE("1, 2 and 3 threads give bitwise-identical states after 1000 steps",
           "[kernel][determinism]") {
   const Snapshot one = RunWithThreads(1);
-  const Snapshot two = RunWithThreads(2);
   REQUIRE(one.position.size() > 1500);
-  CHECK(one.id == two.id);
-  CHECK(BitwiseEqual(one.position, two.position));
-  CHECK(BitwiseEqual(one.velocity, two.velocity));
-  CHECK(BitwiseEqual(one.angular_velocity, two.angular_velocity));
-  CHECK(std::memcmp(&one.top_force, &two.top_force, sizeof(double)) == 0);
-  CHECK(std::memcmp(&one.lateral_force, &two.lateral_force, sizeof(double)) == 0);
   CHECK(one.top_force > 0.0);
+  for (int threads : {2, 3}) {
+    const Snapshot other = RunWithThreads(threads);
+    INFO(threads << " threads");
+    CHECK(one.id == other.id);
+    CHECK(BitwiseEqual(one.position, other.position));
+    CHECK(BitwiseEqual(one.velocity, other.velocity));
+    CHECK(BitwiseEqual(one.angular_velocity, other.angular_velocity));
+    CHECK(std::memcmp(&one.top_force, &other.top_force, sizeof(double)) == 0);
+    CHECK(std::memcmp(&one.lateral_force, &other.lateral_force, sizeof(double)) == 0);
+  }
 }
