@@ -1,6 +1,8 @@
 #include "calibrate/least_squares.h"
 
+// clang-format off: the order matters (kernel/core/eigen.h)
 #include "kernel/core/eigen.h"  // before Eigen's modules: see there
+// clang-format on
 
 #include <Eigen/Dense>
 #include <algorithm>

@@ -31,7 +31,7 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
   const double tensile = bond.tensile, shear2 = bond.shear * bond.shear;
   long broke_tensile = 0, broke_shear = 0;
 
-#pragma omp parallel num_threads(threads)                                                        \
+#pragma omp parallel num_threads(threads)                                                   \
     firstprivate(packed, first, second, shear_x, shear_y, shear_z, active, bonded, records, \
                  own_slot, incoming_slot, kn, ks_dt, mu, tensile, shear2, path)
   {
