@@ -21,6 +21,11 @@ add_compile_options(-Wall -Wextra)
 # under a condition in every lane, which only AVX-512 can mask, so with AVX2 or SSE2 the
 # contact-force loop stayed scalar (2.7x slower on a Zen 3 machine). Neither changes any result.
 add_compile_options(-fno-math-errno -fno-trapping-math)
+# No contraction of a * b + c into a fused multiply-add unless the source asks (std::fma, FMA
+# intrinsics). GCC decides contraction by tuning and vector width (Zen tunings avoid FMA chains
+# in 256-bit loops but not in 512-bit ones), so an AVX2 and an AVX-512 build of the same source
+# gave different packings and curves; now the same source gives the same bits on both.
+add_compile_options(-ffp-contract=off)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 if(TRIAXCAL_NATIVE)
   add_compile_options(-march=native)
@@ -44,6 +49,12 @@ file(GLOB_RECURSE TRIAXCAL_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR
 add_library(triaxcal_kernel STATIC ${TRIAXCAL_KERNEL_SOURCES})
 target_include_directories(triaxcal_kernel PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(triaxcal_kernel PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+# Eigen's vectorized reductions add in an order set by the SIMD width, so dot products and norms
+# differed in the last bits between an AVX2 and an AVX-512 machine: the network stability limit
+# (and with it the time step under engine.time_step_limit_fraction) and Levenberg-Marquardt's
+# steps, and a calibration then took another path. Scalar Eigen sums in index order everywhere.
+# Its work here is small (Lanczos vectors, 4 x 4 systems); every target that sees Eigen gets it.
+target_compile_definitions(triaxcal_kernel PUBLIC EIGEN_DONT_VECTORIZE)
 
 # Calibration, sweeps, configuration and the command line: drives the kernel ----
 file(GLOB_RECURSE TRIAXCAL_CALIBRATE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/calibrate/*.cpp)

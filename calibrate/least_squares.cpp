@@ -25,6 +25,43 @@ constexpr double kMinDamping = 1e-12, kMaxDamping = 1e12;
 constexpr double kMaxStepFraction = 0.5;
 constexpr double kGoodRatio = 0.75;
 
+// J^T J, J^T r and J x as plain loops, every sum in residual (or parameter) order. Eigen's
+// product kernels split these sums into blocks sized by the CPU's caches, so their last bits,
+// and from them the whole search path, differed from machine to machine; the matrices are tiny
+// (residuals x 4).
+Eigen::MatrixXd NormalMatrix(const Eigen::MatrixXd& jacobian) {
+  const Eigen::Index m = jacobian.rows(), n = jacobian.cols();
+  Eigen::MatrixXd normal(n, n);
+  for (Eigen::Index a = 0; a < n; ++a) {
+    for (Eigen::Index b = 0; b < n; ++b) {
+      double sum = 0.0;
+      for (Eigen::Index i = 0; i < m; ++i) sum += jacobian(i, a) * jacobian(i, b);
+      normal(a, b) = sum;
+    }
+  }
+  return normal;
+}
+
+Eigen::VectorXd TransposeTimes(const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& r) {
+  Eigen::VectorXd out(jacobian.cols());
+  for (Eigen::Index a = 0; a < jacobian.cols(); ++a) {
+    double sum = 0.0;
+    for (Eigen::Index i = 0; i < jacobian.rows(); ++i) sum += jacobian(i, a) * r[i];
+    out[a] = sum;
+  }
+  return out;
+}
+
+Eigen::VectorXd Times(const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& x) {
+  Eigen::VectorXd out(jacobian.rows());
+  for (Eigen::Index i = 0; i < jacobian.rows(); ++i) {
+    double sum = 0.0;
+    for (Eigen::Index a = 0; a < jacobian.cols(); ++a) sum += jacobian(i, a) * x[a];
+    out[i] = sum;
+  }
+  return out;
+}
+
 bool Usable(const ResidualValue& v, std::size_t m) {
   if (m == 0 || v.residuals.size() != m || !std::isfinite(v.value)) return false;
   return std::all_of(v.residuals.begin(), v.residuals.end(),
@@ -118,8 +155,8 @@ LeastSquaresResult LevenbergMarquardt(const Evaluator& evaluate, std::vector<dou
     if (!FillJacobian(evaluate, x, r, lower, upper, options.jacobian_step, &jacobian)) {
       return done(iterations);
     }
-    const Eigen::MatrixXd normal = jacobian.transpose() * jacobian;
-    const Eigen::VectorXd gradient = jacobian.transpose() * r;  // half the gradient of F
+    const Eigen::MatrixXd normal = NormalMatrix(jacobian);
+    const Eigen::VectorXd gradient = TransposeTimes(jacobian, r);  // half the gradient of F
     if (!(normal.diagonal().maxCoeff() > 0.0)) {
       return End(LeastSquaresEnd::kConverged, "no residual changes with any parameter", iterations);
     }
@@ -160,7 +197,7 @@ LeastSquaresResult LevenbergMarquardt(const Evaluator& evaluate, std::vector<dou
       }
       if (small) return End(LeastSquaresEnd::kConverged, "x tolerance reached", iterations);
       // The reduction the linear model promises for the (clamped) step.
-      const double predicted = r.squaredNorm() - (r + jacobian * moved).squaredNorm();
+      const double predicted = r.squaredNorm() - (r + Times(jacobian, moved)).squaredNorm();
       const std::optional<ResidualValue> tried = evaluate(trial);
       if (!tried) return done(iterations);
       if (Usable(*tried, m) && tried->value < f && predicted > 0.0) {

@@ -5,6 +5,8 @@
 // packet code is inlined into our functions (GCC bug 105593; GCC 13 silences it in the headers).
 // Diagnostic pragmas act by source location, so including the intrinsics once with the warning
 // off covers every later use of them while the rest of the project keeps the full -Wall -Wextra.
+// (The build also defines EIGEN_DONT_VECTORIZE, CMakeLists.txt, so Eigen's own packet code is
+// off; this guard stays for the intrinsics and for any build without that definition.)
 // Include this first, before <Eigen/...> and any header that might include Eigen or the intrinsics.
 #pragma once
 
