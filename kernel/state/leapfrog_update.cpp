@@ -10,14 +10,10 @@
 namespace triaxcal::kernel {
 namespace {
 
-// a * b + c, fused where the vector path fuses (so both round alike), plain elsewhere.
-inline double MulAdd(double a, double b, double c) {
-#if defined(TRIAXCAL_HAVE_AVX_PATH)
-  return std::fma(a, b, c);
-#else
-  return a * b + c;
-#endif
-}
+// a * b + c rounded once, as the vector path's FMA instructions round it, in every build: so a
+// portable build gives the same bits as a native one. (One FMA instruction where the target
+// has it; elsewhere a correctly rounded library call, slower but only in the update.)
+inline double MulAdd(double a, double b, double c) { return std::fma(a, b, c); }
 
 // The largest of the block's squared displacements, from its components d[3 k + c].
 inline double LargestSquare(const double* d, long count) {
