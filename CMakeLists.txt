@@ -54,6 +54,8 @@ target_link_libraries(triaxcal_kernel PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 # (and with it the time step under engine.time_step_limit_fraction) and Levenberg-Marquardt's
 # steps, and a calibration then took another path. Scalar Eigen sums in index order everywhere.
 # Its work here is small (Lanczos vectors, 4 x 4 systems); every target that sees Eigen gets it.
+# It also keeps out GCC 12's false -Wmaybe-uninitialized from its AVX-512 headers, which
+# Eigen's packet code set off on AVX-512 machines (GCC bug 105593).
 target_compile_definitions(triaxcal_kernel PUBLIC EIGEN_DONT_VECTORIZE)
 
 # Calibration, sweeps, configuration and the command line: drives the kernel ----

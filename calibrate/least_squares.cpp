@@ -1,9 +1,5 @@
 #include "calibrate/least_squares.h"
 
-// clang-format off: the order matters (kernel/core/eigen.h)
-#include "kernel/core/eigen.h"  // before Eigen's modules: see there
-// clang-format on
-
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
@@ -25,18 +21,23 @@ constexpr double kMinDamping = 1e-12, kMaxDamping = 1e12;
 constexpr double kMaxStepFraction = 0.5;
 constexpr double kGoodRatio = 0.75;
 
-// J^T J, J^T r and J x as plain loops, every sum in residual (or parameter) order. Eigen's
-// product kernels split these sums into blocks sized by the CPU's caches, so their last bits,
-// and from them the whole search path, differed from machine to machine; the matrices are tiny
+// J^T J, J^T r and J x from dot products summed in index order, from 0. Eigen's product
+// kernels split these sums into blocks sized by the CPU's caches, so their last bits, and from
+// them the whole search path, differed from machine to machine; the matrices are tiny
 // (residuals x 4).
+template <typename A, typename B>
+double OrderedDot(const A& a, const B& b) {
+  double sum = 0.0;
+  for (Eigen::Index k = 0; k < a.size(); ++k) sum += a[k] * b[k];
+  return sum;
+}
+
 Eigen::MatrixXd NormalMatrix(const Eigen::MatrixXd& jacobian) {
-  const Eigen::Index m = jacobian.rows(), n = jacobian.cols();
+  const Eigen::Index n = jacobian.cols();
   Eigen::MatrixXd normal(n, n);
   for (Eigen::Index a = 0; a < n; ++a) {
     for (Eigen::Index b = 0; b < n; ++b) {
-      double sum = 0.0;
-      for (Eigen::Index i = 0; i < m; ++i) sum += jacobian(i, a) * jacobian(i, b);
-      normal(a, b) = sum;
+      normal(a, b) = OrderedDot(jacobian.col(a), jacobian.col(b));
     }
   }
   return normal;
@@ -44,21 +45,13 @@ Eigen::MatrixXd NormalMatrix(const Eigen::MatrixXd& jacobian) {
 
 Eigen::VectorXd TransposeTimes(const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& r) {
   Eigen::VectorXd out(jacobian.cols());
-  for (Eigen::Index a = 0; a < jacobian.cols(); ++a) {
-    double sum = 0.0;
-    for (Eigen::Index i = 0; i < jacobian.rows(); ++i) sum += jacobian(i, a) * r[i];
-    out[a] = sum;
-  }
+  for (Eigen::Index a = 0; a < out.size(); ++a) out[a] = OrderedDot(jacobian.col(a), r);
   return out;
 }
 
 Eigen::VectorXd Times(const Eigen::MatrixXd& jacobian, const Eigen::VectorXd& x) {
   Eigen::VectorXd out(jacobian.rows());
-  for (Eigen::Index i = 0; i < jacobian.rows(); ++i) {
-    double sum = 0.0;
-    for (Eigen::Index a = 0; a < jacobian.cols(); ++a) sum += jacobian(i, a) * x[a];
-    out[i] = sum;
-  }
+  for (Eigen::Index i = 0; i < out.size(); ++i) out[i] = OrderedDot(jacobian.row(i), x);
   return out;
 }
 

@@ -24,10 +24,7 @@
 //   within 3 % of the stepped limit for zeta 0.05-0.2 with and without local damping.
 #pragma once
 
-// clang-format off: the order matters (kernel/core/eigen.h)
-#include "kernel/core/eigen.h"  // first: see there
-// clang-format on
-
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
