@@ -183,31 +183,44 @@ void Engine::Rebuild() {
     const std::vector<std::int32_t>& order = grid_.items();
     new_index_of_old.resize(n);
     for (std::size_t k = 0; k < n; ++k) new_index_of_old[order[k]] = static_cast<std::int32_t>(k);
-    const std::vector<std::int32_t> order_copy = order;
-    particles_.Permute(order_copy);
+    particles_.Permute(order, threads_);
     for (auto& h : wall_history_) {
       std::vector<ContactHistory> permuted(n);
-      for (std::size_t k = 0; k < n; ++k) permuted[k] = h[order_copy[k]];
+      const long count = static_cast<long>(n);
+#pragma omp parallel for num_threads(threads_) schedule(static)
+      for (long k = 0; k < count; ++k) permuted[k] = h[order[k]];
       h.swap(permuted);
     }
     grid_.ApplyOrder();
   }
-  RebuildContactList(particles_, grid_, options_.skin, new_index_of_old, threads_, &contacts_);
+  RebuildContactList(particles_, grid_, options_.skin, new_index_of_old, threads_, &contacts_,
+                     &contact_scratch_);
 
   // Wall candidates: particles whose gap to the wall is below the skin. Others lose any history.
+  // Each particle's probes are its own (in parallel); the lists are then read off the masks.
   const int walls = wall_count();
-  wall_candidates_.assign(walls, {});
-  wall_mask_.assign(n, 0);
-  for (int w = 0; w < walls; ++w) {
-    for (std::size_t i = 0; i < n; ++i) {
+  wall_mask_.resize(n);
+  const long count = static_cast<long>(n);
+#pragma omp parallel for num_threads(threads_) schedule(static)
+  for (long i = 0; i < count; ++i) {
+    std::uint8_t mask = 0;
+    for (int w = 0; w < walls; ++w) {
       const WallContactGeometry g = ProbeWall(w, particles_.position[i], particles_.radius[i]);
       if (g.overlap > -options_.skin) {
-        wall_candidates_[w].push_back(static_cast<std::int32_t>(i));
-        wall_mask_[i] |= static_cast<std::uint8_t>(1u << w);
+        mask |= static_cast<std::uint8_t>(1u << w);
       } else {
         wall_history_[w][i] = ContactHistory();
         wall_record_[w][i] = WallContactRecord();
       }
+    }
+    wall_mask_[i] = mask;
+  }
+  wall_candidates_.resize(walls);
+  for (int w = 0; w < walls; ++w) {
+    std::vector<std::int32_t>& candidates = wall_candidates_[w];
+    candidates.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (wall_mask_[i] & (1u << w)) candidates.push_back(static_cast<std::int32_t>(i));
     }
   }
 

@@ -152,6 +152,7 @@ class Engine {
   int threads_ = 1;
   Particles particles_;
   ContactList contacts_;
+  ContactListScratch contact_scratch_;
   std::vector<PackedParticle> packed_particles_;  // the force pass's scratch rows
   CellGrid grid_;
   std::vector<PlaneWall> planes_;

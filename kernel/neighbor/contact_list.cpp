@@ -10,56 +10,49 @@
 namespace triaxcal::kernel {
 namespace {
 
-// Old histories worth keeping, bucketed by the current index of their lower particle.
-struct HistoryBuckets {
-  std::vector<std::int32_t> begin;  // size n + 1
-  std::vector<std::int32_t> partner;
-  std::vector<ContactHistory> history;
-};
-
 bool Worth(const ContactHistory& h) {
   return h.bonded || h.active || h.shear_force.x != 0.0 || h.shear_force.y != 0.0 ||
          h.shear_force.z != 0.0;
 }
 
-HistoryBuckets BucketOldHistory(const ContactList& old, std::size_t n,
-                                const std::vector<std::int32_t>& new_index_of_old) {
-  HistoryBuckets b;
-  b.begin.assign(n + 1, 0);
+// Buckets the old list's histories worth keeping by the current index of their lower particle,
+// each with its partner's current index (scratch->bucket_*).
+void BucketOldHistory(const ContactList& old, std::size_t n,
+                      const std::vector<std::int32_t>& new_index_of_old,
+                      ContactListScratch* scratch) {
+  std::vector<std::int32_t>& begin = scratch->bucket_begin;
+  std::vector<std::int32_t>& lower = scratch->lower_of_old;
+  begin.assign(n + 1, 0);
+  lower.assign(old.size(), -1);
   auto remap = [&](std::int32_t k) { return new_index_of_old.empty() ? k : new_index_of_old[k]; };
-  std::vector<std::int32_t> lo_of(old.size(), -1);
   for (std::size_t p = 0; p < old.size(); ++p) {
     if (!Worth(old.history(p))) continue;
-    const std::int32_t a = remap(old.first[p]), c = remap(old.second[p]);
-    lo_of[p] = std::min(a, c);
-    ++b.begin[lo_of[p] + 1];
+    lower[p] = std::min(remap(old.first[p]), remap(old.second[p]));
+    ++begin[lower[p] + 1];
   }
-  for (std::size_t i = 0; i < n; ++i) b.begin[i + 1] += b.begin[i];
-  b.partner.resize(b.begin[n]);
-  b.history.resize(b.begin[n]);
-  std::vector<std::int32_t> fill(b.begin.begin(), b.begin.end() - 1);
+  for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
+  scratch->bucket_partner.resize(begin[n]);
+  scratch->bucket_history.resize(begin[n]);
+  scratch->bucket_fill.assign(begin.begin(), begin.end() - 1);
   for (std::size_t p = 0; p < old.size(); ++p) {
-    if (lo_of[p] < 0) continue;
+    if (lower[p] < 0) continue;
     const std::int32_t a = remap(old.first[p]), c = remap(old.second[p]);
-    const std::int32_t slot = fill[lo_of[p]]++;
-    b.partner[slot] = std::max(a, c);
-    b.history[slot] = old.history(p);
+    const std::int32_t slot = scratch->bucket_fill[lower[p]]++;
+    scratch->bucket_partner[slot] = std::max(a, c);
+    ContactHistory& h = scratch->bucket_history[slot];
+    h = old.history(p);
     // The history holds the shear force on the first particle; when reordering swapped the
     // roles, the new first particle feels the opposite force.
-    if (a > c) b.history[slot].shear_force = -b.history[slot].shear_force;
+    if (a > c) h.shear_force = -h.shear_force;
   }
-  return b;
 }
 
-struct Candidate {
-  std::int32_t j;
-  ContactHistory history;
-};
+using Candidate = ContactListScratch::Candidate;
 
 // Candidates of particle i: partners j > i within the skin, each with its handed-over history,
 // plus bonded partners beyond the skin. Sorted by j.
 void CollectCandidates(const Particles& p, const CellGrid& grid, double skin, bool cell_ordered,
-                       const HistoryBuckets& old, std::int32_t i, std::vector<Candidate>* out) {
+                       const ContactListScratch& old, std::int32_t i, std::vector<Candidate>* out) {
   out->clear();
   const Vec3 xi = p.position[i];
   const double ri = p.radius[i];
@@ -96,14 +89,15 @@ void CollectCandidates(const Particles& p, const CellGrid& grid, double skin, bo
   }
   // Hand over histories; keep bonded pairs that drifted beyond the skin.
   bool appended = false;
-  for (std::int32_t s = old.begin[i]; s < old.begin[i + 1]; ++s) {
-    const std::int32_t j = old.partner[s];
+  for (std::int32_t s = old.bucket_begin[i]; s < old.bucket_begin[i + 1]; ++s) {
+    const std::int32_t j = old.bucket_partner[s];
+    const ContactHistory& h = old.bucket_history[s];
     auto it = std::lower_bound(out->begin(), out->end(), j,
                                [](const Candidate& a, std::int32_t v) { return a.j < v; });
     if (it != out->end() && it->j == j) {
-      it->history = old.history[s];
-    } else if (old.history[s].bonded) {
-      out->push_back({j, old.history[s]});
+      it->history = h;
+    } else if (h.bonded) {
+      out->push_back({j, h});
       appended = true;
     }
   }
@@ -114,70 +108,101 @@ void CollectCandidates(const Particles& p, const CellGrid& grid, double skin, bo
 
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,
-                        ContactList* list) {
+                        ContactList* list, ContactListScratch* scratch) {
   const std::size_t n = particles.size();
-  const HistoryBuckets old = BucketOldHistory(*list, n, new_index_of_old);
+  BucketOldHistory(*list, n, new_index_of_old, scratch);
 
-  // Each thread collects the pairs of a contiguous block of particles; the blocks are joined in
-  // particle order, so the list is the same for any thread count.
-  threads = std::max(1, threads);
-  std::vector<std::vector<std::int32_t>> block_first(threads), block_second(threads);
-  std::vector<std::vector<ContactHistory>> block_history(threads);
   // Particle index order equals cell order when the grid lists particles 0, 1, 2, ... in turn.
   bool cell_ordered = true;
   for (std::size_t k = 0; k < n && cell_ordered; ++k) {
     cell_ordered = grid.items()[k] == static_cast<std::int32_t>(k);
   }
-  const std::size_t expected = list->size() / threads + 64;
+  threads = std::max(1, threads);
+  if (scratch->shares.size() < static_cast<std::size_t>(threads)) scratch->shares.resize(threads);
+  scratch->own_count.resize(n);
+  std::int32_t* __restrict own_count = scratch->own_count.data();
+  list->run_begin.resize(n + 1);
+  std::int32_t* __restrict run_begin = list->run_begin.data();
+
+  // Each thread collects the pairs of a contiguous range of particles; the ranges are joined in
+  // particle order, so the list is the same for any thread count. Then each thread copies its
+  // share into the list and gives its pairs their contribution slots: particle i's run holds
+  // its own pairs (first == i), then its incoming ones (second == i), each in list order, the
+  // order its sum adds them. Every step is the serial algorithm's, split at the share borders.
 #pragma omp parallel num_threads(threads)
   {
     const int t = omp_get_thread_num();
     const int team = omp_get_num_threads();
     const std::size_t begin = n * t / team, end = n * (t + 1) / team;
-    std::vector<Candidate> candidates;
-    block_first[t].reserve(expected);
-    block_second[t].reserve(expected);
-    block_history[t].reserve(expected);
+    ContactListScratch::ThreadShare& share = scratch->shares[t];
+    share.first.clear();
+    share.second.clear();
+    share.history.clear();
     for (std::size_t i = begin; i < end; ++i) {
-      CollectCandidates(particles, grid, skin, cell_ordered, old, static_cast<std::int32_t>(i),
-                        &candidates);
-      for (const Candidate& c : candidates) {
-        block_first[t].push_back(static_cast<std::int32_t>(i));
-        block_second[t].push_back(c.j);
-        block_history[t].push_back(c.history);
+      CollectCandidates(particles, grid, skin, cell_ordered, *scratch, static_cast<std::int32_t>(i),
+                        &share.candidates);
+      own_count[i] = static_cast<std::int32_t>(share.candidates.size());
+      for (const Candidate& c : share.candidates) {
+        share.first.push_back(static_cast<std::int32_t>(i));
+        share.second.push_back(c.j);
+        share.history.push_back(c.history);
+      }
+    }
+    share.incoming.assign(n, 0);
+    for (const std::int32_t j : share.second) ++share.incoming[j];
+#pragma omp barrier
+#pragma omp single
+    {
+      std::size_t pairs = 0;
+      for (int s = 0; s < team; ++s) {
+        scratch->shares[s].offset = pairs;
+        pairs += scratch->shares[s].first.size();
+      }
+      list->Resize(pairs);
+    }  // implied barrier: the list has its size
+    const std::size_t offset = share.offset;
+    for (std::size_t m = 0; m < share.first.size(); ++m) {
+      list->first[offset + m] = share.first[m];
+      list->second[offset + m] = share.second[m];
+      list->set_history(offset + m, share.history[m]);
+    }
+    // Run lengths of this thread's particles; each share's incoming counts become the offset
+    // of its first incoming pair within the particle's incoming pairs (shares before it first).
+    for (std::size_t i = begin; i < end; ++i) {
+      std::int32_t incoming = 0;
+      for (int s = 0; s < team; ++s) {
+        std::int32_t& count = scratch->shares[s].incoming[i];
+        const std::int32_t here = count;
+        count = incoming;
+        incoming += here;
+      }
+      run_begin[i + 1] = own_count[i] + incoming;
+    }
+#pragma omp barrier
+#pragma omp single
+    {
+      run_begin[0] = 0;
+      for (std::size_t i = 0; i < n; ++i) run_begin[i + 1] += run_begin[i];
+    }  // implied barrier: every run has its start
+    std::int32_t* __restrict own_slot = list->own_slot.data() + offset;
+    std::int32_t* __restrict incoming_slot = list->incoming_slot.data() + offset;
+    std::int32_t* __restrict next_incoming = share.incoming.data();
+    std::size_t m = 0;
+    for (std::size_t i = begin; i < end; ++i) {
+      for (std::int32_t r = 0; r < own_count[i]; ++r, ++m) {
+        own_slot[m] = run_begin[i] + r;
+        const std::int32_t j = share.second[m];
+        incoming_slot[m] = run_begin[j] + own_count[j] + next_incoming[j]++;
       }
     }
   }
-  std::size_t pairs = 0;
-  for (int t = 0; t < threads; ++t) pairs += block_first[t].size();
-  list->Resize(pairs);
-  std::size_t k = 0;
-  for (int t = 0; t < threads; ++t) {
-    for (std::size_t m = 0; m < block_first[t].size(); ++m, ++k) {
-      list->first[k] = block_first[t][m];
-      list->second[k] = block_second[t][m];
-      list->set_history(k, block_history[t][m]);
-    }
-  }
+}
 
-  // Each particle's run: its own pairs (first == i), then its incoming ones (second == i), each
-  // in list order, which is the order its sum adds them.
-  std::vector<std::int32_t> own_count(n, 0), incoming_count(n, 0);
-  for (std::size_t p = 0; p < pairs; ++p) {
-    ++own_count[list->first[p]];
-    ++incoming_count[list->second[p]];
-  }
-  list->run_begin.assign(n + 1, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    list->run_begin[i + 1] = list->run_begin[i] + own_count[i] + incoming_count[i];
-  }
-  std::vector<std::int32_t> own_fill(list->run_begin.begin(), list->run_begin.end() - 1);
-  std::vector<std::int32_t> incoming_fill(n);
-  for (std::size_t i = 0; i < n; ++i) incoming_fill[i] = list->run_begin[i] + own_count[i];
-  for (std::size_t p = 0; p < pairs; ++p) {
-    list->own_slot[p] = own_fill[list->first[p]]++;
-    list->incoming_slot[p] = incoming_fill[list->second[p]]++;
-  }
+void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
+                        const std::vector<std::int32_t>& new_index_of_old, int threads,
+                        ContactList* list) {
+  ContactListScratch scratch;
+  RebuildContactList(particles, grid, skin, new_index_of_old, threads, list, &scratch);
 }
 
 void ContactList::Resize(std::size_t pairs) {

@@ -83,10 +83,40 @@ struct ContactList {
   void Resize(std::size_t pairs);
 };
 
+// What a rebuild keeps from one call to the next, so that in steady state it allocates nothing:
+// the old histories bucketed by particle, and each thread's share of the new pairs. Owned by
+// whoever rebuilds (the engine); its contents mean nothing between calls.
+struct ContactListScratch {
+  struct Candidate {
+    std::int32_t j;
+    ContactHistory history;
+  };
+  // One thread's share: the pairs of a contiguous range of particles, in list order, and per
+  // particle the number of its incoming pairs in this share (then, while slots are assigned, the
+  // next free incoming slot's offset). Aligned to its own cache lines: the threads grow their
+  // vectors at once, and vector headers side by side made every push_back a shared-line write.
+  struct alignas(64) ThreadShare {
+    std::vector<std::int32_t> first, second;
+    std::vector<ContactHistory> history;
+    std::vector<Candidate> candidates;
+    std::vector<std::int32_t> incoming;
+    std::size_t offset = 0;  // where the share starts in the list
+  };
+  std::vector<ThreadShare> shares;
+  // Old histories worth keeping, bucketed by the current index of their lower particle.
+  std::vector<std::int32_t> bucket_begin, bucket_fill, bucket_partner, lower_of_old;
+  std::vector<ContactHistory> bucket_history;
+  std::vector<std::int32_t> own_count;  // per particle
+};
+
 // Rebuilds `list` for the particles as they are now. `new_index_of_old` maps the particle indices
 // the old list was built with to the current ones (the identity when nothing was reordered; empty
 // means the identity). `grid` must have been built on the current particles with cells at least
 // 2 r_max + skin wide. Runs on `threads` OpenMP threads; the result does not depend on it.
+void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
+                        const std::vector<std::int32_t>& new_index_of_old, int threads,
+                        ContactList* list, ContactListScratch* scratch);
+// The same with scratch of its own (for tests and one-off lists).
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,
                         ContactList* list);

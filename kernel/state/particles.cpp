@@ -6,9 +6,14 @@ namespace triaxcal::kernel {
 namespace {
 
 template <typename T>
-void PermuteArray(const std::vector<std::int32_t>& order, std::vector<T>* values) {
+void PermuteArray(const std::vector<std::int32_t>& order, int threads, std::vector<T>* values) {
   std::vector<T> permuted(values->size());
-  for (std::size_t k = 0; k < order.size(); ++k) permuted[k] = (*values)[order[k]];
+  const long n = static_cast<long>(order.size());
+  const T* __restrict from = values->data();
+  T* __restrict to = permuted.data();
+  const std::int32_t* __restrict index = order.data();
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (long k = 0; k < n; ++k) to[k] = from[index[k]];
   values->swap(permuted);
 }
 
@@ -36,12 +41,12 @@ void Particles::SetRadius(std::size_t i, double radius_m) {
   inv_inertia[i] = 1.0 / (0.4 * mass * radius_m * radius_m);  // solid sphere: I = 2/5 m r^2
 }
 
-void Particles::Permute(const std::vector<std::int32_t>& order) {
+void Particles::Permute(const std::vector<std::int32_t>& order, int threads) {
   for (auto* v : {&position, &velocity, &angular_velocity, &force, &torque}) {
-    PermuteArray(order, v);
+    PermuteArray(order, threads, v);
   }
-  for (auto* v : {&radius, &inv_mass, &inv_inertia, &density}) PermuteArray(order, v);
-  PermuteArray(order, &id);
+  for (auto* v : {&radius, &inv_mass, &inv_inertia, &density}) PermuteArray(order, threads, v);
+  PermuteArray(order, threads, &id);
 }
 
 }  // namespace triaxcal::kernel

@@ -34,8 +34,9 @@ struct Particles {
   // Sets radius (and mass and inertia from the density) of particle i.
   void SetRadius(std::size_t i, double radius_m);
 
-  // Reorders every array so that new index k holds old index order[k].
-  void Permute(const std::vector<std::int32_t>& order);
+  // Reorders every array so that new index k holds old index order[k], on `threads` OpenMP
+  // threads (each copies a contiguous range of new indices: the result is the same for any).
+  void Permute(const std::vector<std::int32_t>& order, int threads = 1);
 };
 
 }  // namespace triaxcal::kernel

@@ -67,12 +67,17 @@ TEST_CASE("the cell grid lists exactly the pairs a brute-force search finds",
 
 TEST_CASE("each particle's contribution records form one run in the order its sum adds them",
           "[kernel][neighbor]") {
+  // The slots are assigned in parallel, each thread for its share of the list: with 3 threads
+  // on 1,500 particles the shares' borders fall inside particles' runs of incoming pairs.
+  const int threads = GENERATE(1, 2, 3);
   EngineOptions options;
   options.skin = 0.2e-3;
+  options.threads = threads;
   Engine engine(options, Model(6e4, 4.5e4, 0.5));
   AddRandomCloud(&engine, 1500, 11);
   engine.SetTimeStep(1e-9);
   engine.Step();
+  INFO("threads = " << threads);
   const ContactList& c = engine.contacts();
   const std::size_t n = engine.particles().size(), pairs = c.size();
   REQUIRE(pairs > 1000);
