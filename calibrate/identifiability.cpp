@@ -337,11 +337,19 @@ IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,
                   " % (Gauss-Newton) exceeds " + Number(100.0 * options.max_relative_uncertainty) +
                   " %");
     } else if (par.relative_scatter_standard_error &&
-               *par.relative_scatter_standard_error > options.max_relative_uncertainty) {
+               *par.scatter_standard_error_upper90 / std::fabs(par.value) >
+                   options.max_relative_uncertainty) {
+      // Judged by the 90 % upper bound, not the estimate: from a few seeds the RMS is itself
+      // rough (from two, a tenth of the time more than 3 times too small), and a parameter is
+      // called identifiable only if the data bound it with that confidence. (A paper-size twin
+      // with 5 kN bonds had friction off by 48 % at an estimate of 18 %, bound 54 %.)
       AddFlag(&par, "uncertain",
               "another sample (packing seed) would move it by " +
                   Number(100.0 * *par.relative_scatter_standard_error) +
-                  " % (sample-scatter standard error), more than " +
+                  " % (sample-scatter standard error from " +
+                  std::to_string(par.scatter_shifts.size()) + " seeds), up to " +
+                  Number(100.0 * *par.scatter_standard_error_upper90 / std::fabs(par.value)) +
+                  " % (its 90 % upper bound), more than " +
                   Number(100.0 * options.max_relative_uncertainty) +
                   " %: the data determine it less well than the sample-to-sample scatter of the "
                   "simulation allows");

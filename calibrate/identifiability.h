@@ -34,8 +34,10 @@
 //                   the parameter's column of J is zero (the data cannot see it);
 //   trade_off       |parameter correlation| with another >= correlation_threshold (the data
 //                   determine a combination, not each);
-//   uncertain       relative standard error (the larger of Gauss-Newton and sample scatter)
-//                   > max_relative_uncertainty;
+//   uncertain       relative Gauss-Newton standard error > max_relative_uncertainty, or the
+//                   90 % upper bound of the relative sample-scatter one is (from few seeds the
+//                   scatter estimate is rough: a parameter counts as determined only if the
+//                   bound is below);
 //   singular        J^T J is singular in a direction this parameter takes part in;
 //   bond_never_breaks  (added by the calibration from the simulations' force statistics; see
 //                   DiagnoseBondStrength)

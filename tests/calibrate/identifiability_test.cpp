@@ -94,15 +94,18 @@ TEST_CASE("the sample-scatter error is the fit's linearised shift",
   // Two seeds: the 90 % bound is RMS sqrt(2 / chi2_2(0.10)), chi2_2(0.10) = -2 ln 0.9 exactly.
   CHECK(*mu.scatter_standard_error_upper90 ==
         Approx(0.2 * std::sqrt(2.0 / (-2.0 * std::log(0.9)))).epsilon(1e-8));
-  // 10 % and 5 %: below the default 25 %, so not flagged; above 7 %, friction is.
-  CHECK(mu.identifiable);
-  IdentifiabilityOptions strict;
-  strict.max_relative_uncertainty = 0.07;
-  const IdentifiabilityResult flagged = AnalyseIdentifiability(in, strict);
-  CHECK(HasFlag(flagged.parameters[0], "uncertain"));
-  CHECK(flagged.parameters[0].reasons.back().find("another sample (packing seed) would move it "
-                                                  "by 10 %") == 0);
-  CHECK(flagged.parameters[1].identifiable);
+  // The flag goes by the 90 % bound (3.08 times the RMS from two seeds): friction's 10 % has a
+  // bound of 31 %, above the default 25 %, so it is flagged; kn's 5 % (bound 15 %) is not.
+  CHECK(HasFlag(mu, "uncertain"));
+  CHECK(mu.reasons.back().find("another sample (packing seed) would move it by 10 % "
+                               "(sample-scatter standard error from 2 seeds), up to 30.8") == 0);
+  CHECK(kn.identifiable);
+  // With a threshold above friction's bound, nothing is flagged.
+  IdentifiabilityOptions lenient;
+  lenient.max_relative_uncertainty = 0.35;
+  const IdentifiabilityResult accepted = AnalyseIdentifiability(in, lenient);
+  CHECK(accepted.parameters[0].identifiable);
+  CHECK(accepted.parameters[1].identifiable);
 }
 
 TEST_CASE("nearly proportional sensitivities are flagged as a trade-off",
