@@ -49,59 +49,118 @@ void BucketOldHistory(const ContactList& old, std::size_t n,
 
 using Candidate = ContactListScratch::Candidate;
 
-// Candidates of particle i: partners j > i within the skin, each with its handed-over history,
-// plus bonded partners beyond the skin. Sorted by j.
-void CollectCandidates(const Particles& p, const CellGrid& grid, double skin, bool cell_ordered,
-                       const ContactListScratch& old, std::int32_t i, std::vector<Candidate>* out) {
-  out->clear();
+// Appends to `out` every j in [from, to) whose surface is closer than the skin to particle i's.
+inline void ScanRange(const Vec3* __restrict position, const double* __restrict radius,
+                      const Vec3& xi, double ri, double skin, std::int32_t from, std::int32_t to,
+                      std::vector<std::int32_t>* out) {
+  for (std::int32_t j = from; j < to; ++j) {
+    const double reach = ri + radius[j] + skin;
+    if (SquaredNorm(position[j] - xi) < reach * reach) out->push_back(j);
+  }
+}
+
+// Partners j > i of particle i within the skin, in increasing order, when particles are in cell
+// order. Then the cells with higher indices than i's own (the only ones holding higher particle
+// indices) are the upper half of its neighbourhood: the rest of its own row of cells along x,
+// the row above in y, and the three rows in the layer above in z. Each row of up to three
+// cells holds consecutive particle indices, so the search is five index ranges, without the
+// grid's item list.
+void ScanCellOrdered(const Particles& p, const CellGrid& grid, double skin, std::int32_t i,
+                     std::vector<std::int32_t>* out) {
+  const int nx = grid.nx(), ny = grid.ny(), nz = grid.nz();
+  const std::int32_t* start = grid.cell_start().data();
+  int cx, cy, cz;
+  grid.CellCoords(grid.cell_of_particle()[i], &cx, &cy, &cz);
+  const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
   const Vec3 xi = p.position[i];
   const double ri = p.radius[i];
-  const int own_cell = grid.cell_of_particle()[i];
+  const Vec3* position = p.position.data();
+  const double* radius = p.radius.data();
+  const int own_row = (cz * ny + cy) * nx;
+  ScanRange(position, radius, xi, ri, skin, i + 1, start[own_row + x_hi + 1], out);
+  if (cy + 1 < ny) {
+    const int row = (cz * ny + cy + 1) * nx;
+    ScanRange(position, radius, xi, ri, skin, start[row + x_lo], start[row + x_hi + 1], out);
+  }
+  if (cz + 1 < nz) {
+    for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ny - 1); ++y) {
+      const int row = ((cz + 1) * ny + y) * nx;
+      ScanRange(position, radius, xi, ri, skin, start[row + x_lo], start[row + x_hi + 1], out);
+    }
+  }
+}
+
+// The same for particles in any order: all 27 cells through the grid's item list, then sorted.
+void ScanAnyOrder(const Particles& p, const CellGrid& grid, double skin, std::int32_t i,
+                  std::vector<std::int32_t>* out) {
+  const std::size_t base = out->size();
+  const Vec3 xi = p.position[i];
+  const double ri = p.radius[i];
   int cx, cy, cz;
-  grid.CellCoords(own_cell, &cx, &cy, &cz);
+  grid.CellCoords(grid.cell_of_particle()[i], &cx, &cy, &cz);
   const auto& start = grid.cell_start();
   const auto& items = grid.items();
-  for (int dz = -1; dz <= 1; ++dz) {
-    const int z = cz + dz;
-    if (z < 0 || z >= grid.nz()) continue;
-    for (int dy = -1; dy <= 1; ++dy) {
-      const int y = cy + dy;
-      if (y < 0 || y >= grid.ny()) continue;
-      for (int dx = -1; dx <= 1; ++dx) {
-        const int x = cx + dx;
-        if (x < 0 || x >= grid.nx()) continue;
+  for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, grid.nz() - 1); ++z) {
+    for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, grid.ny() - 1); ++y) {
+      for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, grid.nx() - 1); ++x) {
         const int c = (z * grid.ny() + y) * grid.nx() + x;
-        // With particles in cell order, lower cells hold only lower indices (never a partner).
-        if (cell_ordered && c < own_cell) continue;
         for (std::int32_t k = start[c]; k < start[c + 1]; ++k) {
           const std::int32_t j = items[k];
           if (j <= i) continue;
           const double reach = ri + p.radius[j] + skin;
-          if (SquaredNorm(p.position[j] - xi) < reach * reach) out->push_back({j, {}});
+          if (SquaredNorm(p.position[j] - xi) < reach * reach) out->push_back(j);
         }
       }
     }
   }
-  // Cells are visited in increasing order, so with particles in cell order the list is sorted.
-  const auto by_partner = [](const Candidate& a, const Candidate& b) { return a.j < b.j; };
-  if (!std::is_sorted(out->begin(), out->end(), by_partner)) {
-    std::sort(out->begin(), out->end(), by_partner);
+  std::sort(out->begin() + static_cast<std::ptrdiff_t>(base), out->end());
+}
+
+// Appends particle i's pairs to the share: partners j > i within the skin, each with its
+// handed-over history (empty if it had none worth keeping), plus bonded partners beyond the
+// skin; sorted by j.
+void CollectPairs(const Particles& p, const CellGrid& grid, double skin, bool cell_ordered,
+                  const ContactListScratch& old, std::int32_t i,
+                  ContactListScratch::ThreadShare* share) {
+  std::vector<std::int32_t>& second = share->second;
+  const std::size_t base = second.size();
+  if (cell_ordered) {
+    ScanCellOrdered(p, grid, skin, i, &second);
+  } else {
+    ScanAnyOrder(p, grid, skin, i, &second);
   }
+  const std::size_t found = second.size();
+  share->history.resize(found);  // new entries value-initialised: no history
   // Hand over histories; keep bonded pairs that drifted beyond the skin.
   bool appended = false;
   for (std::int32_t s = old.bucket_begin[i]; s < old.bucket_begin[i + 1]; ++s) {
     const std::int32_t j = old.bucket_partner[s];
     const ContactHistory& h = old.bucket_history[s];
-    auto it = std::lower_bound(out->begin(), out->end(), j,
-                               [](const Candidate& a, std::int32_t v) { return a.j < v; });
-    if (it != out->end() && it->j == j) {
-      it->history = h;
+    const auto first_found = second.begin() + static_cast<std::ptrdiff_t>(base);
+    const auto last_found = second.begin() + static_cast<std::ptrdiff_t>(found);
+    const auto it = std::lower_bound(first_found, last_found, j);
+    if (it != last_found && *it == j) {
+      share->history[static_cast<std::size_t>(it - second.begin())] = h;
     } else if (h.bonded) {
-      out->push_back({j, h});
+      second.push_back(j);
+      share->history.push_back(h);
       appended = true;
     }
   }
-  if (appended) std::sort(out->begin(), out->end(), by_partner);
+  if (appended) {  // rare: merge the bonded ones into partner order
+    std::vector<Candidate>& sorted = share->candidates;
+    sorted.clear();
+    for (std::size_t k = base; k < second.size(); ++k) {
+      sorted.push_back({second[k], share->history[k]});
+    }
+    std::sort(sorted.begin(), sorted.end(),
+              [](const Candidate& a, const Candidate& b) { return a.j < b.j; });
+    for (std::size_t k = base; k < second.size(); ++k) {
+      second[k] = sorted[k - base].j;
+      share->history[k] = sorted[k - base].history;
+    }
+  }
+  share->first.resize(second.size(), i);
 }
 
 }  // namespace
@@ -139,14 +198,10 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
     share.second.clear();
     share.history.clear();
     for (std::size_t i = begin; i < end; ++i) {
-      CollectCandidates(particles, grid, skin, cell_ordered, *scratch, static_cast<std::int32_t>(i),
-                        &share.candidates);
-      own_count[i] = static_cast<std::int32_t>(share.candidates.size());
-      for (const Candidate& c : share.candidates) {
-        share.first.push_back(static_cast<std::int32_t>(i));
-        share.second.push_back(c.j);
-        share.history.push_back(c.history);
-      }
+      const std::size_t before = share.second.size();
+      CollectPairs(particles, grid, skin, cell_ordered, *scratch, static_cast<std::int32_t>(i),
+                   &share);
+      own_count[i] = static_cast<std::int32_t>(share.second.size() - before);
     }
     share.incoming.assign(n, 0);
     for (const std::int32_t j : share.second) ++share.incoming[j];

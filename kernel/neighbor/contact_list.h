@@ -98,7 +98,7 @@ struct ContactListScratch {
   struct alignas(64) ThreadShare {
     std::vector<std::int32_t> first, second;
     std::vector<ContactHistory> history;
-    std::vector<Candidate> candidates;
+    std::vector<Candidate> candidates;  // for merging bonded pairs beyond the skin into order
     std::vector<std::int32_t> incoming;
     std::size_t offset = 0;  // where the share starts in the list
   };

@@ -14,6 +14,7 @@ struct Snapshot {
   std::vector<Vec3> position, velocity, angular_velocity;
   std::vector<std::int32_t> id;
   double top_force = 0.0, lateral_force = 0.0;
+  long tensile_breaks = 0, shear_breaks = 0;
 };
 
 Snapshot RunWithThreads(int threads) {
@@ -45,11 +46,24 @@ Snapshot RunWithThreads(int threads) {
   s.id = p.id;
   s.top_force = engine->planes()[1].tally.normal_force;
   s.lateral_force = engine->cylinders()[0].tally.normal_force;
+  s.tensile_breaks = engine->bond_breaks().tensile;
+  s.shear_breaks = engine->bond_breaks().shear;
   return s;
 }
 
 bool BitwiseEqual(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
   return a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(Vec3)) == 0;
+}
+
+void CheckIdentical(const Snapshot& one, const Snapshot& other) {
+  CHECK(one.id == other.id);
+  CHECK(BitwiseEqual(one.position, other.position));
+  CHECK(BitwiseEqual(one.velocity, other.velocity));
+  CHECK(BitwiseEqual(one.angular_velocity, other.angular_velocity));
+  CHECK(std::memcmp(&one.top_force, &other.top_force, sizeof(double)) == 0);
+  CHECK(std::memcmp(&one.lateral_force, &other.lateral_force, sizeof(double)) == 0);
+  CHECK(one.tensile_breaks == other.tensile_breaks);
+  CHECK(one.shear_breaks == other.shear_breaks);
 }
 
 }  // namespace
@@ -59,14 +73,9 @@ TEST_CASE("1, 2 and 3 threads give bitwise-identical states after 1000 steps",
   const Snapshot one = RunWithThreads(1);
   REQUIRE(one.position.size() > 1500);
   CHECK(one.top_force > 0.0);
+  CHECK(one.tensile_breaks + one.shear_breaks > 0);  // the bonded law and its breaks are exercised
   for (int threads : {2, 3}) {
-    const Snapshot other = RunWithThreads(threads);
     INFO(threads << " threads");
-    CHECK(one.id == other.id);
-    CHECK(BitwiseEqual(one.position, other.position));
-    CHECK(BitwiseEqual(one.velocity, other.velocity));
-    CHECK(BitwiseEqual(one.angular_velocity, other.angular_velocity));
-    CHECK(std::memcmp(&one.top_force, &other.top_force, sizeof(double)) == 0);
-    CHECK(std::memcmp(&one.lateral_force, &other.lateral_force, sizeof(double)) == 0);
+    CheckIdentical(one, RunWithThreads(threads));
   }
 }
