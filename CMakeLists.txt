@@ -26,6 +26,12 @@ add_compile_options(-fno-math-errno -fno-trapping-math)
 # in 256-bit loops but not in 512-bit ones), so an AVX2 and an AVX-512 build of the same source
 # gave different packings and curves; now the same source gives the same bits on both.
 add_compile_options(-ffp-contract=off)
+# GCC 12's basic-block (SLP) vectorizer fuses a*b - c*d / a*b + c*d lane pairs into vfmaddsub
+# on FMA targets even with -ffp-contract=off. It did so in Eigen's tridiagonal eigensolver (the
+# network stability limit's last step), which is why a native and a portable build disagreed in
+# that limit's last bit. Loop vectorization (the force pass's `omp simd`) is not affected.
+# tests/scripts/check_fp_contraction.py fails if such an instruction appears again.
+add_compile_options(-fno-tree-slp-vectorize)
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 if(TRIAXCAL_NATIVE)
   add_compile_options(-march=native)
@@ -97,5 +103,9 @@ if(TRIAXCAL_BUILD_TESTS)
              COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/check_vectorized.py
                      $<TARGET_FILE:triaxcal_kernel>)
     set_tests_properties(pair_pass_vectorized PROPERTIES TIMEOUT 60 LABELS scripts)
+    add_test(NAME no_unrequested_fma
+             COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/check_fp_contraction.py
+                     $<TARGET_FILE:triaxcal_kernel> $<TARGET_FILE:triaxcal_calibrate>)
+    set_tests_properties(no_unrequested_fma PROPERTIES TIMEOUT 60 LABELS scripts)
   endif()
 endif()
