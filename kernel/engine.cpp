@@ -184,13 +184,7 @@ void Engine::Rebuild() {
     new_index_of_old.resize(n);
     for (std::size_t k = 0; k < n; ++k) new_index_of_old[order[k]] = static_cast<std::int32_t>(k);
     particles_.Permute(order, threads_);
-    for (auto& h : wall_history_) {
-      std::vector<ContactHistory> permuted(n);
-      const long count = static_cast<long>(n);
-#pragma omp parallel for num_threads(threads_) schedule(static)
-      for (long k = 0; k < count; ++k) permuted[k] = h[order[k]];
-      h.swap(permuted);
-    }
+    for (auto& h : wall_history_) PermuteByOrder(order, threads_, &h);
     grid_.ApplyOrder();
   }
   RebuildContactList(particles_, grid_, options_.skin, new_index_of_old, threads_, &contacts_,

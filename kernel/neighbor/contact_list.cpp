@@ -49,13 +49,19 @@ void BucketOldHistory(const ContactList& old, std::size_t n,
 
 using Candidate = ContactListScratch::Candidate;
 
-// Appends to `out` every j in [from, to) whose surface is closer than the skin to particle i's.
-inline void ScanRange(const Vec3* __restrict position, const double* __restrict radius,
-                      const Vec3& xi, double ri, double skin, std::int32_t from, std::int32_t to,
+// Whether particle j's surface is closer than the skin to that of the particle at xi, radius ri.
+inline bool WithinSkin(const Vec3* __restrict position, const double* __restrict radius,
+                       const Vec3& xi, double ri, double skin, std::int32_t j) {
+  const double reach = ri + radius[j] + skin;
+  return SquaredNorm(position[j] - xi) < reach * reach;
+}
+
+// Appends to `out` every j in [from, to) within the skin of particle i (at xi, radius ri).
+inline void ScanRange(const Vec3* position, const double* radius, const Vec3& xi, double ri,
+                      double skin, std::int32_t from, std::int32_t to,
                       std::vector<std::int32_t>* out) {
   for (std::int32_t j = from; j < to; ++j) {
-    const double reach = ri + radius[j] + skin;
-    if (SquaredNorm(position[j] - xi) < reach * reach) out->push_back(j);
+    if (WithinSkin(position, radius, xi, ri, skin, j)) out->push_back(j);
   }
 }
 
@@ -100,15 +106,15 @@ void ScanAnyOrder(const Particles& p, const CellGrid& grid, double skin, std::in
   grid.CellCoords(grid.cell_of_particle()[i], &cx, &cy, &cz);
   const auto& start = grid.cell_start();
   const auto& items = grid.items();
+  const Vec3* position = p.position.data();
+  const double* radius = p.radius.data();
   for (int z = std::max(cz - 1, 0); z <= std::min(cz + 1, grid.nz() - 1); ++z) {
     for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, grid.ny() - 1); ++y) {
       for (int x = std::max(cx - 1, 0); x <= std::min(cx + 1, grid.nx() - 1); ++x) {
         const int c = (z * grid.ny() + y) * grid.nx() + x;
         for (std::int32_t k = start[c]; k < start[c + 1]; ++k) {
           const std::int32_t j = items[k];
-          if (j <= i) continue;
-          const double reach = ri + p.radius[j] + skin;
-          if (SquaredNorm(p.position[j] - xi) < reach * reach) out->push_back(j);
+          if (j > i && WithinSkin(position, radius, xi, ri, skin, j)) out->push_back(j);
         }
       }
     }

@@ -3,21 +3,6 @@
 #include "kernel/core/constants.h"
 
 namespace triaxcal::kernel {
-namespace {
-
-template <typename T>
-void PermuteArray(const std::vector<std::int32_t>& order, int threads, std::vector<T>* values) {
-  std::vector<T> permuted(values->size());
-  const long n = static_cast<long>(order.size());
-  const T* __restrict from = values->data();
-  T* __restrict to = permuted.data();
-  const std::int32_t* __restrict index = order.data();
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (long k = 0; k < n; ++k) to[k] = from[index[k]];
-  values->swap(permuted);
-}
-
-}  // namespace
 
 void Particles::Add(const Vec3& position_m, double radius_m, double density_kg_m3,
                     std::int32_t stable_id) {
@@ -43,10 +28,10 @@ void Particles::SetRadius(std::size_t i, double radius_m) {
 
 void Particles::Permute(const std::vector<std::int32_t>& order, int threads) {
   for (auto* v : {&position, &velocity, &angular_velocity, &force, &torque}) {
-    PermuteArray(order, threads, v);
+    PermuteByOrder(order, threads, v);
   }
-  for (auto* v : {&radius, &inv_mass, &inv_inertia, &density}) PermuteArray(order, threads, v);
-  PermuteArray(order, threads, &id);
+  for (auto* v : {&radius, &inv_mass, &inv_inertia, &density}) PermuteByOrder(order, threads, v);
+  PermuteByOrder(order, threads, &id);
 }
 
 }  // namespace triaxcal::kernel

@@ -11,6 +11,21 @@
 
 namespace triaxcal::kernel {
 
+// Reorders `values` so that new index k holds old index order[k], on `threads` OpenMP threads
+// (each copies a contiguous range of new indices: the result is the same for any count). For
+// the particle arrays and for anything else kept per particle (the engine's wall histories).
+template <typename T>
+void PermuteByOrder(const std::vector<std::int32_t>& order, int threads, std::vector<T>* values) {
+  std::vector<T> permuted(values->size());
+  const long n = static_cast<long>(order.size());
+  const T* __restrict from = values->data();
+  T* __restrict to = permuted.data();
+  const std::int32_t* __restrict index = order.data();
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (long k = 0; k < n; ++k) to[k] = from[index[k]];
+  values->swap(permuted);
+}
+
 struct Particles {
   std::vector<Vec3> position;          // centre, m
   std::vector<Vec3> velocity;          // at the last half step (leapfrog), m/s
@@ -34,8 +49,7 @@ struct Particles {
   // Sets radius (and mass and inertia from the density) of particle i.
   void SetRadius(std::size_t i, double radius_m);
 
-  // Reorders every array so that new index k holds old index order[k], on `threads` OpenMP
-  // threads (each copies a contiguous range of new indices: the result is the same for any).
+  // Reorders every array so that new index k holds old index order[k] (PermuteByOrder).
   void Permute(const std::vector<std::int32_t>& order, int threads = 1);
 };
 

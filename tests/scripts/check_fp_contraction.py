@@ -3,8 +3,8 @@
 
     /usr/bin/python3 tests/scripts/check_fp_contraction.py <library.a> [<library.a> ...]
 
-Results are meant to be the same bits on every x86-64 build of the same source (README, "The
-same bits on every machine"): a portable build, an AVX2 one and an AVX-512 one. A fused
+Results are meant to be the same bits on every x86-64 build of the same source (README, "How
+the test is simulated"): a portable build, an AVX2 one and an AVX-512 one. A fused
 multiply-add rounds once where a * b + c rounds twice, so the build contracts nothing
 (-ffp-contract=off) and fuses only where the source says so: the particle update's FMA
 intrinsics and std::fma calls (kernel/state/leapfrog_update.cpp), which a portable build
@@ -18,31 +18,25 @@ kind may appear. Needs objdump (binutils, installed with g++).
 """
 
 import re
-import subprocess
 import sys
+
+from machine_code import functions
 
 # Functions whose source asks for fused multiply-adds (FMA intrinsics, std::fma).
 ALLOWED = ("MoveFour", "MoveScalar", "MoveParticleBlock", "LargestSquare")
 
-SYMBOL = re.compile(r"^[0-9a-f]+ <(.*)>:$")
 FUSED = re.compile(r"\tvfn?m(add|sub)(sub|add)?\d+[sp][sd]\s")
 
 
 def fused_outside_allowed(library):
     """{function: count} of fused multiply-add instructions in functions not in ALLOWED."""
-    listing = subprocess.run(
-        ["objdump", "-d", "--no-show-raw-insn", "-C", library],
-        check=True, capture_output=True, text=True).stdout
     found = {}
-    current, allowed = None, False
-    for line in listing.splitlines():
-        symbol = SYMBOL.match(line)
-        if symbol:
-            current = symbol.group(1)
-            allowed = any(name in current for name in ALLOWED)
+    for name, lines in functions(library):
+        if any(allowed in name for allowed in ALLOWED):
             continue
-        if current and not allowed and FUSED.search(line):
-            found[current] = found.get(current, 0) + 1
+        count = sum(1 for line in lines if FUSED.search(line))
+        if count:
+            found[name] = count
     return found
 
 

@@ -15,8 +15,9 @@ scalar bonded variant. Needs objdump (binutils, installed with g++).
 """
 
 import re
-import subprocess
 import sys
+
+from machine_code import functions
 
 # Fewer than this many packed-double arithmetic instructions: the loop stayed scalar.
 MIN_PACKED_ARITHMETIC = 40
@@ -26,28 +27,19 @@ VARIANTS = {
     "bonded": "UndampedPairForces<true>",
 }
 
-SYMBOL = re.compile(r"^[0-9a-f]+ <(.*)>:$")
 PACKED_ARITHMETIC = re.compile(r"\tv?(mul|add|sub|div|sqrt|max|min)pd\s|\tvfn?m(add|sub)\d+pd\s")
 
 
 def packed_counts(library):
     """Packed-double arithmetic instructions per variant, over every function of that variant
     (the OpenMP-outlined loop body included)."""
-    listing = subprocess.run(
-        ["objdump", "-d", "--no-show-raw-insn", "-C", library],
-        check=True, capture_output=True, text=True).stdout
     counts = dict.fromkeys(VARIANTS, 0)
     seen = dict.fromkeys(VARIANTS, False)
-    current = None
-    for line in listing.splitlines():
-        symbol = SYMBOL.match(line)
-        if symbol:
-            current = next((v for v, name in VARIANTS.items() if name in symbol.group(1)), None)
-            if current:
-                seen[current] = True
-            continue
-        if current and PACKED_ARITHMETIC.search(line):
-            counts[current] += 1
+    for name, lines in functions(library):
+        variant = next((v for v, pattern in VARIANTS.items() if pattern in name), None)
+        if variant:
+            seen[variant] = True
+            counts[variant] += sum(1 for line in lines if PACKED_ARITHMETIC.search(line))
     return counts, seen
 
 
