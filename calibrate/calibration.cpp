@@ -606,6 +606,10 @@ void Calibration::Identifiability(CalibrationResult* result) {
   const std::vector<double> y0 = RecordOutputs(*center);
   IdentifiabilityInput input;
   input.residuals = r0;
+  input.calibration_packings = static_cast<int>(job_.packing_seeds.size());
+  input.reference_samples = job_.reference == ReferenceKind::kSynthetic
+                                ? static_cast<int>(job_.synthetic.seeds.size())
+                                : 1;
   input.jacobian.assign(r0.size(), std::vector<double>(p, kNaN));
   input.unavailable_reason.assign(p, "");
   for (std::size_t c = 0; c < job_.conditions.size(); ++c) {

@@ -246,6 +246,10 @@ ordered_json IdentifiabilityJson(const CalibrationResult& result) {
       {"residual_variance", id.residual_variance},
       {"residuals", id.residuals},
       {"condition_number", Nullable(id.condition_number)},
+      {"scatter_averaging",
+       {{"calibration_packings", id.calibration_packings},
+        {"reference_samples", id.reference_samples},
+        {"factor", id.scatter_averaging_factor}}},
       {"note", id.note},
       {"definitions",
        {{"sensitivity",
@@ -260,7 +264,9 @@ ordered_json IdentifiabilityJson(const CalibrationResult& result) {
         {"scatter_standard_error",
          "sample scatter: the optimum simulated with other packing seeds shifts the residuals by "
          "dr_k; the fit would move by -(J^T J)^-1 J^T dr_k (linearised); the RMS of those shifts "
-         "over the seeds (scatter_shifts, physical units)"},
+         "over the seeds (scatter_shifts, physical units), times sqrt((1/Nr + 1/Nc) / (1 + 1/Nc)) "
+         "for curves averaged over Nc packings (objective.packing_seeds) against references of Nr "
+         "samples (a twin's synthetic_reference seeds; 1 for lab data): 1 unless Nr > 1"},
         {"scatter_standard_error_upper90",
          "one-sided 90 % upper confidence bound on the scatter standard error given the number of "
          "seeds: RMS sqrt(k / chi2_k(0.10)) for k seeds (3.1 x the RMS for 2 seeds)"},

@@ -172,6 +172,7 @@ IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,
   TRIAXCAL_CHECK(input.values.size() == p && input.scales.size() == p);
   TRIAXCAL_CHECK(input.jacobian.size() == m);
   TRIAXCAL_CHECK(input.unavailable_reason.size() == p);
+  TRIAXCAL_CHECK(input.calibration_packings >= 1 && input.reference_samples >= 1);
   TRIAXCAL_CHECK(input.output_sensitivity.size() == input.outputs.size());
   for (const auto& row : input.jacobian) TRIAXCAL_CHECK(row.size() == p);
   for (const auto& row : input.output_sensitivity) TRIAXCAL_CHECK(row.size() == p);
@@ -305,13 +306,20 @@ IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,
       result.parameters[kept[a]].scatter_shifts.push_back(step / norms[a] * input.scales[kept[a]]);
     }
   }
+  // Each shift compares one packing with the mean of the calibration's Nc; the fit's error is
+  // against a reference of Nr samples (see the header): scale the RMS to that.
+  const double nc = input.calibration_packings, nr = input.reference_samples;
+  const double averaging = std::sqrt((1.0 / nr + 1.0 / nc) / (1.0 + 1.0 / nc));
+  result.calibration_packings = input.calibration_packings;
+  result.reference_samples = input.reference_samples;
+  result.scatter_averaging_factor = averaging;
   for (std::size_t a = 0; a < k; ++a) {
     ParameterIdentifiability& par = result.parameters[kept[a]];
     if (par.scatter_shifts.empty() || in_null[a]) continue;
     double sum = 0.0;
     for (double shift : par.scatter_shifts) sum += shift * shift;
     const int seeds = static_cast<int>(par.scatter_shifts.size());
-    par.scatter_standard_error = std::sqrt(sum / seeds);
+    par.scatter_standard_error = std::sqrt(sum / seeds) * averaging;
     par.scatter_standard_error_upper90 =
         *par.scatter_standard_error * std::sqrt(seeds / ChiSquaredQuantile(0.10, seeds));
     if (par.value != 0.0) {
@@ -344,7 +352,7 @@ IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,
       // called identifiable only if the data bound it with that confidence. (A paper-size twin
       // with 5 kN bonds had friction off by 48 % at an estimate of 18 %, bound 54 %.)
       AddFlag(&par, "uncertain",
-              "another sample (packing seed) would move it by " +
+              "sample-to-sample scatter would move it by " +
                   Number(100.0 * *par.relative_scatter_standard_error) +
                   " % (sample-scatter standard error from " +
                   std::to_string(par.scatter_shifts.size()) + " seeds), up to " +

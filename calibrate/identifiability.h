@@ -28,6 +28,14 @@
 // (scatter_standard_error_upper90; for k = 2 the bound is 3.1 times the RMS, for k = 6 1.6
 // times). Approximate: every shift also carries the calibration packing's own deviation, an
 // offset common to all seeds, so the shifts are not quite independent.
+// Averaged packings. When the calibration's curves are the mean over Nc packings
+// (objective.packing_seeds) and each reference curve the mean over Nr samples (a twin's
+// synthetic_reference seeds; Nr = 1 for a lab test, one specimen, whose own scatter is taken to
+// be a packing's), a shift compares one packing with the mean of Nc and has variance
+// sigma^2 (1 + 1/Nc) for a per-packing scatter sigma, while the fit's error against the
+// reference has variance sigma^2 (1/Nr + 1/Nc). The RMS is scaled by
+// sqrt((1/Nr + 1/Nc) / (1 + 1/Nc)): 1 when Nr = 1 (every lab fit, and a twin with one reference
+// seed), 0.82 for Nr = Nc = 2, 0.45 for Nr = Nc = 8.
 //
 // Flags (a parameter may carry several; any flag makes it "not identifiable"):
 //   insensitive     no output changes by min_output_sensitivity per unit relative change, or
@@ -91,6 +99,10 @@ struct IdentifiabilityInput {
   // dr_k: residuals at the optimum with another packing seed minus those with the calibration's
   // (each of size m); empty when no extra seed was simulated.
   std::vector<std::vector<double>> scatter_residual_shifts;
+  // Nc, packings the calibration's curves average, and Nr, samples each reference curve
+  // averages (see the file comment); both >= 1.
+  int calibration_packings = 1;
+  int reference_samples = 1;
 };
 
 struct ParameterIdentifiability {
@@ -103,7 +115,8 @@ struct ParameterIdentifiability {
   std::string most_sensitive_output;
   std::optional<double> standard_error;           // Gauss-Newton, physical units
   std::optional<double> relative_standard_error;  // standard_error / |value|
-  // From the sample scatter (physical units), and the shift each extra seed would cause.
+  // From the sample scatter (physical units; scaled for averaged packings, see the file
+  // comment), and the shift each extra seed would cause (unscaled).
   std::optional<double> scatter_standard_error;
   std::optional<double> relative_scatter_standard_error;
   // One-sided 90 % upper confidence bound on the scatter standard error from the number of
@@ -131,6 +144,10 @@ struct IdentifiabilityResult {
   // Ratio of the largest to the smallest eigenvalue of the scaled J^T J over the parameters kept
   // in the covariance; +inf if singular.
   double condition_number = 0.0;
+  // Nc, Nr and the factor sqrt((1/Nr + 1/Nc) / (1 + 1/Nc)) the scatter errors carry.
+  int calibration_packings = 1;
+  int reference_samples = 1;
+  double scatter_averaging_factor = 1.0;
   std::string note;
 };
 

@@ -97,7 +97,7 @@ TEST_CASE("the sample-scatter error is the fit's linearised shift",
   // The flag goes by the 90 % bound (3.08 times the RMS from two seeds): friction's 10 % has a
   // bound of 31 %, above the default 25 %, so it is flagged; kn's 5 % (bound 15 %) is not.
   CHECK(HasFlag(mu, "uncertain"));
-  CHECK(mu.reasons.back().find("another sample (packing seed) would move it by 10 % "
+  CHECK(mu.reasons.back().find("sample-to-sample scatter would move it by 10 % "
                                "(sample-scatter standard error from 2 seeds), up to 30.8") == 0);
   CHECK(kn.identifiable);
   // With a threshold above friction's bound, nothing is flagged.
@@ -106,6 +106,41 @@ TEST_CASE("the sample-scatter error is the fit's linearised shift",
   const IdentifiabilityResult accepted = AnalyseIdentifiability(in, lenient);
   CHECK(accepted.parameters[0].identifiable);
   CHECK(accepted.parameters[1].identifiable);
+}
+
+TEST_CASE("averaged packings scale the sample-scatter error to the fit's",
+          "[calibrate][identifiability]") {
+  // The same shifts as above (friction 0.2 = 10 %, kn 5 %), now from a fit averaging Nc = 2
+  // packings against references of Nr = 2 samples: a shift (one packing against the mean of 2)
+  // has variance sigma^2 (1 + 1/2), the fit's error sigma^2 (1/2 + 1/2), so the errors are
+  // sqrt(1 / 1.5) = 0.816 of the shifts' RMS; the shifts themselves are reported unscaled.
+  const std::vector<std::vector<double>> j = {{1, 0}, {0, 2}, {1, 1}};
+  IdentifiabilityInput in = TwoParameters(j, {0.001, -0.002, 0.001});
+  const double d[] = {0.1, -0.05};
+  std::vector<double> shift(3);
+  for (int i = 0; i < 3; ++i) shift[i] = -(j[i][0] * d[0] + j[i][1] * d[1]);
+  in.scatter_residual_shifts = {shift, shift};
+  in.calibration_packings = 2;
+  in.reference_samples = 2;
+  const double factor = std::sqrt(1.0 / 1.5);
+  const IdentifiabilityResult result = AnalyseIdentifiability(in, IdentifiabilityOptions());
+  const ParameterIdentifiability& mu = result.parameters[0];
+  CHECK(result.scatter_averaging_factor == Approx(factor).epsilon(kTight));
+  CHECK(mu.scatter_shifts[0] == Approx(0.2).epsilon(kTight));
+  CHECK(*mu.scatter_standard_error == Approx(0.2 * factor).epsilon(kTight));
+  CHECK(*mu.relative_scatter_standard_error == Approx(0.1 * factor).epsilon(kTight));
+  CHECK(*mu.scatter_standard_error_upper90 ==
+        Approx(0.2 * factor * std::sqrt(2.0 / (-2.0 * std::log(0.9)))).epsilon(1e-8));
+  // Friction's bound falls from 30.8 % to 25.1 %: still flagged at 25 %; at 26 % no longer.
+  CHECK(HasFlag(mu, "uncertain"));
+  IdentifiabilityOptions at26;
+  at26.max_relative_uncertainty = 0.26;
+  CHECK(AnalyseIdentifiability(in, at26).parameters[0].identifiable);
+  // A lab fit (Nr = 1) keeps the shifts' RMS whatever Nc: one specimen scatters like a packing.
+  in.reference_samples = 1;
+  in.calibration_packings = 4;
+  const IdentifiabilityResult lab = AnalyseIdentifiability(in, IdentifiabilityOptions());
+  CHECK(*lab.parameters[0].scatter_standard_error == Approx(0.2).epsilon(kTight));
 }
 
 TEST_CASE("nearly proportional sensitivities are flagged as a trade-off",
