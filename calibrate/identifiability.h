@@ -35,7 +35,7 @@
 // sigma^2 (1 + 1/Nc) for a per-packing scatter sigma, while the fit's error against the
 // reference has variance sigma^2 (1/Nr + 1/Nc). The RMS is scaled by
 // sqrt((1/Nr + 1/Nc) / (1 + 1/Nc)): 1 when Nr = 1 (every lab fit, and a twin with one reference
-// seed), 0.82 for Nr = Nc = 2, 0.45 for Nr = Nc = 8.
+// seed), 0.82 for Nr = Nc = 2, 0.47 for Nr = Nc = 8.
 //
 // Flags (a parameter may carry several; any flag makes it "not identifiable"):
 //   insensitive     no output changes by min_output_sensitivity per unit relative change, or
