@@ -30,6 +30,20 @@ IdentifiabilityInput TwoParameters(const std::vector<std::vector<double>>& jacob
   return in;
 }
 
+// Two scatter seeds that each shift the residuals by dr = -J d, d = (0.1, -0.05): a shift that
+// moves the least-squares fit by exactly d (relative units), i.e. friction by 0.2 (10 %) and kn
+// by 3,000 N/m (5 %). Small residuals: the Gauss-Newton errors (0.2 % and 0.1 %) stay below
+// every threshold.
+IdentifiabilityInput ScatteredFit() {
+  const std::vector<std::vector<double>> j = {{1, 0}, {0, 2}, {1, 1}};
+  IdentifiabilityInput in = TwoParameters(j, {0.001, -0.002, 0.001});
+  const double d[] = {0.1, -0.05};
+  std::vector<double> shift(3);
+  for (int i = 0; i < 3; ++i) shift[i] = -(j[i][0] * d[0] + j[i][1] * d[1]);
+  in.scatter_residual_shifts = {shift, shift};
+  return in;
+}
+
 bool HasFlag(const ParameterIdentifiability& p, const std::string& flag) {
   for (const std::string& f : p.flags) {
     if (f == flag) return true;
@@ -75,14 +89,7 @@ TEST_CASE("chi-squared quantiles match tabulated values", "[calibrate][identifia
 
 TEST_CASE("the sample-scatter error is the fit's linearised shift",
           "[calibrate][identifiability]") {
-  // A residual shift dr = -J d moves the least-squares fit by exactly d (relative units).
-  const std::vector<std::vector<double>> j = {{1, 0}, {0, 2}, {1, 1}};
-  // Small residuals: the Gauss-Newton errors (0.2 % and 0.1 %) stay below every threshold here.
-  IdentifiabilityInput in = TwoParameters(j, {0.001, -0.002, 0.001});
-  const double d[] = {0.1, -0.05};
-  std::vector<double> shift(3);
-  for (int i = 0; i < 3; ++i) shift[i] = -(j[i][0] * d[0] + j[i][1] * d[1]);
-  in.scatter_residual_shifts = {shift, shift};
+  IdentifiabilityInput in = ScatteredFit();
   const IdentifiabilityResult result = AnalyseIdentifiability(in, IdentifiabilityOptions());
   const ParameterIdentifiability& mu = result.parameters[0];
   const ParameterIdentifiability& kn = result.parameters[1];
@@ -114,12 +121,7 @@ TEST_CASE("averaged packings scale the sample-scatter error to the fit's",
   // packings against references of Nr = 2 samples: a shift (one packing against the mean of 2)
   // has variance sigma^2 (1 + 1/2), the fit's error sigma^2 (1/2 + 1/2), so the errors are
   // sqrt(1 / 1.5) = 0.816 of the shifts' RMS; the shifts themselves are reported unscaled.
-  const std::vector<std::vector<double>> j = {{1, 0}, {0, 2}, {1, 1}};
-  IdentifiabilityInput in = TwoParameters(j, {0.001, -0.002, 0.001});
-  const double d[] = {0.1, -0.05};
-  std::vector<double> shift(3);
-  for (int i = 0; i < 3; ++i) shift[i] = -(j[i][0] * d[0] + j[i][1] * d[1]);
-  in.scatter_residual_shifts = {shift, shift};
+  IdentifiabilityInput in = ScatteredFit();
   in.calibration_packings = 2;
   in.reference_samples = 2;
   const double factor = std::sqrt(1.0 / 1.5);
