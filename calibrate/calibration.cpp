@@ -275,6 +275,19 @@ class Calibration {
   std::optional<std::vector<FitCurve>> ReadBestFitCache(const std::vector<double>& u) const;
   std::vector<FitCurve> BestCurves(const std::vector<double>& u);
   double BestOptimisationValue() const;
+  // The 2 p finite-difference points around the optimum, and the free parameter each moves.
+  struct Neighbour {
+    std::size_t parameter = 0;
+    std::vector<double> u;  // unit coordinates; equal to the optimum where a bound leaves no room
+    double theta = 0.0;     // the moved parameter's physical value
+    const JournalRecord* record = nullptr;
+  };
+  std::vector<Neighbour> Neighbours(const CalibrationResult& result) const;
+  // Evaluates (or replays) the neighbours of the optimum; while one scores below it, runs the
+  // local phase again from the best such point (IdentifiabilityOptions::
+  // better_neighbour_continuations).
+  void ContinueFromBetterNeighbours(CalibrationResult* result,
+                                    const ResidualObjective& residual_objective);
   void Identifiability(CalibrationResult* result);
   std::string ParameterText(const std::vector<double>& values) const;
 
@@ -284,6 +297,8 @@ class Calibration {
   fs::path out_;
   std::vector<ReferenceCurve> references_;
   std::optional<Journal> journal_;
+  // Every evaluation goes through it, so its counts are the job's.
+  std::optional<JournaledObjective> objective_;
   std::string phase_ = kPhaseOptimisation;
   int computed_ = 0;
   double computed_seconds_ = 0.0;  // time spent on the computed_ evaluations
@@ -528,32 +543,13 @@ std::vector<double> RecordOutputs(const JournalRecord& record) {
   return y;
 }
 
-void Calibration::Identifiability(CalibrationResult* result) {
+std::vector<Calibration::Neighbour> Calibration::Neighbours(const CalibrationResult& result) const {
   const ParameterSpace& space = job_.parameters;
-  const std::size_t p = space.dimension();
-  const std::vector<double>& u_star = result->best_point;
-  const JournalRecord* center = journal_->Find(u_star);
-  TRIAXCAL_CHECK(center != nullptr);
-  if (center->status != "ok") {
-    result->notes.push_back("identifiability: the best point's evaluation failed; no analysis");
-    return;
-  }
   const double h = job_.identifiability.relative_step;
-  phase_ = kPhaseIdentifiability;
-  Log("identifiability: finite differences of " + std::to_string(p) + " parameters (step " +
-      Short(100.0 * h) + " %)");
-  struct Side {
-    std::vector<double> u;
-    double theta = 0.0;
-    const JournalRecord* record = nullptr;
-  };
-  std::vector<Side> plus(p), minus(p);
-  std::vector<double> scales(p), values(p);
-  for (std::size_t j = 0; j < p; ++j) {
+  std::vector<Neighbour> neighbours;
+  for (std::size_t j = 0; j < space.dimension(); ++j) {
     const ParameterSpec& spec = space.parameters()[space.free()[j]];
-    const double theta = result->best_values[space.free()[j]];
-    values[j] = theta;
-    scales[j] = theta > 0.0 ? theta : spec.upper - spec.lower;
+    const double theta = result.best_values[space.free()[j]];
     double up, down;
     if (spec.log_scale) {
       up = theta * std::exp(h);
@@ -565,21 +561,107 @@ void Calibration::Identifiability(CalibrationResult* result) {
       up = theta + h * (spec.upper - spec.lower);
       down = theta - h * (spec.upper - spec.lower);
     }
-    for (Side* side : {&plus[j], &minus[j]}) {
-      side->u = u_star;
-      side->u[j] = space.ToUnit(j, side == &plus[j] ? up : down);
-      side->theta = space.FromUnit(j, side->u[j]);
+    for (const double moved : {up, down}) {
+      Neighbour n;
+      n.parameter = j;
+      n.u = result.best_point;
+      n.u[j] = space.ToUnit(j, moved);
+      n.theta = space.FromUnit(j, n.u[j]);
+      neighbours.push_back(std::move(n));
     }
   }
-  // Evaluate (or replay) every side that differs from the centre, through the journal.
-  JournaledObjective objective([this](const std::vector<double>& u) { return Evaluate(u); },
-                               &*journal_);
-  for (std::size_t j = 0; j < p; ++j) {
-    for (Side* side : {&plus[j], &minus[j]}) {
-      if (side->u == u_star) {
-        side->record = center;
-        continue;
+  return neighbours;
+}
+
+void Calibration::ContinueFromBetterNeighbours(CalibrationResult* result,
+                                               const ResidualObjective& residual_objective) {
+  const IdentifiabilityOptions& id = job_.identifiability;
+  const OptimizerOptions& search = job_.optimizer;
+  for (int round = 1; round <= id.better_neighbour_continuations; ++round) {
+    if (!search.local_algorithm) return;  // a global-only search has no local phase to resume
+    phase_ = kPhaseIdentifiability;
+    std::vector<Neighbour> neighbours = Neighbours(*result);
+    for (const Neighbour& n : neighbours) {
+      if (n.u == result->best_point) continue;
+      if (StopRequested()) throw CalibrationInterrupted();
+      objective_->Evaluate(n.u);
+    }
+    // The best neighbour that beats the optimum by more than the optimiser would call a gain.
+    const double threshold =
+        result->best_objective - search.relative_f_tolerance * std::fabs(result->best_objective);
+    const Neighbour* better = nullptr;
+    double better_value = threshold;
+    for (const Neighbour& n : neighbours) {
+      const JournalRecord* record = journal_->Find(n.u);
+      if (record == nullptr || record->status != "ok" || !(record->value < better_value)) continue;
+      better = &n;
+      better_value = record->value;
+    }
+    if (better == nullptr) return;
+    const std::string name =
+        job_.parameters.parameters()[job_.parameters.free()[better->parameter]].name;
+    const std::string from = name + " = " + Short(better->theta);
+    Log("continuation " + std::to_string(round) + ": the finite-difference point " + from +
+        " has objective " + Short(better_value) + ", below the optimum's " +
+        Short(result->best_objective) + ": the local search goes on from it");
+    phase_ = kPhaseOptimisation;
+    OptimizerOptions local = search;
+    local.global_algorithm.reset();
+    const std::size_t n = job_.parameters.dimension();
+    OptimizerSummary more = Minimize(residual_objective, better->u, std::vector<double>(n, 0.0),
+                                     std::vector<double>(n, 1.0), local, options_.stop_requested);
+    OptimizerSummary& summary = result->optimizer;
+    for (OptimizerPhaseSummary phase : more.phases) {
+      phase.message =
+          "continuation " + std::to_string(round) + " from " + from + ": " + phase.message;
+      summary.message += "; " + phase.message;
+      summary.phases.push_back(std::move(phase));
+    }
+    summary.status = more.status;
+    summary.evaluations += more.evaluations;
+    if (more.best_value < summary.best_value) {
+      summary.best_x = more.best_x;
+      summary.best_value = more.best_value;
+      result->best_point = more.best_x;
+      result->best_values = job_.parameters.Values(more.best_x);
+      result->best_objective = more.best_value;
+      if (const JournalRecord* best = journal_->Find(more.best_x)) {
+        result->best_record = best->index;
       }
+    }
+    if (more.status == OptimizerStatus::kStopped) return;
+  }
+}
+
+void Calibration::Identifiability(CalibrationResult* result) {
+  const ParameterSpace& space = job_.parameters;
+  const std::size_t p = space.dimension();
+  const std::vector<double>& u_star = result->best_point;
+  const JournalRecord* center = journal_->Find(u_star);
+  TRIAXCAL_CHECK(center != nullptr);
+  if (center->status != "ok") {
+    result->notes.push_back("identifiability: the best point's evaluation failed; no analysis");
+    return;
+  }
+  phase_ = kPhaseIdentifiability;
+  Log("identifiability: finite differences of " + std::to_string(p) + " parameters (step " +
+      Short(100.0 * job_.identifiability.relative_step) + " %)");
+  // plus[j] and minus[j]: parameter j moved up and down (Neighbours' order).
+  const std::vector<Neighbour> neighbours = Neighbours(*result);
+  std::vector<Neighbour> plus(p), minus(p);
+  std::vector<double> scales(p), values(p);
+  for (std::size_t j = 0; j < p; ++j) {
+    plus[j] = neighbours[2 * j];
+    minus[j] = neighbours[2 * j + 1];
+    const ParameterSpec& spec = space.parameters()[space.free()[j]];
+    values[j] = result->best_values[space.free()[j]];
+    scales[j] = values[j] > 0.0 ? values[j] : spec.upper - spec.lower;
+  }
+  // Evaluate (or replay) every side that differs from the centre, through the journal.
+  JournaledObjective& objective = *objective_;
+  for (std::size_t j = 0; j < p; ++j) {
+    for (Neighbour* side : {&plus[j], &minus[j]}) {
+      if (side->u == u_star) continue;
       if (StopRequested()) throw CalibrationInterrupted();
       objective.Evaluate(side->u);
     }
@@ -594,12 +676,10 @@ void Calibration::Identifiability(CalibrationResult* result) {
     objective.Evaluate(x);
     scatter_points.push_back(x);
   }
-  result->computed_evaluations += objective.computed_evaluations();
-  result->replayed_evaluations += objective.replayed_evaluations();
   // Records may have moved while appending: look them up once all are in.
   center = journal_->Find(u_star);
   for (std::size_t j = 0; j < p; ++j) {
-    for (Side* side : {&plus[j], &minus[j]}) side->record = journal_->Find(side->u);
+    for (Neighbour* side : {&plus[j], &minus[j]}) side->record = journal_->Find(side->u);
   }
 
   const std::vector<double> r0 = RecordResiduals(*center);
@@ -628,9 +708,9 @@ void Calibration::Identifiability(CalibrationResult* result) {
     input.values.push_back(values[j]);
     input.scales.push_back(scales[j]);
     // Central where both sides succeeded, else one-sided with the centre.
-    const Side* hi = plus[j].record->status == "ok" ? &plus[j] : nullptr;
-    const Side* lo = minus[j].record->status == "ok" ? &minus[j] : nullptr;
-    Side centre_side{u_star, values[j], center};
+    const Neighbour* hi = plus[j].record->status == "ok" ? &plus[j] : nullptr;
+    const Neighbour* lo = minus[j].record->status == "ok" ? &minus[j] : nullptr;
+    const Neighbour centre_side{j, u_star, values[j], center};
     if (hi == nullptr && lo == nullptr) {
       input.unavailable_reason[j] = "both finite-difference simulations failed";
       continue;
@@ -726,7 +806,7 @@ void Calibration::Identifiability(CalibrationResult* result) {
     }
   }
   for (std::size_t j = 0; j < p; ++j) {
-    for (const Side* side : {&plus[j], &minus[j]}) {
+    for (const Neighbour* side : {&plus[j], &minus[j]}) {
       if (side->record->status == "ok" && side->record->value < result->best_objective) {
         result->notes.push_back(FlagNotAtMinimum(input.parameters[j], side->theta,
                                                  side->record->value, result->best_objective,
@@ -768,13 +848,12 @@ CalibrationResult Calibration::Run() {
         " evaluations in the journal are replayed, not recomputed" +
         (journal_->discarded_lines() > 0 ? " (a torn last line was discarded)" : ""));
   }
-  JournaledObjective objective([this](const std::vector<double>& u) { return Evaluate(u); },
-                               &*journal_);
+  objective_.emplace([this](const std::vector<double>& u) { return Evaluate(u); }, &*journal_);
   // The residuals come from the journal record (computed or replayed), so a resumed
   // Levenberg-Marquardt search sees the same numbers as the killed one.
-  const ResidualObjective residual_objective = [this, &objective](const std::vector<double>& u) {
+  const ResidualObjective residual_objective = [this](const std::vector<double>& u) {
     ResidualValue v;
-    v.value = objective.Evaluate(u);
+    v.value = objective_->Evaluate(u);
     if (const JournalRecord* record = journal_->Find(u)) v.residuals = RecordResiduals(*record);
     return v;
   };
@@ -782,13 +861,15 @@ CalibrationResult Calibration::Run() {
   result.optimizer =
       Minimize(residual_objective, job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
                std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
-  result.computed_evaluations = objective.computed_evaluations();
-  result.replayed_evaluations = objective.replayed_evaluations();
   result.best_point = result.optimizer.best_x;
   result.best_values = job_.parameters.Values(result.best_point);
   result.best_objective = result.optimizer.best_value;
   if (const JournalRecord* best = journal_->Find(result.best_point)) {
     result.best_record = best->index;
+  }
+  if (result.best_record >= 0 && result.optimizer.status != OptimizerStatus::kStopped &&
+      job_.identifiability.enabled) {
+    ContinueFromBetterNeighbours(&result, residual_objective);
   }
   if (const JournalRecord* best = journal_->Find(result.best_point)) {
     const json& conditions = best->payload["conditions"];
@@ -820,6 +901,8 @@ CalibrationResult Calibration::Run() {
     // 5. Identifiability.
     if (job_.identifiability.enabled) Identifiability(&result);
   }
+  result.computed_evaluations = objective_->computed_evaluations();
+  result.replayed_evaluations = objective_->replayed_evaluations();
   result.records = journal_->records();
   result.wall_time_s = SecondsSince(start);
   return result;
@@ -1135,8 +1218,13 @@ int EvaluationBudget(const CalibrationJob& job) {
   int budget = (o.global_algorithm ? o.global_max_evaluations : 0) +
                (o.local_algorithm ? o.max_evaluations : 0);
   if (job.identifiability.enabled) {
-    budget += 2 * static_cast<int>(job.parameters.free().size()) +
-              static_cast<int>(job.identifiability.scatter_seeds.size());
+    const int differences = 2 * static_cast<int>(job.parameters.free().size());
+    budget += differences + static_cast<int>(job.identifiability.scatter_seeds.size());
+    // Each continuation: a local phase, then the differences at its optimum.
+    if (o.local_algorithm) {
+      budget +=
+          job.identifiability.better_neighbour_continuations * (o.max_evaluations + differences);
+    }
   }
   return budget;
 }

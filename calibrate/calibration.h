@@ -14,7 +14,9 @@
 //      what it had not finished, ending at the same answer. A failed simulation is journaled with
 //      its reason and penalised (ObjectiveOptions::failure_penalty); it never ends the job.
 //   4. The optimiser (calibrate/optimizer.h) searches the unit box of the free parameters.
-//   5. Identifiability at the optimum (calibrate/identifiability.h): central differences of
+//   5. Identifiability at the optimum (calibrate/identifiability.h): where a finite-difference
+//      point scores below the optimum, the local phase first goes on from it (at most
+//      better_neighbour_continuations times); then central differences of
 //      every residual and output in every free parameter (journaled like any evaluation), the
 //      Gauss-Newton uncertainty, correlations, flags; the optimum simulated again with the
 //      scatter seeds' packings for the sample-scatter uncertainty; and for the bond strength
@@ -183,7 +185,9 @@ inline constexpr const char* kJournalFile = "journal.jsonl";
 
 // The most evaluations the job can spend, the journal's included: the global phase's budget, the
 // local phase's (restarts share it), and with identifiability two finite differences per free
-// parameter and one run per scatter seed. The optimiser may stop sooner; never later.
+// parameter and one run per scatter seed, and for every continuation from a better
+// finite-difference point another local phase and its differences. The optimiser may stop
+// sooner; never later.
 int EvaluationBudget(const CalibrationJob& job);
 
 // A duration for a progress line: "40 s", "12 min", "3.4 h".

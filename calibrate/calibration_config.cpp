@@ -57,7 +57,8 @@ const std::vector<std::string> kIdentifiabilityKeys = {"enabled",
                                                        "correlation_threshold",
                                                        "min_output_sensitivity",
                                                        "max_relative_uncertainty",
-                                                       "scatter_seeds"};
+                                                       "scatter_seeds",
+                                                       "better_neighbour_continuations"};
 // Extra packing seeds for the sample-scatter uncertainty when the job names none: two, enough
 // for an order of magnitude at the cost of two evaluations.
 constexpr int kDefaultScatterSeeds = 2;
@@ -298,6 +299,8 @@ void ParseIdentifiability(const ConfigSection& s, const std::vector<std::uint64_
   o->correlation_threshold = s.Number("correlation_threshold", d.correlation_threshold);
   o->min_output_sensitivity = s.Number("min_output_sensitivity", d.min_output_sensitivity);
   o->max_relative_uncertainty = s.Number("max_relative_uncertainty", d.max_relative_uncertainty);
+  o->better_neighbour_continuations = static_cast<int>(
+      s.Integer("better_neighbour_continuations", d.better_neighbour_continuations, 0, 20));
   o->Validate();
 }
 
@@ -726,12 +729,14 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
                            {"initial_step_fraction", opt.initial_step_fraction},
                            {"local_restarts", opt.local_restarts},
                            {"jacobian_step", opt.jacobian_step}};
-  resolved["identifiability"] = {{"enabled", id.enabled},
-                                 {"relative_step", id.relative_step},
-                                 {"correlation_threshold", id.correlation_threshold},
-                                 {"min_output_sensitivity", id.min_output_sensitivity},
-                                 {"max_relative_uncertainty", id.max_relative_uncertainty},
-                                 {"scatter_seeds", id.scatter_seeds}};
+  resolved["identifiability"] = {
+      {"enabled", id.enabled},
+      {"relative_step", id.relative_step},
+      {"correlation_threshold", id.correlation_threshold},
+      {"min_output_sensitivity", id.min_output_sensitivity},
+      {"max_relative_uncertainty", id.max_relative_uncertainty},
+      {"scatter_seeds", id.scatter_seeds},
+      {"better_neighbour_continuations", id.better_neighbour_continuations}};
   resolved["evaluation"] = {{"workers", job.evaluation.workers},
                             {"threads_per_run", job.evaluation.threads_per_run}};
   job.resolved = resolved;
@@ -747,6 +752,8 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   fingerprinted["optimizer"].erase("global_max_evaluations");
   // Restarts only append evaluations to the same deterministic search, like a larger budget.
   fingerprinted["optimizer"].erase("local_restarts");
+  // So do continuations from a better finite-difference point (and older journals lack them).
+  fingerprinted["identifiability"].erase("better_neighbour_continuations");
   // The Jacobian step changes only a Levenberg-Marquardt search (and older journals lack it).
   if (!(opt.local_algorithm && NeedsResiduals(*opt.local_algorithm))) {
     fingerprinted["optimizer"].erase("jacobian_step");

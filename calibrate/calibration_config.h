@@ -53,7 +53,8 @@
 //   "identifiability": {"enabled": true, "relative_step": 0.05, "correlation_threshold": 0.9,
 //                   "min_output_sensitivity": 0.01, "max_relative_uncertainty": 0.25,
 //                   "scatter_seeds": [two seeds after simulation.sample.seed that no other
-//                                     packing uses]}
+//                                     packing uses],
+//                   "better_neighbour_continuations": 2}
 //   "evaluation":  {"workers": 0, "threads_per_run": 0}  (calibrate/evaluation.h BatchOptions;
 //                  0 = chosen from the cores, see calibrate/commands/calibrate_command.cpp)
 #pragma once

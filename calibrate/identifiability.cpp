@@ -128,6 +128,11 @@ void IdentifiabilityOptions::Validate() const {
   }
   RequireNonNegative("identifiability.min_output_sensitivity", min_output_sensitivity);
   RequirePositive("identifiability.max_relative_uncertainty", max_relative_uncertainty);
+  if (better_neighbour_continuations < 0 || better_neighbour_continuations > 20) {
+    throw ConfigError("identifiability.better_neighbour_continuations = " +
+                      std::to_string(better_neighbour_continuations) +
+                      ": must be an integer in [0, 20]");
+  }
 }
 
 void AddFlag(ParameterIdentifiability* parameter, const std::string& flag,
@@ -147,9 +152,11 @@ std::string FlagNotAtMinimum(const std::string& parameter, double value, double 
     if (par.name != parameter) continue;
     if (std::find(par.flags.begin(), par.flags.end(), "not_at_minimum") != par.flags.end()) break;
     AddFlag(&par, "not_at_minimum",
-            sentence + " along it, so the value is not the best fit and the standard errors "
-                       "(which assume a minimum) do not bound its error; continue the search "
-                       "(a larger budget, optimizer.local_restarts, a global phase)");
+            sentence +
+                " along it, so the value is not the best fit and the standard errors "
+                "(which assume a minimum) do not bound its error; continue the search "
+                "(a larger budget, optimizer.local_restarts, "
+                "identifiability.better_neighbour_continuations, a global phase)");
   }
   return sentence;
 }

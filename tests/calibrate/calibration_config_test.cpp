@@ -282,8 +282,13 @@ TEST_CASE("the evaluation budget counts both optimiser phases and the identifiab
                            {"global_max_evaluations", 40},
                            {"local_algorithm", "bobyqa"},
                            {"max_evaluations", 150}};
-  document["identifiability"] = {{"scatter_seeds", {2, 3, 4}}};
+  document["identifiability"] = {{"scatter_seeds", {2, 3, 4}},
+                                 {"better_neighbour_continuations", 0}};
   CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 40 + 150 + 2 * 2 + 3);
+  // Each continuation from a better finite-difference point: a local phase and its differences.
+  document["identifiability"].erase("better_neighbour_continuations");  // default 2
+  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) ==
+        40 + 150 + 2 * 2 + 3 + 2 * (150 + 2 * 2));
   document["identifiability"] = {{"enabled", false}};
   CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 190);
   document["optimizer"].erase("global_algorithm");

@@ -380,6 +380,79 @@ TEST_CASE("an optimum on a bound is flagged at_bound", "[calibrate][calibration]
   CHECK_FALSE(HasFlag(Find(result, "kn_N_per_m"), "at_bound"));
 }
 
+// A search cut short (a budget of 6 evaluations from friction 0.3, kn 20 kN/m) leaves the
+// optimum where a finite-difference point scores lower. Without continuations the report says
+// so (not_at_minimum); with them the local phase goes on from that point, and a kill during a
+// continuation resumes to the same answer.
+TEST_CASE("a finite-difference point below the optimum continues the local search",
+          "[calibrate][calibration]") {
+  json document = FakeTwinJob();
+  document["parameters"] = json::parse(R"({"friction": {"initial": 0.3, "lower": 0.1,
+                                                        "upper": 1.0},
+                                           "kn_N_per_m": {"initial": 2e4, "lower": 1e4,
+                                                          "upper": 1e6, "log": true}})");
+  document["optimizer"] = {{"max_evaluations", 6}};
+  document["identifiability"] = {{"better_neighbour_continuations", 0}};
+  const CalibrationJob stopped_short = ParseCalibrationJob(document, kSourceDir);
+  TempDir short_dir("continue_none");
+  FakeDem short_fake;
+  const CalibrationResult short_result = Calibrate(stopped_short, &short_fake, short_dir.str());
+  CAPTURE(short_result.optimizer.message);
+  REQUIRE(short_result.identifiability.has_value());
+  const bool flagged = HasFlag(Find(short_result, "friction"), "not_at_minimum") ||
+                       HasFlag(Find(short_result, "kn_N_per_m"), "not_at_minimum");
+  REQUIRE(flagged);
+
+  document["identifiability"] = {{"better_neighbour_continuations", 20}};
+  const CalibrationJob job = ParseCalibrationJob(document, kSourceDir);
+  TempDir out("continue");
+  FakeDem fake;
+  const CalibrationResult result = Calibrate(job, &fake, out.str());
+  CAPTURE(result.optimizer.message);
+  CHECK(result.optimizer.message.find("; continuation 1 from ") != std::string::npos);
+  CHECK(result.best_objective < short_result.best_objective);
+  // The continuations walk on to the fake's exact answer (mu 0.508, kn 60,600 N/m; see the first
+  // test): closer than the short search got.
+  CHECK(std::fabs(result.best_values[0] - 0.508) < std::fabs(short_result.best_values[0] - 0.508));
+  CHECK(std::fabs(std::log(result.best_values[1] / 60600.0)) <
+        std::fabs(std::log(short_result.best_values[1] / 60600.0)));
+  // The journal: optimisation records after the first finite differences.
+  bool optimisation_after_differences = false, differences_seen = false;
+  for (const JournalRecord& r : result.records) {
+    const std::string phase = r.payload["phase"];
+    if (phase == "identifiability") differences_seen = true;
+    if (phase == "optimisation" && differences_seen) optimisation_after_differences = true;
+  }
+  CHECK(optimisation_after_differences);
+  // The final report's neighbours: none beats the optimum unless the continuations ran out.
+  REQUIRE(result.identifiability.has_value());
+  REQUIRE(result.optimizer.phases.size() < 1 + 20);
+  CHECK_FALSE(HasFlag(Find(result, "friction"), "not_at_minimum"));
+  CHECK_FALSE(HasFlag(Find(result, "kn_N_per_m"), "not_at_minimum"));
+  for (const std::string& note : result.notes)
+    CHECK(note.find("lower objective") == std::string::npos);
+  // Every evaluation was computed once; the best point may be a finite-difference point that
+  // the last continuation could not improve on, whose curves are then simulated once more for
+  // the report (only the optimisation phase keeps its best curves as it goes).
+  CHECK(result.computed_evaluations == static_cast<int>(result.records.size()));
+  const bool best_is_difference =
+      result.records[result.best_record].payload["phase"] == "identifiability";
+  CHECK(fake.calls == static_cast<int>(result.records.size()) + (best_is_difference ? 1 : 0));
+
+  // Killed inside the first continuation's local phase (the short search's evaluations and
+  // its 4 differences come first), resumed: the same answer, nothing computed twice.
+  const int kill_at = static_cast<int>(short_result.records.size()) - 2 + 1;
+  REQUIRE(kill_at < fake.calls);
+  TempDir killed("continue_kill");
+  FakeDem dying;
+  dying.throw_at = kill_at;
+  CHECK_THROWS_AS(Calibrate(job, &dying, killed.str()), SimulatedKill);
+  FakeDem resumed_fake;
+  const CalibrationResult resumed = Calibrate(job, &resumed_fake, killed.str());
+  CheckSameAnswer(result, resumed);
+  CHECK(resumed_fake.calls == fake.calls - kill_at);
+}
+
 TEST_CASE("failed simulations are journaled with their reason and penalised",
           "[calibrate][calibration]") {
   json document = FakeTwinJob();
