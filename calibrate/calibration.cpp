@@ -902,7 +902,9 @@ CalibrationResult Calibration::Run() {
     if (job_.identifiability.enabled) Identifiability(&result);
   }
   result.computed_evaluations = objective_->computed_evaluations();
-  result.replayed_evaluations = objective_->replayed_evaluations();
+  // Not objective_'s replay count: the differences are looked up again after a continuation.
+  result.replayed_evaluations =
+      static_cast<int>(journal_->records().size()) - result.computed_evaluations;
   result.records = journal_->records();
   result.wall_time_s = SecondsSince(start);
   return result;

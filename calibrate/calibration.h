@@ -152,7 +152,8 @@ struct FitCurve {
 
 struct CalibrationResult {
   OptimizerSummary optimizer;
-  // Evaluations computed in this process and answered from the journal.
+  // Evaluations computed in this process, and those the journal already held when it started
+  // (answered from it, not recomputed).
   int computed_evaluations = 0;
   int replayed_evaluations = 0;
   // Best point of the optimisation: unit coordinates, all physical values, its objective and its

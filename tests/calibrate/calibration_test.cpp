@@ -435,6 +435,7 @@ TEST_CASE("a finite-difference point below the optimum continues the local searc
   // the last continuation could not improve on, whose curves are then simulated once more for
   // the report (only the optimisation phase keeps its best curves as it goes).
   CHECK(result.computed_evaluations == static_cast<int>(result.records.size()));
+  CHECK(result.replayed_evaluations == 0);
   const bool best_is_difference =
       result.records[result.best_record].payload["phase"] == "identifiability";
   CHECK(fake.calls == static_cast<int>(result.records.size()) + (best_is_difference ? 1 : 0));
@@ -451,6 +452,7 @@ TEST_CASE("a finite-difference point below the optimum continues the local searc
   const CalibrationResult resumed = Calibrate(job, &resumed_fake, killed.str());
   CheckSameAnswer(result, resumed);
   CHECK(resumed_fake.calls == fake.calls - kill_at);
+  CHECK(resumed.replayed_evaluations == kill_at);
 }
 
 TEST_CASE("failed simulations are journaled with their reason and penalised",
