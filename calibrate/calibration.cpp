@@ -629,7 +629,10 @@ void Calibration::ContinueFromBetterNeighbours(CalibrationResult* result,
         result->best_record = best->index;
       }
     }
-    if (more.status == OptimizerStatus::kStopped) return;
+    if (more.status == OptimizerStatus::kStopped ||
+        more.status == OptimizerStatus::kStopValueReached) {
+      return;
+    }
   }
 }
 
@@ -867,7 +870,9 @@ CalibrationResult Calibration::Run() {
   if (const JournalRecord* best = journal_->Find(result.best_point)) {
     result.best_record = best->index;
   }
+  // A reached stop value is the user's "good enough": no continuation then.
   if (result.best_record >= 0 && result.optimizer.status != OptimizerStatus::kStopped &&
+      result.optimizer.status != OptimizerStatus::kStopValueReached &&
       job_.identifiability.enabled) {
     ContinueFromBetterNeighbours(&result, residual_objective);
   }

@@ -83,11 +83,11 @@ struct IdentifiabilityOptions {
   // A finite-difference point that scores below the optimum by more than the optimiser's
   // relative f tolerance shows that the search stopped short of the minimum. The local phase is
   // then run again from the best such point (with its own max_evaluations budget and restarts)
-  // and the differences are taken again at the new optimum, at most this many times; 0 only
-  // reports the better point (flag not_at_minimum). On the paper-size breaking-bond twin
-  // Levenberg-Marquardt stopped twice on its tolerances at kn/ks 1.68 while the point at -5 %
-  // scored 5 % lower (experiments/README.md): the differences see the valley floor at a step
-  // the search's own Jacobian does not.
+  // and the differences are taken again at the new optimum, at most this many times (never
+  // after optimizer.stop_value was reached); 0 only reports the better point (flag
+  // not_at_minimum). On the paper-size breaking-bond twin Levenberg-Marquardt stopped twice at
+  // kn/ks 1.68 while the difference point at -5 % scored 5 % lower; one continuation took the
+  // objective from 0.00204 to 0.00160, below the truth's (experiments/README.md).
   int better_neighbour_continuations = 2;
 
   // Throws ConfigError naming "identifiability.<field>", the value and the rule.

@@ -440,6 +440,17 @@ TEST_CASE("a finite-difference point below the optimum continues the local searc
       result.records[result.best_record].payload["phase"] == "identifiability";
   CHECK(fake.calls == static_cast<int>(result.records.size()) + (best_is_difference ? 1 : 0));
 
+  // A reached stop value is "good enough": no continuation then.
+  document["optimizer"]["stop_value"] = 0.5;
+  TempDir good_enough("continue_stop_value");
+  FakeDem good_enough_fake;
+  const CalibrationResult stopped_at_value =
+      Calibrate(ParseCalibrationJob(document, kSourceDir), &good_enough_fake, good_enough.str());
+  CAPTURE(stopped_at_value.optimizer.message);
+  CHECK(stopped_at_value.optimizer.status == OptimizerStatus::kStopValueReached);
+  CHECK(stopped_at_value.optimizer.message.find("continuation") == std::string::npos);
+  document["optimizer"].erase("stop_value");
+
   // Killed inside the first continuation's local phase (the short search's evaluations and
   // its 4 differences come first), resumed: the same answer, nothing computed twice.
   const int kill_at = static_cast<int>(short_result.records.size()) - 2 + 1;
