@@ -33,6 +33,7 @@ constexpr const char* kBestFitFormat = "triaxcal-best-fit/1";
 constexpr const char* kPhaseOptimisation = "optimisation";
 constexpr const char* kPhaseIdentifiability = "identifiability";
 constexpr const char* kPhaseScatter = "scatter";
+constexpr const char* kPhaseTruth = "truth";
 // A consolidated porosity further than this from its target is noted in the report: the
 // tolerance the triaxial issue sets on the sheared sample.
 constexpr double kPorosityDriftNote = 0.005;
@@ -289,6 +290,7 @@ class Calibration {
   void ContinueFromBetterNeighbours(CalibrationResult* result,
                                     const ResidualObjective& residual_objective);
   void Identifiability(CalibrationResult* result);
+  void ScoreTruth(CalibrationResult* result);
   std::string ParameterText(const std::vector<double>& values) const;
 
   const CalibrationJob& job_;
@@ -822,6 +824,62 @@ void Calibration::Identifiability(CalibrationResult* result) {
   result->identifiability = std::move(analysis);
 }
 
+void Calibration::ScoreTruth(CalibrationResult* result) {
+  const ParameterSpace& space = job_.parameters;
+  const std::vector<ParameterSpec>& specs = space.parameters();
+  const std::vector<double>& truth = job_.synthetic.values;
+  // The truth must be a point of this job's search space: inside the bounds, and every fixed
+  // parameter at its true value.
+  std::string why_not;
+  for (std::size_t i = 0; i < specs.size() && why_not.empty(); ++i) {
+    const ParameterSpec& spec = specs[i];
+    if (spec.fixed && spec.value != truth[i]) {
+      why_not = "the job fixes " + spec.name + " at " + Short(spec.value) + ", the truth is " +
+                Short(truth[i]);
+    } else if (!spec.fixed && (truth[i] < spec.lower || truth[i] > spec.upper)) {
+      why_not = "the true " + spec.name + " " + Short(truth[i]) + " lies outside the bounds [" +
+                Short(spec.lower) + ", " + Short(spec.upper) + "]";
+    }
+  }
+  if (why_not.empty() && job_.bond_shear_over_tensile != job_.synthetic.bond_shear_over_tensile) {
+    why_not = "the job's bond_shear_over_tensile " + Short(job_.bond_shear_over_tensile) +
+              " is not the truth's " + Short(job_.synthetic.bond_shear_over_tensile);
+  }
+  if (!why_not.empty()) {
+    result->notes.push_back("truth not scored: " + why_not);
+    return;
+  }
+  std::vector<double> u(space.dimension());
+  for (std::size_t j = 0; j < u.size(); ++j) u[j] = space.ToUnit(j, truth[space.free()[j]]);
+  phase_ = kPhaseTruth;
+  Log("scoring the true parameters with the calibration's packings");
+  if (StopRequested()) throw CalibrationInterrupted();
+  objective_->Evaluate(u);
+  const JournalRecord* record = journal_->Find(u);
+  TRIAXCAL_CHECK(record != nullptr);
+  result->truth_record = record->index;
+  if (record->status != "ok") {
+    result->notes.push_back("truth scoring: the simulation at the true parameters failed (" +
+                            record->payload["failures"][0].get<std::string>() + ")");
+    return;
+  }
+  result->truth_objective = record->value;
+  const std::string scores = "the true parameters score " + Short(record->value) +
+                             " with the calibration's packings, the fit " +
+                             Short(result->best_objective);
+  if (record->value < result->best_objective) {
+    result->notes.push_back(scores +
+                            ": the search stopped short of a better point (a larger "
+                            "budget, restarts or a global phase would reach it)");
+  } else {
+    result->notes.push_back(
+        scores +
+        ": the fit is the better point on these packings, so its distance from the "
+        "truth is the sample scatter between the reference's packings and the "
+        "calibration's (averaging more packings on both sides shrinks it)");
+  }
+}
+
 CalibrationResult Calibration::Run() {
   const Clock::time_point start = Clock::now();
   CalibrationResult result;
@@ -905,6 +963,10 @@ CalibrationResult Calibration::Run() {
     result.best_curves = BestCurves(result.best_point);
     // 5. Identifiability.
     if (job_.identifiability.enabled) Identifiability(&result);
+    // 6. A twin's truth.
+    if (job_.reference == ReferenceKind::kSynthetic && job_.synthetic.score_truth) {
+      ScoreTruth(&result);
+    }
   }
   result.computed_evaluations = objective_->computed_evaluations();
   // Not objective_'s replay count: the differences are looked up again after a continuation.
@@ -1233,6 +1295,7 @@ int EvaluationBudget(const CalibrationJob& job) {
           job.identifiability.better_neighbour_continuations * (o.max_evaluations + differences);
     }
   }
+  if (job.reference == ReferenceKind::kSynthetic && job.synthetic.score_truth) ++budget;
   return budget;
 }
 

@@ -21,6 +21,8 @@
 //      Gauss-Newton uncertainty, correlations, flags; the optimum simulated again with the
 //      scatter seeds' packings for the sample-scatter uncertainty; and for the bond strength
 //      whether any bond broke, from the largest bond forces seen in several states of every test.
+//   6. A twin's truth scored with the calibration's packings: below the fit, the search stopped
+//      short; above it, the remaining error is the sample scatter's.
 #pragma once
 
 #include <atomic>
@@ -175,6 +177,10 @@ struct CalibrationResult {
   // Normalised output sensitivities (rows: outputs, columns: free parameters), as analysed.
   std::vector<std::string> outputs;
   std::vector<std::vector<double>> output_sensitivity;
+  // A twin's true parameters scored with the calibration's packings (SyntheticReference::
+  // score_truth): its objective and journal record; absent when not scored (the note says why).
+  std::optional<double> truth_objective;
+  int truth_record = -1;
   // Notes for the report: a better point found by the finite differences, a fixed bond
   // strength that no bond reached, ...
   std::vector<std::string> notes;
@@ -187,8 +193,8 @@ inline constexpr const char* kJournalFile = "journal.jsonl";
 // The most evaluations the job can spend, the journal's included: the global phase's budget, the
 // local phase's (restarts share it), and with identifiability two finite differences per free
 // parameter and one run per scatter seed, and for every continuation from a better
-// finite-difference point another local phase and its differences. The optimiser may stop
-// sooner; never later.
+// finite-difference point another local phase and its differences, and one for a twin's
+// truth. The optimiser may stop sooner; never later.
 int EvaluationBudget(const CalibrationJob& job);
 
 // A duration for a progress line: "40 s", "12 min", "3.4 h".

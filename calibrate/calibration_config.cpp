@@ -27,7 +27,8 @@ const std::vector<std::string> kLabConditionKeys = {"name", "lab_metadata", "den
                                                     "axial_strain_end_pct"};
 const std::vector<std::string> kSyntheticConditionKeys = {"name", "density", "confining_kPa",
                                                           "drainage", "axial_strain_end_pct"};
-const std::vector<std::string> kSyntheticKeys = {"seed", "seeds", "parameters", "porosity"};
+const std::vector<std::string> kSyntheticKeys = {"seed", "seeds", "parameters", "porosity",
+                                                 "score_truth"};
 const std::vector<std::string> kModelParameterKeys = {kFrictionName, kNormalStiffnessName,
                                                       kStiffnessRatioName, kBondTensileName,
                                                       "bond_shear_over_tensile"};
@@ -651,7 +652,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
         }
       }
     }
-    resolved_synthetic = {{"parameters", resolved_values}, {"porosity", resolved_porosity}};
+    job.synthetic.score_truth = s.Bool("score_truth", true);
+    resolved_synthetic = {{"parameters", resolved_values},
+                          {"porosity", resolved_porosity},
+                          {"score_truth", job.synthetic.score_truth}};
     // One seed stays "seed", as jobs before "seeds" wrote it (their journals resume).
     if (job.synthetic.seeds.size() == 1) {
       resolved_synthetic["seed"] = job.synthetic.seed;
@@ -754,6 +758,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   fingerprinted["optimizer"].erase("local_restarts");
   // So do continuations from a better finite-difference point (and older journals lack them).
   fingerprinted["identifiability"].erase("better_neighbour_continuations");
+  // The truth's scoring appends one evaluation after everything else.
+  if (fingerprinted.contains("synthetic_reference")) {
+    fingerprinted["synthetic_reference"].erase("score_truth");
+  }
   // The Jacobian step changes only a Levenberg-Marquardt search (and older journals lack it).
   if (!(opt.local_algorithm && NeedsResiduals(*opt.local_algorithm))) {
     fingerprinted["optimizer"].erase("jacobian_step");

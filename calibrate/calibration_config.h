@@ -29,7 +29,9 @@
 //                   "parameters": {"friction", "kn_N_per_m", "kn_over_ks", "bond_tensile_N",
 //                                  "bond_shear_over_tensile"}  (numbers; default simulation's),
 //                   "porosity": {"<density>": n}  (default the density's fixed porosity; required
-//                                                  for a density whose porosity is calibrated)}
+//                                                  for a density whose porosity is calibrated),
+//                   "score_truth": true  (the truth simulated with the calibration's packings
+//                                         once at the end; SyntheticReference)}
 //   "parameters":  {"friction", "kn_N_per_m", "kn_over_ks", "bond_tensile_N": <parameter>,
 //                   "bond_shear_over_tensile": number > 0 (bond shear strength = this x tensile;
 //                   default simulation.contact's ratio, or 1 without bonds)}
@@ -112,6 +114,11 @@ struct SyntheticReference {
   // Values of every parameter of CalibrationJob::parameters (same order).
   std::vector<double> values;
   double bond_shear_over_tensile = 1.0;
+  // After the search (and the identifiability analysis), simulate the true parameters with the
+  // calibration's packings, one evaluation: a truth scoring below the fit means the search
+  // stopped short of a better point; above it, that the fit absorbed the scatter between the
+  // reference's packings and the calibration's, so its error is the sample's.
+  bool score_truth = true;
 };
 
 // "seed 1001" or "seeds 1001, 1002 (curves averaged)", for logs, notes and metadata.

@@ -302,11 +302,13 @@ std::string HistoryCsv(const CalibrationJob& job, const std::vector<JournalRecor
 
 ordered_json CalibrationSummaryJson(const CalibrationJob& job, const CalibrationResult& result,
                                     bool complete) {
-  int optimisation = 0, identifiability = 0, failed = 0;
+  int optimisation = 0, identifiability = 0, truth = 0, failed = 0;
   double evaluation_time = 0.0;  // over every resume: what the whole calibration cost
   for (const JournalRecord& r : result.records) {
     evaluation_time += r.wall_time_s;
-    (r.payload.value("phase", "") == "optimisation" ? optimisation : identifiability) += 1;
+    const std::string phase = r.payload.value("phase", "");
+    // identifiability: the finite differences and the scatter packings.
+    (phase == "optimisation" ? optimisation : phase == "truth" ? truth : identifiability) += 1;
     failed += r.status == "ok" ? 0 : 1;
   }
   ordered_json parameters = ordered_json::object();
@@ -364,6 +366,7 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                        {{"journaled", result.records.size()},
                         {"optimisation", optimisation},
                         {"identifiability", identifiability},
+                        {"truth", truth},
                         {"failed", failed},
                         {"computed_this_run", result.computed_evaluations},
                         {"replayed_from_journal", result.replayed_evaluations},
@@ -372,6 +375,16 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                       {"wall_time_s", result.wall_time_s},
                       {"evaluations_wall_time_s", evaluation_time},
                       {"notes", result.notes}};
+  if (result.truth_record >= 0) {
+    out["synthetic_truth"] = {
+        {"evaluation", result.truth_record},
+        {"objective",
+         result.truth_objective ? ordered_json(*result.truth_objective) : ordered_json()},
+        {"fit_objective", Nullable(result.best_objective)},
+        {"fit_is_better", result.truth_objective
+                              ? ordered_json(result.best_objective <= *result.truth_objective)
+                              : ordered_json()}};
+  }
   if (job.reference == ReferenceKind::kSynthetic) {
     out["synthetic_note"] =
         "SYNTHETIC twin experiment: the reference curves were simulated by triaxcal at "

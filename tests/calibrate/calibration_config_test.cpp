@@ -284,14 +284,17 @@ TEST_CASE("the evaluation budget counts both optimiser phases and the identifiab
                            {"max_evaluations", 150}};
   document["identifiability"] = {{"scatter_seeds", {2, 3, 4}},
                                  {"better_neighbour_continuations", 0}};
-  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 40 + 150 + 2 * 2 + 3);
+  // The last 1: the twin's truth, scored with the calibration's packings.
+  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 40 + 150 + 2 * 2 + 3 + 1);
   // Each continuation from a better finite-difference point: a local phase and its differences.
   document["identifiability"].erase("better_neighbour_continuations");  // default 2
   CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) ==
-        40 + 150 + 2 * 2 + 3 + 2 * (150 + 2 * 2));
+        40 + 150 + 2 * 2 + 3 + 2 * (150 + 2 * 2) + 1);
   document["identifiability"] = {{"enabled", false}};
-  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 190);
+  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 190 + 1);
   document["optimizer"].erase("global_algorithm");
+  CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 150 + 1);
+  document["synthetic_reference"]["score_truth"] = false;
   CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 150);
 }
 

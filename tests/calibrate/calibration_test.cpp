@@ -224,9 +224,26 @@ TEST_CASE("a fake twin is recovered and the parameters the data cannot see are f
   const JournalContents journal = ReadJournal((out.path() / kJournalFile).string());
   CHECK(journal.records.size() == result.records.size());
   CHECK(journal.records.front().payload["phase"] == "optimisation");
-  CHECK(journal.records[journal.records.size() - 3].payload["phase"] == "identifiability");
-  CHECK(journal.records.back().payload["phase"] == "scatter");
-  CHECK(journal.records.back().payload["packing_seed"] == 3);
+  const std::size_t last = journal.records.size() - 1;
+  CHECK(journal.records[last - 3].payload["phase"] == "identifiability");
+  CHECK(journal.records[last - 1].payload["phase"] == "scatter");
+  CHECK(journal.records[last - 1].payload["packing_seed"] == 3);
+  // Last, the truth with the calibration's packing. The fake's truth curves are 0.99 times the
+  // reference's, which the fit makes up with more friction and kn: the fit scores better, and
+  // the note puts its error down to the sample scatter.
+  CHECK(journal.records[last].payload["phase"] == "truth");
+  CHECK(journal.records[last].payload["packing_seed"] == 1);
+  CHECK(journal.records[last].payload["parameters"]["friction"] == 0.5);
+  REQUIRE(result.truth_objective.has_value());
+  CHECK(result.truth_record == static_cast<int>(last));
+  CHECK(*result.truth_objective > result.best_objective);
+  CHECK(*result.truth_objective > 0.0);
+  bool scatter_note = false;
+  for (const std::string& note : result.notes) {
+    scatter_note |= note.find("the true parameters score ") == 0 &&
+                    note.find("is the sample scatter") != std::string::npos;
+  }
+  CHECK(scatter_note);
   // Scatter seeds 2 and 3 scale the fake's curves by 1.00 and 1.01 against the calibration's
   // 0.99: the fit would move by about 1-2 % in friction and kn.
   REQUIRE(mu.scatter_standard_error.has_value());
@@ -254,6 +271,36 @@ TEST_CASE("a fake twin is recovered and the parameters the data cannot see are f
   CHECK(summary["reference"] == "synthetic");
   CHECK(summary["parameters"]["friction"]["synthetic_true_value"] == 0.5);
   CHECK(std::fabs(summary["parameters"]["friction"]["recovery_error_pct"].get<double>()) < 2.0);
+  CHECK(summary["synthetic_truth"]["evaluation"] == result.truth_record);
+  CHECK(summary["synthetic_truth"]["fit_is_better"] == true);
+  CHECK(summary["evaluations"]["truth"] == 1);
+  CHECK(summary["evaluations"]["identifiability"] == 2 * 4 + 2);
+}
+
+TEST_CASE("a twin's truth that the job cannot represent is not scored, and says why",
+          "[calibrate][calibration]") {
+  json document = FakeTwinJob();
+  document["parameters"]["friction"]["upper"] = 0.45;  // the truth is 0.5
+  const CalibrationJob outside = ParseCalibrationJob(document, kSourceDir);
+  TempDir out("truth_outside");
+  FakeDem fake;
+  const CalibrationResult result = Calibrate(outside, &fake, out.str());
+  CHECK_FALSE(result.truth_objective.has_value());
+  CHECK(result.truth_record == -1);
+  bool said = false;
+  for (const std::string& note : result.notes) {
+    said |= note == "truth not scored: the true friction 0.5 lies outside the bounds [0.1, 0.45]";
+  }
+  CHECK(said);
+  // score_truth: false skips it without a note.
+  document = FakeTwinJob();
+  document["synthetic_reference"]["score_truth"] = false;
+  TempDir off("truth_off");
+  FakeDem off_fake;
+  const CalibrationResult not_scored =
+      Calibrate(ParseCalibrationJob(document, kSourceDir), &off_fake, off.str());
+  CHECK(not_scored.truth_record == -1);
+  for (const JournalRecord& r : not_scored.records) CHECK(r.payload["phase"] != "truth");
 }
 
 TEST_CASE("Levenberg-Marquardt recovers the fake twin in fewer evaluations than BOBYQA",
