@@ -34,6 +34,8 @@ constexpr const char* kPhaseOptimisation = "optimisation";
 constexpr const char* kPhaseIdentifiability = "identifiability";
 constexpr const char* kPhaseScatter = "scatter";
 constexpr const char* kPhaseTruth = "truth";
+// A twin's fit farther than this many standard errors from the truth gets a note.
+constexpr double kTruthStandardErrors = 3.0;
 // A consolidated porosity further than this from its target is noted in the report: the
 // tolerance the triaxial issue sets on the sheared sample.
 constexpr double kPorosityDriftNote = 0.005;
@@ -877,6 +879,21 @@ void Calibration::ScoreTruth(CalibrationResult* result) {
         ": the fit is the better point on these packings, so its distance from the "
         "truth is the sample scatter between the reference's packings and the "
         "calibration's (averaging more packings on both sides shrinks it)");
+  }
+  // Does the report's uncertainty cover the fit's distance from the truth? 3 standard errors:
+  // a normal error exceeds that in 0.3 % of fits.
+  if (result->identifiability) {
+    for (const ParameterIdentifiability& par : result->identifiability->parameters) {
+      const std::size_t i = space.Find(par.name);
+      const std::optional<double> z = StandardErrorsFrom(par, truth[i]);
+      if (!z || *z <= kTruthStandardErrors) continue;
+      result->notes.push_back(
+          par.name + " lies " + Short(std::fabs(par.value - truth[i])) + " from the truth, " +
+          Short(*z) +
+          " standard errors (Gauss-Newton and scatter combined): the report's uncertainty "
+          "understates this parameter's error in this twin (linearised errors miss a valley "
+          "that flattens beyond the finite differences, or too few scatter seeds)");
+    }
   }
 }
 

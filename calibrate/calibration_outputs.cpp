@@ -266,15 +266,18 @@ ordered_json IdentifiabilityJson(const CalibrationResult& result) {
          "dr_k; the fit would move by -(J^T J)^-1 J^T dr_k (linearised); the RMS of those shifts "
          "over the seeds (scatter_shifts, physical units), times sqrt((1/Nr + 1/Nc) / (1 + 1/Nc)) "
          "for curves averaged over Nc packings (objective.packing_seeds) against references of Nr "
-         "samples (a twin's synthetic_reference seeds; 1 for lab data): 1 unless Nr > 1"},
+         "samples (a twin's synthetic_reference seeds; 1 for lab data): 1 unless Nr > 1. "
+         "Linearised at the optimum, so it can understate a parameter whose valley flattens "
+         "beyond the finite differences (the paper-size breaking-bond twin's kn/ks lay 9 of "
+         "these from its truth; experiments/README.md)"},
         {"scatter_standard_error_upper90",
          "one-sided 90 % upper confidence bound on the scatter standard error given the number of "
          "seeds: RMS sqrt(k / chi2_k(0.10)) for k seeds (3.1 x the RMS for 2 seeds)"},
         {"parameter_correlation", "Cov_jk / sqrt(Cov_jj Cov_kk) of that covariance"},
         {"sensitivity_correlation", "cosine similarity of the columns of J"},
         {"flags",
-         "insensitive, trade_off, uncertain, singular, unavailable, bond_never_breaks "
-         "(calibrate/identifiability.h)"}}}};
+         "insensitive, trade_off, uncertain, singular, unavailable, bond_never_breaks, "
+         "at_bound, not_at_minimum (calibrate/identifiability.h, calibrate/calibration.cpp)"}}}};
 }
 
 }  // namespace
@@ -341,6 +344,16 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
       p["synthetic_true_value"] = truth;
       p["recovery_error_pct"] =
           truth != 0.0 ? Nullable(100.0 * (result.best_values[i] - truth) / truth) : ordered_json();
+      // The distance from the truth in the report's standard errors (StandardErrorsFrom).
+      p["truth_distance_standard_errors"] = ordered_json();
+      if (result.identifiability) {
+        for (const ParameterIdentifiability& id : result.identifiability->parameters) {
+          if (id.name != s.name) continue;
+          if (const std::optional<double> z = StandardErrorsFrom(id, truth)) {
+            p["truth_distance_standard_errors"] = *z;
+          }
+        }
+      }
     }
     parameters[s.name] = p;
   }

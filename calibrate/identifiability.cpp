@@ -161,6 +161,14 @@ std::string FlagNotAtMinimum(const std::string& parameter, double value, double 
   return sentence;
 }
 
+std::optional<double> StandardErrorsFrom(const ParameterIdentifiability& parameter, double v) {
+  const double gn = parameter.standard_error.value_or(0.0);
+  const double scatter = parameter.scatter_standard_error.value_or(0.0);
+  const double combined = std::sqrt(gn * gn + scatter * scatter);
+  if (!(combined > 0.0) || !std::isfinite(combined)) return std::nullopt;
+  return std::fabs(parameter.value - v) / combined;
+}
+
 double ChiSquaredQuantile(double p, int k) {
   TRIAXCAL_CHECK(p > 0.0 && p < 1.0 && k >= 1);
   // Bisection on the distribution function P(k/2, x/2), which increases with x.

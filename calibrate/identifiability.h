@@ -171,6 +171,12 @@ void AddFlag(ParameterIdentifiability* parameter, const std::string& flag,
 std::string FlagNotAtMinimum(const std::string& parameter, double value, double objective,
                              double best, IdentifiabilityResult* analysis);
 
+// |value - v| in standard errors: the Gauss-Newton and the scatter one combined as
+// independent, sqrt(se^2 + scatter^2) (either alone where the other is missing); none when
+// neither is available or both are 0. A twin compares its fit with the truth so (a value far
+// above 3 says the report's uncertainty understates the parameter's error).
+std::optional<double> StandardErrorsFrom(const ParameterIdentifiability& parameter, double v);
+
 // The analysis described in the file comment. Sizes must agree (checked).
 IdentifiabilityResult AnalyseIdentifiability(const IdentifiabilityInput& input,
                                              const IdentifiabilityOptions& options);

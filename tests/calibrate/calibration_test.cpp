@@ -273,6 +273,7 @@ TEST_CASE("a fake twin is recovered and the parameters the data cannot see are f
   CHECK(std::fabs(summary["parameters"]["friction"]["recovery_error_pct"].get<double>()) < 2.0);
   CHECK(summary["synthetic_truth"]["evaluation"] == result.truth_record);
   CHECK(summary["synthetic_truth"]["fit_is_better"] == true);
+  CHECK(summary["parameters"]["friction"]["truth_distance_standard_errors"].is_number());
   CHECK(summary["evaluations"]["truth"] == 1);
   CHECK(summary["evaluations"]["identifiability"] == 2 * 4 + 2);
 }

@@ -263,6 +263,28 @@ TEST_CASE("default identifiability options are valid; bad ones are rejected by k
   o = IdentifiabilityOptions();
   o.correlation_threshold = 1.0;
   CHECK_THROWS_WITH(o.Validate(), "identifiability.correlation_threshold = 1: must be in (0, 1)");
+  o = IdentifiabilityOptions();
+  CHECK(o.better_neighbour_continuations == 2);
+  o.better_neighbour_continuations = 21;
+  CHECK_THROWS_WITH(o.Validate(),
+                    "identifiability.better_neighbour_continuations = 21: must be an integer in "
+                    "[0, 20]");
+}
+
+TEST_CASE("a distance in standard errors combines the Gauss-Newton and the scatter one",
+          "[calibrate][identifiability]") {
+  ParameterIdentifiability p;
+  p.value = 1.0;
+  CHECK_FALSE(StandardErrorsFrom(p, 0.9).has_value());  // no error to measure by
+  p.standard_error = 0.03;
+  CHECK(*StandardErrorsFrom(p, 0.94) == Approx(2.0).epsilon(1e-12));
+  p.scatter_standard_error = 0.04;  // sqrt(0.03^2 + 0.04^2) = 0.05
+  CHECK(*StandardErrorsFrom(p, 0.85) == Approx(3.0).epsilon(1e-12));
+  CHECK(*StandardErrorsFrom(p, 1.15) == Approx(3.0).epsilon(1e-12));
+  p.standard_error.reset();
+  CHECK(*StandardErrorsFrom(p, 1.2) == Approx(5.0).epsilon(1e-12));
+  p.scatter_standard_error = 0.0;
+  CHECK_FALSE(StandardErrorsFrom(p, 1.2).has_value());
 }
 
 }  // namespace
