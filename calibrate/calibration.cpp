@@ -277,7 +277,9 @@ class Calibration {
   void WriteBestFitCache(const std::vector<double>& u, const std::vector<FitCurve>& curves) const;
   std::optional<std::vector<FitCurve>> ReadBestFitCache(const std::vector<double>& u) const;
   std::vector<FitCurve> BestCurves(const std::vector<double>& u);
-  double BestOptimisationValue() const;
+  // The best ok journaled value of the search's points; with_differences adds the finite
+  // differences (points with the calibration's packings a continuation may start from).
+  double BestJournaledValue(bool with_differences) const;
   // The 2 p finite-difference points around the optimum, and the free parameter each moves.
   struct Neighbour {
     std::size_t parameter = 0;
@@ -409,10 +411,12 @@ std::optional<std::vector<FitCurve>> Calibration::ReadBestFitCache(
   return curves;
 }
 
-double Calibration::BestOptimisationValue() const {
+double Calibration::BestJournaledValue(bool with_differences) const {
   double best = std::numeric_limits<double>::infinity();
   for (const JournalRecord& r : journal_->records()) {
-    if (r.status == "ok" && r.payload.value("phase", "") == kPhaseOptimisation) {
+    const std::string phase = r.payload.value("phase", "");
+    if (r.status == "ok" &&
+        (phase == kPhaseOptimisation || (with_differences && phase == kPhaseIdentifiability))) {
       best = std::min(best, r.value);
     }
   }
@@ -471,7 +475,7 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
                      {"parameters", parameters},
                      {"conditions", conditions},
                      {"failures", failures}};
-  const double previous_best = BestOptimisationValue();
+  const double previous_best = BestJournaledValue(/*with_differences=*/false);
   const int index = static_cast<int>(journal_->records().size());
   ++computed_;
   if (failures.empty() && phase_ == kPhaseOptimisation && outcome.value < previous_best) {
@@ -481,9 +485,11 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
       curves.push_back(MakeFitCurve(c, sims[c], fits[c]));
     WriteBestFitCache(u, curves);
   }
-  const double best = failures.empty() && phase_ == kPhaseOptimisation
-                          ? std::min(previous_best, outcome.value)
-                          : previous_best;
+  // The progress line's best includes the differences: a continuation starts from one.
+  const bool candidate = phase_ == kPhaseOptimisation || phase_ == kPhaseIdentifiability;
+  const double best_so_far = BestJournaledValue(/*with_differences=*/true);
+  const double best =
+      failures.empty() && candidate ? std::min(best_so_far, outcome.value) : best_so_far;
   // Progress: this evaluation against the job's budget, and the time the rest of the budget
   // would take at this session's mean (an upper bound: the optimiser usually stops sooner).
   const double seconds = SecondsSince(start);

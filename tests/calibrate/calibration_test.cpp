@@ -149,10 +149,12 @@ ConditionSimulator MakeFake(const CalibrationJob& job, FakeDem* fake) {
 }
 
 CalibrationResult Calibrate(const CalibrationJob& job, FakeDem* fake, const std::string& out,
-                            const std::atomic<bool>* stop = nullptr) {
+                            const std::atomic<bool>* stop = nullptr,
+                            std::vector<std::string>* log = nullptr) {
   CalibrationOptions options;
   options.out_dir = out;
   options.stop_requested = stop;
+  if (log != nullptr) options.log = [log](const std::string& line) { log->push_back(line); };
   return RunCalibration(job, MakeFake(job, fake), options);
 }
 
@@ -455,7 +457,8 @@ TEST_CASE("a finite-difference point below the optimum continues the local searc
   const CalibrationJob job = ParseCalibrationJob(document, kSourceDir);
   TempDir out("continue");
   FakeDem fake;
-  const CalibrationResult result = Calibrate(job, &fake, out.str());
+  std::vector<std::string> log;
+  const CalibrationResult result = Calibrate(job, &fake, out.str(), nullptr, &log);
   CAPTURE(result.optimizer.message);
   CHECK(result.optimizer.message.find("; continuation 1 from ") != std::string::npos);
   CHECK(result.best_objective < short_result.best_objective);
@@ -464,6 +467,27 @@ TEST_CASE("a finite-difference point below the optimum continues the local searc
   CHECK(std::fabs(result.best_values[0] - 0.508) < std::fabs(short_result.best_values[0] - 0.508));
   CHECK(std::fabs(std::log(result.best_values[1] / 60600.0)) <
         std::fabs(std::log(short_result.best_values[1] / 60600.0)));
+  // The progress line after a continuation starts counts the difference point it started from
+  // as the best so far. Checked where that line's own objective is worse than the start's (so
+  // the best can only be the start's): at least one continuation here has one.
+  int checked = 0;
+  for (std::size_t at = 0; at + 1 < log.size(); ++at) {
+    if (log[at].rfind("continuation ", 0) != 0) continue;
+    const std::string& line = log[at + 1];
+    CAPTURE(log[at], line);
+    const std::size_t start_at = log[at].find(" has objective ");
+    const std::size_t value_at = line.find(": objective ");
+    const std::size_t best_at = line.find(", best ");
+    REQUIRE(start_at != std::string::npos);
+    REQUIRE(value_at != std::string::npos);
+    REQUIRE(best_at != std::string::npos);
+    const double start_value = std::stod(log[at].substr(start_at + 15));
+    if (!(std::stod(line.substr(value_at + 12)) > start_value)) continue;
+    // 1e-5: both numbers are printed to 6 significant digits.
+    CHECK(std::stod(line.substr(best_at + 7)) == Approx(start_value).epsilon(1e-5));
+    ++checked;
+  }
+  CHECK(checked >= 1);
   // The journal: optimisation records after the first finite differences.
   bool optimisation_after_differences = false, differences_seen = false;
   for (const JournalRecord& r : result.records) {
