@@ -288,6 +288,11 @@ class Calibration {
     const JournalRecord* record = nullptr;
   };
   std::vector<Neighbour> Neighbours(const CalibrationResult& result) const;
+  // Evaluates (or replays) every neighbour that differs from `centre`, in order.
+  void EvaluateNeighbours(const std::vector<Neighbour>& neighbours,
+                          const std::vector<double>& centre);
+  // The result's best point, values, objective and record, from result->optimizer.
+  void AdoptOptimizerBest(CalibrationResult* result) const;
   // Evaluates (or replays) the neighbours of the optimum; while one scores below it, runs the
   // local phase again from the best such point (IdentifiabilityOptions::
   // better_neighbour_continuations).
@@ -583,6 +588,24 @@ std::vector<Calibration::Neighbour> Calibration::Neighbours(const CalibrationRes
   return neighbours;
 }
 
+void Calibration::EvaluateNeighbours(const std::vector<Neighbour>& neighbours,
+                                     const std::vector<double>& centre) {
+  for (const Neighbour& n : neighbours) {
+    if (n.u == centre) continue;
+    if (StopRequested()) throw CalibrationInterrupted();
+    objective_->Evaluate(n.u);
+  }
+}
+
+void Calibration::AdoptOptimizerBest(CalibrationResult* result) const {
+  result->best_point = result->optimizer.best_x;
+  result->best_values = job_.parameters.Values(result->best_point);
+  result->best_objective = result->optimizer.best_value;
+  if (const JournalRecord* best = journal_->Find(result->best_point)) {
+    result->best_record = best->index;
+  }
+}
+
 void Calibration::ContinueFromBetterNeighbours(CalibrationResult* result,
                                                const ResidualObjective& residual_objective) {
   const IdentifiabilityOptions& id = job_.identifiability;
@@ -590,12 +613,8 @@ void Calibration::ContinueFromBetterNeighbours(CalibrationResult* result,
   for (int round = 1; round <= id.better_neighbour_continuations; ++round) {
     if (!search.local_algorithm) return;  // a global-only search has no local phase to resume
     phase_ = kPhaseIdentifiability;
-    std::vector<Neighbour> neighbours = Neighbours(*result);
-    for (const Neighbour& n : neighbours) {
-      if (n.u == result->best_point) continue;
-      if (StopRequested()) throw CalibrationInterrupted();
-      objective_->Evaluate(n.u);
-    }
+    const std::vector<Neighbour> neighbours = Neighbours(*result);
+    EvaluateNeighbours(neighbours, result->best_point);
     // The best neighbour that beats the optimum by more than the optimiser would call a gain.
     const double threshold =
         result->best_objective - search.relative_f_tolerance * std::fabs(result->best_objective);
@@ -632,12 +651,7 @@ void Calibration::ContinueFromBetterNeighbours(CalibrationResult* result,
     if (more.best_value < summary.best_value) {
       summary.best_x = more.best_x;
       summary.best_value = more.best_value;
-      result->best_point = more.best_x;
-      result->best_values = job_.parameters.Values(more.best_x);
-      result->best_objective = more.best_value;
-      if (const JournalRecord* best = journal_->Find(more.best_x)) {
-        result->best_record = best->index;
-      }
+      AdoptOptimizerBest(result);
     }
     if (more.status == OptimizerStatus::kStopped ||
         more.status == OptimizerStatus::kStopValueReached) {
@@ -671,14 +685,7 @@ void Calibration::Identifiability(CalibrationResult* result) {
     scales[j] = values[j] > 0.0 ? values[j] : spec.upper - spec.lower;
   }
   // Evaluate (or replay) every side that differs from the centre, through the journal.
-  JournaledObjective& objective = *objective_;
-  for (std::size_t j = 0; j < p; ++j) {
-    for (Neighbour* side : {&plus[j], &minus[j]}) {
-      if (side->u == u_star) continue;
-      if (StopRequested()) throw CalibrationInterrupted();
-      objective.Evaluate(side->u);
-    }
-  }
+  EvaluateNeighbours(neighbours, u_star);
   // The optimum with other packings, for the sample-scatter uncertainty.
   phase_ = kPhaseScatter;
   std::vector<std::vector<double>> scatter_points;
@@ -686,7 +693,7 @@ void Calibration::Identifiability(CalibrationResult* result) {
     std::vector<double> x = u_star;
     x.push_back(static_cast<double>(seed));
     if (StopRequested()) throw CalibrationInterrupted();
-    objective.Evaluate(x);
+    objective_->Evaluate(x);
     scatter_points.push_back(x);
   }
   // Records may have moved while appending: look them up once all are in.
@@ -945,12 +952,7 @@ CalibrationResult Calibration::Run() {
   result.optimizer =
       Minimize(residual_objective, job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
                std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
-  result.best_point = result.optimizer.best_x;
-  result.best_values = job_.parameters.Values(result.best_point);
-  result.best_objective = result.optimizer.best_value;
-  if (const JournalRecord* best = journal_->Find(result.best_point)) {
-    result.best_record = best->index;
-  }
+  AdoptOptimizerBest(&result);
   // A reached stop value is the user's "good enough": no continuation then.
   if (result.best_record >= 0 && result.optimizer.status != OptimizerStatus::kStopped &&
       result.optimizer.status != OptimizerStatus::kStopValueReached &&

@@ -195,6 +195,20 @@ void CheckSameAnswer(const CalibrationResult& a, const CalibrationResult& b) {
   }
 }
 
+// Runs `job` in a fresh folder until the fake throws on call `kill_at` (a kill), then resumes
+// it there; the resumed fake's call count goes to *resumed_calls.
+CalibrationResult KillAndResume(const CalibrationJob& job, int kill_at, const std::string& name,
+                                int* resumed_calls) {
+  TempDir out(name);
+  FakeDem dying;
+  dying.throw_at = kill_at;
+  CHECK_THROWS_AS(Calibrate(job, &dying, out.str()), SimulatedKill);
+  FakeDem resumed_fake;
+  CalibrationResult resumed = Calibrate(job, &resumed_fake, out.str());
+  *resumed_calls = resumed_fake.calls;
+  return resumed;
+}
+
 TEST_CASE("a fake twin is recovered and the parameters the data cannot see are flagged",
           "[calibrate][calibration]") {
   const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
@@ -349,15 +363,11 @@ TEST_CASE("a calibration killed at any point resumes to the same answer",
   // Killed early, in the middle of the search, and during the identifiability differences.
   for (int kill_at : {3, total / 2, total - 2}) {
     CAPTURE(kill_at);
-    TempDir out("kill");
-    FakeDem dying;
-    dying.throw_at = kill_at;
-    CHECK_THROWS_AS(Calibrate(job, &dying, out.str()), SimulatedKill);
-    FakeDem resumed_fake;
-    const CalibrationResult resumed = Calibrate(job, &resumed_fake, out.str());
+    int resumed_calls = 0;
+    const CalibrationResult resumed = KillAndResume(job, kill_at, "kill", &resumed_calls);
     CheckSameAnswer(reference, resumed);
     // Only what the killed job had not finished was simulated again.
-    CHECK(resumed_fake.calls == total - kill_at);
+    CHECK(resumed_calls == total - kill_at);
     CHECK(resumed.computed_evaluations == total - kill_at);
   }
 }
@@ -523,18 +533,15 @@ TEST_CASE("a finite-difference point below the optimum continues the local searc
   CHECK(stopped_at_value.optimizer.message.find("continuation") == std::string::npos);
   document["optimizer"].erase("stop_value");
 
-  // Killed inside the first continuation's local phase (the short search's evaluations and
-  // its 4 differences come first), resumed: the same answer, nothing computed twice.
-  const int kill_at = static_cast<int>(short_result.records.size()) - 2 + 1;
+  // Killed at the second new evaluation of the first continuation (the short search's 6
+  // evaluations and its 4 differences come first), resumed: the same answer, nothing computed
+  // twice.
+  const int kill_at = 6 + 4 + 1;
   REQUIRE(kill_at < fake.calls);
-  TempDir killed("continue_kill");
-  FakeDem dying;
-  dying.throw_at = kill_at;
-  CHECK_THROWS_AS(Calibrate(job, &dying, killed.str()), SimulatedKill);
-  FakeDem resumed_fake;
-  const CalibrationResult resumed = Calibrate(job, &resumed_fake, killed.str());
+  int resumed_calls = 0;
+  const CalibrationResult resumed = KillAndResume(job, kill_at, "continue_kill", &resumed_calls);
   CheckSameAnswer(result, resumed);
-  CHECK(resumed_fake.calls == fake.calls - kill_at);
+  CHECK(resumed_calls == fake.calls - kill_at);
   CHECK(resumed.replayed_evaluations == kill_at);
 }
 
