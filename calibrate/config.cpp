@@ -100,6 +100,7 @@ const std::vector<std::string> kSampleKeys = {"diameter_mm",
                                               "radius_max_mm",
                                               "particle_density_kg_m3",
                                               "porosity",
+                                              "porosity_tolerance",
                                               "seed",
                                               "generation_friction",
                                               "growth_steps",
@@ -156,6 +157,8 @@ void ParseSample(const Section& s, RunConfig* config) {
   RequirePositive(s.KeyPath("particle_density_kg_m3"), o.particle_density);
   o.porosity = s.Number("porosity", d.porosity);
   RequireInRange(s.KeyPath("porosity"), o.porosity, 0.2, 0.9);
+  o.porosity_tolerance = s.Number("porosity_tolerance", d.porosity_tolerance);
+  RequireInRange(s.KeyPath("porosity_tolerance"), o.porosity_tolerance, 1e-5, 0.05);
   o.seed = s.Unsigned("seed", d.seed);
 
   const json* friction = s.Find("generation_friction");
@@ -522,6 +525,7 @@ json ResolvedJson(const RunConfig& config) {
                  {"radius_max_mm", MetresToMillimetres(o.sample.radius_max)},
                  {"particle_density_kg_m3", o.sample.particle_density},
                  {"porosity", o.sample.porosity},
+                 {"porosity_tolerance", o.sample.porosity_tolerance},
                  {"seed", o.sample.seed},
                  {"growth_steps", o.sample.growth_steps},
                  {"max_settle_steps", o.sample.max_settle_steps},

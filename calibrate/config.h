@@ -4,7 +4,8 @@
 //
 // Schema (every key optional; the default is given after the key; units in the names):
 //   "sample":  diameter_mm 39.1, height_mm 80, radius_min_mm 0.85, radius_max_mm 1.41,
-//              particle_density_kg_m3 2700, porosity 0.40, seed 1,
+//              particle_density_kg_m3 2700, porosity 0.40, porosity_tolerance 0.0005,
+//              seed 1,
 //              generation_friction "auto" (the friction during growth that makes the
 //              consolidated porosity the target, found by search; or a number >= 0),
 //              growth_steps 4000, max_settle_steps 2000, settle_force_ratio 0.01
@@ -54,6 +55,11 @@
 #include "kernel/protocol/triaxial_test.h"
 
 namespace triaxcal::calibrate {
+
+// The consolidated-porosity tolerance of every job written before `sample.porosity_tolerance`
+// existed. Fingerprints and packing names leave the key out at this value, so those jobs'
+// journals and packing caches stay valid.
+inline constexpr double kPorosityToleranceOfOlderJobs = 0.003;
 
 struct RunConfig {
   // Every option of one triaxial test, SI. base.confining_stress holds the first confining

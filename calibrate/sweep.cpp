@@ -602,6 +602,12 @@ SweepPlan PlanSweep(const SweepJob& job) {
   if (base.contains("engine") && base["engine"].is_object()) base["engine"].erase("threads");
   std::string text = std::string(kFingerprintFormat) + "\n" + base.dump() + "\n";
   for (const SweepParameter& p : job.parameters) text += p.key + "\n";
+  // A base without the key meant this tolerance before the key existed, and another one since:
+  // the tolerance in force enters unless it is the old one (so those journals resume).
+  const double tolerance = job.base.base.sample.porosity_tolerance;
+  if (tolerance != kPorosityToleranceOfOlderJobs) {
+    text += "sample.porosity_tolerance " + json(tolerance).dump() + "\n";
+  }
   plan.fingerprint = std::string(kFingerprintFormat) + ":" + Fnv1a64(text);
   return plan;
 }

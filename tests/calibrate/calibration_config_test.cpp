@@ -2,13 +2,13 @@
 // defaults and fingerprint, and every kind of bad job rejected with key, value and rule.
 #include "calibrate/calibration_config.h"
 
-#include "calibrate/calibration.h"
-
 #include <catch2/catch.hpp>
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include "calibrate/calibration.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/job_fixtures.h"
 
@@ -302,6 +302,63 @@ TEST_CASE("durations on progress lines", "[calibrate][calibration_config]") {
   CHECK(DurationText(40.4) == "40 s");
   CHECK(DurationText(720.0) == "12 min");
   CHECK(DurationText(3.4 * 3600.0) == "3.4 h");
+}
+
+TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older jobs' one",
+          "[calibrate][calibration_config]") {
+  json job = TwinJob();
+  job["simulation"]["sample"]["porosity_tolerance"] = kPorosityToleranceOfOlderJobs;
+  const CalibrationJob older = ParseCalibrationJob(job, kSourceDir);
+  CHECK(older.resolved["simulation"]["sample"]["porosity_tolerance"] ==
+        kPorosityToleranceOfOlderJobs);
+  job["simulation"]["sample"]["porosity_tolerance"] = 0.0005;
+  const CalibrationJob tighter = ParseCalibrationJob(job, kSourceDir);
+  CHECK(tighter.simulation.base.sample.porosity_tolerance == 0.0005);
+  CHECK(tighter.fingerprint != older.fingerprint);
+  job["simulation"]["sample"]["porosity_tolerance"] = 0.1;
+  CHECK(ErrorOf(job) == "simulation.sample.porosity_tolerance = 0.1: must be in [1e-05, 0.05]");
+}
+
+// Every committed calibration result folder must resume with the job it records: a change that
+// moves the fingerprint of an old job (a new key, a changed default) would orphan its journal.
+TEST_CASE("the committed result folders' journals match their resolved jobs",
+          "[calibrate][calibration_config]") {
+  namespace fs = std::filesystem;
+  int folders = 0, job_files = 0;
+  for (const char* experiment : {"table2", "fundao"}) {
+    const fs::path results = fs::path(kSourceDir) / "experiments" / experiment / "results";
+    for (const fs::directory_entry& entry : fs::directory_iterator(results)) {
+      const fs::path journal = entry.path() / "journal.jsonl";
+      const fs::path resolved = entry.path() / "resolved.json";
+      if (!fs::exists(journal) || !fs::exists(resolved)) continue;
+      INFO(entry.path().string());
+      std::ifstream journal_in(journal), resolved_in(resolved);
+      std::string header;
+      std::getline(journal_in, header);
+      json job = json::parse(resolved_in);
+      // The resolved job records each lab file's content hash; the parser computes it again.
+      for (json& condition : job["conditions"]) condition.erase("lab_content_fnv1a64");
+      // Written before the key existed, a resolved job lacks it and meant the older tolerance.
+      json& sample = job["simulation"]["sample"];
+      if (!sample.contains("porosity_tolerance")) {
+        sample["porosity_tolerance"] = kPorosityToleranceOfOlderJobs;
+      }
+      // Lab paths in a resolved job are relative to the job file's folder, two levels up.
+      const std::string folder = (entry.path().parent_path().parent_path()).string();
+      const std::string fingerprint = json::parse(header)["fingerprint"];
+      CHECK(fingerprint == ParseCalibrationJob(job, folder).fingerprint);
+      // ... and so does the job file of the same name, which resumes the folder.
+      const fs::path job_file = fs::path(folder) / (entry.path().filename().string() + ".json");
+      if (fs::exists(job_file)) {
+        std::ifstream job_in(job_file);
+        CHECK(fingerprint == ParseCalibrationJob(json::parse(job_in), folder).fingerprint);
+        ++job_files;
+      }
+      ++folders;
+    }
+  }
+  CHECK(folders >= 10);
+  CHECK(job_files >= 10);
 }
 
 }  // namespace

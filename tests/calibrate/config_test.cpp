@@ -33,7 +33,7 @@ const char* const kIssueExample = R"({
 // exactly (39.7 mm, 0.123 %), so the round trip is tested where rounding could bite.
 const char* const kEveryKey = R"({
   "sample":  { "diameter_mm": 39.7, "height_mm": 81.3, "radius_min_mm": 0.81, "radius_max_mm": 1.37,
-               "particle_density_kg_m3": 2650.5, "porosity": 0.417, "seed": 12345678901,
+               "particle_density_kg_m3": 2650.5, "porosity": 0.417, "porosity_tolerance": 0.00123, "seed": 12345678901,
                "generation_friction": 0.17, "growth_steps": 3000, "max_settle_steps": 15000,
                "settle_force_ratio": 0.02 },
   "contact": { "friction": 0.45, "kn_N_per_m": 61234.5, "kn_over_ks": 1.37, "local_damping": 0.65,
@@ -77,6 +77,7 @@ void CheckSameConfig(const RunConfig& a, const RunConfig& b) {
   CHECK(x.sample.radius_max == y.sample.radius_max);
   CHECK(x.sample.particle_density == y.sample.particle_density);
   CHECK(x.sample.porosity == y.sample.porosity);
+  CHECK(x.sample.porosity_tolerance == y.sample.porosity_tolerance);
   CHECK(x.sample.seed == y.sample.seed);
   CHECK(x.sample.generation_friction == y.sample.generation_friction);
   CHECK(x.sample.growth_steps == y.sample.growth_steps);
@@ -240,6 +241,8 @@ TEST_CASE("values of the wrong type are rejected naming the key", "[calibrate][c
 TEST_CASE("values out of range are rejected naming key, value and range", "[calibrate][config]") {
   CHECK(ErrorOf(R"({"sample": {"porosity": 0.95}})") ==
         "sample.porosity = 0.95: must be in [0.2, 0.9]");
+  CHECK(ErrorOf(R"({"sample": {"porosity_tolerance": 0}})") ==
+        "sample.porosity_tolerance = 0: must be in [1e-05, 0.05]");
   CHECK(ErrorOf(R"({"test": {"confining_kPa": [100, -5]}})") ==
         "test.confining_kPa[1] = -5: must be > 0");
   CHECK(ErrorOf(R"({"test": {"confining_kPa": 0}})") == "test.confining_kPa = 0: must be > 0");

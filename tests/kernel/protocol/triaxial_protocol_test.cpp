@@ -62,8 +62,8 @@ TriaxialResult Shear(Drainage drainage, int threads = 2) {
 TEST_CASE("preparation reaches the target porosity by choosing the generation friction",
           "[kernel][protocol]") {
   const std::shared_ptr<const Packing> packing = SharedPacking();
-  // The search accepts 0.003 (SampleOptions::porosity_tolerance); the issue asks for 0.005.
-  CHECK(std::fabs(packing->porosity - 0.43) <= 0.003);
+  // The search accepts SampleOptions::porosity_tolerance (0.0005); the issue asks for 0.005.
+  CHECK(std::fabs(packing->porosity - 0.43) <= SampleOptions().porosity_tolerance);
   CHECK(packing->generation_friction >= 0.0);
   CHECK(packing->confining_stress == 100e3);
 }
