@@ -1026,9 +1026,7 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
   key["engine"].erase("threads");
   // Read only after preparation (kernel::TriaxialOptions); absent from older jobs' keys.
   key["engine"].erase("time_step_limit_fraction");
-  if (o.sample.porosity_tolerance == kPorosityToleranceOfOlderJobs) {
-    key["sample"].erase("porosity_tolerance");
-  }
+  EraseKeysOlderJobsLacked(o.sample, &key["sample"]);
   key["porosity_bits"] = Hex(o.sample.porosity);
   key["confining_bits"] = Hex(o.confining_stress);
   key["seed"] = o.sample.seed;

@@ -751,9 +751,7 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   if (job.simulation.base.time_step_limit_fraction == 0.0) {
     fingerprinted["simulation"]["engine"].erase("time_step_limit_fraction");
   }
-  if (base.sample.porosity_tolerance == kPorosityToleranceOfOlderJobs) {
-    fingerprinted["simulation"]["sample"].erase("porosity_tolerance");
-  }
+  EraseKeysOlderJobsLacked(base.sample, &fingerprinted["simulation"]["sample"]);
   fingerprinted.erase("evaluation");
   fingerprinted["optimizer"].erase("max_evaluations");
   fingerprinted["optimizer"].erase("global_max_evaluations");

@@ -233,6 +233,16 @@ RunConfig LoadRunConfig(const std::string& path);
 // value is written as the shortest decimal that converts back to the same double).
 nlohmann::json ResolvedJson(const RunConfig& config);
 
+// Removes from a resolved "sample" section the keys that jobs written before them lacked, where
+// they hold the value those jobs used (today: porosity_tolerance at
+// kPorosityToleranceOfOlderJobs), so fingerprints and packing names made from it stay valid.
+inline void EraseKeysOlderJobsLacked(const kernel::SampleOptions& sample,
+                                     nlohmann::json* resolved_sample) {
+  if (sample.porosity_tolerance == kPorosityToleranceOfOlderJobs) {
+    resolved_sample->erase("porosity_tolerance");
+  }
+}
+
 // The kernel options of run `index` (0-based into confining_stresses): base with that confining
 // stress.
 kernel::TriaxialOptions OptionsForConfining(const RunConfig& config, std::size_t index);
