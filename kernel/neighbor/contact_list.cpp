@@ -10,9 +10,12 @@
 namespace triaxcal::kernel {
 namespace {
 
-bool Worth(const ContactHistory& h) {
-  return h.bonded || h.active || h.shear_force.x != 0.0 || h.shear_force.y != 0.0 ||
-         h.shear_force.z != 0.0;
+// Whether pair p of the list has a history worth handing over. Read from the arrays, not from a
+// ContactHistory copy: GCC tests a copy's two flag bytes with one 16-bit load of the two byte
+// stores just made, a failed store-to-load forwarding that cost ~4 % of the bench's whole run.
+bool WorthKeeping(const ContactList& list, std::size_t p) {
+  return (list.bonded[p] | list.active[p]) != 0 || list.shear_x[p] != 0.0 ||
+         list.shear_y[p] != 0.0 || list.shear_z[p] != 0.0;
 }
 
 // Buckets the old list's histories worth keeping by the current index of their lower particle,
@@ -26,7 +29,7 @@ void BucketOldHistory(const ContactList& old, std::size_t n,
   lower.assign(old.size(), -1);
   auto remap = [&](std::int32_t k) { return new_index_of_old.empty() ? k : new_index_of_old[k]; };
   for (std::size_t p = 0; p < old.size(); ++p) {
-    if (!Worth(old.history(p))) continue;
+    if (!WorthKeeping(old, p)) continue;
     lower[p] = std::min(remap(old.first[p]), remap(old.second[p]));
     ++begin[lower[p] + 1];
   }
@@ -56,15 +59,6 @@ inline bool WithinSkin(const Vec3* __restrict position, const double* __restrict
   return SquaredNorm(position[j] - xi) < reach * reach;
 }
 
-// Appends to `out` every j in [from, to) within the skin of particle i (at xi, radius ri).
-inline void ScanRange(const Vec3* position, const double* radius, const Vec3& xi, double ri,
-                      double skin, std::int32_t from, std::int32_t to,
-                      std::vector<std::int32_t>* out) {
-  for (std::int32_t j = from; j < to; ++j) {
-    if (WithinSkin(position, radius, xi, ri, skin, j)) out->push_back(j);
-  }
-}
-
 // Partners j > i of particle i within the skin, in increasing order, when particles are in cell
 // order. Then the cells with higher indices than i's own (the only ones holding higher particle
 // indices) are the upper half of its neighbourhood: the rest of its own row of cells along x,
@@ -78,22 +72,43 @@ void ScanCellOrdered(const Particles& p, const CellGrid& grid, double skin, std:
   int cx, cy, cz;
   grid.CellCoords(grid.cell_of_particle()[i], &cx, &cy, &cz);
   const int x_lo = std::max(cx - 1, 0), x_hi = std::min(cx + 1, nx - 1);
-  const Vec3 xi = p.position[i];
-  const double ri = p.radius[i];
-  const Vec3* position = p.position.data();
-  const double* radius = p.radius.data();
-  const int own_row = (cz * ny + cy) * nx;
-  ScanRange(position, radius, xi, ri, skin, i + 1, start[own_row + x_hi + 1], out);
+  std::int32_t from[5], to[5];
+  int ranges = 0;
+  const auto add_range = [&](std::int32_t a, std::int32_t b) {
+    from[ranges] = a;
+    to[ranges] = b;
+    ++ranges;
+  };
+  add_range(i + 1, start[(cz * ny + cy) * nx + x_hi + 1]);
   if (cy + 1 < ny) {
     const int row = (cz * ny + cy + 1) * nx;
-    ScanRange(position, radius, xi, ri, skin, start[row + x_lo], start[row + x_hi + 1], out);
+    add_range(start[row + x_lo], start[row + x_hi + 1]);
   }
   if (cz + 1 < nz) {
     for (int y = std::max(cy - 1, 0); y <= std::min(cy + 1, ny - 1); ++y) {
       const int row = ((cz + 1) * ny + y) * nx;
-      ScanRange(position, radius, xi, ri, skin, start[row + x_lo], start[row + x_hi + 1], out);
+      add_range(start[row + x_lo], start[row + x_hi + 1]);
     }
   }
+  // Every candidate is written and the count advanced by the test's outcome: about one candidate
+  // in ten is a pair, a branch the predictor misses often.
+  std::size_t candidates = 0;
+  for (int r = 0; r < ranges; ++r) candidates += static_cast<std::size_t>(to[r] - from[r]);
+  const std::size_t base = out->size();
+  out->resize(base + candidates);
+  std::int32_t* __restrict found = out->data() + base;
+  std::size_t count = 0;
+  const Vec3 xi = p.position[i];
+  const double ri = p.radius[i];
+  const Vec3* position = p.position.data();
+  const double* radius = p.radius.data();
+  for (int r = 0; r < ranges; ++r) {
+    for (std::int32_t j = from[r]; j < to[r]; ++j) {
+      found[count] = j;
+      count += WithinSkin(position, radius, xi, ri, skin, j);
+    }
+  }
+  out->resize(base + count);
 }
 
 // The same for particles in any order: all 27 cells through the grid's item list, then sorted.
