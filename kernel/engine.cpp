@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <utility>
 
@@ -66,6 +67,7 @@ std::int32_t Engine::AddParticle(const Vec3& position, double radius, double den
   RequirePositive("particle.density", density);
   const auto id = static_cast<std::int32_t>(particles_.size());
   particles_.Add(position, radius, density, id);
+  packed_current_ = false;
   for (auto& h : wall_history_) h.emplace_back();
   for (auto& r : wall_record_) r.emplace_back();
   rebuild_requested_ = true;
@@ -154,6 +156,24 @@ void Engine::ScaleRadii(double factor) {
     particles_.SetRadius(i, r * factor);
   }
   radius_growth_ += growth;
+  packed_current_ = false;
+}
+
+bool Engine::PackedRowsMatchParticles() const {
+  if (packed_particles_.size() != particles_.size()) return false;
+  const Particles& p = particles_;
+  const auto same = [](const double* row, const Vec3& v) {  // bit for bit, -0.0 and NaN too
+    return std::memcmp(row, &v.x, 3 * sizeof(double)) == 0;
+  };
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const PackedParticle& r = packed_particles_[i];
+    if (!same(&r.x, p.position[i]) || !same(&r.vx, p.velocity[i]) ||
+        !same(&r.wx, p.angular_velocity[i]) ||
+        std::memcmp(&r.radius, &p.radius[i], sizeof(double)) != 0) {
+      return false;
+    }
+  }
+  return true;
 }
 
 bool Engine::NeedsRebuild() const {
@@ -184,6 +204,7 @@ void Engine::Rebuild() {
     new_index_of_old.resize(n);
     for (std::size_t k = 0; k < n; ++k) new_index_of_old[order[k]] = static_cast<std::int32_t>(k);
     particles_.Permute(order, threads_);
+    packed_current_ = false;
     for (auto& h : wall_history_) PermuteByOrder(order, threads_, &h);
     grid_.ApplyOrder();
   }
@@ -306,9 +327,9 @@ inline void SumContributions(const ContributionView& v, long i, Vec3* f, Vec3* t
 void Engine::ComputePairForces() {
   const LinearContactParams& law = model_.linear;
   if (law.normal_damping_ratio == 0.0 && law.shear_damping_ratio == 0.0) {
-    const BondBreaks broke =
-        ComputeUndampedPairForces(particles_, law, model_.bond, time_step_, threads_,
-                                  bonds_remaining_ > 0, &contacts_, &packed_particles_);
+    const BondBreaks broke = ComputeUndampedPairForces(particles_, law, model_.bond, time_step_,
+                                                       threads_, bonds_remaining_ > 0, &contacts_,
+                                                       &packed_particles_, packed_current_);
     bond_breaks_.tensile += broke.tensile;
     bond_breaks_.shear += broke.shear;
     bonds_remaining_ -= broke.tensile + broke.shear;
@@ -369,9 +390,15 @@ void Engine::IntegrateParticles() {
   motion.dt = dt;
   motion.local_damping = options_.local_damping;
   motion.gravity = options_.gravity;
-  const MotionArrays arrays{
-      p.force,    p.torque,     p.velocity, p.angular_velocity, p.position, position_ref_.data(),
-      p.inv_mass, p.inv_inertia};
+  // The update writes the moved particles' rows for the next force pass as it goes, from the
+  // values in its registers (a separate pack pass at the start of the force pass cost ~4 % of
+  // a step, and at 2 threads a barrier).
+  packed_particles_.resize(particles_.size());
+  const MotionArrays arrays{p.force,    p.torque,
+                            p.velocity, p.angular_velocity,
+                            p.position, position_ref_.data(),
+                            p.inv_mass, p.inv_inertia,
+                            p.radius,   packed_particles_.data()};
   double max_d2 = 0.0;
   WallTally tallies[kMaxWalls];
 
@@ -419,6 +446,7 @@ void Engine::IntegrateParticles() {
   }
   for (int w = 0; w < walls; ++w) WallTallyOf(w) = tallies[w];
   max_displacement_ = std::sqrt(max_d2);
+  packed_current_ = true;
 }
 
 Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {

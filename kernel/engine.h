@@ -107,8 +107,17 @@ class Engine {
   const EngineOptions& options() const { return options_; }
   void set_local_damping(double alpha);
 
-  Particles& particles() { return particles_; }
+  // Changes through this reference must be made before the next Step(): calling it marks the
+  // force pass's copy of the particles' state (their packed rows) stale, so the next step packs
+  // them afresh; a change made later, through a reference kept across steps, would go unseen.
+  Particles& particles() {
+    packed_current_ = false;
+    return particles_;
+  }
   const Particles& particles() const { return particles_; }
+  // For tests: whether the force pass's packed rows are marked current, and whether they are.
+  bool packed_rows_marked_current() const { return packed_current_; }
+  bool PackedRowsMatchParticles() const;
   const ContactList& contacts() const { return contacts_; }
   std::vector<PlaneWall>& planes() { return planes_; }
   const std::vector<PlaneWall>& planes() const { return planes_; }
@@ -153,7 +162,9 @@ class Engine {
   Particles particles_;
   ContactList contacts_;
   ContactListScratch contact_scratch_;
-  std::vector<PackedParticle> packed_particles_;  // the force pass's scratch rows
+  // The force pass's rows; current (equal to particles_) after each step's particle update, until
+  // anything else changes the particles (reordering, radii, the mutable accessor).
+  std::vector<PackedParticle> packed_particles_;
   CellGrid grid_;
   std::vector<PlaneWall> planes_;
   std::vector<CylinderWall> cylinders_;
@@ -176,6 +187,7 @@ class Engine {
   double radius_growth_ = 0.0;     // largest radius increase since the last rebuild, m
   bool rebuild_requested_ = true;
   bool list_valid_ = false;
+  bool packed_current_ = false;  // packed_particles_ hold particles_'s state
 
   double time_step_ = 0.0;
   double time_ = 0.0;

@@ -9,6 +9,7 @@
 
 #include "kernel/core/simd_path.h"
 #include "kernel/neighbor/contact_list.h"
+#include "kernel/state/packed_particle.h"
 #include "kernel/state/particles.h"
 
 namespace triaxcal::kernel {
@@ -16,16 +17,6 @@ namespace triaxcal::kernel {
 // Pairs per block: the list is padded to a whole number of blocks, so every pair goes through
 // the same instructions whatever the schedule.
 constexpr int kPairBlock = static_cast<int>(kPairPadding);
-
-// One particle's state as the pass reads it, in three 32-byte rows: the gather loads a pair's
-// particles with six whole-row loads from one 96-byte record (instead of 28 scalar loads from
-// four arrays) and transposes them in registers. Copied from Particles at the start of every
-// pass (about 4 % of the step), so nothing else has to keep a second copy of the state in step.
-struct alignas(32) PackedParticle {
-  double x, y, z, radius;       // m
-  double vx, vy, vz, unused_v;  // m/s
-  double wx, wy, wz, unused_w;  // rad/s
-};
 
 // One block's particle data, gathered into lanes so the arithmetic runs on whole vectors.
 struct alignas(64) BlockInput {

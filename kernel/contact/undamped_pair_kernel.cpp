@@ -9,7 +9,8 @@ namespace {
 template <bool kBonds>
 BondBreaks UndampedPairForces(const Particles& particles, const LinearContactParams& params,
                               const BondStrength& bond, double dt, int threads, ContactList* list,
-                              std::vector<PackedParticle>* packed_particles, SimdPath path) {
+                              std::vector<PackedParticle>* packed_particles, bool rows_current,
+                              SimdPath path) {
   const long n = static_cast<long>(particles.size());
   packed_particles->resize(particles.size());  // allocates only when the particle count grows
   PackedParticle* __restrict packed = packed_particles->data();
@@ -33,13 +34,16 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
 
 #pragma omp parallel num_threads(threads)                                                   \
     firstprivate(packed, first, second, shear_x, shear_y, shear_z, active, bonded, records, \
-                 own_slot, incoming_slot, kn, ks_dt, mu, tensile, shear2, path)
+                 own_slot, incoming_slot, kn, ks_dt, mu, tensile, shear2, rows_current, path)
   {
-    // Each thread packs an equal share of the particles; the barrier at the end of the loop
-    // makes every row visible before any pair reads it.
+    // Unless the rows are current (the last step's particle update wrote them), each thread
+    // packs an equal share of the particles; the barrier at the end of the loop makes every row
+    // visible before any pair reads it.
+    if (!rows_current) {
 #pragma omp for schedule(static)
-    for (long c = 0; c < threads; ++c) {
-      PackParticles(particles, n * c / threads, n * (c + 1) / threads, packed, path);
+      for (long c = 0; c < threads; ++c) {
+        PackParticles(particles, n * c / threads, n * (c + 1) / threads, packed, path);
+      }
     }
 #pragma omp for schedule(static) reduction(+ : broke_tensile, broke_shear)
     for (long b = 0; b < blocks; ++b) {
@@ -148,10 +152,12 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
 BondBreaks ComputeUndampedPairForces(const Particles& particles, const LinearContactParams& params,
                                      const BondStrength& bond, double dt, int threads,
                                      bool any_bonded, ContactList* list,
-                                     std::vector<PackedParticle>* packed, SimdPath path) {
-  return any_bonded
-             ? UndampedPairForces<true>(particles, params, bond, dt, threads, list, packed, path)
-             : UndampedPairForces<false>(particles, params, bond, dt, threads, list, packed, path);
+                                     std::vector<PackedParticle>* packed, bool rows_current,
+                                     SimdPath path) {
+  return any_bonded ? UndampedPairForces<true>(particles, params, bond, dt, threads, list, packed,
+                                               rows_current, path)
+                    : UndampedPairForces<false>(particles, params, bond, dt, threads, list, packed,
+                                                rows_current, path);
 }
 
 }  // namespace triaxcal::kernel

@@ -22,14 +22,15 @@ namespace triaxcal::kernel {
 
 // Computes every listed pair's force and torques into its contribution record and updates the
 // pairs' history (shear spring, bond, activity). Requires zero damping ratios; `any_bonded`
-// false promises that no listed pair is bonded. `packed` is the caller's scratch buffer, kept
-// between steps so that the step allocates nothing; `path` picks the gather and scatter (both
-// give the same bits; the portable one is there for tests and non-AVX builds). Returns the bonds
-// that broke in this step.
+// false promises that no listed pair is bonded. `packed` holds the particles' rows, kept between
+// steps so that the step allocates nothing: packed from `particles` first unless `rows_current`
+// promises that they already hold the particles' present state (the engine's particle update
+// writes them). `path` picks the pack, gather and scatter (all give the same bits; the portable
+// ones are there for tests and non-AVX builds). Returns the bonds that broke in this step.
 BondBreaks ComputeUndampedPairForces(const Particles& particles, const LinearContactParams& params,
                                      const BondStrength& bond, double dt, int threads,
                                      bool any_bonded, ContactList* list,
-                                     std::vector<PackedParticle>* packed,
+                                     std::vector<PackedParticle>* packed, bool rows_current = false,
                                      SimdPath path = kFastestSimdPath);
 
 }  // namespace triaxcal::kernel

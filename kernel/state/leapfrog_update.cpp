@@ -57,6 +57,9 @@ double MoveScalar(const MotionArrays& a, const MotionParams& m, long first, long
       x[c] = MulAdd(v[c], m.dt, x[c]);
       displacement[3 * k + c] = x[c] - x0[c];
     }
+    if (a.rows != nullptr) {
+      a.rows[i] = {x[0], x[1], x[2], a.radius[i], v[0], v[1], v[2], 0.0, w[0], w[1], w[2], 0.0};
+    }
   }
   return LargestSquare(displacement, count);
 }
@@ -81,6 +84,19 @@ inline __m256d LocallyDamped(__m256d f, __m256d v, __m256d alpha) {
   return _mm256_sub_pd(f, _mm256_and_pd(moving, reduction));
 }
 
+// Four particles' rows from their 3-vectors as three registers r0 = (a0 a1 a2 b0), r1 = (b1 b2 c0
+// c1), r2 = (c2 d0 d1 d2) (as the update holds them): (a0 a1 a2 .), (b0 b1 b2 .), ... with lane 3
+// set to `last` (a per-particle value, one per lane).
+inline void RowsOfFour(__m256d r0, __m256d r1, __m256d r2, __m256d last, __m256d* rows) {
+  const __m256d b = _mm256_permute4x64_pd(_mm256_permute2f128_pd(r0, r1, 0x21), 0xF9);
+  const __m256d c = _mm256_permute2f128_pd(r1, r2, 0x21);
+  const __m256d d = _mm256_permute4x64_pd(r2, 0xF9);
+  rows[0] = _mm256_blend_pd(r0, _mm256_permute4x64_pd(last, 0x00), 0b1000);
+  rows[1] = _mm256_blend_pd(b, _mm256_permute4x64_pd(last, 0x55), 0b1000);
+  rows[2] = _mm256_blend_pd(c, _mm256_permute4x64_pd(last, 0xAA), 0b1000);
+  rows[3] = _mm256_blend_pd(d, _mm256_permute4x64_pd(last, 0xFF), 0b1000);
+}
+
 double MoveFour(const MotionArrays& a, const MotionParams& m, long first) {
   const bool has_gravity = m.gravity.x != 0.0 || m.gravity.y != 0.0 || m.gravity.z != 0.0;
   const __m256d dt = _mm256_set1_pd(m.dt), alpha = _mm256_set1_pd(m.local_damping);
@@ -96,6 +112,7 @@ double MoveFour(const MotionArrays& a, const MotionParams& m, long first) {
   const __m256d mass_of[3] = {mass.lo, mass.mid, mass.hi};
   const auto [f, t, v, w, x, x0] = ComponentsAt(a, first);
   alignas(32) double displacement[3 * kMoveBlock];
+  __m256d x_rows[3], v_rows[3], w_rows[3];
   for (int r = 0; r < 3; ++r) {
     const int o = 4 * r;
     const __m256d fr = _mm256_fmadd_pd(gravity[r], mass_of[r], _mm256_loadu_pd(f + o));
@@ -109,6 +126,22 @@ double MoveFour(const MotionArrays& a, const MotionParams& m, long first) {
     _mm256_storeu_pd(w + o, w_new);
     _mm256_storeu_pd(x + o, x_new);
     _mm256_store_pd(displacement + o, _mm256_sub_pd(x_new, _mm256_loadu_pd(x0 + o)));
+    x_rows[r] = x_new;
+    v_rows[r] = v_new;
+    w_rows[r] = w_new;
+  }
+  if (a.rows != nullptr) {
+    __m256d x[4], v[4], w[4];
+    const __m256d zero = _mm256_setzero_pd();
+    RowsOfFour(x_rows[0], x_rows[1], x_rows[2], _mm256_loadu_pd(a.radius + first), x);
+    RowsOfFour(v_rows[0], v_rows[1], v_rows[2], zero, v);
+    RowsOfFour(w_rows[0], w_rows[1], w_rows[2], zero, w);
+    for (int k = 0; k < 4; ++k) {
+      PackedParticle* row = a.rows + first + k;
+      _mm256_store_pd(&row->x, x[k]);
+      _mm256_store_pd(&row->vx, v[k]);
+      _mm256_store_pd(&row->wx, w[k]);
+    }
   }
   return LargestSquare(displacement, kMoveBlock);
 }

@@ -13,6 +13,7 @@
 
 #include "kernel/core/simd_path.h"
 #include "kernel/core/vec3.h"
+#include "kernel/state/packed_particle.h"
 #include "kernel/state/particles.h"
 
 namespace triaxcal::kernel {
@@ -35,6 +36,10 @@ struct MotionArrays {
   const Vec3* __restrict reference;  // positions at the last rebuild
   const double* __restrict inv_mass;
   const double* __restrict inv_inertia;
+  const double* __restrict radius;
+  // out, if not null: the moved particles' rows for the next pair pass (position, radius,
+  // velocity, angular velocity), written from the values just computed.
+  PackedParticle* __restrict rows = nullptr;
 };
 
 // Local damping (PFC): each component of the force is reduced by alpha |F| against the motion
@@ -45,7 +50,8 @@ inline double LocallyDamped(double f, double v, double alpha) {
 }
 
 // Moves particles [first, first + count), count <= kMoveBlock, one step: adds gravity to the
-// force, updates velocities (local damping), angular velocities and positions. Returns the
+// force, updates velocities (local damping), angular velocities and positions, and writes their
+// rows if `a.rows` is set. Returns the
 // largest squared displacement from the reference among them, m^2.
 double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count,
                          SimdPath path = kFastestSimdPath);

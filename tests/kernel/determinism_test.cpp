@@ -79,3 +79,55 @@ TEST_CASE("1, 2 and 3 threads give bitwise-identical states after 1000 steps",
     CheckIdentical(one, RunWithThreads(threads));
   }
 }
+
+TEST_CASE("the rows the particle update writes for the force pass are the particles' state",
+          "[kernel][determinism]") {
+  // The force pass reads the particles from packed rows, which the update writes as it moves
+  // them; anything else that changes the particles must mark the rows stale so the next step
+  // packs them afresh. Stepping on the update's rows must give the bits of packing every step.
+  auto run = [](bool repack_every_step) {
+    SampleOptions sample;
+    sample.diameter = 12e-3;
+    sample.height = 16e-3;
+    sample.radius_min = 0.5e-3;
+    sample.radius_max = 0.8e-3;
+    sample.growth_steps = 1000;
+    sample.max_settle_steps = 500;
+    EngineOptions options;
+    options.threads = 3;
+    ContactModel model;
+    model.linear.normal_stiffness = 6e4;
+    model.linear.shear_stiffness = 6e4 / 1.33;
+    model.linear.friction = 0.5;
+    model.bond.tensile = 0.05;  // weak bonds: the bonded pass, and some breaks
+    model.bond.shear = 0.05;
+    LinearContactParams wall = model.linear;
+    wall.friction = 0.3;
+    auto engine = BuildCylindricalSample(sample, options, model, wall, nullptr);
+    engine->InstallBonds(0.02e-3);
+    engine->planes()[1].velocity = Vec3(0, 0, -0.2);
+    bool rows_always_current = true;
+    for (int s = 0; s < 600; ++s) {
+      if (repack_every_step) engine->particles();  // the mutable accessor marks the rows stale
+      engine->Step();
+      rows_always_current = rows_always_current && engine->packed_rows_marked_current() &&
+                            engine->PackedRowsMatchParticles();
+    }
+    CHECK(rows_always_current);
+    CHECK(engine->timing().rebuilds > 2);  // rows repacked after reordering, too
+    Snapshot s;
+    const Engine& e = *engine;
+    s.position = e.particles().position;
+    s.velocity = e.particles().velocity;
+    s.angular_velocity = e.particles().angular_velocity;
+    s.id = e.particles().id;
+    s.top_force = e.planes()[1].tally.normal_force;
+    s.lateral_force = e.cylinders()[0].tally.normal_force;
+    s.tensile_breaks = e.bond_breaks().tensile;
+    s.shear_breaks = e.bond_breaks().shear;
+    return s;
+  };
+  const Snapshot fused = run(false);
+  CHECK(fused.tensile_breaks + fused.shear_breaks > 0);
+  CheckIdentical(fused, run(true));
+}

@@ -17,11 +17,13 @@ namespace {
 
 struct State {
   std::vector<Vec3> force, torque, velocity, angular_velocity, position, reference;
-  std::vector<double> inv_mass, inv_inertia;
+  std::vector<double> inv_mass, inv_inertia, radius;
+  std::vector<PackedParticle> rows;
 
   MotionArrays arrays() {
     return {force.data(),    torque.data(),    velocity.data(), angular_velocity.data(),
-            position.data(), reference.data(), inv_mass.data(), inv_inertia.data()};
+            position.data(), reference.data(), inv_mass.data(), inv_inertia.data(),
+            radius.data(),   rows.data()};
   }
 };
 
@@ -46,7 +48,10 @@ State RandomState(int n) {
     s.reference.push_back(s.position.back() + Vec3(value(1e-4), value(1e-4), value(1e-4)));
     s.inv_mass.push_back(1.0 / rng.Uniform(1e-5, 3e-5));
     s.inv_inertia.push_back(1.0 / rng.Uniform(4e-12, 2e-11));
+    s.radius.push_back(rng.Uniform(0.85e-3, 1.41e-3));
   }
+  // Rows filled with a pattern that no update writes, so a row left unwritten shows.
+  s.rows.assign(n, PackedParticle{-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1});
   return s;
 }
 
@@ -78,6 +83,19 @@ TEST_CASE("the particle update gives the same bits on the AVX and the portable p
     CHECK(SameBits(fast.velocity, portable.velocity));
     CHECK(SameBits(fast.angular_velocity, portable.angular_velocity));
     CHECK(SameBits(fast.position, portable.position));
+    // Both write every moved particle's rows, with the same bits (unused lanes 0), and the rows
+    // hold the state just computed.
+    CHECK(std::memcmp(fast.rows.data(), portable.rows.data(), n * sizeof(PackedParticle)) == 0);
+    for (int i = 0; i < n; ++i) {
+      const PackedParticle& r = fast.rows[i];
+      INFO("particle " << i);
+      CHECK(std::memcmp(&r.x, &fast.position[i], sizeof(Vec3)) == 0);
+      CHECK(std::memcmp(&r.vx, &fast.velocity[i], sizeof(Vec3)) == 0);
+      CHECK(std::memcmp(&r.wx, &fast.angular_velocity[i], sizeof(Vec3)) == 0);
+      CHECK(r.radius == fast.radius[i]);
+      CHECK(r.unused_v == 0.0);
+      CHECK(r.unused_w == 0.0);
+    }
     // The update did something: a real test, not two copies left alone.
     const State untouched = RandomState(n);
     CHECK_FALSE(SameBits(fast.position, untouched.position));

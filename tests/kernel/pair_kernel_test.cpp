@@ -204,11 +204,12 @@ TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
     Scene fast = MakeScene(with_bonds);
     Scene portable = MakeScene(with_bonds);
     std::vector<PackedParticle> packed_fast, packed_portable;
-    const BondBreaks breaks_fast = ComputeUndampedPairForces(
-        fast.particles, law, bond, kDt, 2, with_bonds, &fast.list, &packed_fast, kFastestSimdPath);
+    const BondBreaks breaks_fast =
+        ComputeUndampedPairForces(fast.particles, law, bond, kDt, 2, with_bonds, &fast.list,
+                                  &packed_fast, false, kFastestSimdPath);
     const BondBreaks breaks_portable =
         ComputeUndampedPairForces(portable.particles, law, bond, kDt, 2, with_bonds, &portable.list,
-                                  &packed_portable, SimdPath::kPortable);
+                                  &packed_portable, false, SimdPath::kPortable);
     CHECK(breaks_fast.tensile == breaks_portable.tensile);
     CHECK(breaks_fast.shear == breaks_portable.shear);
     CHECK(SameBits(packed_fast, packed_portable));
