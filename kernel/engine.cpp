@@ -203,9 +203,9 @@ void Engine::Rebuild() {
     const std::vector<std::int32_t>& order = grid_.items();
     new_index_of_old.resize(n);
     for (std::size_t k = 0; k < n; ++k) new_index_of_old[order[k]] = static_cast<std::int32_t>(k);
-    particles_.Permute(order, threads_);
+    particles_.Permute(order, threads_, &permute_scratch_);
     packed_current_ = false;
-    for (auto& h : wall_history_) PermuteByOrder(order, threads_, &h);
+    for (auto& h : wall_history_) PermuteByOrder(order, threads_, &h, &history_scratch_);
     grid_.ApplyOrder();
   }
   RebuildContactList(particles_, grid_, options_.skin, new_index_of_old, threads_, &contacts_,

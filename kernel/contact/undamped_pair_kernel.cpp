@@ -45,7 +45,7 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
         PackParticles(particles, n * c / threads, n * (c + 1) / threads, packed, path);
       }
     }
-#pragma omp for schedule(static) reduction(+ : broke_tensile, broke_shear)
+#pragma omp for schedule(static) reduction(+ : broke_tensile, broke_shear) nowait
     for (long b = 0; b < blocks; ++b) {
       const long k0 = b * kPairBlock;
       BlockInput in;

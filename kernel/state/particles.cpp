@@ -26,12 +26,17 @@ void Particles::SetRadius(std::size_t i, double radius_m) {
   inv_inertia[i] = 1.0 / (0.4 * mass * radius_m * radius_m);  // solid sphere: I = 2/5 m r^2
 }
 
-void Particles::Permute(const std::vector<std::int32_t>& order, int threads) {
-  for (auto* v : {&position, &velocity, &angular_velocity, &force, &torque}) {
-    PermuteByOrder(order, threads, v);
-  }
-  for (auto* v : {&radius, &inv_mass, &inv_inertia, &density}) PermuteByOrder(order, threads, v);
-  PermuteByOrder(order, threads, &id);
+void Particles::Permute(const std::vector<std::int32_t>& order, int threads, Particles* scratch) {
+  PermuteByOrder(order, threads, &position, &scratch->position);
+  PermuteByOrder(order, threads, &velocity, &scratch->velocity);
+  PermuteByOrder(order, threads, &angular_velocity, &scratch->angular_velocity);
+  PermuteByOrder(order, threads, &force, &scratch->force);
+  PermuteByOrder(order, threads, &torque, &scratch->torque);
+  PermuteByOrder(order, threads, &radius, &scratch->radius);
+  PermuteByOrder(order, threads, &inv_mass, &scratch->inv_mass);
+  PermuteByOrder(order, threads, &inv_inertia, &scratch->inv_inertia);
+  PermuteByOrder(order, threads, &density, &scratch->density);
+  PermuteByOrder(order, threads, &id, &scratch->id);
 }
 
 }  // namespace triaxcal::kernel

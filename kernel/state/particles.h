@@ -14,16 +14,20 @@ namespace triaxcal::kernel {
 // Reorders `values` so that new index k holds old index order[k], on `threads` OpenMP threads
 // (each copies a contiguous range of new indices: the result is the same for any count). For
 // the particle arrays and for anything else kept per particle (the engine's wall histories).
+// `scratch` receives the new order and is swapped in: the caller keeps it for the next time, so
+// that a reorder neither allocates nor zero-fills (serial work that made the rebuild's
+// reordering slower on 2 threads than on 1).
 template <typename T>
-void PermuteByOrder(const std::vector<std::int32_t>& order, int threads, std::vector<T>* values) {
-  std::vector<T> permuted(values->size());
+void PermuteByOrder(const std::vector<std::int32_t>& order, int threads, std::vector<T>* values,
+                    std::vector<T>* scratch) {
+  scratch->resize(values->size());  // nothing to do in steady state
   const long n = static_cast<long>(order.size());
   const T* __restrict from = values->data();
-  T* __restrict to = permuted.data();
+  T* __restrict to = scratch->data();
   const std::int32_t* __restrict index = order.data();
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (long k = 0; k < n; ++k) to[k] = from[index[k]];
-  values->swap(permuted);
+  values->swap(*scratch);
 }
 
 struct Particles {
@@ -49,8 +53,9 @@ struct Particles {
   // Sets radius (and mass and inertia from the density) of particle i.
   void SetRadius(std::size_t i, double radius_m);
 
-  // Reorders every array so that new index k holds old index order[k] (PermuteByOrder).
-  void Permute(const std::vector<std::int32_t>& order, int threads = 1);
+  // Reorders every array so that new index k holds old index order[k] (PermuteByOrder), using
+  // and refilling `scratch`'s arrays as buffers.
+  void Permute(const std::vector<std::int32_t>& order, int threads, Particles* scratch);
 };
 
 }  // namespace triaxcal::kernel
