@@ -19,8 +19,6 @@
 namespace triaxcal::kernel {
 namespace {
 
-constexpr int kMaxWalls = 8;  // wall membership is a bit mask in one byte
-
 void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
   RequirePositive(prefix + "normal_stiffness", p.normal_stiffness);
   RequirePositive(prefix + "shear_stiffness", p.shear_stiffness);
@@ -69,7 +67,6 @@ std::int32_t Engine::AddParticle(const Vec3& position, double radius, double den
   particles_.Add(position, radius, density, id);
   packed_current_ = false;
   for (auto& h : wall_history_) h.emplace_back();
-  for (auto& r : wall_record_) r.emplace_back();
   rebuild_requested_ = true;
   return id;
 }
@@ -82,7 +79,6 @@ int Engine::AddPlane(const PlaneWall& wall) {
   w.SetNormal(w.normal);
   planes_.push_back(w);
   wall_history_.emplace_back(particles_.size());
-  wall_record_.emplace_back(particles_.size());
   rebuild_requested_ = true;
   return static_cast<int>(planes_.size()) - 1;
 }
@@ -93,7 +89,6 @@ int Engine::AddCylinder(const CylinderWall& wall) {
   RequirePositive("wall." + wall.name + ".radius", wall.radius);
   cylinders_.push_back(wall);
   wall_history_.emplace_back(particles_.size());
-  wall_record_.emplace_back(particles_.size());
   rebuild_requested_ = true;
   return static_cast<int>(cylinders_.size()) - 1;
 }
@@ -212,7 +207,7 @@ void Engine::Rebuild() {
                      &contact_scratch_);
 
   // Wall candidates: particles whose gap to the wall is below the skin. Others lose any history.
-  // Each particle's probes are its own (in parallel); the lists are then read off the masks.
+  // Each particle's probes are its own (in parallel).
   const int walls = wall_count();
   wall_mask_.resize(n);
   const long count = static_cast<long>(n);
@@ -225,18 +220,9 @@ void Engine::Rebuild() {
         mask |= static_cast<std::uint8_t>(1u << w);
       } else {
         wall_history_[w][i] = ContactHistory();
-        wall_record_[w][i] = WallContactRecord();
       }
     }
     wall_mask_[i] = mask;
-  }
-  wall_candidates_.resize(walls);
-  for (int w = 0; w < walls; ++w) {
-    std::vector<std::int32_t>& candidates = wall_candidates_[w];
-    candidates.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (wall_mask_[i] & (1u << w)) candidates.push_back(static_cast<std::int32_t>(i));
-    }
   }
 
   position_ref_ = particles_.position;
@@ -401,6 +387,8 @@ void Engine::IntegrateParticles() {
                             p.radius,   packed_particles_.data()};
   double max_d2 = 0.0;
   WallTally tallies[kMaxWalls];
+  if (wall_contacts_.size() < static_cast<std::size_t>(threads_)) wall_contacts_.resize(threads_);
+  ThreadWallContacts* contact_lists = wall_contacts_.data();
 
   // Each thread takes one contiguous range of whole blocks (the last may be partial), the same
   // particles whose rows it packed and, near enough, whose pairs it computed in the force pass.
@@ -410,6 +398,8 @@ void Engine::IntegrateParticles() {
     firstprivate(dt, p, contributions, mask, walls, motion, arrays)
   {
     const int team = omp_get_num_threads();
+    ThreadWallContacts* found = contact_lists + omp_get_thread_num();
+    for (int w = 0; w < walls; ++w) found->of_wall[w].clear();
     const auto range = [n, blocks, team](int t) {
       return std::pair<long, long>(blocks * t / team * kMoveBlock,
                                    std::min(n, blocks * (t + 1) / team * kMoveBlock));
@@ -422,7 +412,7 @@ void Engine::IntegrateParticles() {
         SumContributions(contributions, i, &f, &t);
         if (mask[i]) {
           // Returned by value: taking the accumulators' addresses would force them to memory.
-          const WallLoad wall = WallContacts(i, walls, dt);
+          const WallLoad wall = WallContacts(i, walls, dt, found);
           f += wall.force;
           t += wall.torque;
         }
@@ -438,10 +428,7 @@ void Engine::IntegrateParticles() {
 #pragma omp for ordered schedule(static, 1)
     for (int turn = 0; turn < team; ++turn) {
 #pragma omp ordered
-      {
-        const auto [from, to] = range(turn);
-        AddToWallTallies(from, to, tallies);
-      }
+      AddToWallTallies(contact_lists[turn], tallies);
     }
   }
   for (int w = 0; w < walls; ++w) WallTallyOf(w) = tallies[w];
@@ -449,7 +436,7 @@ void Engine::IntegrateParticles() {
   packed_current_ = true;
 }
 
-Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {
+Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallContacts* found) {
   WallLoad load;
   const Particles& p = particles_;
   const Vec3 x = p.position[i], v = p.velocity[i], w = p.angular_velocity[i];
@@ -462,10 +449,8 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {
     const WallContactGeometry geo =
         wall < planes ? planes_[wall].Probe(x, radius) : cylinders_[wall - planes].Probe(x, radius);
     ContactHistory& h = wall_history_[wall][i];
-    WallContactRecord& rec = wall_record_[wall][i];
     if (!geo.in_reach || geo.overlap <= 0.0) {
       h = ContactHistory();
-      rec = WallContactRecord();
       continue;
     }
     const LinearContactParams& law = WallParams(wall);
@@ -473,25 +458,19 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt) {
     const Vec3 vrel = geo.surface_velocity - (v + Cross(w, geo.normal * arm));
     const ContactForce c =
         LinearContact(geo.normal, geo.overlap, vrel, p.inv_mass[i], law, {}, dt, &h);
-    rec.force = c.force;
-    rec.normal_spring = c.normal_spring;
+    if (h.active) found->of_wall[wall].push_back({c.force, c.normal_spring});
     load.force += c.force;
     load.torque += Cross(geo.normal, c.tangential) * arm;
   }
   return load;
 }
 
-void Engine::AddToWallTallies(long from, long to, WallTally* tallies) const {
+void Engine::AddToWallTallies(const ThreadWallContacts& found, WallTally* tallies) const {
   for (int w = 0; w < wall_count(); ++w) {
     const double kn = WallParams(w).normal_stiffness;
-    const std::vector<std::int32_t>& candidates = wall_candidates_[w];  // in particle order
-    auto c = std::lower_bound(candidates.begin(), candidates.end(), from);
-    for (; c != candidates.end() && *c < to; ++c) {
-      const std::int32_t i = *c;
-      if (!wall_history_[w][i].active) continue;
-      const WallContactRecord& rec = wall_record_[w][i];
-      tallies[w].force -= rec.force;
-      tallies[w].normal_force += rec.normal_spring;
+    for (const WallContactForce& contact : found.of_wall[w]) {
+      tallies[w].force -= contact.force;
+      tallies[w].normal_force += contact.normal_spring;
       tallies[w].contacts += 1;
       tallies[w].stiffness += kn;
     }

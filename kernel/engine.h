@@ -139,18 +139,31 @@ class Engine {
   }
 
  private:
+  static constexpr int kMaxWalls = 8;  // wall membership is a bit mask in one byte
+  // A wall contact that carries force in this step. Each thread lists those it meets, in
+  // particle order, one list per wall: what the wall tallies add. Each thread's lists lie on
+  // cache lines of their own, as the threads append at once.
+  struct WallContactForce {
+    Vec3 force;            // on the particle, N
+    double normal_spring;  // normal force, N
+  };
+  struct alignas(64) ThreadWallContacts {
+    std::vector<WallContactForce> of_wall[kMaxWalls];
+  };
+
   int wall_count() const { return static_cast<int>(planes_.size() + cylinders_.size()); }
   bool NeedsRebuild() const;
   void Rebuild();
   void ComputePairForces();
   void IntegrateParticles();
-  // Force and torque of particle i's wall contacts (pass 2, wall candidates only).
+  // Force and torque of particle i's wall contacts (pass 2, wall candidates only); those that
+  // carry force are appended to `found`'s lists.
   struct WallLoad {
     Vec3 force, torque;
   };
-  WallLoad WallContacts(long i, int walls, double dt);
-  // Adds the wall contacts of particles [from, to) to each wall's tally (after pass 2).
-  void AddToWallTallies(long from, long to, WallTally* tallies) const;
+  WallLoad WallContacts(long i, int walls, double dt, ThreadWallContacts* found);
+  // Adds the contacts a thread found to each wall's tally (after pass 2).
+  void AddToWallTallies(const ThreadWallContacts& found, WallTally* tallies) const;
   void MoveWalls();
   WallContactGeometry ProbeWall(int wall, const Vec3& p, double radius) const;
   const LinearContactParams& WallParams(int wall) const;
@@ -172,16 +185,11 @@ class Engine {
   std::vector<PlaneWall> planes_;
   std::vector<CylinderWall> cylinders_;
 
-  // Per wall, per particle: contact history and the last step's force on the particle.
-  struct WallContactRecord {
-    Vec3 force;
-    double normal_spring = 0.0;
-  };
+  // Per wall, per particle: contact history.
   std::vector<std::vector<ContactHistory>> wall_history_;
-  std::vector<std::vector<WallContactRecord>> wall_record_;
-  // Particles within reach of each wall since the last rebuild, in index order, and as bits.
-  std::vector<std::vector<std::int32_t>> wall_candidates_;
+  // The walls within reach of each particle since the last rebuild, as bits.
   std::vector<std::uint8_t> wall_mask_;
+  std::vector<ThreadWallContacts> wall_contacts_;  // one per thread
 
   // Rebuild bookkeeping: positions, wall positions and radius growth at the last rebuild.
   std::vector<Vec3> position_ref_;
