@@ -391,7 +391,8 @@ void Engine::IntegrateParticles() {
   ThreadWallContacts* contact_lists = wall_contacts_.data();
 
   // Each thread takes one contiguous range of whole blocks (the last may be partial), the same
-  // particles whose rows it packed and, near enough, whose pairs it computed in the force pass.
+  // particles whose rows it wrote in the last step and, near enough, whose pairs it computed in
+  // the force pass.
   // A particle's sum reads only the pair records and its own state, so a block can be moved as
   // soon as it is summed.
 #pragma omp parallel num_threads(threads_) reduction(max : max_d2) \

@@ -51,8 +51,8 @@ inline double LocallyDamped(double f, double v, double alpha) {
 
 // Moves particles [first, first + count), count <= kMoveBlock, one step: adds gravity to the
 // force, updates velocities (local damping), angular velocities and positions, and writes their
-// rows if `a.rows` is set. Returns the
-// largest squared displacement from the reference among them, m^2.
+// rows if `a.rows` is set. Returns the largest squared displacement from the reference among
+// them, m^2.
 double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count,
                          SimdPath path = kFastestSimdPath);
 

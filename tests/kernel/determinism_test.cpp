@@ -17,6 +17,20 @@ struct Snapshot {
   long tensile_breaks = 0, shear_breaks = 0;
 };
 
+Snapshot SnapshotOf(const Engine& engine) {
+  Snapshot s;
+  const Particles& p = engine.particles();
+  s.position = p.position;
+  s.velocity = p.velocity;
+  s.angular_velocity = p.angular_velocity;
+  s.id = p.id;
+  s.top_force = engine.planes()[1].tally.normal_force;
+  s.lateral_force = engine.cylinders()[0].tally.normal_force;
+  s.tensile_breaks = engine.bond_breaks().tensile;
+  s.shear_breaks = engine.bond_breaks().shear;
+  return s;
+}
+
 Snapshot RunWithThreads(int threads) {
   SampleOptions sample;
   sample.diameter = 26e-3;
@@ -38,17 +52,7 @@ Snapshot RunWithThreads(int threads) {
   engine->InstallBonds(0.02e-3);
   engine->planes()[1].velocity = Vec3(0, 0, -0.05);
   engine->Run(1000);
-  Snapshot s;
-  const Particles& p = engine->particles();
-  s.position = p.position;
-  s.velocity = p.velocity;
-  s.angular_velocity = p.angular_velocity;
-  s.id = p.id;
-  s.top_force = engine->planes()[1].tally.normal_force;
-  s.lateral_force = engine->cylinders()[0].tally.normal_force;
-  s.tensile_breaks = engine->bond_breaks().tensile;
-  s.shear_breaks = engine->bond_breaks().shear;
-  return s;
+  return SnapshotOf(*engine);
 }
 
 bool BitwiseEqual(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
@@ -115,17 +119,7 @@ TEST_CASE("the rows the particle update writes for the force pass are the partic
     }
     CHECK(rows_always_current);
     CHECK(engine->timing().rebuilds > 2);  // rows repacked after reordering, too
-    Snapshot s;
-    const Engine& e = *engine;
-    s.position = e.particles().position;
-    s.velocity = e.particles().velocity;
-    s.angular_velocity = e.particles().angular_velocity;
-    s.id = e.particles().id;
-    s.top_force = e.planes()[1].tally.normal_force;
-    s.lateral_force = e.cylinders()[0].tally.normal_force;
-    s.tensile_breaks = e.bond_breaks().tensile;
-    s.shear_breaks = e.bond_breaks().shear;
-    return s;
+    return SnapshotOf(*engine);
   };
   const Snapshot fused = run(false);
   CHECK(fused.tensile_breaks + fused.shear_breaks > 0);
