@@ -5,8 +5,10 @@
 #include <cstring>
 
 #include "kernel/protocol/cylindrical_sample.h"
+#include "tests/kernel/test_helpers.h"
 
 using namespace triaxcal::kernel;
+using namespace triaxcal::kernel::testing;
 
 namespace {
 
@@ -16,6 +18,18 @@ struct Snapshot {
   double top_force = 0.0, lateral_force = 0.0;
   long tensile_breaks = 0, shear_breaks = 0;
 };
+
+// The paper's linear law with bonds of the given strength (tensile = shear), N: weak enough
+// that some break while the sample is compressed.
+ContactModel BondedModel(double strength) {
+  ContactModel model;
+  model.linear.normal_stiffness = 6e4;
+  model.linear.shear_stiffness = 6e4 / 1.33;
+  model.linear.friction = 0.5;
+  model.bond.tensile = strength;
+  model.bond.shear = strength;
+  return model;
+}
 
 Snapshot SnapshotOf(const Engine& engine) {
   Snapshot s;
@@ -40,12 +54,7 @@ Snapshot RunWithThreads(int threads) {
   sample.max_settle_steps = 1000;
   EngineOptions options;
   options.threads = threads;
-  ContactModel model;
-  model.linear.normal_stiffness = 6e4;
-  model.linear.shear_stiffness = 6e4 / 1.33;
-  model.linear.friction = 0.5;
-  model.bond.tensile = 0.2;  // weak bonds, so some break while it is compressed
-  model.bond.shear = 0.2;
+  const ContactModel model = BondedModel(0.2);
   LinearContactParams wall = model.linear;
   wall.friction = 0.0;
   auto engine = BuildCylindricalSample(sample, options, model, wall, nullptr);
@@ -90,24 +99,12 @@ TEST_CASE("the rows the particle update writes for the force pass are the partic
   // them; anything else that changes the particles must mark the rows stale so the next step
   // packs them afresh. Stepping on the update's rows must give the bits of packing every step.
   auto run = [](bool repack_every_step) {
-    SampleOptions sample;
-    sample.diameter = 12e-3;
-    sample.height = 16e-3;
-    sample.radius_min = 0.5e-3;
-    sample.radius_max = 0.8e-3;
-    sample.growth_steps = 1000;
-    sample.max_settle_steps = 500;
     EngineOptions options;
     options.threads = 3;
-    ContactModel model;
-    model.linear.normal_stiffness = 6e4;
-    model.linear.shear_stiffness = 6e4 / 1.33;
-    model.linear.friction = 0.5;
-    model.bond.tensile = 0.05;  // weak bonds: the bonded pass, and some breaks
-    model.bond.shear = 0.05;
+    const ContactModel model = BondedModel(0.05);  // the bonded pass, and some breaks
     LinearContactParams wall = model.linear;
     wall.friction = 0.3;
-    auto engine = BuildCylindricalSample(sample, options, model, wall, nullptr);
+    auto engine = BuildCylindricalSample(SmallSampleOptions(), options, model, wall, nullptr);
     engine->InstallBonds(0.02e-3);
     engine->planes()[1].velocity = Vec3(0, 0, -0.2);
     bool rows_always_current = true;

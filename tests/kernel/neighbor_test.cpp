@@ -121,13 +121,7 @@ TEST_CASE("contact history survives rebuilds and reordering", "[kernel][neighbor
     EngineOptions options;
     options.threads = 1;
     options.reorder_particles = reorder;
-    SampleOptions sample;
-    sample.diameter = 12e-3;
-    sample.height = 16e-3;
-    sample.radius_min = 0.5e-3;
-    sample.radius_max = 0.8e-3;
-    sample.growth_steps = 1000;
-    sample.max_settle_steps = 500;
+    const SampleOptions sample = SmallSampleOptions();
     const ContactModel model = Model(6e4, 4.5e4, 0.5);
     LinearContactParams wall = model.linear;
     wall.friction = 0.3;  // frictional walls, so wall contacts carry shear history too

@@ -3,6 +3,7 @@
 
 #include "kernel/core/constants.h"
 #include "kernel/engine.h"
+#include "kernel/protocol/cylindrical_sample.h"
 
 namespace triaxcal::kernel::testing {
 
@@ -27,6 +28,19 @@ inline ContactModel Model(double kn, double ks, double friction) {
   m.linear.shear_stiffness = ks;
   m.linear.friction = friction;
   return m;
+}
+
+// A small cylindrical sample (12 x 16 mm, radii 0.5-0.8 mm, about 1,000 spheres) that builds in
+// a second or two: for tests that need a dense packing with walls, not the paper's sample.
+inline SampleOptions SmallSampleOptions() {
+  SampleOptions sample;
+  sample.diameter = 12e-3;
+  sample.height = 16e-3;
+  sample.radius_min = 0.5e-3;
+  sample.radius_max = 0.8e-3;
+  sample.growth_steps = 1000;
+  sample.max_settle_steps = 500;
+  return sample;
 }
 
 }  // namespace triaxcal::kernel::testing
