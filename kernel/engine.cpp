@@ -211,19 +211,23 @@ void Engine::Rebuild() {
   const int walls = wall_count();
   wall_mask_.resize(n);
   const long count = static_cast<long>(n);
-#pragma omp parallel for num_threads(threads_) schedule(static)
+  long candidates[kMaxWalls] = {};
+#pragma omp parallel for num_threads(threads_) schedule(static) \
+    reduction(+ : candidates[:kMaxWalls])
   for (long i = 0; i < count; ++i) {
     std::uint8_t mask = 0;
     for (int w = 0; w < walls; ++w) {
       const WallContactGeometry g = ProbeWall(w, particles_.position[i], particles_.radius[i]);
       if (g.overlap > -options_.skin) {
         mask |= static_cast<std::uint8_t>(1u << w);
+        ++candidates[w];
       } else {
         wall_history_[w][i] = ContactHistory();
       }
     }
     wall_mask_[i] = mask;
   }
+  for (int w = 0; w < kMaxWalls; ++w) wall_candidates_[w] = static_cast<std::size_t>(candidates[w]);
 
   position_ref_ = particles_.position;
   const int planes = static_cast<int>(planes_.size());
@@ -400,7 +404,11 @@ void Engine::IntegrateParticles() {
   {
     const int team = omp_get_num_threads();
     ThreadWallContacts* found = contact_lists + omp_get_thread_num();
-    for (int w = 0; w < walls; ++w) found->of_wall[w].clear();
+    for (int w = 0; w < walls; ++w) {
+      std::vector<WallContactForce>& list = found->of_wall[w];
+      if (list.size() < wall_candidates_[w]) list.resize(wall_candidates_[w]);
+      found->count[w] = 0;
+    }
     const auto range = [n, blocks, team](int t) {
       return std::pair<long, long>(blocks * t / team * kMoveBlock,
                                    std::min(n, blocks * (t + 1) / team * kMoveBlock));
@@ -459,7 +467,15 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
     const Vec3 vrel = geo.surface_velocity - (v + Cross(w, geo.normal * arm));
     const ContactForce c =
         LinearContact(geo.normal, geo.overlap, vrel, p.inv_mass[i], law, {}, dt, &h);
-    if (h.active) found->of_wall[wall].push_back({c.force, c.normal_spring});
+    if (h.active) {
+      // Component by component: a whole-Vec3 copy went through the stack as three 8-byte
+      // stores and a 16-byte reload, a failed store forward.
+      WallContactForce& listed = found->of_wall[wall][found->count[wall]++];
+      listed.force.x = c.force.x;
+      listed.force.y = c.force.y;
+      listed.force.z = c.force.z;
+      listed.normal_spring = c.normal_spring;
+    }
     load.force += c.force;
     load.torque += Cross(geo.normal, c.tangential) * arm;
   }
@@ -469,7 +485,8 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
 void Engine::AddToWallTallies(const ThreadWallContacts& found, WallTally* tallies) const {
   for (int w = 0; w < wall_count(); ++w) {
     const double kn = WallParams(w).normal_stiffness;
-    for (const WallContactForce& contact : found.of_wall[w]) {
+    for (std::size_t k = 0; k < found.count[w]; ++k) {
+      const WallContactForce& contact = found.of_wall[w][k];
       tallies[w].force -= contact.force;
       tallies[w].normal_force += contact.normal_spring;
       tallies[w].contacts += 1;

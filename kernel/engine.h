@@ -142,13 +142,17 @@ class Engine {
   static constexpr int kMaxWalls = 8;  // wall membership is a bit mask in one byte
   // A wall contact that carries force in this step. Each thread lists those it meets, in
   // particle order, one list per wall: what the wall tallies add. Each thread's lists lie on
-  // cache lines of their own, as the threads append at once.
+  // cache lines of their own, as the threads append at once. A list is sized at the start of
+  // the step to the wall's candidates (an upper bound), so appending never reallocates: the
+  // possible reallocation call made the compiler spill each force to the stack in pieces and
+  // reload it whole, a failed store forward that cost a third of the wall contacts' time.
   struct WallContactForce {
     Vec3 force;            // on the particle, N
     double normal_spring;  // normal force, N
   };
   struct alignas(64) ThreadWallContacts {
     std::vector<WallContactForce> of_wall[kMaxWalls];
+    std::size_t count[kMaxWalls] = {};  // entries of of_wall[w] filled in this step
   };
 
   int wall_count() const { return static_cast<int>(planes_.size() + cylinders_.size()); }
@@ -189,6 +193,8 @@ class Engine {
   std::vector<std::vector<ContactHistory>> wall_history_;
   // The walls within reach of each particle since the last rebuild, as bits.
   std::vector<std::uint8_t> wall_mask_;
+  // Per wall: the particles whose mask holds it (an upper bound on its contacts in a step).
+  std::size_t wall_candidates_[kMaxWalls] = {};
   std::vector<ThreadWallContacts> wall_contacts_;  // one per thread
 
   // Rebuild bookkeeping: positions, wall positions and radius growth at the last rebuild.
