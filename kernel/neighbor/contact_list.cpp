@@ -7,6 +7,10 @@
 
 #include "kernel/core/error.h"
 
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
+#include <immintrin.h>
+#endif
+
 namespace triaxcal::kernel {
 namespace {
 
@@ -59,13 +63,65 @@ inline bool WithinSkin(const Vec3* __restrict position, const double* __restrict
   return SquaredNorm(position[j] - xi) < reach * reach;
 }
 
+// The candidates j in [from, to) within the skin of particle i (at xi, radius ri), appended to
+// found[count...] in increasing order; returns the new count. Every candidate is written and the
+// count advanced by the test's outcome: about one candidate in ten is a pair, a branch the
+// predictor misses often. found must have room for to - from more entries.
+std::size_t ScanRangePortable(const Vec3* __restrict position, const double* __restrict radius,
+                              const Vec3& xi, double ri, double skin, std::int32_t from,
+                              std::int32_t to, std::int32_t* __restrict found, std::size_t count) {
+  for (std::int32_t j = from; j < to; ++j) {
+    found[count] = j;
+    count += WithinSkin(position, radius, xi, ri, skin, j);
+  }
+  return count;
+}
+
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
+// For each 4-bit mask, the lanes whose bit is set, packed to the front (the rest repeat 0).
+alignas(16) constexpr std::int32_t kPackedLanes[16][4] = {
+    {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
+    {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
+    {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+
+// ScanRangePortable four candidates at a time, from the component arrays x, y, z, r (positions
+// and radii, padded with three entries past the last particle): the same test in the same
+// operations ((dx dx + dy dy) + dz dz < ((ri + rj) + skin)^2, dx = xj - xi), so the same pairs.
+// The last group of four is masked to the range. found needs 3 entries of room beyond the
+// scalar version's (whole 16-byte stores of four indices).
+std::size_t ScanRangeAvx(const double* __restrict x, const double* __restrict y,
+                         const double* __restrict z, const double* __restrict r, const Vec3& xi,
+                         double ri, double skin, std::int32_t from, std::int32_t to,
+                         std::int32_t* __restrict found, std::size_t count) {
+  const __m256d vx = _mm256_set1_pd(xi.x), vy = _mm256_set1_pd(xi.y), vz = _mm256_set1_pd(xi.z);
+  const __m256d vr = _mm256_set1_pd(ri), vskin = _mm256_set1_pd(skin);
+  for (std::int32_t j = from; j < to; j += 4) {
+    const __m256d dx = _mm256_sub_pd(_mm256_loadu_pd(x + j), vx);
+    const __m256d dy = _mm256_sub_pd(_mm256_loadu_pd(y + j), vy);
+    const __m256d dz = _mm256_sub_pd(_mm256_loadu_pd(z + j), vz);
+    const __m256d d2 = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)),
+                                     _mm256_mul_pd(dz, dz));
+    const __m256d reach = _mm256_add_pd(_mm256_add_pd(vr, _mm256_loadu_pd(r + j)), vskin);
+    const int in_range = to - j >= 4 ? 0xF : (1 << (to - j)) - 1;
+    const int within =
+        _mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(reach, reach), _CMP_LT_OQ)) & in_range;
+    const __m128i lanes = _mm_load_si128(reinterpret_cast<const __m128i*>(kPackedLanes[within]));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(found + count),
+                     _mm_add_epi32(_mm_set1_epi32(j), lanes));
+    count += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(within)));
+  }
+  return count;
+}
+#endif
+
 // Partners j > i of particle i within the skin, in increasing order, when particles are in cell
 // order. Then the cells with higher indices than i's own (the only ones holding higher particle
 // indices) are the upper half of its neighbourhood: the rest of its own row of cells along x,
 // the row above in y, and the three rows in the layer above in z. Each row of up to three
 // cells holds consecutive particle indices, so the search is five index ranges, without the
 // grid's item list.
-void ScanCellOrdered(const Particles& p, const CellGrid& grid, double skin, std::int32_t i,
+void ScanCellOrdered(const Particles& p, const CellGrid& grid, double skin,
+                     const ContactListScratch& components, SimdPath path, std::int32_t i,
                      std::vector<std::int32_t>* out) {
   const int nx = grid.nx(), ny = grid.ny(), nz = grid.nz();
   const std::int32_t* start = grid.cell_start().data();
@@ -90,12 +146,10 @@ void ScanCellOrdered(const Particles& p, const CellGrid& grid, double skin, std:
       add_range(start[row + x_lo], start[row + x_hi + 1]);
     }
   }
-  // Every candidate is written and the count advanced by the test's outcome: about one candidate
-  // in ten is a pair, a branch the predictor misses often.
   std::size_t candidates = 0;
   for (int r = 0; r < ranges; ++r) candidates += static_cast<std::size_t>(to[r] - from[r]);
   const std::size_t base = out->size();
-  out->resize(base + candidates);
+  out->resize(base + candidates + 3);  // + 3: the vector scan's last store of four
   std::int32_t* __restrict found = out->data() + base;
   std::size_t count = 0;
   const Vec3 xi = p.position[i];
@@ -103,11 +157,19 @@ void ScanCellOrdered(const Particles& p, const CellGrid& grid, double skin, std:
   const Vec3* position = p.position.data();
   const double* radius = p.radius.data();
   for (int r = 0; r < ranges; ++r) {
-    for (std::int32_t j = from[r]; j < to[r]; ++j) {
-      found[count] = j;
-      count += WithinSkin(position, radius, xi, ri, skin, j);
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
+    if (path == SimdPath::kAvx) {
+      count = ScanRangeAvx(components.x.data(), components.y.data(), components.z.data(),
+                           components.r.data(), xi, ri, skin, from[r], to[r], found, count);
+      continue;
     }
+#endif
+    count = ScanRangePortable(position, radius, xi, ri, skin, from[r], to[r], found, count);
   }
+#if !defined(TRIAXCAL_HAVE_AVX_PATH)
+  (void)components;
+  (void)path;
+#endif
   out->resize(base + count);
 }
 
@@ -141,12 +203,12 @@ void ScanAnyOrder(const Particles& p, const CellGrid& grid, double skin, std::in
 // handed-over history (empty if it had none worth keeping), plus bonded partners beyond the
 // skin; sorted by j.
 void CollectPairs(const Particles& p, const CellGrid& grid, double skin, bool cell_ordered,
-                  const ContactListScratch& old, std::int32_t i,
+                  const ContactListScratch& old, SimdPath path, std::int32_t i,
                   ContactListScratch::ThreadShare* share) {
   std::vector<std::int32_t>& second = share->second;
   const std::size_t base = second.size();
   if (cell_ordered) {
-    ScanCellOrdered(p, grid, skin, i, &second);
+    ScanCellOrdered(p, grid, skin, old, path, i, &second);
   } else {
     ScanAnyOrder(p, grid, skin, i, &second);
   }
@@ -188,7 +250,7 @@ void CollectPairs(const Particles& p, const CellGrid& grid, double skin, bool ce
 
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,
-                        ContactList* list, ContactListScratch* scratch) {
+                        ContactList* list, ContactListScratch* scratch, SimdPath path) {
   const std::size_t n = particles.size();
   BucketOldHistory(*list, n, new_index_of_old, scratch);
 
@@ -203,6 +265,13 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   std::int32_t* __restrict own_count = scratch->own_count.data();
   list->run_begin.resize(n + 1);
   std::int32_t* __restrict run_begin = list->run_begin.data();
+  const bool component_arrays = cell_ordered && path == SimdPath::kAvx;
+  if (component_arrays) {  // padded for the scan's last group of four (values never used)
+    for (auto* v : {&scratch->x, &scratch->y, &scratch->z, &scratch->r}) {
+      v->resize(n + 3);
+      std::fill(v->begin() + static_cast<std::ptrdiff_t>(n), v->end(), 0.0);
+    }
+  }
 
   // Each thread collects the pairs of a contiguous range of particles; the ranges are joined in
   // particle order, so the list is the same for any thread count. Then each thread copies its
@@ -218,10 +287,20 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
     share.first.clear();
     share.second.clear();
     share.history.clear();
+    if (component_arrays) {
+      const Vec3* position = particles.position.data();
+      for (std::size_t i = begin; i < end; ++i) {
+        scratch->x[i] = position[i].x;
+        scratch->y[i] = position[i].y;
+        scratch->z[i] = position[i].z;
+        scratch->r[i] = particles.radius[i];
+      }
+#pragma omp barrier
+    }
     for (std::size_t i = begin; i < end; ++i) {
       const std::size_t before = share.second.size();
-      CollectPairs(particles, grid, skin, cell_ordered, *scratch, static_cast<std::int32_t>(i),
-                   &share);
+      CollectPairs(particles, grid, skin, cell_ordered, *scratch, path,
+                   static_cast<std::int32_t>(i), &share);
       own_count[i] = static_cast<std::int32_t>(share.second.size() - before);
     }
     share.incoming.assign(n, 0);

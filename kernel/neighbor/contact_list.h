@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "kernel/contact/linear_contact.h"
+#include "kernel/core/simd_path.h"
 #include "kernel/neighbor/cell_grid.h"
 #include "kernel/state/particles.h"
 
@@ -107,15 +108,20 @@ struct ContactListScratch {
   std::vector<std::int32_t> bucket_begin, bucket_fill, bucket_partner, lower_of_old;
   std::vector<ContactHistory> bucket_history;
   std::vector<std::int32_t> own_count;  // per particle
+  // The particles' positions, one array per component, and radii, for the vector candidate scan.
+  std::vector<double> x, y, z, r;
 };
 
 // Rebuilds `list` for the particles as they are now. `new_index_of_old` maps the particle indices
 // the old list was built with to the current ones (the identity when nothing was reordered; empty
 // means the identity). `grid` must have been built on the current particles with cells at least
 // 2 r_max + skin wide. Runs on `threads` OpenMP threads; the result does not depend on it.
+// `path` picks the candidate scan's implementation; both find the same pairs (the same
+// arithmetic in the same order, four candidates to a register on the AVX path).
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,
-                        ContactList* list, ContactListScratch* scratch);
+                        ContactList* list, ContactListScratch* scratch,
+                        SimdPath path = kFastestSimdPath);
 // The same with scratch of its own (for tests and one-off lists).
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,

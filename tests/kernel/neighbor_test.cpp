@@ -6,6 +6,8 @@
 
 #include "kernel/core/rng.h"
 #include "kernel/measure/measurements.h"
+#include "kernel/neighbor/cell_grid.h"
+#include "kernel/neighbor/contact_list.h"
 #include "kernel/protocol/cylindrical_sample.h"
 #include "tests/kernel/test_helpers.h"
 
@@ -62,6 +64,45 @@ TEST_CASE("the cell grid lists exactly the pairs a brute-force search finds",
       if (k > 0) REQUIRE((c.first[k - 1] < c.first[k] ||
                           (c.first[k - 1] == c.first[k] && c.second[k - 1] < c.second[k])));
     }
+  }
+}
+
+TEST_CASE("the vector candidate scan lists the pairs of the portable one, in the same order",
+          "[kernel][neighbor]") {
+  // A polydisperse cloud in cell order (the order the engine's reordering keeps, and the only
+  // one the vector scan serves), plus a row of equal spheres spaced exactly 2 r + skin apart:
+  // pairs right at the skin's edge, where a different rounding of the test would show. Both
+  // scans evaluate the same expression in the same operations, so the lists must be equal.
+  constexpr double kSkin = 0.2e-3, kRadius = 1e-3;
+  Particles particles;
+  Rng rng(11);
+  for (int k = 0; k < 1200; ++k) {
+    particles.Add(Vec3(rng.Uniform(), rng.Uniform(), rng.Uniform()) * 18e-3,
+                  rng.Uniform(0.5e-3, 1.4e-3), kDensity, k);
+  }
+  for (int k = 0; k < 12; ++k) {
+    particles.Add(Vec3(k * (2.0 * kRadius + kSkin), 25e-3, 25e-3), kRadius, kDensity, 1200 + k);
+  }
+  const double cell = 2.0 * 1.4e-3 + kSkin;
+  CellGrid grid;
+  grid.Build(particles, cell);
+  Particles scratch;
+  particles.Permute(grid.items(), 1, &scratch);
+  grid.Build(particles, cell);
+  for (std::size_t k = 0; k < particles.size(); ++k) {
+    REQUIRE(grid.items()[k] == static_cast<std::int32_t>(k));  // cell ordered
+  }
+  for (int threads : {1, 2}) {
+    ContactList portable, vector;
+    ContactListScratch s1, s2;
+    RebuildContactList(particles, grid, kSkin, {}, threads, &portable, &s1, SimdPath::kPortable);
+    RebuildContactList(particles, grid, kSkin, {}, threads, &vector, &s2, kFastestSimdPath);
+    INFO("threads = " << threads);
+    REQUIRE(portable.size() > 2000);
+    CHECK(vector.size() == portable.size());
+    CHECK(vector.first == portable.first);
+    CHECK(vector.second == portable.second);
+    CHECK(vector.run_begin == portable.run_begin);
   }
 }
 
