@@ -22,37 +22,24 @@ bool WorthKeeping(const ContactList& list, std::size_t p) {
          list.shear_y[p] != 0.0 || list.shear_z[p] != 0.0;
 }
 
-// Buckets the old list's histories worth keeping by the current index of their lower particle,
-// each with its partner's current index (scratch->bucket_*).
-void BucketOldHistory(const ContactList& old, std::size_t n,
-                      const std::vector<std::int32_t>& new_index_of_old,
-                      ContactListScratch* scratch) {
-  std::vector<std::int32_t>& begin = scratch->bucket_begin;
-  std::vector<std::int32_t>& lower = scratch->lower_of_old;
-  begin.assign(n + 1, 0);
-  lower.assign(old.size(), -1);
-  auto remap = [&](std::int32_t k) { return new_index_of_old.empty() ? k : new_index_of_old[k]; };
-  for (std::size_t p = 0; p < old.size(); ++p) {
-    if (!WorthKeeping(old, p)) continue;
-    lower[p] = std::min(remap(old.first[p]), remap(old.second[p]));
-    ++begin[lower[p] + 1];
+// The list being replaced, as the rebuild reads it: its pairs in the particles' current
+// indices. Old particle o is now new_index(o); the particle now at i was old_index(i) (empty maps
+// mean no reordering); old particles number old_count (particles added since have no pairs).
+struct OldList {
+  const ContactList& list;
+  const std::int32_t* new_of_old;  // null: identity
+  const std::int32_t* old_of_new;  // null: identity
+  std::int32_t old_count;
+
+  std::int32_t new_index(std::int32_t o) const { return new_of_old ? new_of_old[o] : o; }
+  std::int32_t old_index(std::int32_t i) const { return old_of_new ? old_of_new[i] : i; }
+  // The old pairs whose first particle is the particle now at i: [*from, *to).
+  void PairsOf(std::int32_t i, std::int32_t* from, std::int32_t* to) const {
+    const std::int32_t o = old_index(i);
+    *from = o < old_count ? list.own_begin[o] : 0;
+    *to = o < old_count ? list.own_begin[o + 1] : 0;
   }
-  for (std::size_t i = 0; i < n; ++i) begin[i + 1] += begin[i];
-  scratch->bucket_partner.resize(begin[n]);
-  scratch->bucket_history.resize(begin[n]);
-  scratch->bucket_fill.assign(begin.begin(), begin.end() - 1);
-  for (std::size_t p = 0; p < old.size(); ++p) {
-    if (lower[p] < 0) continue;
-    const std::int32_t a = remap(old.first[p]), c = remap(old.second[p]);
-    const std::int32_t slot = scratch->bucket_fill[lower[p]]++;
-    scratch->bucket_partner[slot] = std::max(a, c);
-    ContactHistory& h = scratch->bucket_history[slot];
-    h = old.history(p);
-    // The history holds the shear force on the first particle; when reordering swapped the
-    // roles, the new first particle feels the opposite force.
-    if (a > c) h.shear_force = -h.shear_force;
-  }
-}
+};
 
 using Candidate = ContactListScratch::Candidate;
 
@@ -199,16 +186,42 @@ void ScanAnyOrder(const Particles& p, const CellGrid& grid, double skin, std::in
   std::sort(out->begin() + static_cast<std::ptrdiff_t>(base), out->end());
 }
 
+bool LowerThenUpper(const ContactListScratch::SwappedPair& a,
+                    const ContactListScratch::SwappedPair& b) {
+  return a.lower != b.lower ? a.lower < b.lower : a.upper < b.upper;
+}
+
+// Hands history h of the pair (i, j) to the share's entry for partner j among particle i's
+// pairs found[base, found_end); a bonded pair beyond the skin is appended (returns true).
+bool HandOver(std::int32_t j, const ContactHistory& h, std::size_t base, std::size_t found_end,
+              ContactListScratch::ThreadShare* share) {
+  std::vector<std::int32_t>& second = share->second;
+  const auto first_found = second.begin() + static_cast<std::ptrdiff_t>(base);
+  const auto last_found = second.begin() + static_cast<std::ptrdiff_t>(found_end);
+  const auto it = std::lower_bound(first_found, last_found, j);
+  if (it != last_found && *it == j) {
+    share->history[static_cast<std::size_t>(it - second.begin())] = h;
+  } else if (h.bonded) {
+    second.push_back(j);
+    share->history.push_back(h);
+    return true;
+  }
+  return false;
+}
+
 // Appends particle i's pairs to the share: partners j > i within the skin, each with its
 // handed-over history (empty if it had none worth keeping), plus bonded partners beyond the
-// skin; sorted by j.
+// skin; sorted by j. The histories come from i's own old pairs whose partner still comes after
+// it, and from the swapped pairs (ContactListScratch::swapped) whose lower particle it now is;
+// `next_swapped` is the share's cursor into those.
 void CollectPairs(const Particles& p, const CellGrid& grid, double skin, bool cell_ordered,
-                  const ContactListScratch& old, SimdPath path, std::int32_t i,
+                  const ContactListScratch& scratch, const OldList& old, SimdPath path,
+                  std::int32_t i, std::size_t* next_swapped,
                   ContactListScratch::ThreadShare* share) {
   std::vector<std::int32_t>& second = share->second;
   const std::size_t base = second.size();
   if (cell_ordered) {
-    ScanCellOrdered(p, grid, skin, old, path, i, &second);
+    ScanCellOrdered(p, grid, skin, scratch, path, i, &second);
   } else {
     ScanAnyOrder(p, grid, skin, i, &second);
   }
@@ -216,19 +229,22 @@ void CollectPairs(const Particles& p, const CellGrid& grid, double skin, bool ce
   share->history.resize(found);  // new entries value-initialised: no history
   // Hand over histories; keep bonded pairs that drifted beyond the skin.
   bool appended = false;
-  for (std::int32_t s = old.bucket_begin[i]; s < old.bucket_begin[i + 1]; ++s) {
-    const std::int32_t j = old.bucket_partner[s];
-    const ContactHistory& h = old.bucket_history[s];
-    const auto first_found = second.begin() + static_cast<std::ptrdiff_t>(base);
-    const auto last_found = second.begin() + static_cast<std::ptrdiff_t>(found);
-    const auto it = std::lower_bound(first_found, last_found, j);
-    if (it != last_found && *it == j) {
-      share->history[static_cast<std::size_t>(it - second.begin())] = h;
-    } else if (h.bonded) {
-      second.push_back(j);
-      share->history.push_back(h);
-      appended = true;
-    }
+  std::int32_t from, to;
+  old.PairsOf(i, &from, &to);
+  for (std::int32_t q = from; q < to; ++q) {
+    if (!WorthKeeping(old.list, q)) continue;
+    const std::int32_t j = old.new_index(old.list.second[q]);
+    if (j < i) continue;  // swapped: handed over by particle j
+    appended |= HandOver(j, old.list.history(q), base, found, share);
+  }
+  const std::vector<ContactListScratch::SwappedPair>& swapped = scratch.swapped;
+  for (; *next_swapped < swapped.size() && swapped[*next_swapped].lower == i; ++*next_swapped) {
+    const ContactListScratch::SwappedPair& s = swapped[*next_swapped];
+    ContactHistory h = old.list.history(s.old_pair);
+    // The history holds the shear force on the first particle; the new first particle is the
+    // old second, which feels the opposite force.
+    h.shear_force = -h.shear_force;
+    appended |= HandOver(s.upper, h, base, found, share);
   }
   if (appended) {  // rare: merge the bonded ones into partner order
     std::vector<Candidate>& sorted = share->candidates;
@@ -252,7 +268,13 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
                         const std::vector<std::int32_t>& new_index_of_old, int threads,
                         ContactList* list, ContactListScratch* scratch, SimdPath path) {
   const std::size_t n = particles.size();
-  BucketOldHistory(*list, n, new_index_of_old, scratch);
+  // The old list is read while the new one is collected, and replaced only after every thread
+  // is done with it.
+  const std::int32_t old_count =
+      list->own_begin.empty() ? 0 : static_cast<std::int32_t>(list->own_begin.size() - 1);
+  if (!new_index_of_old.empty()) scratch->old_of_new.resize(n);
+  const OldList old{*list, new_index_of_old.empty() ? nullptr : new_index_of_old.data(),
+                    new_index_of_old.empty() ? nullptr : scratch->old_of_new.data(), old_count};
 
   // Particle index order equals cell order when the grid lists particles 0, 1, 2, ... in turn.
   bool cell_ordered = true;
@@ -265,6 +287,8 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   std::int32_t* __restrict own_count = scratch->own_count.data();
   list->run_begin.resize(n + 1);
   std::int32_t* __restrict run_begin = list->run_begin.data();
+  // Resizing keeps the old pairs' starts (read below) until the slots are assigned.
+  list->own_begin.resize(std::max<std::size_t>(n + 1, list->own_begin.size()));
   const bool component_arrays = cell_ordered && path == SimdPath::kAvx;
   if (component_arrays) {  // padded for the scan's last group of four (values never used)
     for (auto* v : {&scratch->x, &scratch->y, &scratch->z, &scratch->r}) {
@@ -287,6 +311,28 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
     share.first.clear();
     share.second.clear();
     share.history.clear();
+    share.swapped.clear();
+    if (old.old_of_new != nullptr) {
+      // Each thread inverts the map for its range of old particles.
+      const std::size_t old_begin = new_index_of_old.size() * t / team;
+      const std::size_t old_end = new_index_of_old.size() * (t + 1) / team;
+      for (std::size_t o = old_begin; o < old_end; ++o) {
+        scratch->old_of_new[new_index_of_old[o]] = static_cast<std::int32_t>(o);
+      }
+#pragma omp barrier
+    }
+    // Old pairs whose particles swapped order (reordering moved the second before the first):
+    // their history goes to the new lower particle, found here in the upper one's old pairs.
+    for (std::size_t i = begin; i < end; ++i) {
+      std::int32_t from, to;
+      old.PairsOf(static_cast<std::int32_t>(i), &from, &to);
+      for (std::int32_t q = from; q < to; ++q) {
+        const std::int32_t j = old.new_index(list->second[q]);
+        if (j < static_cast<std::int32_t>(i) && WorthKeeping(*list, q)) {
+          share.swapped.push_back({j, static_cast<std::int32_t>(i), q});
+        }
+      }
+    }
     if (component_arrays) {
       const Vec3* position = particles.position.data();
       for (std::size_t i = begin; i < end; ++i) {
@@ -295,16 +341,46 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
         scratch->z[i] = position[i].z;
         scratch->r[i] = particles.radius[i];
       }
-#pragma omp barrier
     }
+#pragma omp barrier
+#pragma omp single
+    {
+      // All swapped pairs by lower particle (then upper: every pair once, so a total order
+      // whatever the thread count). Few: a pair swaps only when a rebuild moves one of its
+      // particles into another cell.
+      std::vector<ContactListScratch::SwappedPair>& swapped = scratch->swapped;
+      swapped.clear();
+      for (int s = 0; s < team; ++s) {
+        const auto& part = scratch->shares[s].swapped;
+        swapped.insert(swapped.end(), part.begin(), part.end());
+      }
+      std::sort(swapped.begin(), swapped.end(), LowerThenUpper);
+    }  // implied barrier: the swapped pairs and the component arrays are complete
+    std::size_t next_swapped = static_cast<std::size_t>(
+        std::lower_bound(scratch->swapped.begin(), scratch->swapped.end(),
+                         static_cast<std::int32_t>(begin),
+                         [](const ContactListScratch::SwappedPair& a, std::int32_t lower) {
+                           return a.lower < lower;
+                         }) -
+        scratch->swapped.begin());
     for (std::size_t i = begin; i < end; ++i) {
       const std::size_t before = share.second.size();
-      CollectPairs(particles, grid, skin, cell_ordered, *scratch, path,
-                   static_cast<std::int32_t>(i), &share);
+      CollectPairs(particles, grid, skin, cell_ordered, *scratch, old, path,
+                   static_cast<std::int32_t>(i), &next_swapped, &share);
       own_count[i] = static_cast<std::int32_t>(share.second.size() - before);
     }
     share.incoming.assign(n, 0);
-    for (const std::int32_t j : share.second) ++share.incoming[j];
+    // Through raw pointers: through the vectors, GCC reloaded their data pointers after every
+    // increment (an int store it could not tell from them), ten times slower.
+    const std::size_t share_pairs = share.second.size();
+    const std::int32_t* __restrict partner = share.second.data();
+    std::int32_t* __restrict incoming_count = share.incoming.data();
+    std::int32_t last_partner = -1;
+    for (std::size_t m = 0; m < share_pairs; ++m) {
+      ++incoming_count[partner[m]];
+      last_partner = std::max(last_partner, partner[m]);
+    }
+    share.last_partner = last_partner;
 #pragma omp barrier
 #pragma omp single
     {
@@ -316,41 +392,68 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
       list->Resize(pairs);
     }  // implied barrier: the list has its size
     const std::size_t offset = share.offset;
-    for (std::size_t m = 0; m < share.first.size(); ++m) {
-      list->first[offset + m] = share.first[m];
-      list->second[offset + m] = share.second[m];
-      list->set_history(offset + m, share.history[m]);
+    std::copy(share.first.begin(), share.first.end(), list->first.begin() + offset);
+    std::copy(share.second.begin(), share.second.end(), list->second.begin() + offset);
+    {
+      const ContactHistory* __restrict from = share.history.data();
+      double* __restrict shear_x = list->shear_x.data() + offset;
+      double* __restrict shear_y = list->shear_y.data() + offset;
+      double* __restrict shear_z = list->shear_z.data() + offset;
+      std::uint8_t* __restrict bonded = list->bonded.data() + offset;
+      std::uint8_t* __restrict active = list->active.data() + offset;
+      for (std::size_t m = 0; m < share_pairs; ++m) {
+        shear_x[m] = from[m].shear_force.x;
+        shear_y[m] = from[m].shear_force.y;
+        shear_z[m] = from[m].shear_force.z;
+        bonded[m] = from[m].bonded;
+        active[m] = from[m].active;
+      }
     }
     // Run lengths of this thread's particles; each share's incoming counts become the offset
     // of its first incoming pair within the particle's incoming pairs (shares before it first).
+    // Only this share and earlier ones whose partners reach this far have pairs coming into
+    // these particles (a pair's second particle comes after its first): reading the other
+    // shares' counts for every particle moved their cache lines between the cores.
+    std::int32_t records = 0;
     for (std::size_t i = begin; i < end; ++i) {
       std::int32_t incoming = 0;
-      for (int s = 0; s < team; ++s) {
-        std::int32_t& count = scratch->shares[s].incoming[i];
+      for (int s = 0; s <= t; ++s) {
+        ContactListScratch::ThreadShare& from = scratch->shares[s];
+        const std::int32_t particle = static_cast<std::int32_t>(i);
+        if (s != t && particle > from.last_partner) continue;
+        std::int32_t& count = from.incoming[i];
         const std::int32_t here = count;
         count = incoming;
         incoming += here;
       }
-      run_begin[i + 1] = own_count[i] + incoming;
+      records += own_count[i] + incoming;
+      run_begin[i + 1] = records;  // within this range; the earlier ranges' records added below
     }
+    share.records = records;
 #pragma omp barrier
-#pragma omp single
-    {
-      run_begin[0] = 0;
-      for (std::size_t i = 0; i < n; ++i) run_begin[i + 1] += run_begin[i];
-    }  // implied barrier: every run has its start
+    // Each range's run starts, offset by the records of the ranges before it: the serial prefix
+    // sum's integers, computed where they are used.
+    std::int32_t before = 0;
+    for (int s = 0; s < t; ++s) before += scratch->shares[s].records;
+    if (t == 0) run_begin[0] = 0;
+    for (std::size_t i = begin; i < end; ++i) run_begin[i + 1] += before;
+#pragma omp barrier
     std::int32_t* __restrict own_slot = list->own_slot.data() + offset;
     std::int32_t* __restrict incoming_slot = list->incoming_slot.data() + offset;
     std::int32_t* __restrict next_incoming = share.incoming.data();
     std::size_t m = 0;
+    std::int32_t* __restrict own_begin = list->own_begin.data();
     for (std::size_t i = begin; i < end; ++i) {
+      own_begin[i] = static_cast<std::int32_t>(offset + m);
       for (std::int32_t r = 0; r < own_count[i]; ++r, ++m) {
         own_slot[m] = run_begin[i] + r;
         const std::int32_t j = share.second[m];
         incoming_slot[m] = run_begin[j] + own_count[j] + next_incoming[j]++;
       }
     }
+    if (t == team - 1) own_begin[n] = static_cast<std::int32_t>(offset + m);
   }
+  list->own_begin.resize(n + 1);
 }
 
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,

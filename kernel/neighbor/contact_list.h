@@ -50,6 +50,9 @@ struct ContactList {
   // order. Padding pairs (see below) write to slots of their own after the last run.
   std::vector<Contribution> contribution;
   std::vector<std::int32_t> own_slot, incoming_slot, run_begin;
+  // Particle i's pairs as first particle are [own_begin[i], own_begin[i + 1]) (one per particle
+  // and one more): where the next rebuild finds the histories to hand over.
+  std::vector<std::int32_t> own_begin;
   // Number of listed pairs. The arrays are longer: padded with copies of a harmless pair to a
   // whole number of kPairPadding, so the SIMD force pass needs no scalar remainder loop.
   std::size_t size() const { return pair_count; }
@@ -85,12 +88,18 @@ struct ContactList {
 };
 
 // What a rebuild keeps from one call to the next, so that in steady state it allocates nothing:
-// the old histories bucketed by particle, and each thread's share of the new pairs. Owned by
+// the reordering's inverse, the old pairs whose particles swapped order, and each thread's share
+// of the new pairs. Owned by
 // whoever rebuilds (the engine); its contents mean nothing between calls.
 struct ContactListScratch {
   struct Candidate {
     std::int32_t j;
     ContactHistory history;
+  };
+  // An old pair worth keeping whose first particle now comes after its second: new indices of
+  // its particles (lower, upper) and its index in the old list.
+  struct SwappedPair {
+    std::int32_t lower, upper, old_pair;
   };
   // One thread's share: the pairs of a contiguous range of particles, in list order, and per
   // particle the number of its incoming pairs in this share (then, while slots are assigned, the
@@ -100,13 +109,17 @@ struct ContactListScratch {
     std::vector<std::int32_t> first, second;
     std::vector<ContactHistory> history;
     std::vector<Candidate> candidates;  // for merging bonded pairs beyond the skin into order
+    std::vector<SwappedPair> swapped;   // found among this share's particles' old pairs
     std::vector<std::int32_t> incoming;
-    std::size_t offset = 0;  // where the share starts in the list
+    std::size_t offset = 0;          // where the share starts in the list
+    std::int32_t last_partner = -1;  // the highest second particle of its pairs
+    std::int32_t records = 0;        // contribution records of its particles
   };
   std::vector<ThreadShare> shares;
-  // Old histories worth keeping, bucketed by the current index of their lower particle.
-  std::vector<std::int32_t> bucket_begin, bucket_fill, bucket_partner, lower_of_old;
-  std::vector<ContactHistory> bucket_history;
+  // The old index of the particle now at i (when the rebuild reordered them).
+  std::vector<std::int32_t> old_of_new;
+  // Every share's swapped pairs, ordered by (lower, upper).
+  std::vector<SwappedPair> swapped;
   std::vector<std::int32_t> own_count;  // per particle
   // The particles' positions, one array per component, and radii, for the vector candidate scan.
   std::vector<double> x, y, z, r;
