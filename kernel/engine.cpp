@@ -27,6 +27,17 @@ void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
   RequireInHalfOpenRange(prefix + "shear_damping_ratio", p.shear_damping_ratio, 0.0, 1.0);
 }
 
+// Whether h is bit for bit the empty history (a -0.0 spring is not: resetting it changes bits).
+bool IsEmpty(const ContactHistory& h) {
+  const auto zero = [](double v) {
+    std::uint64_t bits;
+    std::memcpy(&bits, &v, sizeof bits);
+    return bits == 0;
+  };
+  return h.bonded == 0 && h.active == 0 && zero(h.shear_force.x) && zero(h.shear_force.y) &&
+         zero(h.shear_force.z);
+}
+
 }  // namespace
 
 void EngineOptions::Validate() const {
@@ -207,25 +218,37 @@ void Engine::Rebuild() {
                      &contact_scratch_);
 
   // Wall candidates: particles whose gap to the wall is below the skin. Others lose any history.
-  // Each particle's probes are its own (in parallel).
+  // Each particle's probes are its own (in parallel). Through raw pointers: the byte stores may
+  // alias anything, and through the members GCC reloaded every vector's data after each.
   const int walls = wall_count();
   wall_mask_.resize(n);
   const long count = static_cast<long>(n);
   long candidates[kMaxWalls] = {};
+  const Vec3* __restrict position = particles_.position.data();
+  const double* __restrict radius = particles_.radius.data();
+  std::uint8_t* __restrict masks = wall_mask_.data();
+  ContactHistory* histories[kMaxWalls];
+  for (int w = 0; w < walls; ++w) histories[w] = wall_history_[w].data();
+  const PlaneWall* plane = planes_.data();
+  const CylinderWall* cylinder = cylinders_.data();
+  const int plane_count = static_cast<int>(planes_.size());
+  const double skin = options_.skin;
 #pragma omp parallel for num_threads(threads_) schedule(static) \
     reduction(+ : candidates[:kMaxWalls])
   for (long i = 0; i < count; ++i) {
     std::uint8_t mask = 0;
     for (int w = 0; w < walls; ++w) {
-      const WallContactGeometry g = ProbeWall(w, particles_.position[i], particles_.radius[i]);
-      if (g.overlap > -options_.skin) {
+      const WallContactGeometry g = w < plane_count
+                                        ? plane[w].Probe(position[i], radius[i])
+                                        : cylinder[w - plane_count].Probe(position[i], radius[i]);
+      if (g.overlap > -skin) {
         mask |= static_cast<std::uint8_t>(1u << w);
         ++candidates[w];
-      } else {
-        wall_history_[w][i] = ContactHistory();
+      } else if (!IsEmpty(histories[w][i])) {  // reading first: most are empty already
+        histories[w][i] = ContactHistory();
       }
     }
-    wall_mask_[i] = mask;
+    masks[i] = mask;
   }
   for (int w = 0; w < kMaxWalls; ++w) wall_candidates_[w] = static_cast<std::size_t>(candidates[w]);
 

@@ -41,29 +41,39 @@ void CellGrid::Build(const Particles& particles, double min_cell_size) {
   nz_ = dims[2];
 
   // Counting sort of particles by cell: stable, so each cell lists its particles in index order.
+  // The loops go through raw pointers: through the member vectors GCC reloads their data
+  // pointers after every int store (which it cannot tell from them), several times slower.
   const int cells = cell_count();
   cell_start_.assign(cells + 1, 0);
   cell_of_particle_.resize(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3& q = particles.position[i];
-    const int c = CellOf(q.x, q.y, q.z);
-    cell_of_particle_[i] = c;
-    ++cell_start_[c + 1];
-  }
-  for (int c = 0; c < cells; ++c) cell_start_[c + 1] += cell_start_[c];
   items_.resize(n);
-  std::vector<std::int32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
-  for (std::size_t i = 0; i < n; ++i) items_[fill[cell_of_particle_[i]]++] = static_cast<int>(i);
+  fill_.resize(cells);
+  std::int32_t* __restrict start = cell_start_.data();
+  std::int32_t* __restrict cell_of = cell_of_particle_.data();
+  std::int32_t* __restrict items = items_.data();
+  std::int32_t* __restrict fill = fill_.data();
+  const Vec3* __restrict position = particles.position.data();
+  for (std::size_t i = 0; i < n; ++i) {
+    const int c = CellOf(position[i].x, position[i].y, position[i].z);
+    cell_of[i] = c;
+    ++start[c + 1];
+  }
+  for (int c = 0; c < cells; ++c) start[c + 1] += start[c];
+  std::copy(start, start + cells, fill);
+  for (std::size_t i = 0; i < n; ++i) items[fill[cell_of[i]]++] = static_cast<std::int32_t>(i);
 }
 
 void CellGrid::ApplyOrder() {
-  const std::vector<std::int32_t> order = items_;
-  std::vector<std::int32_t> cells(order.size());
-  for (std::size_t k = 0; k < order.size(); ++k) {
-    cells[k] = cell_of_particle_[order[k]];
-    items_[k] = static_cast<std::int32_t>(k);
+  const std::size_t n = items_.size();
+  fill_.resize(std::max(fill_.size(), n));
+  std::int32_t* __restrict cells = fill_.data();  // the reordered cell of each particle
+  std::int32_t* __restrict items = items_.data();
+  const std::int32_t* __restrict cell_of = cell_of_particle_.data();
+  for (std::size_t k = 0; k < n; ++k) {
+    cells[k] = cell_of[items[k]];
+    items[k] = static_cast<std::int32_t>(k);
   }
-  cell_of_particle_.swap(cells);
+  std::copy(cells, cells + n, cell_of_particle_.begin());
 }
 
 int CellGrid::CellOf(double x, double y, double z) const {

@@ -38,6 +38,7 @@ class CellGrid {
   double inv_cell_size_ = 1.0;
   int nx_ = 1, ny_ = 1, nz_ = 1;
   std::vector<std::int32_t> cell_start_, items_, cell_of_particle_;
+  std::vector<std::int32_t> fill_;  // scratch of Build and ApplyOrder
 };
 
 }  // namespace triaxcal::kernel
