@@ -27,17 +27,6 @@ void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
   RequireInHalfOpenRange(prefix + "shear_damping_ratio", p.shear_damping_ratio, 0.0, 1.0);
 }
 
-// Whether h is bit for bit the empty history (a -0.0 spring is not: resetting it changes bits).
-bool IsEmpty(const ContactHistory& h) {
-  const auto zero = [](double v) {
-    std::uint64_t bits;
-    std::memcpy(&bits, &v, sizeof bits);
-    return bits == 0;
-  };
-  return h.bonded == 0 && h.active == 0 && zero(h.shear_force.x) && zero(h.shear_force.y) &&
-         zero(h.shear_force.z);
-}
-
 }  // namespace
 
 void EngineOptions::Validate() const {
@@ -244,7 +233,7 @@ void Engine::Rebuild() {
       if (g.overlap > -skin) {
         mask |= static_cast<std::uint8_t>(1u << w);
         ++candidates[w];
-      } else if (!IsEmpty(histories[w][i])) {  // reading first: most are empty already
+      } else {
         histories[w][i] = ContactHistory();
       }
     }
