@@ -1,7 +1,7 @@
 // The cell grid and Verlet list against brute force, and contact history across rebuilds and
 // particle reordering.
-#include <catch2/catch.hpp>
 #include <algorithm>
+#include <catch2/catch.hpp>
 #include <set>
 
 #include "kernel/core/rng.h"
