@@ -207,8 +207,9 @@ void Engine::Rebuild() {
                      &contact_scratch_);
 
   // Wall candidates: particles whose gap to the wall is below the skin. Others lose any history.
-  // Each particle's probes are its own (in parallel). Through raw pointers: the byte stores may
-  // alias anything, and through the members GCC reloaded every vector's data after each.
+  // Each particle's probes are its own (in parallel). Stores go through raw pointers: a byte
+  // store may alias anything, and through the members GCC reloaded every vector's data after
+  // each.
   const int walls = wall_count();
   wall_mask_.resize(n);
   const long count = static_cast<long>(n);
@@ -218,18 +219,13 @@ void Engine::Rebuild() {
   std::uint8_t* __restrict masks = wall_mask_.data();
   ContactHistory* histories[kMaxWalls];
   for (int w = 0; w < walls; ++w) histories[w] = wall_history_[w].data();
-  const PlaneWall* plane = planes_.data();
-  const CylinderWall* cylinder = cylinders_.data();
-  const int plane_count = static_cast<int>(planes_.size());
   const double skin = options_.skin;
 #pragma omp parallel for num_threads(threads_) schedule(static) \
     reduction(+ : candidates[:kMaxWalls])
   for (long i = 0; i < count; ++i) {
     std::uint8_t mask = 0;
     for (int w = 0; w < walls; ++w) {
-      const WallContactGeometry g = w < plane_count
-                                        ? plane[w].Probe(position[i], radius[i])
-                                        : cylinder[w - plane_count].Probe(position[i], radius[i]);
+      const WallContactGeometry g = ProbeWall(w, position[i], radius[i]);
       if (g.overlap > -skin) {
         mask |= static_cast<std::uint8_t>(1u << w);
         ++candidates[w];

@@ -375,12 +375,7 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
     const std::size_t share_pairs = share.second.size();
     const std::int32_t* __restrict partner = share.second.data();
     std::int32_t* __restrict incoming_count = share.incoming.data();
-    std::int32_t last_partner = -1;
-    for (std::size_t m = 0; m < share_pairs; ++m) {
-      ++incoming_count[partner[m]];
-      last_partner = std::max(last_partner, partner[m]);
-    }
-    share.last_partner = last_partner;
+    for (std::size_t m = 0; m < share_pairs; ++m) ++incoming_count[partner[m]];
 #pragma omp barrier
 #pragma omp single
     {
@@ -411,17 +406,11 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
     }
     // Run lengths of this thread's particles; each share's incoming counts become the offset
     // of its first incoming pair within the particle's incoming pairs (shares before it first).
-    // Only this share and earlier ones whose partners reach this far have pairs coming into
-    // these particles (a pair's second particle comes after its first): reading the other
-    // shares' counts for every particle moved their cache lines between the cores.
     std::int32_t records = 0;
     for (std::size_t i = begin; i < end; ++i) {
       std::int32_t incoming = 0;
-      for (int s = 0; s <= t; ++s) {
-        ContactListScratch::ThreadShare& from = scratch->shares[s];
-        const std::int32_t particle = static_cast<std::int32_t>(i);
-        if (s != t && particle > from.last_partner) continue;
-        std::int32_t& count = from.incoming[i];
+      for (int s = 0; s < team; ++s) {
+        std::int32_t& count = scratch->shares[s].incoming[i];
         const std::int32_t here = count;
         count = incoming;
         incoming += here;

@@ -112,7 +112,6 @@ struct ContactListScratch {
     std::vector<SwappedPair> swapped;   // found among this share's particles' old pairs
     std::vector<std::int32_t> incoming;
     std::size_t offset = 0;          // where the share starts in the list
-    std::int32_t last_partner = -1;  // the highest second particle of its pairs
     std::int32_t records = 0;        // contribution records of its particles
   };
   std::vector<ThreadShare> shares;
