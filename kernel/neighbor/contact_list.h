@@ -23,13 +23,13 @@ namespace triaxcal::kernel {
 
 // Pair data is stored as one array per component so that the force pass reads and writes
 // consecutive pairs with whole vector loads and stores (kernel/contact/undamped_pair_kernel.cpp).
-// The force pass works on blocks of this many pairs. With 32, a block's arithmetic loop runs four
-// AVX-512 iterations (eight AVX2) back to back, independent square-root and division chains the
-// core can overlap; with 8 it ran one, between the block's gather and scatter calls (32 measured
-// ~12 % faster per step than 8, 64 no faster than 32, on a Zen 5 machine; no hardware counters
-// there to say which effect dominates). Results do not depend on it: each pair's arithmetic is
-// the same whatever the block.
-constexpr std::size_t kPairPadding = 32;
+// The force pass works on blocks of this many pairs. A block's law runs as three loops
+// (undamped_pair_kernel.cpp), each of eight AVX-512 iterations (sixteen AVX2) whose square-root
+// and division chains the core can overlap. Measured per step on a Zen 5 machine, 1 thread,
+// binaries alternated: 64 ~1.5 % faster than 32, 128 no faster than 64, 16 ~5 % slower than 32
+// (earlier, with the law as one loop, 32 was ~12 % faster than 8). Results do not depend on it:
+// each pair's arithmetic is the same whatever the block.
+constexpr std::size_t kPairPadding = 64;
 
 // What one pair gives one of its particles: force on it, N, and torque on it, N m, as one
 // contiguous 48-byte record that the force pass writes and the particle's sum reads whole.
