@@ -3,15 +3,19 @@
 
     /usr/bin/python3 tests/scripts/check_vectorized.py <path to libtriaxcal_kernel.a>
 
-The pass (kernel/contact/undamped_pair_kernel.cpp) is one `#pragma omp simd` loop compiled twice,
-with and without contact bonds. Whether GCC vectorizes it depends on details that look harmless
-in the source: twice a change left one variant scalar with no warning and every result unchanged,
-only 2.5 times slower (a missing -fno-trapping-math; a branchy loop in front of the bonded
-variant, which every Table 2 run uses). The numbers cannot tell, so this reads the machine code:
-each variant's body must contain packed-double arithmetic (mulpd, vfmadd...pd and the like: SSE2
-or AVX, whichever the build targets), as a vectorized loop does and a scalar one does not.
-Measured on GCC 12, Zen 3, -march=native: 82 such instructions unbonded, 89 bonded; 0 in the
-scalar bonded variant. Needs objdump (binutils, installed with g++).
+The pass (kernel/contact/undamped_pair_kernel.cpp) is three `#pragma omp simd` loops compiled
+twice, with and without contact bonds. Whether GCC vectorizes them depends on details that look
+harmless in the source: twice a change left one variant scalar with no warning and every result
+unchanged, only 2.5 times slower (a missing -fno-trapping-math; a branchy loop in front of the
+bonded variant, which every Table 2 run uses). The numbers cannot tell, so this reads the machine
+code: each variant's body must contain packed-double arithmetic (mulpd, vfmadd...pd and the like:
+SSE2 or AVX, whichever the build targets), as a vectorized loop does and a scalar one does not,
+and no scalar square root or division: each of the three loops has one (the normal's length and
+its inverse; the spring's rotation; the Coulomb limit), so one loop left scalar shows even when
+the other two keep the packed count high. Measured on GCC 12, Zen 3, -march=native, the law as
+one loop: 82 packed instructions unbonded, 89 bonded; 0 in the scalar bonded variant. Zen 5, three
+loops: 9 packed square roots and 10 packed divisions in each variant, no scalar ones. Needs
+objdump (binutils, installed with g++).
 """
 
 import re
@@ -28,26 +32,29 @@ VARIANTS = {
 }
 
 PACKED_ARITHMETIC = re.compile(r"\tv?(mul|add|sub|div|sqrt|max|min)pd\s|\tvfn?m(add|sub)\d+pd\s")
+SCALAR_ROOT_OR_DIVISION = re.compile(r"\tv?(div|sqrt)sd\s")
 
 
-def packed_counts(library):
-    """Packed-double arithmetic instructions per variant, over every function of that variant
-    (the OpenMP-outlined loop body included)."""
+def instruction_counts(library):
+    """Packed-double arithmetic and scalar square-root or division instructions per variant, over
+    every function of that variant (the OpenMP-outlined loop body included)."""
     counts = dict.fromkeys(VARIANTS, 0)
+    scalar = dict.fromkeys(VARIANTS, 0)
     seen = dict.fromkeys(VARIANTS, False)
     for name, lines in functions(library):
         variant = next((v for v, pattern in VARIANTS.items() if pattern in name), None)
         if variant:
             seen[variant] = True
             counts[variant] += sum(1 for line in lines if PACKED_ARITHMETIC.search(line))
-    return counts, seen
+            scalar[variant] += sum(1 for line in lines if SCALAR_ROOT_OR_DIVISION.search(line))
+    return counts, scalar, seen
 
 
 def main(argv):
     if len(argv) != 2:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2
-    counts, seen = packed_counts(argv[1])
+    counts, scalar, seen = instruction_counts(argv[1])
     failed = False
     for variant, name in VARIANTS.items():
         if not seen[variant]:
@@ -57,6 +64,11 @@ def main(argv):
             print(f"{name} ({variant} contacts): {counts[variant]} packed-double arithmetic "
                   f"instructions, fewer than {MIN_PACKED_ARITHMETIC}: the force loop was not "
                   "vectorized (check with -fopt-info-vec-missed)", file=sys.stderr)
+            failed = True
+        elif scalar[variant] > 0:
+            print(f"{name} ({variant} contacts): {scalar[variant]} scalar square root or "
+                  "division instructions: one of the force loops was not vectorized (check with "
+                  "-fopt-info-vec-missed)", file=sys.stderr)
             failed = True
         else:
             print(f"{name} ({variant} contacts): {counts[variant]} packed-double arithmetic "
