@@ -7,9 +7,9 @@ namespace {
 
 // What one loop of a block's law passes to the next (see the loops).
 struct alignas(64) BlockMiddle {
-  double dist[kPairBlock], inv[kPairBlock];                  // |x_j - x_i|, m, and 1 / it
-  double nx[kPairBlock], ny[kPairBlock], nz[kPairBlock];     // unit normal, i to j
-  double sx[kPairBlock], sy[kPairBlock], sz[kPairBlock];     // shear spring before the limits, N
+  double dist[kPairBlock], inv[kPairBlock];               // |x_j - x_i|, m, and 1 / it
+  double nx[kPairBlock], ny[kPairBlock], nz[kPairBlock];  // unit normal, i to j
+  double sx[kPairBlock], sy[kPairBlock], sz[kPairBlock];  // shear spring before the limits, N
 };
 
 // kBonds = false when no pair is bonded: the bond arithmetic folds away (about 10 % of a step).
