@@ -67,8 +67,9 @@ BondBreaks UndampedPairForces(const Particles& particles, const LinearContactPar
       }
       // The law in three loops, each ending at a square root or a division. As one loop, every
       // lane chained sqrt -> div -> div -> sqrt -> div, the iterations waited on those chains
-      // rather than overlapping them, and the loop ran ~8 % slower (2.42 vs 2.55e7
-      // particle-steps/s on 1 thread, Zen 5; perf put a quarter of it on the last sqrt and div).
+      // rather than overlapping them: the pass took ~9 % longer (233 vs 213 us a step, 2.42 vs
+      // 2.55e7 particle-steps/s on 1 thread, Zen 5; perf put a quarter of the loop on its last
+      // sqrt and div).
       // What a later loop needs is passed in `mid` or recomputed from the inputs by the same
       // operations, so every value is what the single loop computed, bit for bit.
       BlockMiddle mid;
