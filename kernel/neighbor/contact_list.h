@@ -89,8 +89,8 @@ struct ContactList {
 
 // What a rebuild keeps from one call to the next, so that in steady state it allocates nothing:
 // the reordering's inverse, the old pairs whose particles swapped order, and each thread's share
-// of the new pairs. Owned by
-// whoever rebuilds (the engine); its contents mean nothing between calls.
+// of the new pairs. Owned by whoever rebuilds (the engine); its contents mean nothing between
+// calls.
 struct ContactListScratch {
   struct Candidate {
     std::int32_t j;
