@@ -493,13 +493,24 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
 void Engine::AddToWallTallies(const ThreadWallContacts& found, WallTally* tallies) const {
   for (int w = 0; w < wall_count(); ++w) {
     const double kn = WallParams(w).normal_stiffness;
-    for (std::size_t k = 0; k < found.count[w]; ++k) {
-      const WallContactForce& contact = found.of_wall[w][k];
-      tallies[w].force -= contact.force;
-      tallies[w].normal_force += contact.normal_spring;
-      tallies[w].contacts += 1;
-      tallies[w].stiffness += kn;
+    const WallContactForce* __restrict contact = found.of_wall[w].data();
+    const std::size_t count = found.count[w];
+    // The running sums in locals: added through `tallies`, which the compiler cannot tell from
+    // the lists, every add went to memory and back, a store-to-load round trip on each chain
+    // (~3.4 us a step for the bench's ~2,500 wall contacts). Same adds, same order.
+    double fx = tallies[w].force.x, fy = tallies[w].force.y, fz = tallies[w].force.z;
+    double normal = tallies[w].normal_force, stiffness = tallies[w].stiffness;
+    for (std::size_t k = 0; k < count; ++k) {
+      fx -= contact[k].force.x;
+      fy -= contact[k].force.y;
+      fz -= contact[k].force.z;
+      normal += contact[k].normal_spring;
+      stiffness += kn;
     }
+    tallies[w].force = Vec3(fx, fy, fz);
+    tallies[w].normal_force = normal;
+    tallies[w].contacts += static_cast<int>(count);
+    tallies[w].stiffness = stiffness;
   }
 }
 
