@@ -19,6 +19,16 @@
 namespace triaxcal::kernel {
 namespace {
 
+// Where thread `thread` of `team` starts in the particles (thread == team: the end): whole
+// blocks of kMoveBlock, the array's last block partial. The particle update, the force pass
+// (Engine::PairSplit) and the rebuild's copy of the reference positions split the same way,
+// so that what one thread writes is, but for the pairs that join two ranges, read by it alone:
+// a line written by one core and read by the other crosses between their caches every time.
+long ParticleSplit(long n, int thread, int team) {
+  const long blocks = (n + kMoveBlock - 1) / kMoveBlock;
+  return std::min(n, blocks * thread / team * kMoveBlock);
+}
+
 void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
   RequirePositive(prefix + "normal_stiffness", p.normal_stiffness);
   RequirePositive(prefix + "shear_stiffness", p.shear_stiffness);
@@ -105,7 +115,8 @@ WallTally& Engine::WallTallyOf(int wall) {
 
 WallContactGeometry Engine::ProbeWall(int wall, const Vec3& p, double radius) const {
   const int planes = static_cast<int>(planes_.size());
-  return wall < planes ? planes_[wall].Probe(p, radius) : cylinders_[wall - planes].Probe(p, radius);
+  return wall < planes ? planes_[wall].Probe(p, radius)
+                       : cylinders_[wall - planes].Probe(p, radius);
 }
 
 std::int32_t Engine::IndexOfId(std::int32_t id) const {
@@ -177,8 +188,8 @@ bool Engine::NeedsRebuild() const {
   if (2.0 * reach > options_.skin) return true;
   const int planes = static_cast<int>(planes_.size());
   for (int w = 0; w < wall_count(); ++w) {
-    const double now = w < planes ? Dot(planes_[w].point, planes_[w].normal)
-                                  : cylinders_[w - planes].radius;
+    const double now =
+        w < planes ? Dot(planes_[w].point, planes_[w].normal) : cylinders_[w - planes].radius;
     if (reach + std::fabs(now - wall_ref_[w]) > options_.skin) return true;
   }
   return false;
@@ -241,8 +252,8 @@ void Engine::Rebuild() {
   const int planes = static_cast<int>(planes_.size());
   wall_ref_.resize(walls);
   for (int w = 0; w < walls; ++w) {
-    wall_ref_[w] = w < planes ? Dot(planes_[w].point, planes_[w].normal)
-                              : cylinders_[w - planes].radius;
+    wall_ref_[w] =
+        w < planes ? Dot(planes_[w].point, planes_[w].normal) : cylinders_[w - planes].radius;
   }
   max_displacement_ = 0.0;
   radius_growth_ = 0.0;
@@ -273,14 +284,18 @@ long Engine::InstallBonds(double max_gap) {
 // store single bytes (contact flags), which may alias anything, so without local copies the
 // compiler reloads every std::vector's data pointer after each such store.
 struct ParticleView {
-  Vec3 *__restrict position, *__restrict velocity, *__restrict angular_velocity;
-  Vec3 *__restrict force, *__restrict torque;
-  const double *__restrict radius, *__restrict inv_mass, *__restrict inv_inertia;
+  Vec3* __restrict position, * __restrict velocity, * __restrict angular_velocity;
+  Vec3* __restrict force, * __restrict torque;
+  const double* __restrict radius, * __restrict inv_mass, * __restrict inv_inertia;
 
   explicit ParticleView(Particles& p)
-      : position(p.position.data()), velocity(p.velocity.data()),
-        angular_velocity(p.angular_velocity.data()), force(p.force.data()),
-        torque(p.torque.data()), radius(p.radius.data()), inv_mass(p.inv_mass.data()),
+      : position(p.position.data()),
+        velocity(p.velocity.data()),
+        angular_velocity(p.angular_velocity.data()),
+        force(p.force.data()),
+        torque(p.torque.data()),
+        radius(p.radius.data()),
+        inv_mass(p.inv_mass.data()),
         inv_inertia(p.inv_inertia.data()) {}
 };
 
@@ -323,16 +338,6 @@ inline void SumContributions(const ContributionView& v, long i, Vec3* f, Vec3* t
 }
 
 void Engine::ComputePairForces() {
-  const LinearContactParams& law = model_.linear;
-  if (law.normal_damping_ratio == 0.0 && law.shear_damping_ratio == 0.0) {
-    const BondBreaks broke = ComputeUndampedPairForces(particles_, law, model_.bond, time_step_,
-                                                       threads_, bonds_remaining_ > 0, &contacts_,
-                                                       &packed_particles_, packed_current_);
-    bond_breaks_.tensile += broke.tensile;
-    bond_breaks_.shear += broke.shear;
-    bonds_remaining_ -= broke.tensile + broke.shear;
-    return;
-  }
   const double dt = time_step_;
   const LinearContactParams params = model_.linear;
   const BondStrength bond = model_.bond;
@@ -376,81 +381,147 @@ void Engine::ComputePairForces() {
   bonds_remaining_ -= broke_tensile + broke_shear;
 }
 
-void Engine::IntegrateParticles() {
-  const double dt = time_step_;
-  const ParticleView p(particles_);
-  const ContributionView contributions(contacts_);
-  const std::uint8_t* __restrict mask = wall_mask_.data();
-  const int walls = wall_count();
-  const long n = static_cast<long>(particles_.size());
-  const long blocks = (n + kMoveBlock - 1) / kMoveBlock;
+// What every thread of pass 2 reads, set up before the parallel region: raw views, copied into
+// each thread's own locals (firstprivate or by value), which no store can alias.
+struct Engine::MotionPass {
+  ParticleView p;
+  ContributionView contributions;
+  const std::uint8_t* mask;
+  int walls;
+  long n;
   MotionParams motion;
-  motion.dt = dt;
-  motion.local_damping = options_.local_damping;
-  motion.gravity = options_.gravity;
+  MotionArrays arrays;
+};
+
+Engine::MotionPass Engine::PrepareMotionPass() {
   // The update writes the moved particles' rows for the next force pass as it goes, from the
   // values in its registers (a separate pack pass at the start of the force pass cost ~4 % of
   // a step, and at 2 threads a barrier).
   packed_particles_.resize(particles_.size());
-  const MotionArrays arrays{p.force,    p.torque,
-                            p.velocity, p.angular_velocity,
-                            p.position, position_ref_.data(),
-                            p.inv_mass, p.inv_inertia,
-                            p.radius,   packed_particles_.data()};
-  double max_d2 = 0.0;
-  WallTally tallies[kMaxWalls];
   if (wall_contacts_.size() < static_cast<std::size_t>(threads_)) wall_contacts_.resize(threads_);
-  ThreadWallContacts* contact_lists = wall_contacts_.data();
+  const ParticleView p(particles_);
+  MotionParams motion;
+  motion.dt = time_step_;
+  motion.local_damping = options_.local_damping;
+  motion.gravity = options_.gravity;
+  const long n = static_cast<long>(particles_.size());
+  return MotionPass{p,
+                    ContributionView(contacts_),
+                    wall_mask_.data(),
+                    wall_count(),
+                    n,
+                    motion,
+                    MotionArrays{p.force, p.torque, p.velocity, p.angular_velocity, p.position,
+                                 position_ref_.data(), p.inv_mass, p.inv_inertia, p.radius,
+                                 packed_particles_.data()}};
+}
 
+long Engine::PairSplit(int thread, int team) const {
+  const long blocks = PairBlocks(contacts_);
+  if (thread == 0) return 0;
+  if (thread == team) return blocks;
+  // The first pair whose first particle is the thread's, to the nearest whole block.
+  const long n = static_cast<long>(particles_.size());
+  const long pair = contacts_.own_begin[ParticleSplit(n, thread, team)];
+  return std::min(blocks, (pair + kPairBlock / 2) / kPairBlock);
+}
+
+double Engine::MoveShare(const MotionPass pass, int thread, int team, WallTally* tallies) {
+  const ParticleView& p = pass.p;
+  const double dt = pass.motion.dt;
+  ThreadWallContacts* found = wall_contacts_.data() + thread;
+  for (int w = 0; w < pass.walls; ++w) {
+    std::vector<WallContactForce>& list = found->of_wall[w];
+    if (list.size() < wall_candidates_[w]) list.resize(wall_candidates_[w]);
+    found->count[w] = 0;
+  }
   // Each thread takes one contiguous range of whole blocks (the last may be partial), the same
-  // particles whose rows it wrote in the last step and, near enough, whose pairs it computed in
-  // the force pass.
+  // particles whose rows it wrote in the last step and whose pairs it computed in the force pass
+  // (ForcesAndMotion).
   // A particle's sum reads only the pair records and its own state, so a block can be moved as
   // soon as it is summed.
-#pragma omp parallel num_threads(threads_) reduction(max : max_d2) \
-    firstprivate(dt, p, contributions, mask, walls, motion, arrays)
-  {
-    const int team = omp_get_num_threads();
-    ThreadWallContacts* found = contact_lists + omp_get_thread_num();
-    for (int w = 0; w < walls; ++w) {
-      std::vector<WallContactForce>& list = found->of_wall[w];
-      if (list.size() < wall_candidates_[w]) list.resize(wall_candidates_[w]);
-      found->count[w] = 0;
-    }
-    const auto range = [n, blocks, team](int t) {
-      return std::pair<long, long>(blocks * t / team * kMoveBlock,
-                                   std::min(n, blocks * (t + 1) / team * kMoveBlock));
-    };
-    const auto [begin, end] = range(omp_get_thread_num());
-    for (long first = begin; first < end; first += kMoveBlock) {
-      const long count = std::min(kMoveBlock, end - first);
-      for (long i = first; i < first + count; ++i) {
-        Vec3 f, t;
-        SumContributions(contributions, i, &f, &t);
-        if (mask[i]) {
-          // Returned by value: taking the accumulators' addresses would force them to memory.
-          const WallLoad wall = WallContacts(i, walls, dt, found);
-          f += wall.force;
-          t += wall.torque;
-        }
-        p.force[i] = f;
-        p.torque[i] = t;
+  const long begin = ParticleSplit(pass.n, thread, team);
+  const long end = ParticleSplit(pass.n, thread + 1, team);
+  double max_d2 = 0.0;
+  for (long first = begin; first < end; first += kMoveBlock) {
+    const long count = std::min(kMoveBlock, end - first);
+    for (long i = first; i < first + count; ++i) {
+      Vec3 f, t;
+      SumContributions(pass.contributions, i, &f, &t);
+      if (pass.mask[i]) {
+        // Returned by value: taking the accumulators' addresses would force them to memory.
+        const WallLoad wall = WallContacts(i, pass.walls, dt, found);
+        f += wall.force;
+        t += wall.torque;
       }
-      max_d2 = std::max(max_d2, MoveParticleBlock(arrays, motion, first, count));
+      p.force[i] = f;
+      p.torque[i] = t;
     }
-    // The wall tallies add every particle's wall contact in particle order. Each thread adds
-    // those of its own range, in turn, to the running totals: the same sums in the same order as
-    // one thread adding them all, but read where they were just written (one thread reading
-    // them all made the other core's lines cross over every step: 2 threads ran ~20 % slower).
-#pragma omp for ordered schedule(static, 1)
-    for (int turn = 0; turn < team; ++turn) {
-#pragma omp ordered
-      AddToWallTallies(contact_lists[turn], tallies);
-    }
+    max_d2 = std::max(max_d2, MoveParticleBlock(pass.arrays, pass.motion, first, count));
   }
-  for (int w = 0; w < walls; ++w) WallTallyOf(w) = tallies[w];
+  // The wall tallies add every particle's wall contact in particle order. Each thread adds
+  // those of its own range, in turn, to the running totals: the same sums in the same order as
+  // one thread adding them all, but read where they were just written (one thread reading
+  // them all made the other core's lines cross over every step: 2 threads ran ~20 % slower).
+  // No barrier of its own: the end of the caller's parallel region has one.
+#pragma omp for ordered schedule(static, 1) nowait
+  for (int turn = 0; turn < team; ++turn) {
+#pragma omp ordered
+    AddToWallTallies(wall_contacts_[turn], tallies);
+  }
+  return max_d2;
+}
+
+void Engine::FinishMotionPass(const WallTally* tallies, double max_d2) {
+  for (int w = 0; w < wall_count(); ++w) WallTallyOf(w) = tallies[w];
   max_displacement_ = std::sqrt(max_d2);
   packed_current_ = true;
+}
+
+void Engine::IntegrateParticles() {
+  const MotionPass pass = PrepareMotionPass();
+  WallTally tallies[kMaxWalls];
+  double max_d2 = 0.0;
+#pragma omp parallel num_threads(threads_) reduction(max : max_d2)
+  max_d2 = std::max(max_d2, MoveShare(pass, omp_get_thread_num(), omp_get_num_threads(), tallies));
+  FinishMotionPass(tallies, max_d2);
+}
+
+void Engine::ForcesAndMotion(double* forces_done) {
+  const LinearContactParams& law = model_.linear;
+  const BondStrength& bond = model_.bond;
+  const double dt = time_step_;
+  const bool any_bonded = bonds_remaining_ > 0;
+  const bool rows_current = packed_current_;
+  const MotionPass pass = PrepareMotionPass();  // sizes the rows the force pass reads
+  PackedParticle* rows = packed_particles_.data();
+  WallTally tallies[kMaxWalls];
+  double max_d2 = 0.0;
+  long broke_tensile = 0, broke_shear = 0;
+  // One parallel region for both passes: a barrier between them instead of a join and a fork
+  // (~2.9 us for the two against ~1.3 us for a barrier on this 2-core machine).
+#pragma omp parallel num_threads(threads_) reduction(max : max_d2) \
+    reduction(+ : broke_tensile, broke_shear)
+  {
+    const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+    // Each thread computes the pairs of the particles it moves: the only rows and records that
+    // cross between the threads' caches are those of the pairs that join the two ranges (a
+    // split by pair count alone put ~80 more particles' pairs on the other thread: ~250 more
+    // crossing pairs, each a row read and a record written in the other's range).
+    const BondBreaks broke = UndampedPairForcesShare(
+        particles_, law, bond, dt, any_bonded, &contacts_, rows, rows_current, thread, team,
+        PairSplit(thread, team), PairSplit(thread + 1, team));
+    broke_tensile += broke.tensile;
+    broke_shear += broke.shear;
+    // Every record is written before any particle sums its own.
+#pragma omp barrier
+    if (thread == 0) *forces_done = omp_get_wtime();
+    max_d2 = std::max(max_d2, MoveShare(pass, thread, team, tallies));
+  }
+  bond_breaks_.tensile += broke_tensile;
+  bond_breaks_.shear += broke_shear;
+  bonds_remaining_ -= broke_tensile + broke_shear;
+  FinishMotionPass(tallies, max_d2);
 }
 
 Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallContacts* found) {
@@ -522,10 +593,15 @@ void Engine::MoveWalls() {
 void Engine::Step() {
   if (time_step_ <= 0.0) ResetTimeStep();
   if (NeedsRebuild()) Rebuild();
-  double t0 = omp_get_wtime();
-  ComputePairForces();
-  double t1 = omp_get_wtime();
-  IntegrateParticles();
+  const LinearContactParams& law = model_.linear;
+  double t0 = omp_get_wtime(), t1;
+  if (law.normal_damping_ratio == 0.0 && law.shear_damping_ratio == 0.0) {
+    ForcesAndMotion(&t1);
+  } else {
+    ComputePairForces();
+    t1 = omp_get_wtime();
+    IntegrateParticles();
+  }
   double t2 = omp_get_wtime();
   MoveWalls();
   double t3 = omp_get_wtime();

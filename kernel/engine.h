@@ -158,8 +158,23 @@ class Engine {
   int wall_count() const { return static_cast<int>(planes_.size() + cylinders_.size()); }
   bool NeedsRebuild() const;
   void Rebuild();
+  // The force pass with viscous dashpots (LinearContact per pair), then the particle update:
+  // two parallel regions.
   void ComputePairForces();
   void IntegrateParticles();
+  // Without dashpots: the vectorized force pass and the particle update in one parallel region;
+  // stores the time the forces were done (omp_get_wtime) in forces_done.
+  void ForcesAndMotion(double* forces_done);
+  // The particle update's parts: set-up, one thread's share (thread of team; its wall contacts
+  // added to `tallies` in thread order; returns its largest squared displacement, m^2), and the
+  // end.
+  struct MotionPass;
+  MotionPass PrepareMotionPass();
+  double MoveShare(MotionPass pass, int thread, int team, WallTally* tallies);
+  // The pair block where thread `thread` of `team` starts in the force pass (thread == team: the
+  // end): that of the first pair of the first particle it moves.
+  long PairSplit(int thread, int team) const;
+  void FinishMotionPass(const WallTally* tallies, double max_d2);
   // Force and torque of particle i's wall contacts (pass 2, wall candidates only); those that
   // carry force are appended to `found`'s lists.
   struct WallLoad {

@@ -33,4 +33,20 @@ BondBreaks ComputeUndampedPairForces(const Particles& particles, const LinearCon
                                      std::vector<PackedParticle>* packed, bool rows_current = false,
                                      SimdPath path = kFastestSimdPath);
 
+// The number of pair blocks of kPairBlock pairs the pass works on (the list is padded to whole
+// blocks).
+long PairBlocks(const ContactList& list);
+
+// Thread `thread`'s share of the same pass, for a caller that runs it inside a parallel region
+// of its own (`team` threads, every one of which calls this once): the pairs of blocks
+// [first_block, end_block); the shares must cover [0, PairBlocks) once. `packed` must hold a row
+// per particle; unless `rows_current`, the team packs them first (each thread n / team of them,
+// then a barrier). Returns the bonds that broke in this share. Ends without a barrier: the
+// caller needs one before any thread reads the contribution records.
+BondBreaks UndampedPairForcesShare(const Particles& particles, const LinearContactParams& params,
+                                   const BondStrength& bond, double dt, bool any_bonded,
+                                   ContactList* list, PackedParticle* packed, bool rows_current,
+                                   int thread, int team, long first_block, long end_block,
+                                   SimdPath path = kFastestSimdPath);
+
 }  // namespace triaxcal::kernel

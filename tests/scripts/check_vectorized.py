@@ -27,8 +27,8 @@ from machine_code import functions
 MIN_PACKED_ARITHMETIC = 40
 
 VARIANTS = {
-    "unbonded": "UndampedPairForces<false>",
-    "bonded": "UndampedPairForces<true>",
+    "unbonded": "UndampedPairForcesShare<false>",
+    "bonded": "UndampedPairForcesShare<true>",
 }
 
 PACKED_ARITHMETIC = re.compile(r"\tv?(mul|add|sub|div|sqrt|max|min)pd\s|\tvfn?m(add|sub)\d+pd\s")
