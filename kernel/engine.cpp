@@ -248,7 +248,20 @@ void Engine::Rebuild() {
   }
   for (int w = 0; w < kMaxWalls; ++w) wall_candidates_[w] = static_cast<std::size_t>(candidates[w]);
 
-  position_ref_ = particles_.position;
+  // Copied by each thread for the particles it moves: copied by one thread, the other's half
+  // stayed in the copier's cache, and every step's update read it from there (pass 2 of the
+  // second thread ~10 % slower).
+  position_ref_.resize(n);
+  {
+    const Vec3* __restrict from = particles_.position.data();
+    Vec3* __restrict to = position_ref_.data();
+#pragma omp parallel num_threads(threads_)
+    {
+      const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+      const long end = ParticleSplit(count, thread + 1, team);
+      for (long i = ParticleSplit(count, thread, team); i < end; ++i) to[i] = from[i];
+    }
+  }
   const int planes = static_cast<int>(planes_.size());
   wall_ref_.resize(walls);
   for (int w = 0; w < walls; ++w) {
