@@ -19,16 +19,6 @@
 namespace triaxcal::kernel {
 namespace {
 
-// Where thread `thread` of `team` starts in the particles (thread == team: the end): whole
-// blocks of kMoveBlock, the array's last block partial. The particle update, the force pass
-// (Engine::PairSplit) and the rebuild's copy of the reference positions split the same way,
-// so that what one thread writes is, but for the pairs that join two ranges, read by it alone:
-// a line written by one core and read by the other crosses between their caches every time.
-long ParticleSplit(long n, int thread, int team) {
-  const long blocks = (n + kMoveBlock - 1) / kMoveBlock;
-  return std::min(n, blocks * thread / team * kMoveBlock);
-}
-
 void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
   RequirePositive(prefix + "normal_stiffness", p.normal_stiffness);
   RequirePositive(prefix + "shear_stiffness", p.shear_stiffness);

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "kernel/core/error.h"
+#include "kernel/state/leapfrog_update.h"
 
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
 #include <immintrin.h>
@@ -284,6 +285,8 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   threads = std::max(1, threads);
   if (scratch->shares.size() < static_cast<std::size_t>(threads)) scratch->shares.resize(threads);
   scratch->own_count.resize(n);
+  scratch->own_offset.resize(n);
+  scratch->separated.resize(n);
   std::int32_t* __restrict own_count = scratch->own_count.data();
   list->run_begin.resize(n + 1);
   std::int32_t* __restrict run_begin = list->run_begin.data();
@@ -306,7 +309,10 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   {
     const int t = omp_get_thread_num();
     const int team = omp_get_num_threads();
-    const std::size_t begin = n * t / team, end = n * (t + 1) / team;
+    // The particle update's split, so that each thread lays out the records that it sums.
+    const long count = static_cast<long>(n);
+    const std::size_t begin = static_cast<std::size_t>(ParticleSplit(count, t, team));
+    const std::size_t end = static_cast<std::size_t>(ParticleSplit(count, t + 1, team));
     ContactListScratch::ThreadShare& share = scratch->shares[t];
     share.first.clear();
     share.second.clear();
@@ -404,18 +410,36 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
         active[m] = from[m].active;
       }
     }
-    // Run lengths of this thread's particles; each share's incoming counts become the offset
-    // of its first incoming pair within the particle's incoming pairs (shares before it first).
+    // Run lengths of this thread's particles, and where in its run each group of records
+    // starts: its own pairs', then each share's incoming pairs' (shares before it first); each
+    // share's incoming count becomes its group's offset. Groups that different threads write
+    // are kept kRecordSeparation records apart (ContactList), and so are consecutive runs.
+    std::int32_t* __restrict own_offset = scratch->own_offset.data();
+    std::uint8_t* __restrict separated = scratch->separated.data();
     std::int32_t records = 0;
+    int last_writer = t == 0 ? -1 : team;  // the previous range's last run: another writer
     for (std::size_t i = begin; i < end; ++i) {
-      std::int32_t incoming = 0;
+      std::int32_t at = 0;
+      bool gaps = false;
+      const auto place = [&](int writer, std::int32_t count) {
+        if (count > 0) {
+          if (last_writer >= 0 && last_writer != writer) {
+            at += kRecordSeparation;
+            gaps = true;
+          }
+          last_writer = writer;
+        }
+        const std::int32_t group = at;
+        at += count;
+        return group;
+      };
+      own_offset[i] = place(t, own_count[i]);
       for (int s = 0; s < team; ++s) {
         std::int32_t& count = scratch->shares[s].incoming[i];
-        const std::int32_t here = count;
-        count = incoming;
-        incoming += here;
+        count = place(s, count);
       }
-      records += own_count[i] + incoming;
+      separated[i] = gaps;
+      records += at;
       run_begin[i + 1] = records;  // within this range; the earlier ranges' records added below
     }
     share.records = records;
@@ -427,17 +451,26 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
     if (t == 0) run_begin[0] = 0;
     for (std::size_t i = begin; i < end; ++i) run_begin[i + 1] += before;
 #pragma omp barrier
+#pragma omp single
+    list->PlaceRecords(static_cast<std::size_t>(run_begin[n]));
+    // implied barrier: the records have their size
     std::int32_t* __restrict own_slot = list->own_slot.data() + offset;
     std::int32_t* __restrict incoming_slot = list->incoming_slot.data() + offset;
     std::int32_t* __restrict next_incoming = share.incoming.data();
     std::size_t m = 0;
     std::int32_t* __restrict own_begin = list->own_begin.data();
+    Contribution* __restrict contribution = list->contribution.data();
     for (std::size_t i = begin; i < end; ++i) {
+      // The gaps hold zero records, which no pair writes and the sums add (+0 leaves a sum
+      // that starts from +0 as it is, bit for bit).
+      if (separated[i]) {
+        std::fill(contribution + run_begin[i], contribution + run_begin[i + 1], Contribution{});
+      }
       own_begin[i] = static_cast<std::int32_t>(offset + m);
       for (std::int32_t r = 0; r < own_count[i]; ++r, ++m) {
-        own_slot[m] = run_begin[i] + r;
+        own_slot[m] = run_begin[i] + own_offset[i] + r;
         const std::int32_t j = share.second[m];
-        incoming_slot[m] = run_begin[j] + own_count[j] + next_incoming[j]++;
+        incoming_slot[m] = run_begin[j] + next_incoming[j]++;
       }
     }
     if (t == team - 1) own_begin[n] = static_cast<std::int32_t>(offset + m);
@@ -458,20 +491,27 @@ void ContactList::Resize(std::size_t pairs) {
   first.resize(padded);
   second.resize(padded);
   for (auto* v : {&shear_x, &shear_y, &shear_z}) v->resize(padded);
-  contribution.resize(2 * padded);
   own_slot.resize(padded);
   incoming_slot.resize(padded);
   bonded.resize(padded);
   active.resize(padded);
-  // Padding pairs repeat pair 0 (or particle 0 with itself in an empty list): their results are
-  // written to their own records (slots 2 pairs .. 2 padded - 1, after every particle's run) and
-  // never read.
+  // Padding pairs repeat pair 0 (or particle 0 with itself in an empty list); their records are
+  // placed by PlaceRecords.
   for (std::size_t k = pairs; k < padded; ++k) {
     first[k] = pairs > 0 ? first[0] : 0;
     second[k] = pairs > 0 ? second[0] : 0;
     bonded[k] = 0;
-    own_slot[k] = static_cast<std::int32_t>(pairs + k);
-    incoming_slot[k] = static_cast<std::int32_t>(padded + k);
+  }
+}
+
+void ContactList::PlaceRecords(std::size_t run_records) {
+  const std::size_t padded = first.size();
+  contribution.resize(run_records + 2 * (padded - pair_count));
+  // The padding pairs' results go to records of their own after every particle's run, and are
+  // never read.
+  for (std::size_t k = pair_count; k < padded; ++k) {
+    own_slot[k] = static_cast<std::int32_t>(run_records + 2 * (k - pair_count));
+    incoming_slot[k] = static_cast<std::int32_t>(run_records + 2 * (k - pair_count) + 1);
   }
 }
 

@@ -31,6 +31,16 @@ namespace triaxcal::kernel {
 // each pair's arithmetic is the same whatever the block.
 constexpr std::size_t kPairPadding = 64;
 
+// Records that different threads write in the force pass are kept this many records apart in a
+// run (zero records between them: two of 48 bytes, more than a 64-byte cache line), so that no
+// cache line is written by two cores: a line that two cores write in turn crosses between
+// their caches each time (~100-350 ns a round trip on the 2-core machine, as loaded). Each
+// thread writes the records of the pairs whose first particle it moves (the rebuild's shares;
+// Engine::PairSplit rounds that split to whole blocks of pairs, so up to half a block of pairs
+// at a border go to the neighbour). Only the runs of particles with pairs in an earlier share,
+// and the first run of each share, have gaps; the sums add the zeros.
+constexpr std::int32_t kRecordSeparation = 2;
+
 // What one pair gives one of its particles: force on it, N, and torque on it, N m, as one
 // contiguous 48-byte record that the force pass writes and the particle's sum reads whole.
 struct Contribution {
@@ -47,7 +57,9 @@ struct ContactList {
   // The last step's contributions: pair k's to its first particle in contribution[own_slot[k]],
   // to its second in contribution[incoming_slot[k]]. Particle i's records are
   // [run_begin[i], run_begin[i + 1]): its own pairs', then its incoming pairs', each in list
-  // order. Padding pairs (see below) write to slots of their own after the last run.
+  // order, with gaps of zero records where the thread that writes them changes
+  // (kRecordSeparation); no pair writes a gap. Padding pairs (see below) write to slots of their
+  // own after the last run.
   std::vector<Contribution> contribution;
   std::vector<std::int32_t> own_slot, incoming_slot, run_begin;
   // Particle i's pairs as first particle are [own_begin[i], own_begin[i + 1]) (one per particle
@@ -82,9 +94,12 @@ struct ContactList {
     contribution[own_slot[k]] = {f.x, f.y, f.z, t_first.x, t_first.y, t_first.z};
     contribution[incoming_slot[k]] = {-f.x, -f.y, -f.z, t_second.x, t_second.y, t_second.z};
   }
-  // Sizes every per-pair array to `pairs` and gives the padding pairs their slots (the real
-  // pairs' slots and new forces are written by RebuildContactList and the next force pass).
+  // Sizes every per-pair array to `pairs` (the real pairs' slots and new forces are written by
+  // RebuildContactList and the next force pass).
   void Resize(std::size_t pairs);
+  // Sizes the records for runs of `run_records` in all and gives the padding pairs their slots,
+  // after the runs.
+  void PlaceRecords(std::size_t run_records);
 };
 
 // What a rebuild keeps from one call to the next, so that in steady state it allocates nothing:
@@ -111,15 +126,17 @@ struct ContactListScratch {
     std::vector<Candidate> candidates;  // for merging bonded pairs beyond the skin into order
     std::vector<SwappedPair> swapped;   // found among this share's particles' old pairs
     std::vector<std::int32_t> incoming;
-    std::size_t offset = 0;          // where the share starts in the list
-    std::int32_t records = 0;        // contribution records of its particles
+    std::size_t offset = 0;    // where the share starts in the list
+    std::int32_t records = 0;  // contribution records of its particles
   };
   std::vector<ThreadShare> shares;
   // The old index of the particle now at i (when the rebuild reordered them).
   std::vector<std::int32_t> old_of_new;
   // Every share's swapped pairs, ordered by (lower, upper).
   std::vector<SwappedPair> swapped;
-  std::vector<std::int32_t> own_count;  // per particle
+  std::vector<std::int32_t> own_count;   // per particle
+  std::vector<std::int32_t> own_offset;  // per particle: its own records' place in its run
+  std::vector<std::uint8_t> separated;   // per particle: its run has gaps (zeroed at each rebuild)
   // The particles' positions, one array per component, and radii, for the vector candidate scan.
   std::vector<double> x, y, z, r;
 };

@@ -2,6 +2,8 @@
 // particle reordering.
 #include <algorithm>
 #include <catch2/catch.hpp>
+#include <cmath>
+#include <limits>
 #include <set>
 
 #include "kernel/core/rng.h"
@@ -61,8 +63,9 @@ TEST_CASE("the cell grid lists exactly the pairs a brute-force search finds",
     const ContactList& c = engine.contacts();
     for (std::size_t k = 0; k < c.size(); ++k) {
       REQUIRE(c.first[k] < c.second[k]);
-      if (k > 0) REQUIRE((c.first[k - 1] < c.first[k] ||
-                          (c.first[k - 1] == c.first[k] && c.second[k - 1] < c.second[k])));
+      if (k > 0)
+        REQUIRE((c.first[k - 1] < c.first[k] ||
+                 (c.first[k - 1] == c.first[k] && c.second[k - 1] < c.second[k])));
     }
   }
 }
@@ -131,17 +134,35 @@ TEST_CASE("each particle's contribution records form one run in the order its su
   }
   REQUIRE(c.run_begin.size() == n + 1);
   CHECK(c.run_begin[0] == 0);
-  CHECK(static_cast<std::size_t>(c.run_begin[n]) == 2 * pairs);
+  // One thread writes every record: no gaps. More threads: gaps of zero records between the
+  // groups that different threads write, which no pair writes and which the sums add.
+  if (threads == 1) CHECK(static_cast<std::size_t>(c.run_begin[n]) == 2 * pairs);
+  std::vector<char> written(c.contribution.size(), 0);
+  for (std::size_t k = 0; k < pairs; ++k) written[c.own_slot[k]] = written[c.incoming_slot[k]] = 1;
+  std::size_t gaps = 0;
   for (std::size_t i = 0; i < n; ++i) {
     std::vector<std::int32_t> run = own[i];
     run.insert(run.end(), incoming[i].begin(), incoming[i].end());
-    std::vector<std::int32_t> expected(run.size());
-    for (std::size_t m = 0; m < run.size(); ++m) {
-      expected[m] = c.run_begin[i] + static_cast<std::int32_t>(m);
-    }
     INFO("particle " << i);
-    REQUIRE(run == expected);
+    // In order, inside the run, and the run's other slots zero records.
+    REQUIRE(std::is_sorted(run.begin(), run.end()));
+    REQUIRE(std::adjacent_find(run.begin(), run.end()) == run.end());
+    if (!run.empty()) {
+      REQUIRE(run.front() >= c.run_begin[i]);
+      REQUIRE(run.back() < c.run_begin[i + 1]);
+    }
+    for (std::int32_t slot = c.run_begin[i]; slot < c.run_begin[i + 1]; ++slot) {
+      if (written[slot]) continue;
+      ++gaps;
+      const Contribution& r = c.contribution[slot];
+      REQUIRE(
+          (r.fx == 0.0 && r.fy == 0.0 && r.fz == 0.0 && r.tx == 0.0 && r.ty == 0.0 && r.tz == 0.0));
+      REQUIRE(!std::signbit(r.fx));  // +0: adding it leaves a sum bit for bit as it was
+    }
+    REQUIRE(static_cast<std::size_t>(c.run_begin[i + 1] - c.run_begin[i]) >= run.size());
   }
+  if (threads == 1) CHECK(gaps == 0);
+  if (threads > 1) CHECK(gaps > 0);
   // Padding pairs write past every run, each to slots of its own.
   std::set<std::int32_t> padding_slots;
   for (std::size_t k = pairs; k < c.own_slot.size(); ++k) {
@@ -152,6 +173,52 @@ TEST_CASE("each particle's contribution records form one run in the order its su
   if (!padding_slots.empty()) CHECK(*padding_slots.begin() >= static_cast<std::int32_t>(2 * pairs));
   if (!padding_slots.empty()) {
     CHECK(*padding_slots.rbegin() < static_cast<std::int32_t>(c.contribution.size()));
+  }
+}
+
+TEST_CASE(
+    "a rebuild for more threads zeroes the gaps between records that different threads "
+    "write",
+    "[kernel][neighbor]") {
+  // Records left from an earlier list lie where the new list's gaps are: a rebuild must write
+  // +0 there (the sums add them), not leave the old values.
+  constexpr double kSkin = 0.2e-3;
+  Particles particles;
+  Rng rng(5);
+  for (int k = 0; k < 1500; ++k) {
+    particles.Add(Vec3(rng.Uniform(), rng.Uniform(), rng.Uniform()) * 18e-3,
+                  rng.Uniform(0.5e-3, 1.4e-3), kDensity, k);
+  }
+  CellGrid grid;
+  grid.Build(particles, 2.0 * 1.4e-3 + kSkin);
+  Particles scratch;
+  particles.Permute(grid.items(), 1, &scratch);
+  grid.Build(particles, 2.0 * 1.4e-3 + kSkin);
+  for (int threads : {2, 3}) {
+    ContactList list;
+    ContactListScratch s;
+    RebuildContactList(particles, grid, kSkin, {}, 1, &list, &s);
+    REQUIRE(list.size() > 1000);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    std::fill(list.contribution.begin(), list.contribution.end(),
+              Contribution{nan, nan, nan, nan, nan, nan});
+    RebuildContactList(particles, grid, kSkin, {}, threads, &list, &s);
+    std::vector<char> written(list.contribution.size(), 0);
+    for (std::size_t k = 0; k < list.size(); ++k) {
+      written[list.own_slot[k]] = written[list.incoming_slot[k]] = 1;
+    }
+    INFO("threads = " << threads);
+    std::size_t gaps = 0;
+    for (std::int32_t slot = 0; slot < list.run_begin.back(); ++slot) {
+      if (written[slot]) continue;
+      ++gaps;
+      const Contribution& r = list.contribution[slot];
+      INFO("slot " << slot);
+      REQUIRE(
+          (r.fx == 0.0 && r.fy == 0.0 && r.fz == 0.0 && r.tx == 0.0 && r.ty == 0.0 && r.tz == 0.0));
+      REQUIRE(!std::signbit(r.fx));
+    }
+    CHECK(gaps > 0);
   }
 }
 
