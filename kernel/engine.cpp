@@ -196,62 +196,75 @@ void Engine::Rebuild() {
   std::vector<std::int32_t> new_index_of_old;
   if (options_.reorder_particles && n > 1) {
     // Cell order: the grid lists particles cell by cell, which is the new memory order.
+    // One parallel region for every array, each thread its range of new indices (a region per
+    // array cost a fork and a join each, ~3 us apiece on the loaded 2-core machine).
     const std::vector<std::int32_t>& order = grid_.items();
     new_index_of_old.resize(n);
-    for (std::size_t k = 0; k < n; ++k) new_index_of_old[order[k]] = static_cast<std::int32_t>(k);
-    particles_.Permute(order, threads_, &permute_scratch_);
+    permute_scratch_.Resize(n);  // nothing to do in steady state
+    history_scratch_.resize(wall_history_.size());
+    for (auto& h : history_scratch_) h.resize(n);
+    const long count = static_cast<long>(n);
+#pragma omp parallel num_threads(threads_)
+    {
+      const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+      const long begin = ParticleSplit(count, thread, team);
+      const long end = ParticleSplit(count, thread + 1, team);
+      for (long k = begin; k < end; ++k) new_index_of_old[order[k]] = static_cast<std::int32_t>(k);
+      particles_.GatherInto(order, begin, end, &permute_scratch_);
+      for (std::size_t w = 0; w < wall_history_.size(); ++w) {
+        GatherByOrder(order, wall_history_[w], &history_scratch_[w], begin, end);
+      }
+    }
+    particles_.Swap(&permute_scratch_);
+    for (std::size_t w = 0; w < wall_history_.size(); ++w) {
+      wall_history_[w].swap(history_scratch_[w]);
+    }
     packed_current_ = false;
-    for (auto& h : wall_history_) PermuteByOrder(order, threads_, &h, &history_scratch_);
     grid_.ApplyOrder();
   }
   RebuildContactList(particles_, grid_, options_.skin, new_index_of_old, threads_, &contacts_,
                      &contact_scratch_);
 
   // Wall candidates: particles whose gap to the wall is below the skin. Others lose any history.
-  // Each particle's probes are its own (in parallel). Stores go through raw pointers: a byte
-  // store may alias anything, and through the members GCC reloaded every vector's data after
-  // each.
+  // And the reference positions for the skin test. Each thread does the particles it moves
+  // (ParticleSplit), whose masks, histories and reference positions it reads every step: with
+  // the references copied by one thread, the other's half stayed in the copier's cache and
+  // every particle update read it from there (pass 2 of the second thread ~10 % slower).
+  // Stores go through raw pointers: a byte store may alias anything, and through the members
+  // GCC reloaded every vector's data after each.
   const int walls = wall_count();
   wall_mask_.resize(n);
+  position_ref_.resize(n);
   const long count = static_cast<long>(n);
   long candidates[kMaxWalls] = {};
   const Vec3* __restrict position = particles_.position.data();
   const double* __restrict radius = particles_.radius.data();
   std::uint8_t* __restrict masks = wall_mask_.data();
+  Vec3* __restrict reference = position_ref_.data();
   ContactHistory* histories[kMaxWalls];
   for (int w = 0; w < walls; ++w) histories[w] = wall_history_[w].data();
   const double skin = options_.skin;
-#pragma omp parallel for num_threads(threads_) schedule(static) \
-    reduction(+ : candidates[:kMaxWalls])
-  for (long i = 0; i < count; ++i) {
-    std::uint8_t mask = 0;
-    for (int w = 0; w < walls; ++w) {
-      const WallContactGeometry g = ProbeWall(w, position[i], radius[i]);
-      if (g.overlap > -skin) {
-        mask |= static_cast<std::uint8_t>(1u << w);
-        ++candidates[w];
-      } else {
-        histories[w][i] = ContactHistory();
+#pragma omp parallel num_threads(threads_) reduction(+ : candidates[:kMaxWalls])
+  {
+    const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+    const long end = ParticleSplit(count, thread + 1, team);
+    for (long i = ParticleSplit(count, thread, team); i < end; ++i) {
+      std::uint8_t mask = 0;
+      for (int w = 0; w < walls; ++w) {
+        const WallContactGeometry g = ProbeWall(w, position[i], radius[i]);
+        if (g.overlap > -skin) {
+          mask |= static_cast<std::uint8_t>(1u << w);
+          ++candidates[w];
+        } else {
+          histories[w][i] = ContactHistory();
+        }
       }
+      masks[i] = mask;
+      reference[i] = position[i];
     }
-    masks[i] = mask;
   }
   for (int w = 0; w < kMaxWalls; ++w) wall_candidates_[w] = static_cast<std::size_t>(candidates[w]);
 
-  // Copied by each thread for the particles it moves: copied by one thread, the other's half
-  // stayed in the copier's cache, and every step's update read it from there (pass 2 of the
-  // second thread ~10 % slower).
-  position_ref_.resize(n);
-  {
-    const Vec3* __restrict from = particles_.position.data();
-    Vec3* __restrict to = position_ref_.data();
-#pragma omp parallel num_threads(threads_)
-    {
-      const int thread = omp_get_thread_num(), team = omp_get_num_threads();
-      const long end = ParticleSplit(count, thread + 1, team);
-      for (long i = ParticleSplit(count, thread, team); i < end; ++i) to[i] = from[i];
-    }
-  }
   const int planes = static_cast<int>(planes_.size());
   wall_ref_.resize(walls);
   for (int w = 0; w < walls; ++w) {

@@ -196,7 +196,7 @@ class Engine {
   ContactListScratch contact_scratch_;
   // Buffers the rebuild's reordering fills and swaps in (their contents mean nothing).
   Particles permute_scratch_;
-  std::vector<ContactHistory> history_scratch_;
+  std::vector<std::vector<ContactHistory>> history_scratch_;  // one per wall
   // The force pass's rows; current (equal to particles_) after each step's particle update, until
   // anything else changes the particles (reordering, radii, the mutable accessor).
   std::vector<PackedParticle> packed_particles_;

@@ -6,7 +6,7 @@
 #include <utility>
 
 #include "kernel/core/error.h"
-#include "kernel/state/leapfrog_update.h"
+#include "kernel/state/particle_split.h"
 
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
 #include <immintrin.h>

@@ -1,6 +1,9 @@
 #include "kernel/state/particles.h"
 
+#include <omp.h>
+
 #include "kernel/core/constants.h"
+#include "kernel/state/particle_split.h"
 
 namespace triaxcal::kernel {
 
@@ -26,17 +29,55 @@ void Particles::SetRadius(std::size_t i, double radius_m) {
   inv_inertia[i] = 1.0 / (0.4 * mass * radius_m * radius_m);  // solid sphere: I = 2/5 m r^2
 }
 
+void Particles::Resize(std::size_t n) {
+  position.resize(n);
+  velocity.resize(n);
+  angular_velocity.resize(n);
+  force.resize(n);
+  torque.resize(n);
+  radius.resize(n);
+  inv_mass.resize(n);
+  inv_inertia.resize(n);
+  density.resize(n);
+  id.resize(n);
+}
+
+void Particles::GatherInto(const std::vector<std::int32_t>& order, long begin, long end,
+                           Particles* to) const {
+  GatherByOrder(order, position, &to->position, begin, end);
+  GatherByOrder(order, velocity, &to->velocity, begin, end);
+  GatherByOrder(order, angular_velocity, &to->angular_velocity, begin, end);
+  GatherByOrder(order, force, &to->force, begin, end);
+  GatherByOrder(order, torque, &to->torque, begin, end);
+  GatherByOrder(order, radius, &to->radius, begin, end);
+  GatherByOrder(order, inv_mass, &to->inv_mass, begin, end);
+  GatherByOrder(order, inv_inertia, &to->inv_inertia, begin, end);
+  GatherByOrder(order, density, &to->density, begin, end);
+  GatherByOrder(order, id, &to->id, begin, end);
+}
+
+void Particles::Swap(Particles* other) {
+  position.swap(other->position);
+  velocity.swap(other->velocity);
+  angular_velocity.swap(other->angular_velocity);
+  force.swap(other->force);
+  torque.swap(other->torque);
+  radius.swap(other->radius);
+  inv_mass.swap(other->inv_mass);
+  inv_inertia.swap(other->inv_inertia);
+  density.swap(other->density);
+  id.swap(other->id);
+}
+
 void Particles::Permute(const std::vector<std::int32_t>& order, int threads, Particles* scratch) {
-  PermuteByOrder(order, threads, &position, &scratch->position);
-  PermuteByOrder(order, threads, &velocity, &scratch->velocity);
-  PermuteByOrder(order, threads, &angular_velocity, &scratch->angular_velocity);
-  PermuteByOrder(order, threads, &force, &scratch->force);
-  PermuteByOrder(order, threads, &torque, &scratch->torque);
-  PermuteByOrder(order, threads, &radius, &scratch->radius);
-  PermuteByOrder(order, threads, &inv_mass, &scratch->inv_mass);
-  PermuteByOrder(order, threads, &inv_inertia, &scratch->inv_inertia);
-  PermuteByOrder(order, threads, &density, &scratch->density);
-  PermuteByOrder(order, threads, &id, &scratch->id);
+  scratch->Resize(size());  // nothing to do in steady state
+  const long n = static_cast<long>(size());
+#pragma omp parallel num_threads(threads)
+  {
+    const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+    GatherInto(order, ParticleSplit(n, thread, team), ParticleSplit(n, thread + 1, team), scratch);
+  }
+  Swap(scratch);
 }
 
 }  // namespace triaxcal::kernel

@@ -11,23 +11,18 @@
 
 namespace triaxcal::kernel {
 
-// Reorders `values` so that new index k holds old index order[k], on `threads` OpenMP threads
-// (each copies a contiguous range of new indices: the result is the same for any count). For
-// the particle arrays and for anything else kept per particle (the engine's wall histories).
-// `scratch` receives the new order and is swapped in: the caller keeps it for the next time, so
-// that a reorder neither allocates nor zero-fills (serial work that made the rebuild's
-// reordering slower on 2 threads than on 1).
+// One thread's part of a reordering: new index k in [begin, end) gets old index order[k]. The
+// target is a buffer the caller keeps and swaps in afterwards, so that a reorder neither
+// allocates nor zero-fills (serial work that made the rebuild's reordering slower on 2 threads
+// than on 1). For the particle arrays and anything else kept per particle (the engine's wall
+// histories).
 template <typename T>
-void PermuteByOrder(const std::vector<std::int32_t>& order, int threads, std::vector<T>* values,
-                    std::vector<T>* scratch) {
-  scratch->resize(values->size());  // nothing to do in steady state
-  const long n = static_cast<long>(order.size());
-  const T* __restrict from = values->data();
-  T* __restrict to = scratch->data();
+void GatherByOrder(const std::vector<std::int32_t>& order, const std::vector<T>& from,
+                   std::vector<T>* to, long begin, long end) {
+  const T* __restrict source = from.data();
+  T* __restrict target = to->data();
   const std::int32_t* __restrict index = order.data();
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (long k = 0; k < n; ++k) to[k] = from[index[k]];
-  values->swap(*scratch);
+  for (long k = begin; k < end; ++k) target[k] = source[index[k]];
 }
 
 struct Particles {
@@ -47,13 +42,19 @@ struct Particles {
   double mass(std::size_t i) const { return 1.0 / inv_mass[i]; }
 
   // Appends a sphere at rest. Mass and inertia follow from radius and density.
-  void Add(const Vec3& position_m, double radius_m, double density_kg_m3,
-           std::int32_t stable_id);
+  void Add(const Vec3& position_m, double radius_m, double density_kg_m3, std::int32_t stable_id);
 
   // Sets radius (and mass and inertia from the density) of particle i.
   void SetRadius(std::size_t i, double radius_m);
 
-  // Reorders every array so that new index k holds old index order[k] (PermuteByOrder), using
+  // Sizes every array to n (new entries zero).
+  void Resize(std::size_t n);
+  // GatherByOrder for every array, into `to` (sized like this one).
+  void GatherInto(const std::vector<std::int32_t>& order, long begin, long end,
+                  Particles* to) const;
+  void Swap(Particles* other);
+  // Reorders every array so that new index k holds old index order[k], on `threads` OpenMP
+  // threads (each the range of ParticleSplit: the result is the same for any count), using
   // and refilling `scratch`'s arrays as buffers.
   void Permute(const std::vector<std::int32_t>& order, int threads, Particles* scratch);
 };
