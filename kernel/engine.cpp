@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <utility>
 
 #include "kernel/contact/undamped_pair_kernel.h"
@@ -48,6 +49,8 @@ Engine::Engine(const EngineOptions& options, const ContactModel& model)
   options_.Validate();
   model_.Validate();
   threads_ = options_.threads > 0 ? options_.threads : omp_get_max_threads();
+  thread_shares_.assign(threads_, 1.0);
+  thread_busy_.resize(threads_);
 }
 
 void Engine::set_contact_model(const ContactModel& model) {
@@ -185,8 +188,45 @@ bool Engine::NeedsRebuild() const {
   return false;
 }
 
+void Engine::BalanceThreads() {
+  const long n = static_cast<long>(particles_.size());
+  // Measured with the ranges in use: each thread's speed over the steps since the last
+  // rebuild, particles a second of its busy time. None when a thread did no work (a team
+  // smaller than asked for, or no step since).
+  const std::size_t team = thread_busy_.size();
+  bool measured = !shares_fixed_ && team > 1 && ranges_.start.size() == team + 1;
+  std::vector<double> rate(team, 0.0);
+  double total_rate = 0.0;
+  for (std::size_t t = 0; measured && t < team; ++t) {
+    measured = thread_busy_[t].seconds > 0.0;
+    if (!measured) break;
+    rate[t] =
+        static_cast<double>(ranges_.start[t + 1] - ranges_.start[t]) / thread_busy_[t].seconds;
+    total_rate += rate[t];
+  }
+  if (measured && total_rate > 0.0) {
+    // The shares move halfway to the measured speeds, which damps one interval's noise, and
+    // never below half an equal share.
+    const double old_total = std::accumulate(thread_shares_.begin(), thread_shares_.end(), 0.0);
+    for (std::size_t t = 0; t < team; ++t) {
+      const double target = std::max(rate[t] / total_rate, 0.5 / static_cast<double>(team));
+      thread_shares_[t] = 0.5 * thread_shares_[t] / old_total + 0.5 * target;
+    }
+  }
+  for (auto& b : thread_busy_) b.seconds = 0.0;
+  ranges_ = ParticleRanges::Proportional(n, thread_shares_);
+}
+
+void Engine::SetThreadShares(const std::vector<double>& shares) {
+  TRIAXCAL_CHECK(shares.size() == static_cast<std::size_t>(threads_));
+  for (double s : shares) RequirePositive("thread share", s);
+  thread_shares_ = shares;
+  shares_fixed_ = true;  // in effect from the next rebuild, which it does not hasten
+}
+
 void Engine::Rebuild() {
   const double start = omp_get_wtime();
+  BalanceThreads();
   const std::size_t n = particles_.size();
   double r_max = 0.0;
   for (std::size_t i = 0; i < n; ++i) r_max = std::max(r_max, particles_.radius[i]);
@@ -207,8 +247,8 @@ void Engine::Rebuild() {
 #pragma omp parallel num_threads(threads_)
     {
       const int thread = omp_get_thread_num(), team = omp_get_num_threads();
-      const long begin = ParticleSplit(count, thread, team);
-      const long end = ParticleSplit(count, thread + 1, team);
+      const long begin = ranges_.Begin(count, thread, team);
+      const long end = ranges_.Begin(count, thread + 1, team);
       for (long k = begin; k < end; ++k) new_index_of_old[order[k]] = static_cast<std::int32_t>(k);
       particles_.GatherInto(order, begin, end, &permute_scratch_);
       for (std::size_t w = 0; w < wall_history_.size(); ++w) {
@@ -223,11 +263,11 @@ void Engine::Rebuild() {
     grid_.ApplyOrder();
   }
   RebuildContactList(particles_, grid_, options_.skin, new_index_of_old, threads_, &contacts_,
-                     &contact_scratch_);
+                     &contact_scratch_, kFastestSimdPath, ranges_);
 
   // Wall candidates: particles whose gap to the wall is below the skin. Others lose any history.
   // And the reference positions for the skin test. Each thread does the particles it moves
-  // (ParticleSplit), whose masks, histories and reference positions it reads every step: with
+  // (ranges_), whose masks, histories and reference positions it reads every step: with
   // the references copied by one thread, the other's half stayed in the copier's cache and
   // every particle update read it from there (pass 2 of the second thread ~10 % slower).
   // Stores go through raw pointers: a byte store may alias anything, and through the members
@@ -247,8 +287,8 @@ void Engine::Rebuild() {
 #pragma omp parallel num_threads(threads_) reduction(+ : candidates[:kMaxWalls])
   {
     const int thread = omp_get_thread_num(), team = omp_get_num_threads();
-    const long end = ParticleSplit(count, thread + 1, team);
-    for (long i = ParticleSplit(count, thread, team); i < end; ++i) {
+    const long end = ranges_.Begin(count, thread + 1, team);
+    for (long i = ranges_.Begin(count, thread, team); i < end; ++i) {
       std::uint8_t mask = 0;
       for (int w = 0; w < walls; ++w) {
         const WallContactGeometry g = ProbeWall(w, position[i], radius[i]);
@@ -438,7 +478,7 @@ long Engine::PairSplit(int thread, int team) const {
   if (thread == team) return blocks;
   // The first pair whose first particle is the thread's, to the nearest whole block.
   const long n = static_cast<long>(particles_.size());
-  const long pair = contacts_.own_begin[ParticleSplit(n, thread, team)];
+  const long pair = contacts_.own_begin[ranges_.Begin(n, thread, team)];
   return std::min(blocks, (pair + kPairBlock / 2) / kPairBlock);
 }
 
@@ -456,8 +496,8 @@ double Engine::MoveShare(const MotionPass pass, int thread, int team, WallTally*
   // (ForcesAndMotion).
   // A particle's sum reads only the pair records and its own state, so a block can be moved as
   // soon as it is summed.
-  const long begin = ParticleSplit(pass.n, thread, team);
-  const long end = ParticleSplit(pass.n, thread + 1, team);
+  const long begin = ranges_.Begin(pass.n, thread, team);
+  const long end = ranges_.Begin(pass.n, thread + 1, team);
   double max_d2 = 0.0;
   for (long first = begin; first < end; first += kMoveBlock) {
     const long count = std::min(kMoveBlock, end - first);
@@ -520,6 +560,7 @@ void Engine::ForcesAndMotion(double* forces_done) {
     reduction(+ : broke_tensile, broke_shear)
   {
     const int thread = omp_get_thread_num(), team = omp_get_num_threads();
+    const double busy_from = omp_get_wtime();
     // Each thread computes the pairs of the particles it moves: the only rows and records that
     // cross between the threads' caches are those of the pairs that join the two ranges (a
     // split by pair count alone put ~80 more particles' pairs on the other thread: ~250 more
@@ -529,10 +570,14 @@ void Engine::ForcesAndMotion(double* forces_done) {
         PairSplit(thread, team), PairSplit(thread + 1, team));
     broke_tensile += broke.tensile;
     broke_shear += broke.shear;
+    double busy = omp_get_wtime() - busy_from;
     // Every record is written before any particle sums its own.
 #pragma omp barrier
-    if (thread == 0) *forces_done = omp_get_wtime();
+    const double moves_from = omp_get_wtime();
+    if (thread == 0) *forces_done = moves_from;
     max_d2 = std::max(max_d2, MoveShare(pass, thread, team, tallies));
+    busy += omp_get_wtime() - moves_from;
+    if (thread < static_cast<int>(thread_busy_.size())) thread_busy_[thread].seconds += busy;
   }
   bond_breaks_.tensile += broke_tensile;
   bond_breaks_.shear += broke_shear;

@@ -19,6 +19,7 @@
 #include "kernel/core/vec3.h"
 #include "kernel/neighbor/cell_grid.h"
 #include "kernel/neighbor/contact_list.h"
+#include "kernel/state/particle_split.h"
 #include "kernel/state/particles.h"
 #include "kernel/wall/walls.h"
 
@@ -115,6 +116,13 @@ class Engine {
     return particles_;
   }
   const Particles& particles() const { return particles_; }
+  // Fixes each thread's share of the particles (one positive number per thread, any sum) from
+  // the next rebuild on, instead of the measured balance: for tests that results do not depend
+  // on the split, and for measurements. It does not hasten that rebuild (the rebuilds' timing
+  // is part of the results: each reorders the particles).
+  void SetThreadShares(const std::vector<double>& shares);
+  // Each thread's particles since the last rebuild (empty before the first).
+  const ParticleRanges& particle_ranges() const { return ranges_; }
   // For tests: whether the force pass's packed rows are marked current, and whether they are.
   bool packed_rows_marked_current() const { return packed_current_; }
   bool PackedRowsMatchParticles() const;
@@ -211,6 +219,20 @@ class Engine {
   // Per wall: the particles whose mask holds it (an upper bound on its contacts in a step).
   std::size_t wall_candidates_[kMaxWalls] = {};
   std::vector<ThreadWallContacts> wall_contacts_;  // one per thread
+
+  // Load balance. Each thread's particles (ParticleRanges), set at each rebuild in proportion
+  // to the threads' shares; the shares follow the threads' measured speeds (BalanceThreads),
+  // as the cores of a shared host do not run equally fast (on the 2-core machine one thread
+  // was at times ~15 % slower than the other through a whole run, either one). Which thread
+  // computes what changes no result.
+  ParticleRanges ranges_;
+  std::vector<double> thread_shares_;
+  bool shares_fixed_ = false;      // SetThreadShares: no balancing
+  struct alignas(64) ThreadBusy {  // on a line of its own: each thread adds to it every step
+    double seconds = 0.0;          // in the two passes (not waiting) since the last rebuild
+  };
+  std::vector<ThreadBusy> thread_busy_;
+  void BalanceThreads();
 
   // Rebuild bookkeeping: positions, wall positions and radius growth at the last rebuild.
   std::vector<Vec3> position_ref_;

@@ -267,7 +267,8 @@ void CollectPairs(const Particles& p, const CellGrid& grid, double skin, bool ce
 
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,
-                        ContactList* list, ContactListScratch* scratch, SimdPath path) {
+                        ContactList* list, ContactListScratch* scratch, SimdPath path,
+                        const ParticleRanges& ranges) {
   const std::size_t n = particles.size();
   // The old list is read while the new one is collected, and replaced only after every thread
   // is done with it.
@@ -309,10 +310,10 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   {
     const int t = omp_get_thread_num();
     const int team = omp_get_num_threads();
-    // The particle update's split, so that each thread lays out the records that it sums.
+    // The particle update's ranges, so that each thread lays out the records that it sums.
     const long count = static_cast<long>(n);
-    const std::size_t begin = static_cast<std::size_t>(ParticleSplit(count, t, team));
-    const std::size_t end = static_cast<std::size_t>(ParticleSplit(count, t + 1, team));
+    const std::size_t begin = static_cast<std::size_t>(ranges.Begin(count, t, team));
+    const std::size_t end = static_cast<std::size_t>(ranges.Begin(count, t + 1, team));
     ContactListScratch::ThreadShare& share = scratch->shares[t];
     share.first.clear();
     share.second.clear();

@@ -17,6 +17,7 @@
 #include "kernel/contact/linear_contact.h"
 #include "kernel/core/simd_path.h"
 #include "kernel/neighbor/cell_grid.h"
+#include "kernel/state/particle_split.h"
 #include "kernel/state/particles.h"
 
 namespace triaxcal::kernel {
@@ -147,10 +148,12 @@ struct ContactListScratch {
 // 2 r_max + skin wide. Runs on `threads` OpenMP threads; the result does not depend on it.
 // `path` picks the candidate scan's implementation; both find the same pairs (the same
 // arithmetic in the same order, four candidates to a register on the AVX path).
+// `ranges`: each thread's particles (ParticleRanges; empty: equal ranges), those whose records
+// it will sum in the particle update.
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,
                         ContactList* list, ContactListScratch* scratch,
-                        SimdPath path = kFastestSimdPath);
+                        SimdPath path = kFastestSimdPath, const ParticleRanges& ranges = {});
 // The same with scratch of its own (for tests and one-off lists).
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,

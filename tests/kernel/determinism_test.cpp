@@ -1,8 +1,10 @@
 // Results must not depend on the thread count: the same packing stepped with 1, 2 and 3 OpenMP
 // threads must be bitwise identical (3: ranges of unequal length, and more turns in the wall
-// tallies' ordered sum than there are cores here).
+// tallies' ordered sum than there are cores here), and so must the split of the particles among
+// the threads.
 #include <catch2/catch.hpp>
 #include <cstring>
+#include <vector>
 
 #include "kernel/protocol/cylindrical_sample.h"
 #include "tests/kernel/test_helpers.h"
@@ -17,6 +19,7 @@ struct Snapshot {
   std::vector<std::int32_t> id;
   double top_force = 0.0, lateral_force = 0.0;
   long tensile_breaks = 0, shear_breaks = 0;
+  std::vector<long> range_starts;  // each thread's first particle at the end, and the count
 };
 
 // The paper's linear law with bonds of the given strength (tensile = shear), N: weak enough
@@ -42,10 +45,13 @@ Snapshot SnapshotOf(const Engine& engine) {
   s.lateral_force = engine.cylinders()[0].tally.normal_force;
   s.tensile_breaks = engine.bond_breaks().tensile;
   s.shear_breaks = engine.bond_breaks().shear;
+  s.range_starts = engine.particle_ranges().start;
   return s;
 }
 
-Snapshot RunWithThreads(int threads) {
+// `shares`: each thread's share of the particles, fixed (Engine::SetThreadShares); empty: the
+// engine's own balance, which follows the threads' measured speeds.
+Snapshot RunWithThreads(int threads, const std::vector<double>& shares = {}) {
   SampleOptions sample;
   sample.diameter = 26e-3;
   sample.height = 40e-3;
@@ -58,6 +64,7 @@ Snapshot RunWithThreads(int threads) {
   LinearContactParams wall = model.linear;
   wall.friction = 0.0;
   auto engine = BuildCylindricalSample(sample, options, model, wall, nullptr);
+  if (!shares.empty()) engine->SetThreadShares(shares);
   engine->InstallBonds(0.02e-3);
   engine->planes()[1].velocity = Vec3(0, 0, -0.05);
   engine->Run(1000);
@@ -90,6 +97,29 @@ TEST_CASE("1, 2 and 3 threads give bitwise-identical states after 1000 steps",
   for (int threads : {2, 3}) {
     INFO(threads << " threads");
     CheckIdentical(one, RunWithThreads(threads));
+  }
+}
+
+TEST_CASE("uneven shares of the particles among the threads give the same bits",
+          "[kernel][determinism]") {
+  // The engine gives a thread on a slower core fewer particles; which thread computes what must
+  // not change a result. Shares far from any the balance would choose: the borders between the
+  // threads' ranges fall elsewhere, and so do the gaps between their records.
+  const Snapshot one = RunWithThreads(1);
+  REQUIRE(one.tensile_breaks + one.shear_breaks > 0);
+  const auto n = static_cast<double>(one.position.size());
+  SECTION("2 threads, 1 : 4") {
+    const Snapshot two = RunWithThreads(2, {1.0, 4.0});
+    REQUIRE(two.range_starts.size() == 3);
+    CHECK(two.range_starts[1] == Approx(n / 5).margin(4));  // the shares were in effect
+    CheckIdentical(one, two);
+  }
+  SECTION("3 threads, 5 : 1 : 2") {
+    const Snapshot three = RunWithThreads(3, {5.0, 1.0, 2.0});
+    REQUIRE(three.range_starts.size() == 4);
+    CHECK(three.range_starts[1] == Approx(n * 5 / 8).margin(4));
+    CHECK(three.range_starts[2] == Approx(n * 6 / 8).margin(4));
+    CheckIdentical(one, three);
   }
 }
 
