@@ -9,6 +9,10 @@
 #include <numeric>
 #include <utility>
 
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
+
 #include "kernel/contact/undamped_pair_kernel.h"
 #include "kernel/core/error.h"
 #include "kernel/state/leapfrog_update.h"
@@ -315,6 +319,7 @@ void Engine::Rebuild() {
   radius_growth_ = 0.0;
   rebuild_requested_ = false;
   list_valid_ = true;
+  FindRangeHeads();
   ++timing_.rebuilds;
   timing_.neighbor_s += omp_get_wtime() - start;
 }
@@ -454,7 +459,9 @@ Engine::MotionPass Engine::PrepareMotionPass() {
   // values in its registers (a separate pack pass at the start of the force pass cost ~4 % of
   // a step, and at 2 threads a barrier).
   packed_particles_.resize(particles_.size());
-  if (wall_contacts_.size() < static_cast<std::size_t>(threads_)) wall_contacts_.resize(threads_);
+  if (wall_contacts_.size() < 2 * static_cast<std::size_t>(threads_)) {
+    wall_contacts_.resize(2 * threads_);
+  }
   const ParticleView p(particles_);
   MotionParams motion;
   motion.dt = time_step_;
@@ -476,28 +483,52 @@ long Engine::PairSplit(int thread, int team) const {
   const long blocks = PairBlocks(contacts_);
   if (thread == 0) return 0;
   if (thread == team) return blocks;
-  // The first pair whose first particle is the thread's, to the nearest whole block.
+  // The block of the first pair whose first particle is the thread's, or the next block: the
+  // previous thread computes the pairs of all its own particles (and maybe a few of this
+  // thread's first ones), so that it never waits for this thread (ForcesAndMotion).
   const long n = static_cast<long>(particles_.size());
   const long pair = contacts_.own_begin[ranges_.Begin(n, thread, team)];
-  return std::min(blocks, (pair + kPairBlock / 2) / kPairBlock);
+  return std::min(blocks, (pair + kPairBlock - 1) / kPairBlock);
 }
 
-double Engine::MoveShare(const MotionPass pass, int thread, int team, WallTally* tallies) {
+void Engine::FindRangeHeads() {
+  // Thread t's head: its first particles up to the last that a pair of thread t - 1 reaches (as
+  // its second particle), rounded up to a whole block. Only the head's records and rows are
+  // shared with thread t - 1; the rest of the range can be summed and moved while thread t - 1
+  // is still computing its pairs.
+  const long n = static_cast<long>(particles_.size());
+  head_end_.assign(threads_ + 1, 0);
+  heads_fit_ = true;
+  for (int t = 1; t < threads_; ++t) {
+    const long begin = ranges_.Begin(n, t, threads_), end = ranges_.Begin(n, t + 1, threads_);
+    const long k_end =
+        std::min(PairSplit(t, threads_) * kPairBlock, static_cast<long>(contacts_.size()));
+    long reach = begin;
+    for (long k = PairSplit(t - 1, threads_) * kPairBlock; k < k_end; ++k) {
+      reach = std::max(reach, static_cast<long>(contacts_.second[k]) + 1);
+    }
+    reach = std::min(n, (reach + kMoveBlock - 1) / kMoveBlock * kMoveBlock);
+    // A range shorter than the reach: pairs of thread t - 1 reach thread t + 1's particles,
+    // which would have to wait for it too. Then the passes keep a barrier between them.
+    if (reach > end && t + 1 < threads_) heads_fit_ = false;
+    head_end_[t] = std::min(reach, end);
+  }
+  if (!pass1_done_ || pass1_threads_ != threads_) {
+    pass1_done_ = std::make_unique<PassDone[]>(threads_);
+    pass1_threads_ = threads_;
+  }
+}
+
+double Engine::MoveRange(const MotionPass& pass, long begin, long end, ThreadWallContacts* found) {
   const ParticleView& p = pass.p;
   const double dt = pass.motion.dt;
-  ThreadWallContacts* found = wall_contacts_.data() + thread;
   for (int w = 0; w < pass.walls; ++w) {
     std::vector<WallContactForce>& list = found->of_wall[w];
     if (list.size() < wall_candidates_[w]) list.resize(wall_candidates_[w]);
     found->count[w] = 0;
   }
-  // Each thread takes one contiguous range of whole blocks (the last may be partial), the same
-  // particles whose rows it wrote in the last step and whose pairs it computed in the force pass
-  // (ForcesAndMotion).
   // A particle's sum reads only the pair records and its own state, so a block can be moved as
   // soon as it is summed.
-  const long begin = ranges_.Begin(pass.n, thread, team);
-  const long end = ranges_.Begin(pass.n, thread + 1, team);
   double max_d2 = 0.0;
   for (long first = begin; first < end; first += kMoveBlock) {
     const long count = std::min(kMoveBlock, end - first);
@@ -515,15 +546,48 @@ double Engine::MoveShare(const MotionPass pass, int thread, int team, WallTally*
     }
     max_d2 = std::max(max_d2, MoveParticleBlock(pass.arrays, pass.motion, first, count));
   }
-  // The wall tallies add every particle's wall contact in particle order. Each thread adds
-  // those of its own range, in turn, to the running totals: the same sums in the same order as
-  // one thread adding them all, but read where they were just written (one thread reading
-  // them all made the other core's lines cross over every step: 2 threads ran ~20 % slower).
-  // No barrier of its own: the end of the caller's parallel region has one.
+  return max_d2;
+}
+
+double Engine::MoveShare(const MotionPass pass, int thread, int team, WallTally* tallies,
+                         long wait_for, double* working) {
+  // Each thread takes one contiguous range of whole blocks (the last may be partial), the same
+  // particles whose rows it wrote in the last step and whose pairs it computed in the force pass
+  // (ForcesAndMotion). The range's head (FindRangeHeads) comes last, once the previous thread
+  // has its pairs done (its `pass1_done_` at `wait_for`; -1: no waiting, the caller had a
+  // barrier); its wall contacts go to a list of their own, added first.
+  const long begin = ranges_.Begin(pass.n, thread, team);
+  const long end = ranges_.Begin(pass.n, thread + 1, team);
+  const bool heads = wait_for >= 0 && thread > 0 && team == threads_;
+  const long head_end = heads ? head_end_[thread] : begin;
+  const double start = omp_get_wtime();
+  double max_d2 = MoveRange(pass, head_end, end, &wall_contacts_[2 * thread + 1]);
+  double waited = 0.0;
+  if (heads) {
+    const double wait_from = omp_get_wtime();
+    const std::atomic<long>& previous = pass1_done_[thread - 1].step;
+    while (previous.load(std::memory_order_acquire) != wait_for) {
+#if defined(__x86_64__) || defined(__i386__)
+      _mm_pause();  // a spin-wait hint: lets the other hyperthread run, saves power
+#endif
+    }
+    waited = omp_get_wtime() - wait_from;
+  }
+  max_d2 = std::max(max_d2, MoveRange(pass, begin, head_end, &wall_contacts_[2 * thread]));
+  // The time this thread worked, for the balance: neither the wait above nor the wait for its
+  // turn below is its work (counted, they made the balance give the waiting thread less and
+  // less to do).
+  if (working) *working = omp_get_wtime() - start - waited;
+    // The wall tallies add every particle's wall contact in particle order. Each thread adds
+    // those of its own range, in turn, to the running totals: the same sums in the same order as
+    // one thread adding them all, but read where they were just written (one thread reading
+    // them all made the other core's lines cross over every step: 2 threads ran ~20 % slower).
+    // No barrier of its own: the end of the caller's parallel region has one.
 #pragma omp for ordered schedule(static, 1) nowait
   for (int turn = 0; turn < team; ++turn) {
 #pragma omp ordered
-    AddToWallTallies(wall_contacts_[turn], tallies);
+    AddToWallTallies(wall_contacts_[2 * turn], tallies);  // the head
+    AddToWallTallies(wall_contacts_[2 * turn + 1], tallies);
   }
   return max_d2;
 }
@@ -539,7 +603,8 @@ void Engine::IntegrateParticles() {
   WallTally tallies[kMaxWalls];
   double max_d2 = 0.0;
 #pragma omp parallel num_threads(threads_) reduction(max : max_d2)
-  max_d2 = std::max(max_d2, MoveShare(pass, omp_get_thread_num(), omp_get_num_threads(), tallies));
+  max_d2 = std::max(
+      max_d2, MoveShare(pass, omp_get_thread_num(), omp_get_num_threads(), tallies, -1, nullptr));
   FinishMotionPass(tallies, max_d2);
 }
 
@@ -571,12 +636,22 @@ void Engine::ForcesAndMotion(double* forces_done) {
     broke_tensile += broke.tensile;
     broke_shear += broke.shear;
     double busy = omp_get_wtime() - busy_from;
-    // Every record is written before any particle sums its own.
+    // Every record a particle sums is written before it sums them. Without a barrier when the
+    // ranges' heads allow: each thread but the first starts with the particles beyond its head,
+    // whose records and rows only it writes and reads, and waits for the previous thread's
+    // pairs only before its head (a barrier waited for the slower thread and cost ~4 us on the
+    // loaded host; the threads' passes differ by ~5 us, thread 0 slower in the first).
+    const bool point_to_point = heads_fit_ && team == threads_;
+    if (point_to_point) {
+      pass1_done_[thread].step.store(step_count_, std::memory_order_release);
+    } else {
 #pragma omp barrier
-    const double moves_from = omp_get_wtime();
-    if (thread == 0) *forces_done = moves_from;
-    max_d2 = std::max(max_d2, MoveShare(pass, thread, team, tallies));
-    busy += omp_get_wtime() - moves_from;
+    }
+    if (thread == 0) *forces_done = omp_get_wtime();
+    double moving = 0.0;
+    max_d2 = std::max(
+        max_d2, MoveShare(pass, thread, team, tallies, point_to_point ? step_count_ : -1, &moving));
+    busy += moving;
     if (thread < static_cast<int>(thread_busy_.size())) thread_busy_[thread].seconds += busy;
   }
   bond_breaks_.tensile += broke_tensile;

@@ -11,7 +11,9 @@
 // over floating-point sums in parallel.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "kernel/contact/linear_contact.h"
@@ -178,7 +180,9 @@ class Engine {
   // end.
   struct MotionPass;
   MotionPass PrepareMotionPass();
-  double MoveShare(MotionPass pass, int thread, int team, WallTally* tallies);
+  double MoveShare(MotionPass pass, int thread, int team, WallTally* tallies, long wait_for,
+                   double* working);
+  double MoveRange(const MotionPass& pass, long begin, long end, ThreadWallContacts* found);
   // The pair block where thread `thread` of `team` starts in the force pass (thread == team: the
   // end): that of the first pair of the first particle it moves.
   long PairSplit(int thread, int team) const;
@@ -218,7 +222,18 @@ class Engine {
   std::vector<std::uint8_t> wall_mask_;
   // Per wall: the particles whose mask holds it (an upper bound on its contacts in a step).
   std::size_t wall_candidates_[kMaxWalls] = {};
-  std::vector<ThreadWallContacts> wall_contacts_;  // one per thread
+  // Two per thread: its range's head's, then the rest's (MoveShare).
+  std::vector<ThreadWallContacts> wall_contacts_;
+  // Per thread: the end of its range's head (FindRangeHeads), and when its force pass was last
+  // done (the step count; on a line of its own).
+  std::vector<long> head_end_;
+  bool heads_fit_ = false;
+  struct alignas(64) PassDone {
+    std::atomic<long> step{-1};
+  };
+  std::unique_ptr<PassDone[]> pass1_done_;
+  int pass1_threads_ = 0;
+  void FindRangeHeads();
 
   // Load balance. Each thread's particles (ParticleRanges), set at each rebuild in proportion
   // to the threads' shares; the shares follow the threads' measured speeds (BalanceThreads),

@@ -102,8 +102,9 @@ TEST_CASE("1, 2 and 3 threads give bitwise-identical states after 1000 steps",
 
 TEST_CASE("uneven shares of the particles among the threads give the same bits",
           "[kernel][determinism]") {
-  // The engine gives a thread on a slower core fewer particles; which thread computes what must
-  // not change a result. Shares far from any the balance would choose: the borders between the
+  // The engine gives a thread on a slower core fewer particles, and a thread sums and moves the
+  // particles beyond its range's head while the previous thread still computes its pairs;
+  // which thread computes what, and when, must not change a result. Shares far from any the balance would choose: the borders between the
   // threads' ranges fall elsewhere, and so do the gaps between their records.
   const Snapshot one = RunWithThreads(1);
   REQUIRE(one.tensile_breaks + one.shear_breaks > 0);
@@ -119,6 +120,12 @@ TEST_CASE("uneven shares of the particles among the threads give the same bits",
     REQUIRE(three.range_starts.size() == 4);
     CHECK(three.range_starts[1] == Approx(n * 5 / 8).margin(4));
     CHECK(three.range_starts[2] == Approx(n * 6 / 8).margin(4));
+    CheckIdentical(one, three);
+  }
+  SECTION("3 threads, 20 : 1 : 20") {
+    // The middle range (~50 particles) is shorter than one layer of pairs: thread 0's pairs
+    // reach thread 2's particles, and the passes fall back to a barrier between them.
+    const Snapshot three = RunWithThreads(3, {20.0, 1.0, 20.0});
     CheckIdentical(one, three);
   }
 }
