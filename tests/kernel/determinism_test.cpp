@@ -104,8 +104,9 @@ TEST_CASE("uneven shares of the particles among the threads give the same bits",
           "[kernel][determinism]") {
   // The engine gives a thread on a slower core fewer particles, and a thread sums and moves the
   // particles beyond its range's head while the previous thread still computes its pairs;
-  // which thread computes what, and when, must not change a result. Shares far from any the balance would choose: the borders between the
-  // threads' ranges fall elsewhere, and so do the gaps between their records.
+  // which thread computes what, and when, must not change a result. Shares far from any the
+  // balance would choose: the borders between the threads' ranges fall elsewhere, and so do the
+  // gaps between their records.
   const Snapshot one = RunWithThreads(1);
   REQUIRE(one.tensile_breaks + one.shear_breaks > 0);
   const auto n = static_cast<double>(one.position.size());
