@@ -619,8 +619,8 @@ void Engine::ForcesAndMotion(double* forces_done) {
   WallTally tallies[kMaxWalls];
   double max_d2 = 0.0;
   long broke_tensile = 0, broke_shear = 0;
-  // One parallel region for both passes: a barrier between them instead of a join and a fork
-  // (~2.9 us for the two against ~1.3 us for a barrier on this 2-core machine).
+  // One parallel region for both passes: a join and a fork between them cost ~2.9 us on this
+  // 2-core machine, and the threads hand over with a flag (below), not even a barrier.
 #pragma omp parallel num_threads(threads_) reduction(max : max_d2) \
     reduction(+ : broke_tensile, broke_shear)
   {
