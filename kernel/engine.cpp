@@ -7,6 +7,7 @@
 #include <cstring>
 #include <limits>
 #include <numeric>
+#include <thread>
 #include <utility>
 
 #if defined(__x86_64__) || defined(__i386__)
@@ -566,10 +567,16 @@ double Engine::MoveShare(const MotionPass pass, int thread, int team, WallTally*
   if (heads) {
     const double wait_from = omp_get_wtime();
     const std::atomic<long>& previous = pass1_done_[thread - 1].step;
-    while (previous.load(std::memory_order_acquire) != wait_for) {
+    // Spin briefly (the wait is a few microseconds when every thread has a core), then yield:
+    // with more threads than cores the thread waited for may need this core to finish.
+    for (int spins = 0; previous.load(std::memory_order_acquire) != wait_for; ++spins) {
+      if (spins < 1000) {
 #if defined(__x86_64__) || defined(__i386__)
-      _mm_pause();  // a spin-wait hint: lets the other hyperthread run, saves power
+        _mm_pause();  // a spin-wait hint: lets the other hyperthread run, saves power
 #endif
+      } else {
+        std::this_thread::yield();
+      }
     }
     waited = omp_get_wtime() - wait_from;
   }
