@@ -56,6 +56,7 @@ Engine::Engine(const EngineOptions& options, const ContactModel& model)
   threads_ = options_.threads > 0 ? options_.threads : omp_get_max_threads();
   thread_shares_.assign(threads_, 1.0);
   thread_busy_.resize(threads_);
+  pass1_done_ = std::make_unique<PassDone[]>(threads_);
 }
 
 void Engine::set_contact_model(const ContactModel& model) {
@@ -514,10 +515,6 @@ void Engine::FindRangeHeads() {
     if (reach > end && t + 1 < threads_) heads_fit_ = false;
     head_end_[t] = std::min(reach, end);
   }
-  if (!pass1_done_ || pass1_threads_ != threads_) {
-    pass1_done_ = std::make_unique<PassDone[]>(threads_);
-    pass1_threads_ = threads_;
-  }
 }
 
 double Engine::MoveRange(const MotionPass& pass, long begin, long end, ThreadWallContacts* found) {
@@ -559,7 +556,7 @@ double Engine::MoveShare(const MotionPass pass, int thread, int team, WallTally*
   // barrier); its wall contacts go to a list of their own, added first.
   const long begin = ranges_.Begin(pass.n, thread, team);
   const long end = ranges_.Begin(pass.n, thread + 1, team);
-  const bool heads = wait_for >= 0 && thread > 0 && team == threads_;
+  const bool heads = wait_for >= 0 && thread > 0;  // waits only in a full team (ForcesAndMotion)
   const long head_end = heads ? head_end_[thread] : begin;
   const double start = omp_get_wtime();
   double max_d2 = MoveRange(pass, head_end, end, &wall_contacts_[2 * thread + 1]);
@@ -642,7 +639,7 @@ void Engine::ForcesAndMotion(double* forces_done) {
         PairSplit(thread, team), PairSplit(thread + 1, team));
     broke_tensile += broke.tensile;
     broke_shear += broke.shear;
-    double busy = omp_get_wtime() - busy_from;
+    const double busy = omp_get_wtime() - busy_from;
     // Every record a particle sums is written before it sums them. Without a barrier when the
     // ranges' heads allow: each thread but the first starts with the particles beyond its head,
     // whose records and rows only it writes and reads, and waits for the previous thread's
@@ -658,8 +655,7 @@ void Engine::ForcesAndMotion(double* forces_done) {
     double moving = 0.0;
     max_d2 = std::max(
         max_d2, MoveShare(pass, thread, team, tallies, point_to_point ? step_count_ : -1, &moving));
-    busy += moving;
-    if (thread < static_cast<int>(thread_busy_.size())) thread_busy_[thread].seconds += busy;
+    thread_busy_[thread].seconds += busy + moving;  // team <= threads_ (num_threads)
   }
   bond_breaks_.tensile += broke_tensile;
   bond_breaks_.shear += broke_shear;

@@ -176,8 +176,9 @@ class Engine {
   // stores the time the forces were done (omp_get_wtime) in forces_done.
   void ForcesAndMotion(double* forces_done);
   // The particle update's parts: set-up, one thread's share (thread of team; its wall contacts
-  // added to `tallies` in thread order; returns its largest squared displacement, m^2), and the
-  // end.
+  // added to `tallies` in thread order; its head last, after the previous thread's force pass
+  // of step `wait_for`, -1 for none; its working time, waits left out, in *working if given;
+  // returns its largest squared displacement, m^2), one range of it, and the end.
   struct MotionPass;
   MotionPass PrepareMotionPass();
   double MoveShare(MotionPass pass, int thread, int team, WallTally* tallies, long wait_for,
@@ -231,8 +232,7 @@ class Engine {
   struct alignas(64) PassDone {
     std::atomic<long> step{-1};
   };
-  std::unique_ptr<PassDone[]> pass1_done_;
-  int pass1_threads_ = 0;
+  std::unique_ptr<PassDone[]> pass1_done_;  // threads_ of them
   void FindRangeHeads();
 
   // Load balance. Each thread's particles (ParticleRanges), set at each rebuild in proportion
