@@ -102,10 +102,14 @@ const std::vector<std::string> kSampleKeys = {"diameter_mm",
                                               "porosity",
                                               "porosity_tolerance",
                                               "seed",
+                                              "method",
                                               "generation_friction",
+                                              "compaction_friction",
                                               "growth_steps",
                                               "max_settle_steps",
-                                              "settle_force_ratio"};
+                                              "settle_force_ratio",
+                                              "cloud_porosity",
+                                              "relax_steps"};
 const std::vector<std::string> kContactKeys = {
     "friction",       "kn_N_per_m",           "kn_over_ks",
     "local_damping",  "normal_damping_ratio", "shear_damping_ratio",
@@ -161,22 +165,57 @@ void ParseSample(const Section& s, RunConfig* config) {
   RequireInRange(s.KeyPath("porosity_tolerance"), o.porosity_tolerance, 1e-5, 0.05);
   o.seed = s.Unsigned("seed", d.seed);
 
-  const json* friction = s.Find("generation_friction");
-  o.auto_generation_friction = d.auto_generation_friction;
-  o.generation_friction = d.generation_friction;
+  const std::string method = s.String("method", kernel::PreparationMethodName(d.method));
+  if (method == "radius_expansion") {
+    o.method = kernel::PreparationMethod::kRadiusExpansion;
+  } else if (method == "compaction") {
+    o.method = kernel::PreparationMethod::kCompaction;
+  } else if (method == "distribute") {
+    o.method = kernel::PreparationMethod::kDistribute;
+  } else {
+    FailValue(s.KeyPath("method"), json(method),
+              "must be \"radius_expansion\", \"compaction\" or \"distribute\"");
+  }
+  // One friction controls each method's density: generation_friction for every method, which
+  // the compaction method also takes as compaction_friction (one of the two).
+  const bool compaction = o.method == kernel::PreparationMethod::kCompaction;
+  if (s.Find("compaction_friction") != nullptr && !compaction) {
+    FailValue(s.KeyPath("compaction_friction"), *s.Find("compaction_friction"),
+              "applies to " + s.KeyPath("method") + " = \"compaction\" only; with \"" + method +
+                  "\" the density is set by " + s.KeyPath("generation_friction"));
+  }
+  if (compaction && s.Find("compaction_friction") != nullptr &&
+      s.Find("generation_friction") != nullptr) {
+    FailValue(s.KeyPath("generation_friction"), *s.Find("generation_friction"),
+              "give one of " + s.KeyPath("compaction_friction") + " and " +
+                  s.KeyPath("generation_friction") + ", not both");
+  }
+  const std::string friction_key =
+      compaction && s.Find("generation_friction") == nullptr ? "compaction_friction"
+                                                             : "generation_friction";
+  const bool distribute = o.method == kernel::PreparationMethod::kDistribute;
+  const std::string friction_rule =
+      distribute ? "must be a number >= 0 (distribute searches nothing)"
+                 : "must be a number >= 0 or \"auto\"";
+  const json* friction = s.Find(friction_key);
+  // distribute relaxes and consolidates at the model's friction unless told otherwise (as
+  // PFC's distribute cycles with the contact model in place); ParseRunConfig fills it in.
+  o.auto_generation_friction = distribute ? false : d.auto_generation_friction;
+  o.generation_friction = distribute ? -1.0 : d.generation_friction;
   if (friction != nullptr && friction->is_string()) {
-    if (friction->get<std::string>() != "auto") {
-      FailValue(s.KeyPath("generation_friction"), *friction, "must be a number >= 0 or \"auto\"");
+    if (friction->get<std::string>() != "auto" || distribute) {
+      FailValue(s.KeyPath(friction_key), *friction, friction_rule);
     }
     o.auto_generation_friction = true;
   } else if (friction != nullptr) {
-    if (!friction->is_number()) {
-      FailValue(s.KeyPath("generation_friction"), *friction, "must be a number >= 0 or \"auto\"");
-    }
+    if (!friction->is_number()) FailValue(s.KeyPath(friction_key), *friction, friction_rule);
     o.auto_generation_friction = false;
-    o.generation_friction = Section::NumberOf(s.KeyPath("generation_friction"), *friction);
-    RequireNonNegative(s.KeyPath("generation_friction"), o.generation_friction);
+    o.generation_friction = Section::NumberOf(s.KeyPath(friction_key), *friction);
+    RequireNonNegative(s.KeyPath(friction_key), o.generation_friction);
   }
+  o.cloud_porosity = s.Number("cloud_porosity", d.cloud_porosity);
+  RequireInRange(s.KeyPath("cloud_porosity"), o.cloud_porosity, std::max(0.62, o.porosity), 0.95);
+  o.relax_steps = s.Integer("relax_steps", d.relax_steps, 0, 1000000000);
 
   o.growth_steps = s.Integer("growth_steps", d.growth_steps, 10, 100000000);
   o.max_settle_steps = s.Integer("max_settle_steps", d.max_settle_steps, 0, 1000000000);
@@ -491,6 +530,8 @@ RunConfig ParseRunConfig(const json& document, const std::string& key_prefix) {
   // test's measurement sphere must fit the sample.
   ParseSample(top.Child("sample", kSampleKeys), &config);
   ParseContact(top.Child("contact", kContactKeys), &config);
+  kernel::SampleOptions& sample = config.base.sample;
+  if (sample.generation_friction < 0.0) sample.generation_friction = config.base.contact.linear.friction;
   ParseWalls(top.Child("walls", kWallKeys), &config);
   ParseTest(top.Child("test", kTestKeys), &config);
   ParseServo(top.Child("servo", kServoKeys), &config);
@@ -530,8 +571,11 @@ json ResolvedJson(const RunConfig& config) {
                  {"growth_steps", o.sample.growth_steps},
                  {"max_settle_steps", o.sample.max_settle_steps},
                  {"settle_force_ratio", o.sample.settle_force_ratio}};
+  sample["method"] = kernel::PreparationMethodName(o.sample.method);
   sample["generation_friction"] =
       o.sample.auto_generation_friction ? json("auto") : json(o.sample.generation_friction);
+  sample["cloud_porosity"] = o.sample.cloud_porosity;
+  sample["relax_steps"] = o.sample.relax_steps;
 
   json contact = linear(o.contact.linear);
   contact["local_damping"] = o.engine.local_damping;

@@ -100,11 +100,55 @@ ordered_json SummaryDefinitions() {
            std::to_string(kernel::kStabilityCheckInterval) +
            " steps, last). Above it the run is unstable (it ends so); "
            "time_step_over_stability_limit is time_step_s over it"},
+      {"consolidated_structure",
+       "the sample after consolidation, before shearing: porosity_core in the core farther "
+       "than core_margin_mm (4 mean diameters) from every wall; radial_porosity_profile in "
+       "0.5 mm shells from the lateral wall inwards over the middle 60 % of the height; "
+       "coordination_whole_sample 2 x particle contacts / particles; "
+       "coordination_without_rattlers Thornton's (2C - N1) / (N - N0 - N1), rattlers having "
+       "fewer than 2 particle contacts; fabric_tensor <n n> over particle contacts; "
+       "fabric_deviator_axial its phi_zz - (phi_xx + phi_yy) / 2 (> 0: contacts lean "
+       "vertical)"},
       {"particle_steps_per_s",
        "particles x (generation + consolidation + shear steps) / wall_time_s (the whole run)"},
       {"status",
        "completed, stopped (Ctrl-C: the curve so far), unreachable_porosity, "
        "servo_did_not_converge or unstable; complete is true only for completed"}};
+}
+
+// The density search's attempts: the preparation friction and the porosity it gave.
+ordered_json AttemptsJson(const std::vector<kernel::PreparationAttempt>& attempts) {
+  ordered_json out = ordered_json::array();
+  for (const kernel::PreparationAttempt& a : attempts) {
+    out.push_back({{"friction", a.friction}, {"porosity_consolidated", a.porosity}});
+  }
+  return out;
+}
+
+// The consolidated sample's homogeneity and fabric (kernel/measure/packing_structure.h); null
+// before consolidation ended.
+ordered_json StructureJson(const kernel::PackingStructure& s) {
+  if (s.contacts == 0 && s.radial_profile.empty()) return ordered_json();
+  ordered_json profile = ordered_json::array();
+  for (const kernel::PorosityShell& shell : s.radial_profile) {
+    profile.push_back({{"distance_from_wall_min_mm", shell.distance_from_wall_min * 1e3},
+                       {"distance_from_wall_max_mm", shell.distance_from_wall_max * 1e3},
+                       {"porosity", shell.porosity}});
+  }
+  ordered_json fabric = ordered_json::array();
+  for (int a = 0; a < 3; ++a) {
+    fabric.push_back({s.fabric[3 * a], s.fabric[3 * a + 1], s.fabric[3 * a + 2]});
+  }
+  return ordered_json{{"porosity_core", UnlessZero(s.porosity_core)},
+                      {"porosity_core_minus_whole", UnlessZero(s.porosity_core - s.porosity)},
+                      {"core_margin_mm", s.core_margin * 1e3},
+                      {"radial_porosity_profile", profile},
+                      {"coordination_whole_sample", s.coordination_whole_sample},
+                      {"coordination_without_rattlers", s.coordination_without_rattlers},
+                      {"rattlers", s.rattlers},
+                      {"fabric_tensor", fabric},
+                      {"fabric_deviator_axial", s.fabric_deviator_axial},
+                      {"fabric_deviator_axial_core", s.fabric_deviator_axial_core}};
 }
 
 ordered_json FitJson(const MohrCoulombFit& fit, const ordered_json& points) {
@@ -284,7 +328,9 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
                       {"particles", result.particles},
                       {"porosity_generated", UnlessZero(result.porosity_generated)},
                       {"porosity_consolidated", UnlessZero(result.porosity_consolidated)},
+                      {"preparation_method", result.preparation_method},
                       {"generation_friction", result.generation_friction},
+                      {"preparation_attempts", AttemptsJson(result.preparation_attempts)},
                       {"generation_steps", result.generation_steps},
                       {"consolidation_steps", result.consolidation_steps},
                       {"shear_steps", result.shear_steps},
@@ -295,6 +341,7 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
                       {"axial_strain_rate_per_s", UnlessZero(result.axial_strain_rate)},
                       {"confining_consolidated_kPa",
                        UnlessZero(ToKilopascals(result.confining_stress_consolidated))},
+                      {"consolidated_structure", StructureJson(result.structure)},
                       {"curve_rows", result.curve.size()},
                       {"peak_deviator_kPa", Nullable(m.peak_deviator_kPa)},
                       {"axial_strain_at_peak_pct", Nullable(m.axial_strain_at_peak_pct)},

@@ -20,7 +20,13 @@ struct KernelBenchOptions {
   // jammed packing before the timed steps (Table 2 prints 5 kN: none breaks), so the bonded
   // contact law is what is timed. 0 = no bonds, the benchmark.
   double bond_strength = 0.0;
-  SampleOptions sample;
+  // Grown in fixed walls (radius expansion at the generation friction), so the builder alone
+  // gives a jammed packing to time, the same sample the bench has always timed.
+  SampleOptions sample = [] {
+    SampleOptions s;
+    s.method = PreparationMethod::kRadiusExpansion;
+    return s;
+  }();
   void Validate() const;
 };
 

@@ -1,5 +1,6 @@
 #include "kernel/protocol/consolidation.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "kernel/core/constants.h"
@@ -67,8 +68,13 @@ ConsolidationOutcome ConsolidateIsotropically(Engine* engine, double target,
   const double tol = servo.relative_tolerance;
   for (long s = 1; s <= servo.max_consolidation_steps; ++s) {
     if (engine->time_step() <= 0.0) engine->ResetTimeStep();
+    // Equal strain rates at the speed cap: each platen moves half the height, the lateral wall
+    // the radius. With one cap in m/s for all three walls, a loose sample was compacted
+    // radially first and axially last, and its contacts leaned vertical (fabric phi_zz -
+    // (phi_xx + phi_yy) / 2 of 0.007 from a cloud, against 0.001 with equal strain rates).
+    const double lateral_speed = max_speed * gauge.radius() / (0.5 * gauge.height());
     gauge.ServoPlatens(target, servo, max_speed);
-    gauge.ServoLateral(target, servo, max_speed);
+    gauge.ServoLateral(target, servo, std::min(max_speed, lateral_speed));
     engine->Step();
     out.steps = s;
     if (s % kCheckInterval == 0) {

@@ -7,19 +7,21 @@
 #include "kernel/core/error.h"
 #include "kernel/core/rng.h"
 #include "kernel/measure/measurements.h"
+#include "kernel/protocol/sample_methods.h"
 
 namespace triaxcal::kernel {
-namespace {
-
-void StopAllMotion(Engine* engine) {
-  Particles& p = engine->particles();
-  for (std::size_t i = 0; i < p.size(); ++i) {
-    p.velocity[i] = Vec3();
-    p.angular_velocity[i] = Vec3();
+std::string PreparationMethodName(PreparationMethod method) {
+  switch (method) {
+    case PreparationMethod::kRadiusExpansion: return "radius_expansion";
+    case PreparationMethod::kCompaction: return "compaction";
+    case PreparationMethod::kDistribute: return "distribute";
   }
+  return "unknown";
 }
 
-}  // namespace
+std::string PreparationFrictionName(PreparationMethod method) {
+  return method == PreparationMethod::kCompaction ? "compaction_friction" : "generation_friction";
+}
 
 void SampleOptions::Validate() const {
   RequirePositive("sample.diameter", diameter);
@@ -43,6 +45,15 @@ void SampleOptions::Validate() const {
   RequireInRange("sample.growth_steps", growth_steps, 10, 1e8);
   RequireInRange("sample.max_settle_steps", max_settle_steps, 0, 1e9);
   RequirePositive("sample.settle_force_ratio", settle_force_ratio);
+  RequireInRange("sample.cloud_porosity", cloud_porosity, std::max(0.62, porosity), 0.95);
+  RequireInRange("sample.relax_steps", relax_steps, 0, 1e9);
+  RequireInRange("sample.calm_interval", calm_interval, 1, 1e6);
+  RequirePositive("sample.relax_overlap_fraction", relax_overlap_fraction);
+  if (method == PreparationMethod::kDistribute && auto_generation_friction) {
+    throw ConfigError(
+        "sample.generation_friction = \"auto\": the distribute method takes the porosity as "
+        "nominal and searches nothing; give a number");
+  }
 }
 
 std::vector<double> DrawSampleRadii(const SampleOptions& options) {
@@ -71,77 +82,18 @@ std::unique_ptr<Engine> BuildCylindricalSample(const SampleOptions& options,
   ContactModel growth_model = model;
   growth_model.linear.friction = options.generation_friction;
   auto engine = std::make_unique<Engine>(engine_options, growth_model);
-
-  AddSampleWalls(0.5 * options.diameter, 0.0, options.height, wall_contact, engine.get());
-
-  // Jittered cubic lattice inside the cylinder, shrunk by the largest radius from every wall.
-  const std::vector<double> radii = DrawSampleRadii(options);
-  const std::size_t n = radii.size();
-  const double inner_radius = 0.5 * options.diameter - options.radius_max;
-  const double inner_height = options.height - 2.0 * options.radius_max;
-  Rng rng(options.seed ^ 0x9e3779b97f4a7c15ull);
-  double spacing = std::cbrt(kPi * inner_radius * inner_radius * inner_height / n);
-  std::vector<Vec3> sites;
-  for (;;) {
-    sites.clear();
-    const int nr = static_cast<int>(inner_radius / spacing);
-    const int nz = static_cast<int>(inner_height / spacing);
-    for (int iz = 0; iz <= nz; ++iz) {
-      for (int iy = -nr; iy <= nr; ++iy) {
-        for (int ix = -nr; ix <= nr; ++ix) {
-          const Vec3 s(ix * spacing, iy * spacing, options.radius_max + iz * spacing);
-          if (s.x * s.x + s.y * s.y <= inner_radius * inner_radius) sites.push_back(s);
-        }
-      }
-    }
-    if (sites.size() >= n) break;
-    spacing *= 0.98;
+  if (options.method == PreparationMethod::kCompaction) {
+    PlaceLooseCloud(options, wall_contact, engine.get());
+  } else if (options.method == PreparationMethod::kDistribute) {
+    DistributeAndRelax(options, wall_contact, engine.get(), report);
+  } else {
+    GrowByRadiusExpansion(options, wall_contact, engine.get(), report);
   }
-  // Shuffle the sites (Fisher-Yates with our own RNG, for portability) and take the first n.
-  for (std::size_t k = sites.size() - 1; k > 0; --k) {
-    const std::size_t m = static_cast<std::size_t>(rng.Uniform() * (k + 1));
-    std::swap(sites[k], sites[std::min(m, k)]);
-  }
-  const double start_scale = std::min(1.0, 0.95 * spacing / (2.0 * options.radius_max));
-  const double jitter = 0.5 * (spacing - 2.0 * options.radius_max * start_scale);
-  for (std::size_t k = 0; k < n; ++k) {
-    Vec3 p = sites[k];
-    p.x += jitter * rng.Uniform(-1.0, 1.0);
-    p.y += jitter * rng.Uniform(-1.0, 1.0);
-    p.z += jitter * rng.Uniform(-1.0, 1.0);
-    engine->AddParticle(p, radii[k] * start_scale, options.particle_density);
-  }
-
-  // Grow geometrically to full size, then let the packing settle.
-  const double factor = std::pow(1.0 / start_scale, 1.0 / options.growth_steps);
-  for (long s = 0; s < options.growth_steps; ++s) {
-    engine->ScaleRadii(factor);
-    engine->Step();
-  }
-  // Snap to the exact drawn radii (the product of growth factors has round-off).
-  Particles& p = engine->particles();
-  for (std::size_t i = 0; i < p.size(); ++i) p.SetRadius(i, radii[p.id[i]]);
-  engine->ResetTimeStep();
-  // Growth leaves rattlers (spheres without contacts) flying inside their cages, where local
-  // damping, proportional to force, never stops them. Start the settling from rest.
-  StopAllMotion(engine.get());
-  long settle = 0;
-  double ratio = 1.0;
-  while (settle < options.max_settle_steps) {
-    engine->Run(100);
-    settle += 100;
-    ratio = UnbalancedForceRatio(*engine);
-    if (ratio < options.settle_force_ratio) break;
-  }
-  StopAllMotion(engine.get());
   engine->set_contact_model(model);
   if (report != nullptr) {
-    report->particles = static_cast<long>(n);
+    report->particles = static_cast<long>(engine->particles().size());
     report->porosity = SamplePorosity(*engine);
-    report->growth_steps = options.growth_steps;
-    report->settle_steps = settle;
     report->contacts_per_particle = ContactsPerParticle(*engine);
-    report->force_ratio = ratio;
   }
   return engine;
 }

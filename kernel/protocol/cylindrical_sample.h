@@ -13,7 +13,21 @@
 
 namespace triaxcal::kernel {
 
+// How the spheres are brought into a packing (kernel/protocol/sample_methods.h):
+//   kRadiusExpansion  small spheres on a jittered lattice filling the vessel, grown to size at
+//                     fixed walls; the friction during growth sets the density;
+//   kCompaction       a loose non-overlapping cloud in an enlarged vessel, compacted by the
+//                     servo walls at a reduced friction (as LIGGGHTS and YADE users do);
+//   kDistribute       PFC's `ball distribute`: spheres at random in the vessel at the nominal
+//                     porosity, overlaps allowed, relaxed at fixed walls; the porosity given is
+//                     nominal, the consolidated one is whatever the relaxed packing reaches.
+enum class PreparationMethod { kRadiusExpansion, kCompaction, kDistribute };
+std::string PreparationMethodName(PreparationMethod method);
+// The friction that controls the density of a method's packings, as the job file names it.
+std::string PreparationFrictionName(PreparationMethod method);
+
 struct SampleOptions {
+  PreparationMethod method = PreparationMethod::kCompaction;
   // Specimen size, m (paper: 39.1 mm x 80 mm).
   double diameter = 39.1e-3;
   double height = 80e-3;
@@ -48,6 +62,15 @@ struct SampleOptions {
   long max_settle_steps = 2000;
   // Settled when the unbalanced-force ratio falls below this.
   double settle_force_ratio = 0.01;
+  // kCompaction: the cloud's porosity in the enlarged vessel before the walls compact it (the
+  // vessel is the specimen scaled alike in all three directions, so compaction is isotropic).
+  double cloud_porosity = 0.65;
+  // kDistribute: relaxation at fixed walls, velocities zeroed every calm_interval steps (PFC's
+  // `calm`), for at most relax_steps or until the largest overlap is below
+  // relax_overlap_fraction of the smallest radius.
+  long relax_steps = 20000;
+  long calm_interval = 10;
+  double relax_overlap_fraction = 0.05;
 
   void Validate() const;
 };

@@ -8,12 +8,17 @@
 namespace triaxcal::kernel {
 namespace {
 
-// Where to start the friction search: consolidated porosity against generation friction,
-// measured on the paper-size sample (radius 0.85-1.41 mm in 39.1 x 80 mm, 100 kPa). Only a first
-// guess; the search corrects it.
-double FrictionGuess(double porosity, double max_friction) {
-  const double n[] = {0.371, 0.395, 0.419, 0.44, 0.46};
-  const double mu[] = {0.0, 0.1, 0.3, 0.6, 1.0};
+// Where to start the friction search: consolidated porosity against the preparation's
+// friction, measured on the paper-size sample (radius 0.85-1.41 mm in 39.1 x 80 mm, 100 kPa,
+// seed 1). Only a first guess; the search corrects it.
+double FrictionGuess(PreparationMethod method, double porosity, double max_friction) {
+  static const double kExpansionN[] = {0.371, 0.395, 0.419, 0.44, 0.46};
+  static const double kExpansionMu[] = {0.0, 0.1, 0.3, 0.6, 1.0};
+  static const double kCompactionN[] = {0.372, 0.397, 0.417, 0.428, 0.44};
+  static const double kCompactionMu[] = {0.0, 0.1, 0.3, 0.5, 1.0};
+  const bool compaction = method == PreparationMethod::kCompaction;
+  const double* n = compaction ? kCompactionN : kExpansionN;
+  const double* mu = compaction ? kCompactionMu : kExpansionMu;
   if (porosity <= n[0]) return 0.0;
   for (int k = 1; k < 5; ++k) {
     if (porosity <= n[k]) {
@@ -65,6 +70,7 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
     case ConsolidationStatus::kUnstable: trial.status = PreparationStatus::kUnstable; break;
   }
   trial.packing = PackingFromEngine(*engine, sample.particle_density);
+  trial.packing.method = PreparationMethodName(sample.method);
   trial.packing.generation_friction = mu;
   trial.packing.confining_stress = confining_stress;
   trial.packing.porosity_generated = report.porosity;
@@ -104,7 +110,7 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   const double mu_max = sample.max_generation_friction;
   // Bracket: lo gives a porosity below the target, hi above (porosity rises with friction).
   double lo_mu = -1.0, lo_n = 0.0, hi_mu = -1.0, hi_n = 0.0;
-  double mu = FrictionGuess(target, mu_max);
+  double mu = FrictionGuess(sample.method, target, mu_max);
   Trial best;
   double best_error = INFINITY;
   constexpr int kMaxAttempts = 7;
@@ -125,21 +131,25 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       hi_mu = mu;
       hi_n = n;
     }
-    if (hi_mu == 0.0 && hi_n > target) {
+    // Out of reach: measure the other end of the range too (one more preparation, on a run
+    // that is refused anyway), so that the message gives the reachable porosities as numbers.
+    const bool too_dense = hi_mu == 0.0 && hi_n > target;
+    const bool too_loose = lo_mu == mu_max && lo_n < target;
+    if (too_dense || too_loose) {
+      const double other_mu = too_dense ? mu_max : 0.0;
+      const Trial other = attempt(other_mu);
+      const double densest = too_dense ? hi_n : other.packing.porosity;
+      const double loosest = too_dense ? other.packing.porosity : lo_n;
+      const std::string friction = "sample." + PreparationFrictionName(sample.method);
+      const bool measured = other.status == PreparationStatus::kReady;
       out.status = PreparationStatus::kUnreachablePorosity;
-      out.message = "sample.porosity = " + FormatValue(target) +
-                    " is denser than this generator reaches: " + FormatValue(hi_n) +
-                    " with frictionless growth; reachable range about [" + FormatValue(hi_n) +
-                    ", loosest at friction " + FormatValue(mu_max) + "]";
-      return out;
-    }
-    if (lo_mu == mu_max && lo_n < target) {
-      out.status = PreparationStatus::kUnreachablePorosity;
-      out.message = "sample.porosity = " + FormatValue(target) +
-                    " is looser than this generator reaches: " + FormatValue(lo_n) +
-                    " at generation friction " + FormatValue(mu_max) +
-                    "; reachable range about [densest with frictionless growth, " +
-                    FormatValue(lo_n) + "]";
+      out.message = "sample.porosity = " + FormatValue(target) + " is " +
+                    (too_dense ? "denser" : "looser") + " than the " +
+                    PreparationMethodName(sample.method) + " method reaches at " +
+                    FormatValue(confining_stress * 1e-3) + " kPa: reachable range [" +
+                    (measured || too_dense ? FormatValue(densest) : std::string("?")) + ", " +
+                    (measured || too_loose ? FormatValue(loosest) : std::string("?")) + "] (" +
+                    friction + " 0 to " + FormatValue(mu_max) + ")";
       return out;
     }
     if (lo_mu >= 0.0 && hi_mu >= 0.0) {
@@ -155,7 +165,7 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   // The tolerance is 0.005: accept the best attempt within it, refuse otherwise.
   if (best_error <= 0.005) return accept(std::move(best));
   out.status = PreparationStatus::kUnreachablePorosity;
-  out.message = "sample.porosity = " + FormatValue(target) + ": no generation friction within " +
+  out.message = "sample.porosity = " + FormatValue(target) + ": no " + PreparationFrictionName(sample.method) + " within " +
                 std::to_string(kMaxAttempts) + " attempts came within 0.005 (closest " +
                 FormatValue(best.packing.porosity) + ")";
   return out;

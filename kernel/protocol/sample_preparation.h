@@ -27,7 +27,9 @@ struct Packing {
   double particle_density = 2700.0;
   double cylinder_radius = 0.0;  // m
   double bottom_z = 0.0, top_z = 0.0;  // platen positions, m
-  // How it was made.
+  // How it was made: the preparation method's name (PreparationMethodName) or where it was
+  // read from, and the friction that controlled its density.
+  std::string method;
   double generation_friction = 0.0;
   double confining_stress = 0.0;  // Pa
   double porosity = 0.0;          // after consolidation

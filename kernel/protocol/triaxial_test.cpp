@@ -114,6 +114,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   }
   result.porosity_generated = packing->porosity_generated;
   result.generation_friction = packing->generation_friction;
+  result.preparation_method = packing->method;
   result.particles = static_cast<long>(packing->radii.size());
 
   // 2. Isotropic consolidation with the model's own contacts (bonds come after).
@@ -152,6 +153,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   }
   result.porosity_consolidated = SamplePorosity(*engine);
   result.confining_stress_consolidated = gauge.radial_stress();
+  result.structure = MeasurePackingStructure(*engine);
   // A packing jammed loose with a generation friction above the model's friction compacts when
   // the model's friction takes over: then the target is not reachable with this friction.
   constexpr double kPorosityTolerance = 0.005;  // the tolerance on the sheared sample

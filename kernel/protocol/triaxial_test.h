@@ -18,6 +18,7 @@
 
 #include "kernel/engine.h"
 #include "kernel/measure/fields.h"
+#include "kernel/measure/packing_structure.h"
 #include "kernel/protocol/consolidation.h"
 #include "kernel/protocol/cylindrical_sample.h"
 #include "kernel/protocol/sample_preparation.h"
@@ -117,6 +118,7 @@ struct TriaxialResult {
   double porosity_generated = 0.0;
   double porosity_consolidated = 0.0;
   double generation_friction = 0.0;
+  std::string preparation_method;  // Packing::method
   // Friction / consolidated porosity of each preparation attempt (the density search).
   std::vector<PreparationAttempt> preparation_attempts;
   long generation_steps = 0;  // all preparation steps (growth, settling, first consolidation)
@@ -130,6 +132,8 @@ struct TriaxialResult {
   double stability_limit = 0.0;
   double axial_strain_rate = 0.0;         // 1/s
   double confining_stress_consolidated = 0.0;  // mean radial stress at the end of consolidation
+  // The consolidated sample's homogeneity and fabric, just before shearing.
+  PackingStructure structure;
   std::vector<CurvePoint> curve;
   double wall_time_s = 0.0;
   // Particles x all steps (preparation, consolidation, shearing) / wall time.

@@ -319,9 +319,13 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
   CHECK(ErrorOf(job) == "simulation.sample.porosity_tolerance = 0.1: must be in [1e-05, 0.05]");
 }
 
-// Every committed calibration result folder must resume with the job it records: a change that
-// moves the fingerprint of an old job (a new key, a changed default) would orphan its journal.
-TEST_CASE("the committed result folders' journals match their resolved jobs",
+// The committed calibration result folders were made with the radius-expansion samples of
+// before the homogeneous preparation (experiments/table2/results/README.md): their resolved jobs
+// must still parse, and must no longer resume, since a resumed journal would mix evaluations on
+// two different sample generators. The sample section's `method` (new with the generators) is
+// what moves their fingerprints; with it set to a value, every other key still fingerprints as
+// before (checked by hand: ParseCalibrationJob of each folder's job, minus the new keys).
+TEST_CASE("the committed result folders' jobs parse but no longer resume",
           "[calibrate][calibration_config]") {
   namespace fs = std::filesystem;
   int folders = 0, job_files = 0;
@@ -346,12 +350,12 @@ TEST_CASE("the committed result folders' journals match their resolved jobs",
       // Lab paths in a resolved job are relative to the job file's folder, two levels up.
       const std::string folder = (entry.path().parent_path().parent_path()).string();
       const std::string fingerprint = json::parse(header)["fingerprint"];
-      CHECK(fingerprint == ParseCalibrationJob(job, folder).fingerprint);
-      // ... and so does the job file of the same name, which resumes the folder.
+      CHECK(fingerprint != ParseCalibrationJob(job, folder).fingerprint);
+      // ... and so does the job file of the same name, which would resume the folder.
       const fs::path job_file = fs::path(folder) / (entry.path().filename().string() + ".json");
       if (fs::exists(job_file)) {
         std::ifstream job_in(job_file);
-        CHECK(fingerprint == ParseCalibrationJob(json::parse(job_in), folder).fingerprint);
+        CHECK(fingerprint != ParseCalibrationJob(json::parse(job_in), folder).fingerprint);
         ++job_files;
       }
       ++folders;

@@ -53,6 +53,7 @@ Snapshot SnapshotOf(const Engine& engine) {
 // engine's own balance, which follows the threads' measured speeds.
 Snapshot RunWithThreads(int threads, const std::vector<double>& shares = {}) {
   SampleOptions sample;
+  sample.method = PreparationMethod::kRadiusExpansion;  // dense straight from the builder
   sample.diameter = 26e-3;
   sample.height = 40e-3;
   sample.porosity = 0.40;

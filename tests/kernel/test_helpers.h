@@ -34,6 +34,9 @@ inline ContactModel Model(double kn, double ks, double friction) {
 // a second or two: for tests that need a dense packing with walls, not the paper's sample.
 inline SampleOptions SmallSampleOptions() {
   SampleOptions sample;
+  // Grown in fixed walls, so BuildCylindricalSample alone gives a dense packing (the default
+  // method, compaction, leaves the compaction to the servo).
+  sample.method = PreparationMethod::kRadiusExpansion;
   sample.diameter = 12e-3;
   sample.height = 16e-3;
   sample.radius_min = 0.5e-3;

@@ -19,6 +19,10 @@ TriaxialOptions SmallTest() {
   o.sample.radius_min = 0.5e-3;
   o.sample.radius_max = 0.8e-3;
   o.sample.porosity = 0.43;
+  // On 1,260 spheres the porosity a preparation friction gives scatters by ~0.001 from packing
+  // to packing (friction 0.178-0.197 gave 0.4307-0.4320, not in order), so the default 0.0005
+  // is a matter of luck here; the paper-size sample meets it in one attempt.
+  o.sample.porosity_tolerance = 0.002;
   o.sample.growth_steps = 2000;
   o.contact.linear.normal_stiffness = 6e4;
   o.contact.linear.shear_stiffness = 6e4 / 1.33;
@@ -62,8 +66,7 @@ TriaxialResult Shear(Drainage drainage, int threads = 2) {
 TEST_CASE("preparation reaches the target porosity by choosing the generation friction",
           "[kernel][protocol]") {
   const std::shared_ptr<const Packing> packing = SharedPacking();
-  // The search accepts SampleOptions::porosity_tolerance (0.0005); the issue asks for 0.005.
-  CHECK(std::fabs(packing->porosity - 0.43) <= SampleOptions().porosity_tolerance);
+  CHECK(std::fabs(packing->porosity - 0.43) <= SmallTest().sample.porosity_tolerance);
   CHECK(packing->generation_friction >= 0.0);
   CHECK(packing->confining_stress == 100e3);
 }
