@@ -29,6 +29,8 @@ struct ContactField {
 
 struct FieldSnapshot {
   double axial_strain = 0.0;  // fraction
+  // The walls then, m (set by the triaxial test, which knows which walls are the sample's).
+  double bottom_z = 0.0, top_z = 0.0, lateral_radius = 0.0;
   std::vector<ParticleField> particles;  // in id order
   std::vector<ContactField> contacts;    // force-carrying particle-particle contacts
 };

@@ -155,7 +155,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   // A packing jammed loose with a generation friction above the model's friction compacts when
   // the model's friction takes over: then the target is not reachable with this friction.
   constexpr double kPorosityTolerance = 0.005;  // the tolerance on the sheared sample
-  if (options.sample.auto_generation_friction &&
+  if (options.sample.auto_generation_friction && !options.porosity_from_packing &&
       std::fabs(result.porosity_consolidated - options.sample.porosity) > kPorosityTolerance) {
     return finish(TriaxialStatus::kUnreachablePorosity,
                   "sample.porosity = " + FormatValue(options.sample.porosity) +
@@ -172,6 +172,15 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   engine->set_contact_model(options.contact);
   if (options.contact.bond.tensile > 0.0 || options.contact.bond.shear > 0.0) {
     result.bonds_installed = engine->InstallBonds(options.bond_gap);
+  }
+  if (options.on_consolidated) {
+    Packing consolidated_packing = PackingFromEngine(*engine, packing->particle_density);
+    consolidated_packing.generation_friction = packing->generation_friction;
+    consolidated_packing.confining_stress = sigma_c;
+    consolidated_packing.porosity_generated = packing->porosity_generated;
+    consolidated_packing.generation_steps = packing->generation_steps;
+    consolidated_packing.consolidation_steps = consolidated.steps;
+    options.on_consolidated(consolidated_packing);
   }
 
   // 4. Shearing.
@@ -234,7 +243,11 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   };
   auto take_snapshots = [&](double strain) {
     while (snapshot_due(strain)) {
-      options.on_snapshot(CaptureFields(*engine, shear_start, strain));
+      FieldSnapshot snapshot = CaptureFields(*engine, shear_start, strain);
+      snapshot.bottom_z = gauge.bottom().point.z;
+      snapshot.top_z = gauge.top().point.z;
+      snapshot.lateral_radius = gauge.radius();
+      options.on_snapshot(snapshot);
       ++next_snapshot;
     }
   };

@@ -31,6 +31,9 @@ struct TriaxialOptions {
   // A prepared packing to shear instead of preparing one from `sample` (a calibration reuses one
   // per condition). Must have been prepared at this confining stress.
   std::shared_ptr<const Packing> packing;
+  // `packing` was read from a file (kernel/state/packing_formats.h): its porosity is the
+  // sample's, so the consolidated porosity is reported, not held to sample.porosity.
+  bool porosity_from_packing = false;
   EngineOptions engine;
   // > 0: after the engine is built on the prepared packing, its time step is this fraction of
   // the contact network's stability limit there (kernel/measure/stability.h) instead of
@@ -65,6 +68,9 @@ struct TriaxialOptions {
   // handed to on_snapshot as they are reached. Empty: none.
   std::vector<double> snapshot_strains;
   std::function<void(const FieldSnapshot&)> on_snapshot;
+  // Called once with the packing just before shearing starts (after consolidation and bonds;
+  // walls and porosity as then, confining_stress the target), e.g. to write it out. Empty: none.
+  std::function<void(const Packing&)> on_consolidated;
 
   void Validate() const;
 };
