@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
@@ -105,7 +106,14 @@ const std::vector<std::string> kSampleKeys = {"diameter_mm",
                                               "generation_friction",
                                               "growth_steps",
                                               "max_settle_steps",
-                                              "settle_force_ratio"};
+                                              "settle_force_ratio",
+                                              "packing_file",
+                                              "packing_format",
+                                              "packing_walls",
+                                              "packing_recentre",
+                                              "packing_max_overlap_pct"};
+const std::vector<std::string> kPackingWallKeys = {"lateral_radius_mm", "bottom_z_mm",
+                                                   "top_z_mm"};
 const std::vector<std::string> kContactKeys = {
     "friction",       "kn_N_per_m",           "kn_over_ks",
     "local_damping",  "normal_damping_ratio", "shear_damping_ratio",
@@ -128,6 +136,70 @@ const std::vector<std::string> kServoKeys = {"gain", "tolerance_pct", "force_rat
 const std::vector<std::string> kEngineKeys = {"threads",     "time_step_safety",
                                               "time_step_s", "time_step_limit_fraction",
                                               "skin_mm",     "reorder_particles"};
+
+// sample.packing_file and its keys (the file is read later, by LoadJobPacking).
+void ParsePackingSource(const Section& s, RunConfig* config) {
+  RunConfig::PackingSource& p = config->packing_source;
+  p = RunConfig::PackingSource();
+  const json* file = s.Find("packing_file");
+  if (file == nullptr || file->is_null()) {
+    for (const char* key :
+         {"packing_format", "packing_walls", "packing_recentre", "packing_max_overlap_pct"}) {
+      if (s.Has(key)) {
+        FailValue(s.KeyPath(key), *s.Find(key), "needs " + s.KeyPath("packing_file"));
+      }
+    }
+    return;
+  }
+  if (!file->is_string() || file->get<std::string>().empty()) {
+    FailValue(s.KeyPath("packing_file"), *file,
+              "must be a path (relative to the job file's directory), or null");
+  }
+  if (!s.path().empty() && s.path() != "sample") {
+    FailValue(s.KeyPath("packing_file"), *file,
+              "only triaxcal run jobs read packing files (this job prepares its own)");
+  }
+  p.file = file->get<std::string>();
+  const json* format = s.Find("packing_format");
+  const std::string rule = "must be one of " + kernel::PackingFormatNames();
+  if (format == nullptr) {
+    throw ConfigError(s.KeyPath("packing_format") + ": required with " +
+                      s.KeyPath("packing_file") + " (" + rule + ")");
+  }
+  if (!format->is_string() || !kernel::PackingFormatFromName(format->get<std::string>(),
+                                                              &p.format)) {
+    FailValue(s.KeyPath("packing_format"), *format, rule);
+  }
+  const json* walls = s.Find("packing_walls");
+  if (walls != nullptr && !(walls->is_string() && *walls == "extent")) {
+    if (!walls->is_object()) {
+      FailValue(s.KeyPath("packing_walls"), *walls,
+                "must be \"extent\" or an object with lateral_radius_mm, bottom_z_mm, top_z_mm");
+    }
+    const Section w = s.Child("packing_walls", kPackingWallKeys);
+    for (const std::string& key : kPackingWallKeys) {
+      if (!w.Has(key)) throw ConfigError(w.KeyPath(key) + ": required in " + w.path());
+    }
+    const double radius_mm = w.Number("lateral_radius_mm", 0.0);
+    RequirePositive(w.KeyPath("lateral_radius_mm"), radius_mm);
+    const double bottom_mm = w.Number("bottom_z_mm", 0.0);
+    const double top_mm = w.Number("top_z_mm", 0.0);
+    if (!(top_mm > bottom_mm)) {
+      Fail(w.KeyPath("top_z_mm"), top_mm,
+           "must be > " + w.KeyPath("bottom_z_mm") + " = " + FormatValue(bottom_mm));
+    }
+    p.placement.walls_given = true;
+    p.placement.walls.lateral_radius = MillimetresToMetres(radius_mm);
+    p.placement.walls.bottom_z = MillimetresToMetres(bottom_mm);
+    p.placement.walls.top_z = MillimetresToMetres(top_mm);
+  }
+  p.placement.recentre = s.Bool("packing_recentre", false);
+  const double overlap_pct =
+      s.Number("packing_max_overlap_pct", FractionToPercent(kernel::PackingChecks().overlap_limit));
+  RequireInOpenClosedRange(s.KeyPath("packing_max_overlap_pct"), overlap_pct, 0.0, 50.0);
+  p.overlap_limit = PercentToFraction(overlap_pct);
+  p.density_given = s.Has("particle_density_kg_m3");
+}
 
 void ParseSample(const Section& s, RunConfig* config) {
   kernel::SampleOptions& o = config->base.sample;
@@ -182,6 +254,7 @@ void ParseSample(const Section& s, RunConfig* config) {
   o.max_settle_steps = s.Integer("max_settle_steps", d.max_settle_steps, 0, 1000000000);
   o.settle_force_ratio = s.Number("settle_force_ratio", d.settle_force_ratio);
   RequireInOpenClosedRange(s.KeyPath("settle_force_ratio"), o.settle_force_ratio, 0.0, 1.0);
+  ParsePackingSource(s, config);
 }
 
 // Reads kn, kn/ks, friction and dashpots into `p`; defaults from `d`.
@@ -504,10 +577,53 @@ RunConfig LoadRunConfig(const std::string& path) {
   if (!in) throw ConfigError(path + ": cannot read the job file: " + std::strerror(errno));
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
-    return ParseRunConfig(ParseJsonText(text));
+    RunConfig config = ParseRunConfig(ParseJsonText(text));
+    LoadJobPacking(std::filesystem::path(path).parent_path().string(), &config);
+    return config;
   } catch (const ConfigError& error) {
     throw ConfigError(path + ": " + error.what());
   }
+}
+
+void LoadJobPacking(const std::string& job_dir, RunConfig* config) {
+  RunConfig::PackingSource& source = config->packing_source;
+  if (source.file.empty()) return;
+  const std::string key = "sample.packing_file = " + json(source.file).dump() + ": ";
+  std::filesystem::path file(source.file);
+  if (file.is_relative()) file = std::filesystem::path(job_dir.empty() ? "." : job_dir) / file;
+  std::error_code error;
+  const std::filesystem::path absolute = std::filesystem::absolute(file, error).lexically_normal();
+  const std::string path = error ? file.string() : absolute.string();
+  kernel::SampleOptions& sample = config->base.sample;
+  kernel::PackingChecks checks;
+  checks.radius_min = sample.radius_min;
+  checks.radius_max = sample.radius_max;
+  checks.overlap_limit = source.overlap_limit;
+  kernel::PackingFileContents contents;
+  kernel::Packing packing;
+  try {
+    packing = kernel::ReadPackingForTest(path, source.format, checks, source.placement,
+                                         sample.particle_density, &contents);
+  } catch (const ConfigError& read_error) {
+    std::string message = read_error.what();
+    if (message.find("radius bounds") != std::string::npos) {
+      message += " (sample.radius_min_mm, sample.radius_max_mm)";
+    }
+    if (message.find("% of") != std::string::npos) message += " (sample.packing_max_overlap_pct)";
+    throw ConfigError(key + message);
+  }
+  if (contents.density > 0.0) {
+    if (source.density_given && contents.density != sample.particle_density) {
+      throw ConfigError("sample.particle_density_kg_m3 = " + FormatValue(sample.particle_density) +
+                        ": the packing file " + path + " gives " +
+                        FormatValue(contents.density) + " (leave the key out to use the file's)");
+    }
+    sample.particle_density = contents.density;
+    packing.particle_density = contents.density;
+  }
+  source.resolved_path = path;
+  config->base.packing = std::make_shared<const kernel::Packing>(std::move(packing));
+  config->base.porosity_from_packing = true;
 }
 
 json ResolvedJson(const RunConfig& config) {
@@ -532,6 +648,21 @@ json ResolvedJson(const RunConfig& config) {
                  {"settle_force_ratio", o.sample.settle_force_ratio}};
   sample["generation_friction"] =
       o.sample.auto_generation_friction ? json("auto") : json(o.sample.generation_friction);
+  const RunConfig::PackingSource& source = config.packing_source;
+  if (!source.file.empty()) {
+    sample["packing_file"] = source.resolved_path.empty() ? source.file : source.resolved_path;
+    sample["packing_format"] = kernel::PackingFormatName(source.format);
+    if (source.placement.walls_given) {
+      const kernel::PackingWalls& w = source.placement.walls;
+      sample["packing_walls"] = {{"lateral_radius_mm", MetresToMillimetres(w.lateral_radius)},
+                                 {"bottom_z_mm", MetresToMillimetres(w.bottom_z)},
+                                 {"top_z_mm", MetresToMillimetres(w.top_z)}};
+    } else {
+      sample["packing_walls"] = "extent";
+    }
+    sample["packing_recentre"] = source.placement.recentre;
+    sample["packing_max_overlap_pct"] = FractionToPercent(source.overlap_limit);
+  }
 
   json contact = linear(o.contact.linear);
   contact["local_damping"] = o.engine.local_damping;

@@ -8,7 +8,24 @@
 //              seed 1,
 //              generation_friction "auto" (the friction during growth that makes the
 //              consolidated porosity the target, found by search; or a number >= 0),
-//              growth_steps 4000, max_settle_steps 2000, settle_force_ratio 0.01
+//              growth_steps 4000, max_settle_steps 2000, settle_force_ratio 0.01,
+//              packing_file null (a path, relative to the job file's directory: shear the
+//              packing in that file instead of preparing one; `triaxcal run` jobs only),
+//              packing_format (required with packing_file: "liggghts_data", "csv",
+//              "yade_text" or "triaxcal"; kernel/state/packing_formats.h),
+//              packing_walls "extent" (the walls at the spheres' extent, or the file's own for
+//              "triaxcal"; or {"lateral_radius_mm", "bottom_z_mm", "top_z_mm"} in the file's
+//              coordinates), packing_recentre false (true: centre the spheres' x-y extent on
+//              the axis first), packing_max_overlap_pct 5 (the largest overlap of two spheres,
+//              or of a sphere and a wall, in % of the smaller radius; a consolidated packing at
+//              100 kPa overlaps by ~1 %, a small sample's wall contacts by up to ~5 %)
+//              With a packing file the spheres are shifted in z so that the bottom platen lies at
+//              z = 0; radii must lie within radius_min_mm ... radius_max_mm (+/- 0.1 %), and no
+//              overlap may exceed packing_max_overlap_pct;
+//              the density is the file's where it has one (particle_density_kg_m3, if given,
+//              must equal it); porosity, porosity_tolerance, generation_friction, growth_steps,
+//              diameter_mm and height_mm do not shape the sample (diameter_mm and height_mm
+//              still bound measurement_radius_mm), and the porosity is the file's.
 //   "contact": friction 0.5, kn_N_per_m 60000, kn_over_ks 1.33, local_damping 0.7,
 //              normal_damping_ratio 0, shear_damping_ratio 0,
 //              bond_tensile_N 0, bond_shear_N (= bond_tensile_N), bond_gap_mm 0
@@ -53,6 +70,7 @@
 #include "calibrate/fields_output.h"
 #include "kernel/core/error.h"
 #include "kernel/protocol/triaxial_test.h"
+#include "kernel/state/packing_formats.h"
 
 namespace triaxcal::calibrate {
 
@@ -70,12 +88,24 @@ struct RunConfig {
   // How field snapshots (at base.snapshot_strains) are written; the command installs the
   // writer (calibrate/fields_output.h) as base.on_snapshot.
   FieldFormats field_formats;
+  // sample.packing_file and its keys; `file` empty: the sample is prepared.
+  struct PackingSource {
+    std::string file;           // as written in the job
+    std::string resolved_path;  // the file LoadJobPacking read (absolute); "" until then
+    kernel::PackingFormat format = kernel::PackingFormat::kCsv;
+    kernel::PackingPlacement placement;  // walls in m
+    bool density_given = false;          // the job sets sample.particle_density_kg_m3
+    // Largest pair or sphere-wall overlap, fraction of the smaller radius (PackingChecks).
+    double overlap_limit = kernel::PackingChecks().overlap_limit;
+  } packing_source;
 };
 
 // Parses a job document. Throws ConfigError for a non-object document or section, an unknown key
 // at any level, a value of the wrong type or outside its range (messages as in the file comment).
 // `key_prefix` is prepended to every key path in the messages: a calibration job holds these
-// sections under "simulation" and reports "simulation.sample.porosity = 0.95: ...".
+// sections under "simulation" and reports "simulation.sample.porosity = 0.95: ...". Such nested
+// jobs (a non-empty prefix: calibrations, sweeps) prepare their own packings, so they refuse
+// sample.packing_file.
 RunConfig ParseRunConfig(const nlohmann::json& document, const std::string& key_prefix = "");
 
 // Parses the text of a job file, rejecting invalid JSON and a key repeated within one object
@@ -224,7 +254,13 @@ class ConfigSection {
   std::string path_;
 };
 
-// Reads and parses a job file. Also rejects invalid JSON and a key repeated within one object
+// Reads the job's sample.packing_file (relative to `job_dir`, the job file's directory), checks
+// it against the job (kernel::ReadPackingForTest) and installs it as config->base.packing, with
+// the file's density where it has one. Nothing to do without a packing file. Throws ConfigError
+// "sample.packing_file = \"<file>\": <path> line <n>: <problem>".
+void LoadJobPacking(const std::string& job_dir, RunConfig* config);
+
+// Reads and parses a job file, and its packing file (LoadJobPacking). Also rejects invalid JSON and a key repeated within one object
 // (nlohmann::json would silently keep the last). Error messages start with "<path>: ".
 RunConfig LoadRunConfig(const std::string& path);
 

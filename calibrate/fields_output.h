@@ -19,6 +19,8 @@
 //                          arrays id, radius_mm, velocity_mm_s (3), displacement_mm (3)
 //   contacts_<s>pct.vtk    POLYDATA: one line per contact between the two centres, in mm; cell
 //                          arrays id1, id2, normal_force_N, shear_force_N, bonded
+//   walls_<s>pct.json      the walls at that moment (calibrate/packing_output.h, WallsJson):
+//                          lateral_radius_mm, bottom_z_mm, top_z_mm, height_mm
 //   snapshots.csv          snapshot_pct, axial_strain_pct (the strain actually reached when the
 //                          snapshot was taken: the first step at or past the requested one),
 //                          particles, contacts

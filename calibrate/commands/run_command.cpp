@@ -1,6 +1,7 @@
 // `triaxcal run <test.json> --out <dir> [--threads N] [--quiet]`: one consolidated triaxial test
 // per confining pressure of the job (calibrate/config.h), outputs as in calibrate/run_outputs.h,
-// field snapshots as in calibrate/fields_output.h.
+// field snapshots as in calibrate/fields_output.h, the consolidated packing as in
+// calibrate/packing_output.h.
 //
 // Order, so that bad input writes nothing: parse the arguments and the job, build and validate
 // every run's kernel options, check <dir> (absent or empty), and only then create <dir> and write
@@ -24,6 +25,7 @@
 #include "calibrate/commands/commands.h"
 #include "calibrate/config.h"
 #include "calibrate/fields_output.h"
+#include "calibrate/packing_output.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
 #include "kernel/protocol/triaxial_test.h"
@@ -274,11 +276,13 @@ int RunRunCommand(const std::vector<std::string>& args) {
   WriteFilesAtomically(
       {{(out_dir / "resolved.json").string(), ResolvedJson(config).dump(2) + "\n"}});
 
-  // 2. The runs; field snapshots go to <run folder>/fields/ as they are taken.
+  // 2. The runs; field snapshots go to <run folder>/fields/ as they are taken, the packing
+  // just before shearing to <run folder>/packing/ (calibrate/packing_output.h).
   for (std::size_t i = 0; i < runs; ++i) {
-    if (options[i].snapshot_strains.empty()) continue;
     const std::filesystem::path run_dir =
         series ? out_dir / ConfiningFolderName(config.confining_stresses[i]) : out_dir;
+    options[i].on_consolidated = PackingWriter((run_dir / "packing").string());
+    if (options[i].snapshot_strains.empty()) continue;
     options[i].on_snapshot = FieldSnapshotWriter((run_dir / "fields").string(),
                                                  options[i].snapshot_strains, config.field_formats);
   }

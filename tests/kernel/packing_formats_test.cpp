@@ -165,7 +165,7 @@ TEST_CASE("a LIGGGHTS write_data file reads in id order, skipping Velocities",
   CHECK(p.particle_density == 1000.0);  // the caller's choice
 }
 
-TEST_CASE("csv and yade_text read as written; re-centring and given walls place the spheres",
+TEST_CASE("csv and yade_text read as written, and re-centring and given walls place the spheres",
           "[kernel][packing_io]") {
   Scratch dir("text");
   const std::string csv = dir.Write("ok.csv",
