@@ -112,8 +112,7 @@ const std::vector<std::string> kSampleKeys = {"diameter_mm",
                                               "packing_walls",
                                               "packing_recentre",
                                               "packing_max_overlap_pct"};
-const std::vector<std::string> kPackingWallKeys = {"lateral_radius_mm", "bottom_z_mm",
-                                                   "top_z_mm"};
+const std::vector<std::string> kPackingWallKeys = {"lateral_radius_mm", "bottom_z_mm", "top_z_mm"};
 const std::vector<std::string> kContactKeys = {
     "friction",       "kn_N_per_m",           "kn_over_ks",
     "local_damping",  "normal_damping_ratio", "shear_damping_ratio",
@@ -163,11 +162,11 @@ void ParsePackingSource(const Section& s, RunConfig* config) {
   const json* format = s.Find("packing_format");
   const std::string rule = "must be one of " + kernel::PackingFormatNames();
   if (format == nullptr) {
-    throw ConfigError(s.KeyPath("packing_format") + ": required with " +
-                      s.KeyPath("packing_file") + " (" + rule + ")");
+    throw ConfigError(s.KeyPath("packing_format") + ": required with " + s.KeyPath("packing_file") +
+                      " (" + rule + ")");
   }
-  if (!format->is_string() || !kernel::PackingFormatFromName(format->get<std::string>(),
-                                                              &p.format)) {
+  if (!format->is_string() ||
+      !kernel::PackingFormatFromName(format->get<std::string>(), &p.format)) {
     FailValue(s.KeyPath("packing_format"), *format, rule);
   }
   const json* walls = s.Find("packing_walls");
@@ -615,8 +614,8 @@ void LoadJobPacking(const std::string& job_dir, RunConfig* config) {
   if (contents.density > 0.0) {
     if (source.density_given && contents.density != sample.particle_density) {
       throw ConfigError("sample.particle_density_kg_m3 = " + FormatValue(sample.particle_density) +
-                        ": the packing file " + path + " gives " +
-                        FormatValue(contents.density) + " (leave the key out to use the file's)");
+                        ": the packing file " + path + " gives " + FormatValue(contents.density) +
+                        " (leave the key out to use the file's)");
     }
     sample.particle_density = contents.density;
     packing.particle_density = contents.density;

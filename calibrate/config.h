@@ -260,8 +260,9 @@ class ConfigSection {
 // "sample.packing_file = \"<file>\": <path> line <n>: <problem>".
 void LoadJobPacking(const std::string& job_dir, RunConfig* config);
 
-// Reads and parses a job file, and its packing file (LoadJobPacking). Also rejects invalid JSON and a key repeated within one object
-// (nlohmann::json would silently keep the last). Error messages start with "<path>: ".
+// Reads and parses a job file, and its packing file (LoadJobPacking). Also rejects invalid JSON and
+// a key repeated within one object (nlohmann::json would silently keep the last). Error messages
+// start with "<path>: ".
 RunConfig LoadRunConfig(const std::string& path);
 
 // The job with every default filled in, in the schema above: enough to repeat the run exactly.

@@ -196,10 +196,9 @@ std::function<void(const kernel::FieldSnapshot&)> FieldSnapshotWriter(
                   ToPercent(snapshot.axial_strain), snapshot.particles.size(),
                   snapshot.contacts.size());
     state->index += row;
-    files.push_back({(folder / ("walls_" + stem + ".json")).string(),
-                     WallsJson(snapshot.lateral_radius, snapshot.bottom_z, snapshot.top_z)
-                             .dump(2) +
-                         "\n"});
+    files.push_back(
+        {(folder / ("walls_" + stem + ".json")).string(),
+         WallsJson(snapshot.lateral_radius, snapshot.bottom_z, snapshot.top_z).dump(2) + "\n"});
     files.push_back({(folder / "snapshots.csv").string(), state->index});
     WriteFilesAtomically(files);
   };

@@ -25,7 +25,8 @@ void WritePackingFiles(const std::string& dir, const kernel::Packing& packing) {
   std::filesystem::create_directories(dir, error);
   if (error) throw std::runtime_error("cannot create " + dir + ": " + error.message());
   const std::filesystem::path folder(dir);
-  nlohmann::ordered_json walls = WallsJson(packing.cylinder_radius, packing.bottom_z, packing.top_z);
+  nlohmann::ordered_json walls =
+      WallsJson(packing.cylinder_radius, packing.bottom_z, packing.top_z);
   walls["particles"] = packing.radii.size();
   walls["porosity"] = packing.porosity;
   walls["particle_density_kg_m3"] = packing.particle_density;

@@ -6,8 +6,9 @@
 //   one confining pressure:   <dir>/curve.csv, <dir>/summary.json
 //   several:                  <dir>/confining_<p>kPa/{curve.csv, summary.json} per pressure,
 //                             <dir>/peaks.csv, <dir>/mohr_coulomb.json
-// (the command adds <dir>/resolved.json). Every file goes to "<name>.tmp" first and is renamed
-// once all files of the set are complete, so a failure leaves no half-written result.
+// (the command adds <dir>/resolved.json, and per run <run>/fields/ (calibrate/fields_output.h)
+// and <run>/packing/ (calibrate/packing_output.h)). Every file goes to "<name>.tmp" first and is
+// renamed once all files of the set are complete, so a failure leaves no half-written result.
 //
 // curve.csv: one row per kernel::CurvePoint, header
 //   step, axial_strain_pct, deviator_kPa, axial_stress_kPa, radial_stress_kPa,

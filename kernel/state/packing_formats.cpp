@@ -143,7 +143,8 @@ PackingFileContents ReadCsv(const std::string& path) {
     }
     double v[4];
     for (int c = 0; c < 4; ++c) v[c] = Number(path, line.number, fields[c], names[c]);
-    AddSphere(path, line.number, Vec3(v[0] / 1000.0, v[1] / 1000.0, v[2] / 1000.0), v[3] / 1000.0, &out);
+    AddSphere(path, line.number, Vec3(v[0] / 1000.0, v[1] / 1000.0, v[2] / 1000.0), v[3] / 1000.0,
+              &out);
   }
   if (out.radii.empty()) FailAt(path, lines.back().number, "no spheres after the header");
   return out;
@@ -231,7 +232,8 @@ PackingFileContents ReadLiggghts(const std::string& path) {
       Atom a;
       a.line = line.number;
       const double id = Number(path, line.number, f[0], "id");
-      if (id < 1 || id != std::floor(id)) FailAt(path, line.number, "id " + f[0] + ": must be >= 1");
+      if (id < 1 || id != std::floor(id))
+        FailAt(path, line.number, "id " + f[0] + ": must be >= 1");
       a.id = static_cast<long>(id);
       Number(path, line.number, f[1], "type");
       a.radius = 0.5 * Number(path, line.number, f[2], "diameter");
@@ -371,8 +373,8 @@ void CheckOverlaps(const std::string& path, const PackingFileContents& c, double
               throw ConfigError(SphereAt(path, c, later) + "overlaps the sphere of " +
                                 c.location_word + " " + std::to_string(c.locations[other]) +
                                 " by " + FormatValue(overlap / smaller * 100.0) +
-                                " % of the smaller radius (at most " +
-                                FormatValue(limit * 100.0) + " %)");
+                                " % of the smaller radius (at most " + FormatValue(limit * 100.0) +
+                                " %)");
             }
           }
         }
@@ -385,10 +387,14 @@ void CheckOverlaps(const std::string& path, const PackingFileContents& c, double
 
 std::string PackingFormatName(PackingFormat format) {
   switch (format) {
-    case PackingFormat::kLiggghtsData: return "liggghts_data";
-    case PackingFormat::kCsv: return "csv";
-    case PackingFormat::kYadeText: return "yade_text";
-    case PackingFormat::kTriaxcal: return "triaxcal";
+    case PackingFormat::kLiggghtsData:
+      return "liggghts_data";
+    case PackingFormat::kCsv:
+      return "csv";
+    case PackingFormat::kYadeText:
+      return "yade_text";
+    case PackingFormat::kTriaxcal:
+      return "triaxcal";
   }
   return "unknown";
 }
@@ -408,10 +414,14 @@ std::string PackingFormatNames() { return "liggghts_data, csv, yade_text, triaxc
 
 PackingFileContents ReadPackingFile(const std::string& path, PackingFormat format) {
   switch (format) {
-    case PackingFormat::kLiggghtsData: return ReadLiggghts(path);
-    case PackingFormat::kCsv: return ReadCsv(path);
-    case PackingFormat::kYadeText: return ReadYade(path);
-    case PackingFormat::kTriaxcal: return ReadTriaxcal(path);
+    case PackingFormat::kLiggghtsData:
+      return ReadLiggghts(path);
+    case PackingFormat::kCsv:
+      return ReadCsv(path);
+    case PackingFormat::kYadeText:
+      return ReadYade(path);
+    case PackingFormat::kTriaxcal:
+      return ReadTriaxcal(path);
   }
   TRIAXCAL_CHECK(false);
   return {};
@@ -434,8 +444,7 @@ PackingWalls WallsAtExtent(const std::vector<Vec3>& positions, const std::vector
 double PackingPorosity(const Packing& p) {
   double solid = 0.0;
   for (const double r : p.radii) solid += 4.0 / 3.0 * kPi * r * r * r;
-  const double volume =
-      kPi * p.cylinder_radius * p.cylinder_radius * (p.top_z - p.bottom_z);
+  const double volume = kPi * p.cylinder_radius * p.cylinder_radius * (p.top_z - p.bottom_z);
   return 1.0 - solid / volume;
 }
 
@@ -486,15 +495,16 @@ Packing ReadPackingForTest(const std::string& path, PackingFormat format,
     const double above = (x.z + r) - walls.top_z;
     const double worst = std::max(lateral, std::max(below, above));
     if (worst > allowed) {
-      const char* wall = worst == lateral ? "the lateral wall (radius " : worst == below
-                                                                              ? "the bottom platen (z "
-                                                                              : "the top platen (z ";
+      const char* wall = worst == lateral ? "the lateral wall (radius "
+                         : worst == below ? "the bottom platen (z "
+                                          : "the top platen (z ";
       const double at = worst == lateral ? walls.lateral_radius
-                                         : worst == below ? walls.bottom_z : walls.top_z;
+                        : worst == below ? walls.bottom_z
+                                         : walls.top_z;
       throw ConfigError(SphereAt(path, c, k) + "the sphere at (" + FormatValue(x.x) + ", " +
                         FormatValue(x.y) + ", " + FormatValue(x.z) + ") m, radius " +
-                        FormatValue(r) + " m, reaches " + FormatValue(worst) + " m past " +
-                        wall + FormatValue(at) + " m); at most " +
+                        FormatValue(r) + " m, reaches " + FormatValue(worst) + " m past " + wall +
+                        FormatValue(at) + " m); at most " +
                         FormatValue(checks.overlap_limit * 100.0) + " % of its radius");
     }
   }
@@ -538,8 +548,8 @@ std::string PackingCsvText(const Packing& p) {
   std::string out = std::string(kCsvHeader) + "\n";
   for (std::size_t k = 0; k < p.radii.size(); ++k) {
     const Vec3& x = p.positions[k];
-    out += Format17(x.x * 1000.0) + "," + Format17(x.y * 1000.0) + "," + Format17(x.z * 1000.0) + "," +
-           Format17(p.radii[k] * 1000.0) + "\n";
+    out += Format17(x.x * 1000.0) + "," + Format17(x.y * 1000.0) + "," + Format17(x.z * 1000.0) +
+           "," + Format17(p.radii[k] * 1000.0) + "\n";
   }
   return out;
 }

@@ -125,7 +125,8 @@ TEST_CASE("a job's packing file is read relative to the job, checked against the
             "1 1 2.0e-3 2650 0 0 1e-3\n"
             "2 1 2.0e-3 2650 0 0 3.02e-3\n");
   const std::string job = dir.Write(
-      "job.json", JobOnPacking(R"("packing_file": "data/p.data", "packing_format": "liggghts_data")"));
+      "job.json",
+      JobOnPacking(R"("packing_file": "data/p.data", "packing_format": "liggghts_data")"));
   const RunConfig c = LoadRunConfig(job);
   REQUIRE(c.base.packing != nullptr);
   CHECK(c.base.packing->radii.size() == 2);
@@ -135,8 +136,8 @@ TEST_CASE("a job's packing file is read relative to the job, checked against the
   CHECK(c.base.packing->particle_density == 2650.0);
   CHECK(ResolvedJson(c)["sample"]["packing_file"] == (dir.path() / "data/p.data").string());
 
-  const std::string conflict = dir.Write(
-      "conflict.json", JobOnPacking(R"("packing_file": "data/p.data",
+  const std::string conflict =
+      dir.Write("conflict.json", JobOnPacking(R"("packing_file": "data/p.data",
       "packing_format": "liggghts_data", "particle_density_kg_m3": 2700)"));
   CHECK_THAT(LoadError(conflict),
              Catch::Contains("sample.particle_density_kg_m3 = 2700: the packing file") &&
@@ -184,18 +185,19 @@ TEST_CASE("triaxcal run writes its packing and the walls, and the packing read b
   // are the same doubles, so the curves are the same bytes. This sample's few wall contacts
   // carry 100 kPa with overlaps up to ~5.3 % of a radius, hence the wider overlap limit.
   const std::string walls_keys = R"("packing_max_overlap_pct": 10, )" +
-      std::string(R"("packing_walls": {"lateral_radius_mm": )") + walls["lateral_radius_mm"].dump() +
-      R"(, "bottom_z_mm": )" + walls["bottom_z_mm"].dump() + R"(, "top_z_mm": )" +
-      walls["top_z_mm"].dump() + "}";
+                                 std::string(R"("packing_walls": {"lateral_radius_mm": )") +
+                                 walls["lateral_radius_mm"].dump() + R"(, "bottom_z_mm": )" +
+                                 walls["bottom_z_mm"].dump() + R"(, "top_z_mm": )" +
+                                 walls["top_z_mm"].dump() + "}";
   std::string reference;
-  for (const auto& [file, format] : {std::pair{"packing.data", "liggghts_data"},
-                                     std::pair{"packing_yade.txt", "yade_text"},
-                                     std::pair{"packing.csv", "csv"}}) {
+  for (const auto& [file, format] :
+       {std::pair{"packing.data", "liggghts_data"}, std::pair{"packing_yade.txt", "yade_text"},
+        std::pair{"packing.csv", "csv"}}) {
     INFO(format);
-    const std::string again = dir.Write(
-        std::string("again_") + format + ".json",
-        JobOnPacking(std::string(R"("packing_file": "out/packing/)") + file +
-                     R"(", "packing_format": ")" + format + R"(", )" + walls_keys));
+    const std::string again =
+        dir.Write(std::string("again_") + format + ".json",
+                  JobOnPacking(std::string(R"("packing_file": "out/packing/)") + file +
+                               R"(", "packing_format": ")" + format + R"(", )" + walls_keys));
     const fs::path out2 = dir.path() / (std::string("out_") + format);
     const Outcome second =
         RunTriaxcal(dir, "run " + again + " --out " + out2.string() + " --quiet");
@@ -226,8 +228,8 @@ TEST_CASE("triaxcal run refuses a broken packing file with exit 2 and writes not
           "[calibrate][run_command][packing_io]") {
   TempDir dir("packing_bad");
   dir.Write("nan.csv", "x_mm,y_mm,z_mm,radius_mm\n0,0,1,1\n0,0,nan,1\n");
-  const std::string job = dir.Write(
-      "job.json", JobOnPacking(R"("packing_file": "nan.csv", "packing_format": "csv")"));
+  const std::string job =
+      dir.Write("job.json", JobOnPacking(R"("packing_file": "nan.csv", "packing_format": "csv")"));
   const fs::path out = dir.path() / "out";
   const Outcome outcome = RunTriaxcal(dir, "run " + job + " --out " + out.string());
   CHECK(outcome.exit_code == 2);

@@ -135,7 +135,8 @@ TEST_CASE("every writer's file reads back to the same spheres", "[kernel][packin
     }
     CHECK(read.density == (c.format == PackingFormat::kLiggghtsData ? 2650.0 : 0.0));
   }
-  const PackingFileContents binary = ReadPackingFile(dir.Path("p.triaxcal"), PackingFormat::kTriaxcal);
+  const PackingFileContents binary =
+      ReadPackingFile(dir.Path("p.triaxcal"), PackingFormat::kTriaxcal);
   CHECK(binary.radii == p.radii);
   CHECK(binary.has_walls);
   CHECK(binary.cylinder_radius == p.cylinder_radius);
@@ -149,9 +150,8 @@ TEST_CASE("a LIGGGHTS write_data file reads in id order, skipping Velocities",
   const std::string path =
       dir.Write("ok.data", std::string(kLiggghtsHead) + kLiggghtsAtoms + kLiggghtsVelocities);
   PackingFileContents contents;
-  const Packing p =
-      ReadPackingForTest(path, PackingFormat::kLiggghtsData, Bounds(), PackingPlacement(), 1000.0,
-                         &contents);
+  const Packing p = ReadPackingForTest(path, PackingFormat::kLiggghtsData, Bounds(),
+                                       PackingPlacement(), 1000.0, &contents);
   REQUIRE(p.radii.size() == 3);
   CHECK(p.radii[0] == 1.0e-3);
   CHECK(p.radii[1] == 1.1e-3);
@@ -199,8 +199,7 @@ TEST_CASE("csv and yade_text read as written, and re-centring and given walls pl
   }
 }
 
-TEST_CASE("broken packing files are refused with the file and the line",
-          "[kernel][packing_io]") {
+TEST_CASE("broken packing files are refused with the file and the line", "[kernel][packing_io]") {
   Scratch dir("bad");
   const std::string head = kLiggghtsHead;
   struct Case {
@@ -253,8 +252,8 @@ TEST_CASE("broken packing files are refused with the file and the line",
        head + "1 1 2.0e-3 2700 0.0 0.0 7.0e-3 0 0 0\n1 1 2.0e-3 2700 0.0 0.0 1.0e-3 0 0 0\n"
               "2 1 2.2e-3 2700 0.0 0.0 4.05e-3 0 0 0\n",
        "13: id 1 also on line 12"},
-      {"image.data", PackingFormat::kLiggghtsData,
-       head + "1 1 2.0e-3 2700 0.0 0.0 7.0e-3 0 1 0\n", "12: image flag 1: must be 0"},
+      {"image.data", PackingFormat::kLiggghtsData, head + "1 1 2.0e-3 2700 0.0 0.0 7.0e-3 0 1 0\n",
+       "12: image flag 1: must be 0"},
       {"density.data", PackingFormat::kLiggghtsData,
        head + "3 1 2.0e-3 2700 0.0 0.0 7.0e-3 0 0 0\n1 1 2.0e-3 2500 0.0 0.0 1.0e-3 0 0 0\n"
               "2 1 2.2e-3 2700 0.0 0.0 4.05e-3 0 0 0\n",
