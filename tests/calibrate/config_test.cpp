@@ -200,6 +200,41 @@ TEST_CASE("generation_friction takes a number or \"auto\"", "[calibrate][config]
         "sample.generation_friction = -0.1: must be >= 0");
 }
 
+TEST_CASE("sample.method names the preparation, and each method its density control",
+          "[calibrate][config]") {
+  using kernel::PreparationMethod;
+  CHECK(ParseRunConfig(json::parse("{}")).base.sample.method == PreparationMethod::kCompaction);
+  CHECK(ResolvedJson(ParseRunConfig(json::parse("{}")))["sample"]["method"] == "compaction");
+  const RunConfig compaction = ParseRunConfig(
+      json::parse(R"({"sample": {"method": "compaction", "compaction_friction": 0.15}})"));
+  CHECK(compaction.base.sample.generation_friction == 0.15);
+  CHECK_FALSE(compaction.base.sample.auto_generation_friction);
+  // The resolved job says it under the one name every method takes, and parses back.
+  CHECK(ResolvedJson(compaction)["sample"]["generation_friction"] == 0.15);
+  CHECK(ParseRunConfig(ResolvedJson(compaction)).base.sample.generation_friction == 0.15);
+  CHECK(ParseRunConfig(json::parse(R"({"sample": {"method": "radius_expansion"}})"))
+            .base.sample.method == PreparationMethod::kRadiusExpansion);
+  // distribute searches nothing: it relaxes at the model's friction unless told otherwise.
+  const RunConfig distribute = ParseRunConfig(json::parse(
+      R"({"sample": {"method": "distribute", "porosity": 0.32}, "contact": {"friction": 0.4}})"));
+  CHECK(distribute.base.sample.method == PreparationMethod::kDistribute);
+  CHECK_FALSE(distribute.base.sample.auto_generation_friction);
+  CHECK(distribute.base.sample.generation_friction == 0.4);
+  CHECK(ErrorOf(R"({"sample": {"method": "pluviation"}})") ==
+        "sample.method = \"pluviation\": must be \"radius_expansion\", \"compaction\" or "
+        "\"distribute\"");
+  CHECK(ErrorOf(R"({"sample": {"method": "distribute", "generation_friction": "auto"}})") ==
+        "sample.generation_friction = \"auto\": must be a number >= 0 (distribute searches "
+        "nothing)");
+  CHECK_THAT(ErrorOf(R"({"sample": {"method": "radius_expansion", "compaction_friction": 0.1}})"),
+             Catch::StartsWith("sample.compaction_friction = 0.1: applies to sample.method = "
+                               "\"compaction\" only"));
+  CHECK_THAT(ErrorOf(R"({"sample": {"compaction_friction": 0.1, "generation_friction": 0.1}})"),
+             Catch::StartsWith("sample.generation_friction = 0.1: give one of"));
+  CHECK(ErrorOf(R"({"sample": {"cloud_porosity": 0.5}})") ==
+        "sample.cloud_porosity = 0.5: must be in [0.62, 0.95]");
+}
+
 TEST_CASE("unknown keys are rejected at every level", "[calibrate][config]") {
   CHECK(ErrorOf(R"({"contact": {"knn": 1}})") ==
         "unknown key 'contact.knn' (allowed: friction, kn_N_per_m, kn_over_ks, local_damping, "
