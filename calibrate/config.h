@@ -33,7 +33,7 @@
 //   "walls":   kn_N_per_m (= contact.kn_N_per_m), kn_over_ks (= contact.kn_over_ks), friction 0,
 //              normal_damping_ratio 0, shear_damping_ratio 0
 //   "test":    drainage "drained" | "undrained", confining_kPa 100 (a number or a non-empty
-//              list), axial_strain_end_pct 15, inertial_number 0.001,
+//              list), axial_strain_end_pct 15, inertial_number 0.000125,
 //              axial_strain_rate_per_s null (a number > 0 overrides inertial_number),
 //              output_interval_pct 0.1, measurement_radius_mm 17,
 //              start_ramp_pct 0.2 (platens accelerate over the time this strain takes),

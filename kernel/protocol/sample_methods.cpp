@@ -214,6 +214,17 @@ void DistributeAndRelax(const SampleOptions& options, const LinearContactParams&
   // damped descent towards the nearest equilibrium that keeps overlapping spheres from flying
   // apart. Done when the overlaps are small or the forces balance (a jammed, over-dense
   // packing keeps overlaps; the servo then lets it expand to the confining stress).
+  //
+  // The relaxation is frictionless (friction comes back for the consolidation). Relaxed with
+  // friction 0.5, the random overlaps pushed apart into a frictional loose packing whatever the
+  // nominal porosity (paper size, 300 kPa: nominal 0.32 -> 0.416, 0.45 -> 0.424); frictionless,
+  // a nominal porosity below random close packing relaxes into a dense, uniformly compressed
+  // packing that unloads nearly elastically, and one above it into a loose cloud that the
+  // servo then compacts at the preparation's friction.
+  const ContactModel model = engine->contact_model();
+  ContactModel frictionless = model;
+  frictionless.linear.friction = 0.0;
+  engine->set_contact_model(frictionless);
   const double overlap_limit = options.relax_overlap_fraction * options.radius_min;
   constexpr long kCheckInterval = 100;
   long steps = 0;
@@ -226,6 +237,7 @@ void DistributeAndRelax(const SampleOptions& options, const LinearContactParams&
     if (UnbalancedForceRatio(*engine) < options.settle_force_ratio) break;
   }
   StopAllMotion(engine);
+  engine->set_contact_model(model);
   if (report != nullptr) {
     report->growth_steps = 0;
     report->settle_steps = steps;

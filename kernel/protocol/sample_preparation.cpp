@@ -56,7 +56,15 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
       BuildCylindricalSample(grow, engine_options, model, wall_contact, &report);
   Trial trial;
   trial.steps = report.growth_steps + report.settle_steps;
+  // A distributed packing relaxed at fixed walls is prestressed far above the confining
+  // stress when its nominal porosity is below random close packing (~1 MPa at 0.32 with
+  // kn = 6e4 N/m). Walls let out at the servo's usual speed cap outran the packing's elastic
+  // rebound: it burst, and re-jammed as loose as a cloud compacted at the same friction (nominal
+  // 0.32 and 0.45 consolidated at 0.417 and 0.426). A tenth of the cap lets it unload
+  // elastically, keeping the density the overlaps stood for.
+  const double speed_factor = sample.method == PreparationMethod::kDistribute ? 0.1 : 1.0;
   const double max_speed =
+      speed_factor *
       ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
   const ConsolidationOutcome c = ConsolidateIsotropically(
       engine.get(), confining_stress, servo, max_speed,
