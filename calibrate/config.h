@@ -8,7 +8,7 @@
 //              seed 1,
 //              generation_friction "auto" (the friction during growth that makes the
 //              consolidated porosity the target, found by search; or a number >= 0),
-//              growth_steps 4000, max_settle_steps 2000, settle_force_ratio 0.01,
+//              growth_steps 12000, max_settle_steps 2000, settle_force_ratio 0.01,
 //              packing_file null (a path, relative to the job file's directory: shear the
 //              packing in that file instead of preparing one; `triaxcal run` jobs only),
 //              packing_format (required with packing_file: "liggghts_data", "csv",

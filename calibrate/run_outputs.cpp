@@ -356,6 +356,9 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
                       {"coordination_final", Nullable(m.coordination_final)},
                       {"max_inertial_number", Nullable(m.max_inertial_number)},
                       {"wall_time_s", result.wall_time_s},
+                      {"preparation_wall_time_s", result.preparation_wall_time_s},
+                      {"consolidation_wall_time_s", result.consolidation_wall_time_s},
+                      {"shear_wall_time_s", result.shear_wall_time_s},
                       {"particle_steps_per_s", result.particle_steps_per_s},
                       {"definitions", SummaryDefinitions()},
                       {"notes", m.notes}};

@@ -25,6 +25,7 @@ struct KernelBenchOptions {
   SampleOptions sample = [] {
     SampleOptions s;
     s.method = PreparationMethod::kRadiusExpansion;
+    s.growth_steps = 4000;  // the bench's sample since it exists
     return s;
   }();
   void Validate() const;

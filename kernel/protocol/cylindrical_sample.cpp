@@ -45,6 +45,7 @@ void SampleOptions::Validate() const {
   RequireInRange("sample.growth_steps", growth_steps, 10, 1e8);
   RequireInRange("sample.max_settle_steps", max_settle_steps, 0, 1e9);
   RequirePositive("sample.settle_force_ratio", settle_force_ratio);
+  RequireNonNegative("sample.growth_wall_stress", growth_wall_stress);
   RequireInRange("sample.cloud_porosity", cloud_porosity, std::max(0.62, porosity), 0.95);
   RequireInRange("sample.relax_steps", relax_steps, 0, 1e9);
   RequireInRange("sample.calm_interval", calm_interval, 1, 1e6);

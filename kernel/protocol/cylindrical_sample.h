@@ -57,8 +57,16 @@ struct SampleOptions {
   // not depend on the stiffness a calibration varies (common random numbers).
   double generation_normal_stiffness = 6e4;
   double generation_stiffness_ratio = 1.33;
-  // Steps over which radii grow to full size, and the most settling steps after that.
-  long growth_steps = 4000;
+  // Steps over which radii grow to full size, and the most settling steps after that. With the
+  // walls following (growth_wall_stress), a slow growth lets them keep up: on the paper-size
+  // sample (n 0.396, 100 kPa) the core was 0.0204 denser than the whole sample after 4,000
+  // steps, 0.0155 after 12,000 and 0.0165 after 20,000.
+  long growth_steps = 12000;
+  // Radius expansion: > 0, the walls follow the growth, servo-controlled to this stress (Pa),
+  // so that they press the outer spheres into a wall layer as dense as a servo-compacted
+  // sample's; 0, they stand fixed at the specimen's size (the classical method: its wall layer
+  // stays loose). The preparation sets it to the confining stress.
+  double growth_wall_stress = 0.0;
   long max_settle_steps = 2000;
   // Settled when the unbalanced-force ratio falls below this.
   double settle_force_ratio = 0.01;

@@ -8,6 +8,7 @@
 #include "kernel/core/error.h"
 #include "kernel/core/rng.h"
 #include "kernel/measure/measurements.h"
+#include "kernel/protocol/consolidation.h"
 
 namespace triaxcal::kernel {
 namespace {
@@ -142,10 +143,22 @@ void GrowByRadiusExpansion(const SampleOptions& options, const LinearContactPara
 
   // Grow geometrically to full size, then let the packing settle.
   const double factor = std::pow(1.0 / start_scale, 1.0 / options.growth_steps);
+  SampleGauge gauge(engine);
+  const ServoOptions servo;
   for (long s = 0; s < options.growth_steps; ++s) {
     engine->ScaleRadii(factor);
+    if (options.growth_wall_stress > 0.0) {
+      if (engine->time_step() <= 0.0) engine->ResetTimeStep();
+      const double max_speed = ServoMaxSpeed(*engine, servo, options.growth_wall_stress,
+                                             wall_contact.normal_stiffness);
+      gauge.ServoPlatens(options.growth_wall_stress, servo, max_speed);
+      gauge.ServoLateral(options.growth_wall_stress, servo,
+                         max_speed * gauge.radius() / (0.5 * gauge.height()));
+    }
     engine->Step();
   }
+  for (PlaneWall* wall : {&gauge.top(), &gauge.bottom()}) wall->velocity = Vec3();
+  gauge.lateral().radial_velocity = 0.0;
   // Snap to the exact drawn radii (the product of growth factors has round-off).
   Particles& p = engine->particles();
   for (std::size_t i = 0; i < p.size(); ++i) p.SetRadius(i, radii[p.id[i]]);

@@ -51,6 +51,7 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
   wall_contact.shear_stiffness = model.linear.shear_stiffness;
   SampleOptions grow = sample;
   grow.generation_friction = mu;
+  if (grow.method == PreparationMethod::kRadiusExpansion) grow.growth_wall_stress = confining_stress;
   SampleReport report;
   std::unique_ptr<Engine> engine =
       BuildCylindricalSample(grow, engine_options, model, wall_contact, &report);

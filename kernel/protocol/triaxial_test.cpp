@@ -69,6 +69,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   options.Validate();
   TriaxialResult result;
   const double start = omp_get_wtime();
+  double shear_start_time_s = -1.0;  // set when shearing starts
   const double sigma_c = options.confining_stress;
 
   auto progress = [&](const char* stage, long step, double strain, double deviator,
@@ -87,6 +88,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
     result.status = status;
     result.message = message;
     result.wall_time_s = omp_get_wtime() - start;
+    if (shear_start_time_s >= 0.0) result.shear_wall_time_s = omp_get_wtime() - shear_start_time_s;
     const double steps = static_cast<double>(result.generation_steps +
                                              result.consolidation_steps + result.shear_steps);
     result.particle_steps_per_s =
@@ -117,6 +119,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   result.preparation_method = packing->method;
   result.particles = static_cast<long>(packing->radii.size());
 
+  result.preparation_wall_time_s = omp_get_wtime() - start;
   // 2. Isotropic consolidation with the model's own contacts (bonds come after).
   ContactModel unbonded = options.contact;
   unbonded.bond = BondStrength();
@@ -142,6 +145,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
       engine.get(), sigma_c, options.servo, max_speed,
       [&](long s) { return progress("consolidation", s, 0.0, 0.0, 0.0); });
   result.consolidation_steps = consolidated.steps;
+  result.consolidation_wall_time_s = omp_get_wtime() - start - result.preparation_wall_time_s;
   switch (consolidated.status) {
     case ConsolidationStatus::kConverged: break;
     case ConsolidationStatus::kNotConverged:
@@ -186,6 +190,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   }
 
   // 4. Shearing.
+  shear_start_time_s = omp_get_wtime();
   const double rate = options.axial_strain_rate > 0.0
                           ? options.axial_strain_rate
                           : options.inertial_number * std::sqrt(sigma_c / rho) / d_mean;

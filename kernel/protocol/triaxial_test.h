@@ -146,6 +146,11 @@ struct TriaxialResult {
   PackingStructure structure;
   std::vector<CurvePoint> curve;
   double wall_time_s = 0.0;
+  // Its parts, s: preparing the packing (0 when one was given), consolidating it with the
+  // model's contacts, shearing (0 if shearing did not start).
+  double preparation_wall_time_s = 0.0;
+  double consolidation_wall_time_s = 0.0;
+  double shear_wall_time_s = 0.0;
   // Particles x all steps (preparation, consolidation, shearing) / wall time.
   double particle_steps_per_s = 0.0;
 };
