@@ -100,6 +100,10 @@ ordered_json SummaryDefinitions() {
            std::to_string(kernel::kStabilityCheckInterval) +
            " steps, last). Above it the run is unstable (it ends so); "
            "time_step_over_stability_limit is time_step_s over it"},
+      {"porosity_error",
+       "porosity_consolidated - porosity_target: how far the consolidated sample is from the "
+       "porosity it was prepared for (the density search accepts sample.porosity_tolerance; "
+       "distribute's target is nominal)"},
       {"consolidated_structure",
        "the sample after consolidation, before shearing: porosity_core in the core farther "
        "than core_margin_mm (4 mean diameters) from every wall; radial_porosity_profile in "
@@ -328,6 +332,11 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
                       {"particles", result.particles},
                       {"porosity_generated", UnlessZero(result.porosity_generated)},
                       {"porosity_consolidated", UnlessZero(result.porosity_consolidated)},
+                      {"porosity_target", UnlessZero(result.porosity_target)},
+                      {"porosity_error",
+                       result.porosity_target > 0.0 && result.porosity_consolidated > 0.0
+                           ? ordered_json(result.porosity_consolidated - result.porosity_target)
+                           : ordered_json()},
                       {"preparation_method", result.preparation_method},
                       {"generation_friction", result.generation_friction},
                       {"preparation_attempts", AttemptsJson(result.preparation_attempts)},
@@ -341,7 +350,11 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
                       {"axial_strain_rate_per_s", UnlessZero(result.axial_strain_rate)},
                       {"confining_consolidated_kPa",
                        UnlessZero(ToKilopascals(result.confining_stress_consolidated))},
-                      {"consolidated_structure", StructureJson(result.structure)},
+                      {"porosity_error",
+       "porosity_consolidated - porosity_target: how far the consolidated sample is from the "
+       "porosity it was prepared for (the density search accepts sample.porosity_tolerance; "
+       "distribute's target is nominal)"},
+      {"consolidated_structure", StructureJson(result.structure)},
                       {"curve_rows", result.curve.size()},
                       {"peak_deviator_kPa", Nullable(m.peak_deviator_kPa)},
                       {"axial_strain_at_peak_pct", Nullable(m.axial_strain_at_peak_pct)},
@@ -360,6 +373,7 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
                       {"consolidation_wall_time_s", result.consolidation_wall_time_s},
                       {"shear_wall_time_s", result.shear_wall_time_s},
                       {"particle_steps_per_s", result.particle_steps_per_s},
+                      {"warnings", result.warnings},
                       {"definitions", SummaryDefinitions()},
                       {"notes", m.notes}};
 }

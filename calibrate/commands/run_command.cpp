@@ -327,6 +327,10 @@ int RunRunCommand(const std::vector<std::string>& args) {
       }
     }
     stopped = result.status == kernel::TriaxialStatus::kStopped;
+    for (const std::string& warning : result.warnings) {
+      std::fprintf(stderr, "triaxcal run: warning (%s kPa): %s\n",
+                   FormatValue(confining / 1000.0).c_str(), warning.c_str());
+    }
     WriteRunFiles(series ? (out_dir / ConfiningFolderName(confining)).string() : out, result,
                   drainage, confining);
     if (!stopped && result.status != kernel::TriaxialStatus::kCompleted) {

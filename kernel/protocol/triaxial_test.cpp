@@ -156,6 +156,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
       return finish(TriaxialStatus::kUnstable, consolidated.message);
   }
   result.porosity_consolidated = SamplePorosity(*engine);
+  if (!options.porosity_from_packing) result.porosity_target = options.sample.porosity;
   result.confining_stress_consolidated = gauge.radial_stress();
   result.structure = MeasurePackingStructure(*engine);
   // A packing jammed loose with a generation friction above the model's friction compacts when
@@ -214,6 +215,23 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
                                                        (2.0 * platen_speed * dt)));
   const double inscribed = std::min(r0, 0.5 * h0);
   const double sphere_radius = std::min(options.measurement_radius, inscribed);
+  // The wall layer (a few diameters) is looser and ordered: a measurement sphere reaching into
+  // it reads the layer, not the sample (the paper's 17 mm sphere comes within ~2.6 mm, about
+  // one diameter, of the 19.55 mm lateral wall).
+  const double wall_clearance = inscribed - sphere_radius;
+  constexpr double kWallLayerDiameters = 3.0;
+  if (wall_clearance < kWallLayerDiameters * d_mean) {
+    result.warnings.push_back(
+        "the measurement sphere (radius " + FormatValue(sphere_radius * 1e3) + " mm) comes within " +
+        FormatValue(wall_clearance * 1e3) + " mm (" + FormatValue(wall_clearance / d_mean) +
+        " mean diameters) of a wall: its coordination number includes the wall layer; " +
+        (inscribed > kWallLayerDiameters * d_mean
+             ? "a radius of at most " +
+                   FormatValue((inscribed - kWallLayerDiameters * d_mean) * 1e3) +
+                   " mm keeps it " + FormatValue(kWallLayerDiameters) + " diameters clear"
+             : "the sample is too small for any sphere to stay " +
+                   FormatValue(kWallLayerDiameters) + " diameters clear"));
+  }
 
   auto record = [&](long step) {
     CurvePoint c;

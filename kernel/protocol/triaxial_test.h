@@ -127,6 +127,11 @@ struct TriaxialResult {
   long particles = 0;
   double porosity_generated = 0.0;
   double porosity_consolidated = 0.0;
+  // The porosity the sample was prepared for (0 for a packing from a file).
+  double porosity_target = 0.0;
+  // What the user should know about how to read the results (e.g. the measurement sphere in
+  // the wall layer); the run's outputs repeat them.
+  std::vector<std::string> warnings;
   double generation_friction = 0.0;
   std::string preparation_method;  // Packing::method
   // Friction / consolidated porosity of each preparation attempt (the density search).

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
@@ -113,7 +114,16 @@ TEST_CASE("triaxcal run: a tiny two-pressure job writes every output and no temp
   const Outcome o = RunTriaxcal(dir, "run " + job + " --out " + out.string());
   INFO(o.err);
   REQUIRE(o.exit_code == 0);
-  CHECK(o.err.empty());  // not a terminal: no progress line
+  // Not a terminal: no progress line. The tiny sample's 4 mm sphere reaches into the wall
+  // layer, which each run says once, and nothing else is written to stderr.
+  std::istringstream err_lines(o.err);
+  int warnings = 0;
+  for (std::string line; std::getline(err_lines, line);) {
+    CHECK_THAT(line, Catch::StartsWith("triaxcal run: warning (") &&
+                         Catch::Contains("the measurement sphere (radius 4 mm) comes within"));
+    ++warnings;
+  }
+  CHECK(warnings == 2);
   CHECK_THAT(o.out, Catch::Contains("Mohr-Coulomb of the peaks"));
   for (const char* file : {"resolved.json", "peaks.csv", "mohr_coulomb.json",
                            "confining_100kPa/curve.csv", "confining_100kPa/summary.json",
