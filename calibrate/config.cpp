@@ -261,13 +261,13 @@ void ParseSample(const Section& s, RunConfig* config) {
               "give one of " + s.KeyPath("compaction_friction") + " and " +
                   s.KeyPath("generation_friction") + ", not both");
   }
-  const std::string friction_key =
-      compaction && s.Find("generation_friction") == nullptr ? "compaction_friction"
-                                                             : "generation_friction";
+  const std::string friction_key = compaction && s.Find("generation_friction") == nullptr
+                                       ? "compaction_friction"
+                                       : "generation_friction";
   const bool distribute = o.method == kernel::PreparationMethod::kDistribute;
-  const std::string friction_rule =
-      distribute ? "must be a number >= 0 (distribute searches nothing)"
-                 : "must be a number >= 0 or \"auto\"";
+  const std::string friction_rule = distribute
+                                        ? "must be a number >= 0 (distribute searches nothing)"
+                                        : "must be a number >= 0 or \"auto\"";
   const json* friction = s.Find(friction_key);
   // distribute relaxes and consolidates at the model's friction unless told otherwise (as
   // PFC's distribute cycles with the contact model in place); ParseRunConfig fills it in.
@@ -603,7 +603,8 @@ RunConfig ParseRunConfig(const json& document, const std::string& key_prefix) {
   ParseSample(top.Child("sample", kSampleKeys), &config);
   ParseContact(top.Child("contact", kContactKeys), &config);
   kernel::SampleOptions& sample = config.base.sample;
-  if (sample.generation_friction < 0.0) sample.generation_friction = config.base.contact.linear.friction;
+  if (sample.generation_friction < 0.0)
+    sample.generation_friction = config.base.contact.linear.friction;
   ParseWalls(top.Child("walls", kWallKeys), &config);
   ParseTest(top.Child("test", kTestKeys), &config);
   ParseServo(top.Child("servo", kServoKeys), &config);

@@ -41,10 +41,10 @@ struct PackingStructureOptions {
 };
 
 struct PackingStructure {
-  double porosity = 0.0;        // whole sample between the walls (exact sphere volumes)
-  double porosity_core = 0.0;   // farther than core_margin from every wall
-  double core_margin = 0.0;     // m
-  double mean_diameter = 0.0;   // m
+  double porosity = 0.0;       // whole sample between the walls (exact sphere volumes)
+  double porosity_core = 0.0;  // farther than core_margin from every wall
+  double core_margin = 0.0;    // m
+  double mean_diameter = 0.0;  // m
   std::vector<PorosityShell> radial_profile;  // from the wall inwards
   // 2 x particle-particle contacts / particles.
   double coordination_whole_sample = 0.0;

@@ -12,9 +12,12 @@
 namespace triaxcal::kernel {
 std::string PreparationMethodName(PreparationMethod method) {
   switch (method) {
-    case PreparationMethod::kRadiusExpansion: return "radius_expansion";
-    case PreparationMethod::kCompaction: return "compaction";
-    case PreparationMethod::kDistribute: return "distribute";
+    case PreparationMethod::kRadiusExpansion:
+      return "radius_expansion";
+    case PreparationMethod::kCompaction:
+      return "compaction";
+    case PreparationMethod::kDistribute:
+      return "distribute";
   }
   return "unknown";
 }

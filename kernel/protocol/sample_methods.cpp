@@ -149,8 +149,8 @@ void GrowByRadiusExpansion(const SampleOptions& options, const LinearContactPara
     engine->ScaleRadii(factor);
     if (options.growth_wall_stress > 0.0) {
       if (engine->time_step() <= 0.0) engine->ResetTimeStep();
-      const double max_speed = ServoMaxSpeed(*engine, servo, options.growth_wall_stress,
-                                             wall_contact.normal_stiffness);
+      const double max_speed =
+          ServoMaxSpeed(*engine, servo, options.growth_wall_stress, wall_contact.normal_stiffness);
       gauge.ServoPlatens(options.growth_wall_stress, servo, max_speed);
       gauge.ServoLateral(options.growth_wall_stress, servo,
                          max_speed * gauge.radius() / (0.5 * gauge.height()));
@@ -181,7 +181,6 @@ void GrowByRadiusExpansion(const SampleOptions& options, const LinearContactPara
     report->force_ratio = ratio;
   }
 }
-
 
 void PlaceLooseCloud(const SampleOptions& options, const LinearContactParams& wall_contact,
                      Engine* engine) {

@@ -51,7 +51,8 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
   wall_contact.shear_stiffness = model.linear.shear_stiffness;
   SampleOptions grow = sample;
   grow.generation_friction = mu;
-  if (grow.method == PreparationMethod::kRadiusExpansion) grow.growth_wall_stress = confining_stress;
+  if (grow.method == PreparationMethod::kRadiusExpansion)
+    grow.growth_wall_stress = confining_stress;
   SampleReport report;
   std::unique_ptr<Engine> engine =
       BuildCylindricalSample(grow, engine_options, model, wall_contact, &report);
@@ -65,8 +66,7 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
   // elastically, keeping the density the overlaps stood for.
   const double speed_factor = sample.method == PreparationMethod::kDistribute ? 0.1 : 1.0;
   const double max_speed =
-      speed_factor *
-      ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
+      speed_factor * ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
   const ConsolidationOutcome c = ConsolidateIsotropically(
       engine.get(), confining_stress, servo, max_speed,
       [&](long) { return !keep_going || keep_going(); });
@@ -174,9 +174,9 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   // The tolerance is 0.005: accept the best attempt within it, refuse otherwise.
   if (best_error <= 0.005) return accept(std::move(best));
   out.status = PreparationStatus::kUnreachablePorosity;
-  out.message = "sample.porosity = " + FormatValue(target) + ": no " + PreparationFrictionName(sample.method) + " within " +
-                std::to_string(kMaxAttempts) + " attempts came within 0.005 (closest " +
-                FormatValue(best.packing.porosity) + ")";
+  out.message = "sample.porosity = " + FormatValue(target) + ": no " +
+                PreparationFrictionName(sample.method) + " within " + std::to_string(kMaxAttempts) +
+                " attempts came within 0.005 (closest " + FormatValue(best.packing.porosity) + ")";
   return out;
 }
 

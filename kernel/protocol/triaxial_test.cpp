@@ -222,13 +222,14 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   constexpr double kWallLayerDiameters = 3.0;
   if (wall_clearance < kWallLayerDiameters * d_mean) {
     result.warnings.push_back(
-        "the measurement sphere (radius " + FormatValue(sphere_radius * 1e3) + " mm) comes within " +
-        FormatValue(wall_clearance * 1e3) + " mm (" + FormatValue(wall_clearance / d_mean) +
+        "the measurement sphere (radius " + FormatValue(sphere_radius * 1e3) +
+        " mm) comes within " + FormatValue(wall_clearance * 1e3) + " mm (" +
+        FormatValue(wall_clearance / d_mean) +
         " mean diameters) of a wall: its coordination number includes the wall layer; " +
         (inscribed > kWallLayerDiameters * d_mean
              ? "a radius of at most " +
-                   FormatValue((inscribed - kWallLayerDiameters * d_mean) * 1e3) +
-                   " mm keeps it " + FormatValue(kWallLayerDiameters) + " diameters clear"
+                   FormatValue((inscribed - kWallLayerDiameters * d_mean) * 1e3) + " mm keeps it " +
+                   FormatValue(kWallLayerDiameters) + " diameters clear"
              : "the sample is too small for any sphere to stay " +
                    FormatValue(kWallLayerDiameters) + " diameters clear"));
   }

@@ -11,10 +11,9 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
-
-#include <memory>
 
 #include "kernel/engine.h"
 #include "kernel/measure/fields.h"

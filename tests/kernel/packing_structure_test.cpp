@@ -1,11 +1,12 @@
 // The packing-structure measurements against answers known in closed form: the volume of a
 // sphere inside a coaxial cylinder, the coordination of a chain with a rattler, the fabric of
 // contacts along one axis.
+#include "kernel/measure/packing_structure.h"
+
 #include <catch2/catch.hpp>
 #include <cmath>
 
 #include "kernel/core/constants.h"
-#include "kernel/measure/packing_structure.h"
 #include "tests/kernel/test_helpers.h"
 
 using namespace triaxcal::kernel;

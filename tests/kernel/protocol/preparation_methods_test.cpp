@@ -33,8 +33,8 @@ PreparedSample Prepare(const SampleOptions& sample, int threads) {
 
 bool SameBits(const Packing& a, const Packing& b) {
   return a.positions.size() == b.positions.size() &&
-         std::memcmp(a.positions.data(), b.positions.data(),
-                     a.positions.size() * sizeof(Vec3)) == 0 &&
+         std::memcmp(a.positions.data(), b.positions.data(), a.positions.size() * sizeof(Vec3)) ==
+             0 &&
          std::memcmp(&a.cylinder_radius, &b.cylinder_radius, sizeof(double)) == 0 &&
          std::memcmp(&a.top_z, &b.top_z, sizeof(double)) == 0;
 }
