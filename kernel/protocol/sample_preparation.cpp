@@ -8,25 +8,50 @@
 namespace triaxcal::kernel {
 namespace {
 
-// Where to start the friction search: consolidated porosity against the preparation's
-// friction, measured on the paper-size sample (radius 0.85-1.41 mm in 39.1 x 80 mm, 100 kPa,
-// seed 1). Only a first guess; the search corrects it.
-double FrictionGuess(PreparationMethod method, double porosity, double max_friction) {
-  static const double kExpansionN[] = {0.371, 0.395, 0.419, 0.44, 0.46};
-  static const double kExpansionMu[] = {0.0, 0.1, 0.3, 0.6, 1.0};
-  static const double kCompactionN[] = {0.372, 0.397, 0.417, 0.428, 0.44};
-  static const double kCompactionMu[] = {0.0, 0.1, 0.3, 0.5, 1.0};
-  const bool compaction = method == PreparationMethod::kCompaction;
-  const double* n = compaction ? kCompactionN : kExpansionN;
-  const double* mu = compaction ? kCompactionMu : kExpansionMu;
-  if (porosity <= n[0]) return 0.0;
-  for (int k = 1; k < 5; ++k) {
-    if (porosity <= n[k]) {
-      const double f = (porosity - n[k - 1]) / (n[k] - n[k - 1]);
-      return std::min(max_friction, mu[k - 1] + f * (mu[k] - mu[k - 1]));
+// The consolidated porosity a method gives against its preparation friction, measured on the
+// paper-size sample (radius 0.85-1.41 mm in 39.1 x 80 mm, 100 kPa, seed 1): the search's model.
+// Another sample (size, radii, pressure) shifts the curve more than it changes its shape, so
+// the search learns that shift from its own attempts (kernel/protocol/sample_preparation.h).
+struct FrictionCurve {
+  double n[5];
+  double mu[5];
+
+  double Porosity(double friction) const {
+    for (int k = 1; k < 5; ++k) {
+      if (friction <= mu[k] || k == 4) {
+        const double f = (friction - mu[k - 1]) / (mu[k] - mu[k - 1]);
+        return n[k - 1] + f * (n[k] - n[k - 1]);
+      }
     }
+    return n[4];
   }
-  return max_friction;
+  // The friction whose porosity is `porosity`, clamped to [0, max_friction].
+  double Friction(double porosity, double max_friction) const {
+    if (porosity <= n[0]) return 0.0;
+    for (int k = 1; k < 5; ++k) {
+      if (porosity <= n[k]) {
+        const double f = (porosity - n[k - 1]) / (n[k] - n[k - 1]);
+        return std::min(max_friction, mu[k - 1] + f * (mu[k] - mu[k - 1]));
+      }
+    }
+    return max_friction;
+  }
+};
+
+const FrictionCurve& CurveOf(PreparationMethod method) {
+  static const FrictionCurve kExpansion{{0.371, 0.395, 0.419, 0.44, 0.46},
+                                        {0.0, 0.1, 0.3, 0.6, 1.0}};
+  static const FrictionCurve kCompaction{{0.372, 0.397, 0.417, 0.428, 0.44},
+                                         {0.0, 0.1, 0.3, 0.5, 1.0}};
+  return method == PreparationMethod::kCompaction ? kCompaction : kExpansion;
+}
+
+// The curve's shift with the confining stress: compaction's measured range (friction 0 and 1)
+// was [0.3715, 0.4390] at 100 kPa, [0.3630, 0.4340] at 200 and [0.3529, 0.4270] at 300 kPa,
+// about -0.0075 per 100 kPa; radius expansion's is not measured (0).
+double PressureShift(PreparationMethod method, double confining_stress) {
+  if (method != PreparationMethod::kCompaction) return 0.0;
+  return -0.0075 * (confining_stress / 100e3 - 1.0);
 }
 
 struct Trial {
@@ -119,7 +144,13 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   const double mu_max = sample.max_generation_friction;
   // Bracket: lo gives a porosity below the target, hi above (porosity rises with friction).
   double lo_mu = -1.0, lo_n = 0.0, hi_mu = -1.0, hi_n = 0.0;
-  double mu = FrictionGuess(sample.method, target, mu_max);
+  // Until the target is bracketed, each attempt moves the model curve onto the attempt's
+  // porosity (a shift, learnt from this sample) and the next friction inverts it: on the
+  // paper-size sample the first guess is usually within tolerance, and a small or otherwise
+  // shifted sample needs one or two more, where halving or doubling the friction needed four.
+  const FrictionCurve& curve = CurveOf(sample.method);
+  double shift = PressureShift(sample.method, confining_stress);
+  double mu = curve.Friction(target - shift, mu_max);
   Trial best;
   double best_error = INFINITY;
   constexpr int kMaxAttempts = 7;
@@ -163,12 +194,19 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
     }
     if (lo_mu >= 0.0 && hi_mu >= 0.0) {
       // Secant inside the bracket, kept away from its ends.
-      const double f = std::clamp((target - lo_n) / (hi_n - lo_n), 0.1, 0.9);
+      const double f = std::clamp((target - lo_n) / (hi_n - lo_n), 0.05, 0.95);
       mu = lo_mu + f * (hi_mu - lo_mu);
-    } else if (lo_mu >= 0.0) {
-      mu = std::min(mu_max, std::max(2.0 * mu, mu + 0.1));
     } else {
-      mu = mu > 0.05 ? 0.5 * mu : 0.0;
+      shift = n - curve.Porosity(mu);
+      const double next = curve.Friction(target - shift, mu_max);
+      // The learnt step must move the right way; where the curve's flat ends keep it from
+      // moving, go to the end of the range, which also settles whether the target is reachable.
+      const bool all_too_loose = lo_mu < 0.0;  // every attempt so far above the target
+      if (all_too_loose) {
+        mu = next < mu ? next : (mu > 0.05 ? 0.5 * mu : 0.0);
+      } else {
+        mu = next > mu ? next : std::min(mu_max, std::max(2.0 * mu, mu + 0.1));
+      }
     }
   }
   // The tolerance is 0.005: accept the best attempt within it, refuse otherwise.
