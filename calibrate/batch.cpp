@@ -40,7 +40,9 @@ constexpr int kExitCompleted = 0;
 constexpr int kExitRunsFailed = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitError = 3;
-constexpr int kExitInterrupted = 130;
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT
+constexpr int kExitTerminated = 143;   // 128 + SIGTERM
+constexpr int kExitHangUp = 129;       // 128 + SIGHUP
 
 bool ValidName(const std::string& name) {
   if (name.empty() || name[0] == '.' || name == "batch_summary.csv") return false;
@@ -85,6 +87,8 @@ std::string StatusOfExit(int code) {
     case kExitError:
       return "error";
     case kExitInterrupted:
+    case kExitTerminated:
+    case kExitHangUp:
       return "stopped";
     default:
       return "crashed";
@@ -135,7 +139,8 @@ struct ChildExit {
 // The child dies with the batch (PR_SET_PDEATHSIG): a killed batch leaves no job running on,
 // holding its journal's lock.
 ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& args,
-                     const std::string& command, const std::string& log_path) {
+                     const std::string& command, const std::string& log_path,
+                     const std::function<void(int)>& on_job_process) {
   std::fflush(stdout);
   std::fflush(stderr);
   const pid_t parent = ::getpid();
@@ -166,10 +171,12 @@ ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& 
     std::fflush(stderr);
     ::_exit(code);
   }
+  if (on_job_process) on_job_process(pid);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) throw std::system_error(errno, std::generic_category(), "batch: waitpid");
   }
+  if (on_job_process) on_job_process(0);
   ChildExit exit;
   if (WIFEXITED(status)) {
     exit.exit_code = WEXITSTATUS(status);
@@ -355,7 +362,8 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
           << "triaxcal " << BatchJobKindName(job.kind) << ": this build has no such command\n";
       outcome.exit_code = kExitBadInput;
     } else {
-      const ChildExit exit = RunInChild(found->second, args, BatchJobKindName(job.kind), log_path);
+      const ChildExit exit = RunInChild(found->second, args, BatchJobKindName(job.kind), log_path,
+                                        options.on_job_process);
       outcome.exit_code = exit.exit_code;
       killed_by = exit.signal;
       if (exit.signal != 0) {
@@ -367,8 +375,9 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
     outcome.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     outcome.status = outcome.exit_code >= 0 ? StatusOfExit(outcome.exit_code)
-                     : killed_by == SIGINT  ? "stopped"
-                                            : "crashed";
+                     : (killed_by == SIGINT || killed_by == SIGTERM || killed_by == SIGHUP)
+                         ? "stopped"
+                         : "crashed";
     if (outcome.status != "completed") outcome.message = FailureMessage(log_path, log_offset);
     if (outcome.status == "stopped") stopped = true;
     const json status = {{"format", kStatusFormat},

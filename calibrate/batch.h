@@ -67,6 +67,9 @@ struct BatchRunOptions {
   std::function<bool()> keep_going;
   // One line per event (a job started, finished, skipped).
   std::function<void(const std::string&)> log;
+  // Told the job's process id once it is started and 0 once it has ended, so that the command
+  // can pass a SIGTERM or SIGHUP aimed at the batch on to the job (calibrate/commands/interrupt.h).
+  std::function<void(int pid)> on_job_process;
 };
 
 struct BatchJobOutcome {

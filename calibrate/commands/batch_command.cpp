@@ -2,7 +2,8 @@
 // dispatched to its command's entry point (commands.h) in a child process. Running the same
 // command again resumes: finished jobs are skipped.
 // Exit codes: 0 every job completed; 1 a job did not (see batch_summary.csv); 2 a bad job list
-// (ConfigError, from main); 130 stopped by Ctrl-C.
+// (ConfigError, from main); 130, 143 or 129 stopped by
+// Ctrl-C, SIGTERM or SIGHUP (calibrate/commands/interrupt.h).
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -19,7 +20,7 @@ namespace {
 
 constexpr int kExitCompleted = 0;
 constexpr int kExitJobFailed = 1;
-constexpr int kExitInterrupted = 130;
+// A stop request exits InterruptGuard::ExitCode(): 128 + the signal.
 
 }  // namespace
 
@@ -51,6 +52,7 @@ int RunBatchCommand(const std::vector<std::string>& args) {
   options.commands[BatchJobKind::kSweep] = RunSweepCommand;
   options.commands[BatchJobKind::kCalibrate] = RunCalibrateCommand;
   options.keep_going = [] { return !InterruptGuard::StopRequested(); };
+  options.on_job_process = [](int pid) { InterruptGuard::ForwardTo(pid); };
   if (!quiet) {
     options.log = [](const std::string& line) {
       std::printf("%s\n", line.c_str());
@@ -77,7 +79,7 @@ int RunBatchCommand(const std::vector<std::string>& args) {
   if (stopped) {
     std::fprintf(stderr,
                  "triaxcal batch: stopped on request; run the same command again to resume\n");
-    return kExitInterrupted;
+    return InterruptGuard::ExitCode();
   }
   return all_completed ? kExitCompleted : kExitJobFailed;
 }

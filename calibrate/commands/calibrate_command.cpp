@@ -6,8 +6,8 @@
 // replayed, not recomputed); a <dir> with another job's journal, or non-empty without a journal,
 // is refused before anything is written. Exit codes: 0 the calibration finished; 1 it finished
 // but no evaluation succeeded (every simulation failed); 2 bad input (ConfigError, from main);
-// 130 stopped by Ctrl-C (the journal keeps every finished evaluation: run the same command again
-// to continue).
+// 130, 143 or 129 stopped by Ctrl-C, SIGTERM or SIGHUP (the journal keeps every finished
+// evaluation: run the same command again to continue).
 //
 // How a candidate's conditions share the cores (BatchOptions): one single-threaded run per core
 // at a time, unless the job's "evaluation" section says otherwise. Measured on this project's
@@ -17,9 +17,7 @@
 // cores (each step's barrier waits for a descheduled thread).
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -31,6 +29,7 @@
 #include "calibrate/calibration_outputs.h"
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
+#include "calibrate/commands/interrupt.h"
 #include "calibrate/evaluation.h"
 #include "calibrate/journal.h"
 #include "calibrate/run_outputs.h"
@@ -43,34 +42,10 @@ namespace fs = std::filesystem;
 
 constexpr int kExitFinished = 0;
 constexpr int kExitAllFailed = 1;
-constexpr int kExitInterrupted = 130;  // 128 + SIGINT
-
-// Set by the first Ctrl-C: no new evaluation starts and the running one is abandoned (it is not
-// journaled, so a resume recomputes it). A second Ctrl-C kills at once; the journal is safe
+// A stop request (Ctrl-C, SIGTERM, SIGHUP: calibrate/commands/interrupt.h) exits
+// InterruptGuard::ExitCode(): no new evaluation starts and the running one is abandoned (it is
+// not journaled, so a resume recomputes it). A second signal kills at once; the journal is safe
 // either way (calibrate/journal.h).
-std::atomic<bool> g_stop{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
-
-extern "C" void HandleCalibrateInterrupt(int) {
-  if (g_stop.exchange(true)) {
-    std::signal(SIGINT, SIG_DFL);
-    std::raise(SIGINT);
-  }
-}
-
-class CalibrateInterruptGuard {
- public:
-  CalibrateInterruptGuard() {
-    g_stop = false;
-    previous_ = std::signal(SIGINT, HandleCalibrateInterrupt);
-  }
-  ~CalibrateInterruptGuard() { std::signal(SIGINT, previous_); }
-  CalibrateInterruptGuard(const CalibrateInterruptGuard&) = delete;
-  CalibrateInterruptGuard& operator=(const CalibrateInterruptGuard&) = delete;
-
- private:
-  void (*previous_)(int) = SIG_DFL;
-};
 
 // Refuses an --out that cannot be this job's: a file, a non-empty folder without a journal, or
 // a journal of another job. Returns true when a journal of this job is there (resume).
@@ -214,7 +189,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
                                   ? job.evaluation.threads_per_run
                                   : std::max(1, cores / sim.batch.workers);
   sim.packing_folder = (fs::path(out) / "packings").string();
-  sim.keep_going = [] { return !g_stop.load(); };
+  sim.keep_going = [] { return !InterruptGuard::StopRequested(); };
   const auto start = std::chrono::steady_clock::now();
   auto log = [quiet, start](const std::string& line) {
     if (quiet) return;
@@ -230,11 +205,11 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
       std::to_string(sim.batch.threads_per_run) + " threads");
 
   // 3. The calibration.
-  CalibrateInterruptGuard interrupt;
+  InterruptGuard interrupt;
   DemSimulator simulator(job, sim);
   CalibrationOptions options;
   options.out_dir = out;
-  options.stop_requested = &g_stop;
+  options.stop_requested = InterruptGuard::StopFlag();
   options.log = log;
   CalibrationResult result;
   bool stopped = false;
@@ -254,7 +229,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
                  "triaxcal calibrate: stopped on request after %zu journaled evaluations; run "
                  "the same command again to resume\n",
                  result.records.size());
-    return kExitInterrupted;
+    return InterruptGuard::ExitCode();
   }
   WriteCalibrationOutputs(job, result, out, /*complete=*/true);
   if (!quiet) PrintReport(job, result, out);

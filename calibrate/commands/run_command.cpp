@@ -7,12 +7,11 @@
 // every run's kernel options, check <dir> (absent or empty), and only then create <dir> and write
 // resolved.json. Exit codes: 0 all runs completed; 1 a run failed physically (its status and
 // message on stderr; the other pressures still run); 2 bad input (ConfigError, from main);
-// 130 stopped by Ctrl-C (the run in progress keeps its curve so far, status "stopped").
+// 130, 143 or 129 stopped by Ctrl-C, SIGTERM or SIGHUP (calibrate/commands/interrupt.h; the run in
+// progress keeps its curve so far, status "stopped").
 #include <unistd.h>
 
-#include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -23,6 +22,7 @@
 
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
+#include "calibrate/commands/interrupt.h"
 #include "calibrate/config.h"
 #include "calibrate/fields_output.h"
 #include "calibrate/packing_output.h"
@@ -35,35 +35,7 @@ namespace {
 
 constexpr int kExitCompleted = 0;
 constexpr int kExitRunFailed = 1;
-constexpr int kExitInterrupted = 130;  // 128 + SIGINT, the shell's convention
-
-// Set by the first Ctrl-C; the observer reads it and asks the kernel to stop. A second Ctrl-C
-// restores the default action and kills the process at once (no outputs for the run in
-// progress). std::atomic<bool> is lock-free here, hence safe in a signal handler.
-std::atomic<bool> g_stop_requested{false};
-static_assert(std::atomic<bool>::is_always_lock_free, "the SIGINT flag must be lock-free");
-
-extern "C" void HandleInterrupt(int) {
-  if (g_stop_requested.exchange(true)) {
-    std::signal(SIGINT, SIG_DFL);
-    std::raise(SIGINT);
-  }
-}
-
-// Installs HandleInterrupt for its lifetime.
-class InterruptGuard {
- public:
-  InterruptGuard() {
-    g_stop_requested = false;
-    previous_ = std::signal(SIGINT, HandleInterrupt);
-  }
-  ~InterruptGuard() { std::signal(SIGINT, previous_); }
-  InterruptGuard(const InterruptGuard&) = delete;
-  InterruptGuard& operator=(const InterruptGuard&) = delete;
-
- private:
-  void (*previous_)(int) = SIG_DFL;
-};
+// A stop request exits InterruptGuard::ExitCode(): 128 + the signal.
 
 using Clock = std::chrono::steady_clock;
 
@@ -294,7 +266,7 @@ int RunRunCommand(const std::vector<std::string>& args) {
   std::vector<std::string> failures;
   bool stopped = false;
   for (std::size_t i = 0; i < runs && !stopped; ++i) {
-    if (g_stop_requested.load()) {  // Ctrl-C between two runs
+    if (InterruptGuard::StopRequested()) {  // a stop request between two runs
       stopped = true;
       break;
     }
@@ -304,7 +276,7 @@ int RunRunCommand(const std::vector<std::string>& args) {
     try {
       result = kernel::RunTriaxialTest(options[i], [&](const kernel::TriaxialProgress& p) {
         progress.Update(p);
-        return !g_stop_requested.load();
+        return !InterruptGuard::StopRequested();
       });
     } catch (const ConfigError& kernel_error) {
       // Bad input only the kernel can see (e.g. engine.time_step_s above the critical step of
@@ -317,12 +289,13 @@ int RunRunCommand(const std::vector<std::string>& args) {
       throw ConfigError(job_path + ": " + kernel_error.what());
     }
     progress.Clear();
-    if (g_stop_requested.load() && result.status != kernel::TriaxialStatus::kCompleted) {
+    if (InterruptGuard::StopRequested() && result.status != kernel::TriaxialStatus::kCompleted) {
       // The kernel may report a stop outside shearing as another status (the consolidation loop
       // returns "did not converge" when the observer says stop); the command knows better.
       if (result.status != kernel::TriaxialStatus::kStopped) {
-        result.message = "stopped on request (Ctrl-C); kernel status was " +
-                         kernel::TriaxialStatusName(result.status) + ": " + result.message;
+        result.message = std::string("stopped on request (") + InterruptGuard::StopSignalName() +
+                         "); kernel status was " + kernel::TriaxialStatusName(result.status) +
+                         ": " + result.message;
         result.status = kernel::TriaxialStatus::kStopped;
       }
     }
@@ -352,7 +325,7 @@ int RunRunCommand(const std::vector<std::string>& args) {
                  "triaxcal run: stopped on request; the outputs in %s are marked "
                  "incomplete (status \"stopped\")\n",
                  out.c_str());
-    return kExitInterrupted;
+    return InterruptGuard::ExitCode();
   }
   return failures.empty() ? kExitCompleted : kExitRunFailed;
 }

@@ -5,7 +5,8 @@
 // (PlanSweep), then check <dir> (absent, empty, or a sweep of this job to resume). Running the
 // same command again after a kill or Ctrl-C resumes: journaled points are not rerun.
 // Exit codes: 0 every point completed; 1 a point failed physically (its status and message are in
-// table.csv; the others still ran); 2 bad input (ConfigError, from main); 130 stopped by Ctrl-C.
+// table.csv; the others still ran); 2 bad input (ConfigError, from main); 130, 143 or 129 stopped
+// by Ctrl-C, SIGTERM or SIGHUP (calibrate/commands/interrupt.h).
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -21,7 +22,7 @@ namespace {
 
 constexpr int kExitCompleted = 0;
 constexpr int kExitPointFailed = 1;
-constexpr int kExitInterrupted = 130;  // 128 + SIGINT
+// A stop request exits InterruptGuard::ExitCode(): 128 + the signal.
 
 constexpr const char* kUsage =
     "triaxcal sweep <sweep.json> --out <dir> [--workers N] [--threads N] [--quiet]";
@@ -84,7 +85,7 @@ int RunSweepCommand(const std::vector<std::string>& args) {
                  "triaxcal sweep: stopped on request; run the same command again to resume from "
                  "%s/journal.jsonl\n",
                  out.c_str());
-    return kExitInterrupted;
+    return InterruptGuard::ExitCode();
   }
   if (outcome.failed > 0) {
     std::fprintf(stderr,

@@ -3,10 +3,16 @@
 // batch_summary.csv, and a second invocation skips the finished jobs and reruns the others.
 #include "calibrate/batch.h"
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <filesystem>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "kernel/core/error.h"
@@ -17,6 +23,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
+using testing::kBinary;
 using testing::ReadText;
 using testing::RunTriaxcalToLog;
 using testing::TempDir;
@@ -154,6 +161,50 @@ TEST_CASE("triaxcal batch: a failed job is reported and the rest go on; a rerun 
   rows = SummaryRows(out / "batch_summary.csv");
   CHECK(rows[1][4] == "completed");
   CHECK(rows[1][7] == "false");
+}
+
+TEST_CASE("triaxcal batch: a SIGTERM to the batch alone reaches its job, which stops; exit 143",
+          "[calibrate][batch]") {
+  TempDir dir("term");
+  // A run sheared slowly to 15 % (tens of seconds): the signal lands while it runs.
+  dir.Write("long.json", R"({
+      "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45, "generation_friction": 0.3},
+      "test": {"confining_kPa": 100, "inertial_number": 1e-5, "measurement_radius_mm": 4,
+               "snapshot_strains_pct": []},
+      "engine": {"threads": 1}})");
+  dir.Write("tiny.json", kTinyRun);
+  const std::string list = dir.Write("jobs.json", R"({"jobs": [
+      {"kind": "run", "job": "long.json"}, {"kind": "run", "job": "tiny.json"}]})");
+  const fs::path out = dir.path() / "out";
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    freopen("/dev/null", "w", stdout);
+    freopen("/dev/null", "w", stderr);
+    execl(kBinary.c_str(), kBinary.c_str(), "batch", list.c_str(), "--out", out.string().c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // Until the job has written resolved.json (its process is running), then a little more.
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
+  while (!fs::exists(out / "long" / "resolved.json") &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  kill(child, SIGTERM);  // the batch's process only, as a scheduler's kill would be
+  int status = 0;
+  waitpid(child, &status, 0);
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 143);
+  const auto rows = SummaryRows(out / "batch_summary.csv");
+  REQUIRE(rows.size() == 2);
+  CHECK(rows[0][4] == "stopped");
+  CHECK(rows[0][5] == "143");
+  CHECK(rows[1][4] == "not_started");
+  const json summary = json::parse(ReadText(out / "long" / "summary.json"));
+  CHECK(summary["status"] == "stopped");
+  CHECK(summary["complete"] == false);
 }
 
 }  // namespace triaxcal::calibrate

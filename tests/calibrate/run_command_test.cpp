@@ -1,6 +1,6 @@
 // Tests of `triaxcal run` through the real executable: bad input exits 2 and writes nothing, a
 // tiny job writes its outputs with no temporary file left, a physical failure exits 1, and
-// Ctrl-C stops the run with its outputs marked incomplete (exit 130).
+// Ctrl-C, SIGTERM or SIGHUP stops the run with its outputs marked incomplete (exit 130, 143, 129).
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -14,6 +14,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "calibrate/config.h"
@@ -162,8 +163,14 @@ TEST_CASE("triaxcal run: a physical failure exits 1 with the kernel's message",
   CHECK(summary["complete"] == false);
 }
 
-TEST_CASE("triaxcal run: Ctrl-C stops the run, keeps its outputs marked incomplete, exits 130",
-          "[calibrate][run_command]") {
+TEST_CASE(
+    "triaxcal run: Ctrl-C, SIGTERM or SIGHUP stops the run, keeps its outputs marked "
+    "incomplete, exits 128 + the signal",
+    "[calibrate][run_command]") {
+  // SIGTERM and SIGHUP take the path of Ctrl-C (calibrate/commands/interrupt.h).
+  const auto [signal_number, exit_code] = GENERATE(table<int, int>(
+      {std::make_tuple(SIGINT, 130), std::make_tuple(SIGTERM, 143), std::make_tuple(SIGHUP, 129)}));
+  INFO("signal " << signal_number);
   TempDir dir("interrupt");
   const std::string job = dir.Write("job.json", kLongJob);
   const fs::path out = dir.path() / "out";
@@ -178,9 +185,9 @@ TEST_CASE("triaxcal run: Ctrl-C stops the run, keeps its outputs marked incomple
           static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Wait until shearing has written resolved.json and a little more, then press Ctrl-C.
+  // Wait until shearing has written resolved.json and a little more, then send the signal.
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
-  kill(child, SIGINT);
+  kill(child, signal_number);
   int status = 0;
   // The observer is asked every 250 steps; a few seconds is ample. Kill it if it hangs.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
@@ -188,13 +195,13 @@ TEST_CASE("triaxcal run: Ctrl-C stops the run, keeps its outputs marked incomple
     if (std::chrono::steady_clock::now() > deadline) {
       kill(child, SIGKILL);
       waitpid(child, &status, 0);
-      FAIL("triaxcal run did not stop within 30 s of SIGINT");
+      FAIL("triaxcal run did not stop within 30 s of the signal");
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   INFO(ReadText(err));
   REQUIRE(WIFEXITED(status));
-  CHECK(WEXITSTATUS(status) == 130);
+  CHECK(WEXITSTATUS(status) == exit_code);
   CHECK_THAT(ReadText(err), Catch::Contains("stopped on request"));
   CHECK(CountTemporaries(out) == 0);
   const nlohmann::json summary =
@@ -205,6 +212,31 @@ TEST_CASE("triaxcal run: Ctrl-C stops the run, keeps its outputs marked incomple
   CHECK_FALSE(fs::exists(out / "confining_200kPa"));  // the next pressure never started
   const nlohmann::json fit = nlohmann::json::parse(ReadText(out / "mohr_coulomb.json"));
   CHECK(fit["complete"] == false);
+}
+
+TEST_CASE("triaxcal run: a second signal kills at once", "[calibrate][run_command]") {
+  TempDir dir("second_signal");
+  const std::string job = dir.Write("job.json", kLongJob);
+  const fs::path out = dir.path() / "out";
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    freopen("/dev/null", "w", stdout);
+    freopen("/dev/null", "w", stderr);
+    execl(kBinary.c_str(), kBinary.c_str(), "run", job.c_str(), "--out", out.string().c_str(),
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1000));
+  // A SIGTERM, then a SIGHUP long before the run's next check: the second one kills by its own
+  // signal, as the default action would. Both may be pending at once, and the kernel then hands
+  // over the lower-numbered first, so either can be the second.
+  kill(child, SIGTERM);
+  kill(child, SIGHUP);
+  int status = 0;
+  waitpid(child, &status, 0);
+  REQUIRE(WIFSIGNALED(status));
+  CHECK((WTERMSIG(status) == SIGHUP || WTERMSIG(status) == SIGTERM));
 }
 
 }  // namespace triaxcal::calibrate

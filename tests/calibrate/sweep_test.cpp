@@ -16,6 +16,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "calibrate/journal.h"
@@ -333,6 +334,64 @@ TEST_CASE("triaxcal sweep: killed with SIGKILL mid-sweep, resumed, the same tabl
   CHECK(RunTriaxcalToLog("sweep " + sweep + " --out " + fresh.string() + " --quiet",
                          dir.path() / "fresh.log") == 0);
   CHECK(ReadText(killed / "table.csv") == ReadText(fresh / "table.csv"));
+}
+
+TEST_CASE(
+    "triaxcal sweep: SIGTERM or SIGHUP stops after the points in flight, exits 128 + it, "
+    "resumes",
+    "[calibrate][sweep]") {
+  const auto [signal_number, exit_code] =
+      GENERATE(table<int, int>({std::make_tuple(SIGTERM, 143), std::make_tuple(SIGHUP, 129)}));
+  INFO("signal " << signal_number);
+  TempDir dir("term");
+  // The six slow points of the SIGKILL test above, so the signal lands mid-sweep.
+  const std::string sweep = dir.Write("sweep.json", R"({"base": {
+      "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45, "generation_friction": 0.3},
+      "test": {"confining_kPa": 100, "axial_strain_end_pct": 1, "measurement_radius_mm": 4,
+               "inertial_number": 0.00025}},
+      "design": {"type": "grid"},
+      "parameters": [{"key": "contact.friction", "values": [0.3, 0.4, 0.5, 0.6, 0.7, 0.8]}]})");
+  const fs::path out = dir.path() / "out";
+  const std::string err = (dir.path() / "stderr.txt").string();
+  const pid_t child = fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    freopen("/dev/null", "w", stdout);
+    freopen(err.c_str(), "w", stderr);
+    execl(kBinary.c_str(), kBinary.c_str(), "sweep", sweep.c_str(), "--out", out.string().c_str(),
+          "--workers", "1", "--threads", "1", static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // The signal once one point is journaled (header + 1 line).
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  int status = 0;
+  bool exited = false;
+  while (std::chrono::steady_clock::now() < deadline) {
+    std::istringstream journal(ReadText(out / "journal.jsonl"));
+    int lines = 0;
+    for (std::string line; std::getline(journal, line);) ++lines;
+    if (lines >= 2) break;
+    if (waitpid(child, &status, WNOHANG) == child) {
+      exited = true;
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  REQUIRE_FALSE(exited);
+  kill(child, signal_number);
+  waitpid(child, &status, 0);
+  INFO(ReadText(err));
+  REQUIRE(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == exit_code);
+  CHECK_THAT(ReadText(err), Catch::Contains("stopped on request"));
+  const int records =
+      static_cast<int>(ReadJournal((out / "journal.jsonl").string()).records.size());
+  CHECK(records >= 1);
+  CHECK(records < 6);
+  CHECK(RunTriaxcalToLog("sweep " + sweep + " --out " + out.string(), dir.path() / "resumed.log") ==
+        0);
+  CHECK_THAT(ReadText(dir.path() / "resumed.log"),
+             Catch::Contains("resuming: " + std::to_string(records) + " of 6 points"));
 }
 
 TEST_CASE("every shipped sweep file parses and plans", "[calibrate][sweep]") {
