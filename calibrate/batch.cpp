@@ -19,6 +19,7 @@
 #include <system_error>
 
 #include "calibrate/config.h"
+#include "calibrate/input_file.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
 
@@ -54,11 +55,17 @@ bool ValidName(const std::string& name) {
   return true;
 }
 
+// The bytes of `path`, or "" with *ok false when it cannot be read as an input file (missing,
+// not a regular file, too large: a FIFO given as a job must not block the batch).
 std::string ReadFile(const std::string& path, bool* ok) {
-  std::ifstream in(path, std::ios::binary);
-  *ok = static_cast<bool>(in);
-  if (!in) return "";
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    std::string text = ReadInputFile(path, "file");
+    *ok = true;
+    return text;
+  } catch (const ConfigError&) {
+    *ok = false;
+    return "";
+  }
 }
 
 // FNV-1a, 64 bits, of a job file's bytes: a changed job file runs again.
@@ -233,9 +240,10 @@ std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& li
   const ConfigSection top(&document, "", kTopKeys);
   const json* jobs = top.Find("jobs");
   if (jobs == nullptr || !jobs->is_array() || jobs->empty()) {
-    throw ConfigError("jobs" +
-                      (jobs == nullptr ? std::string(": required") : " = " + jobs->dump()) +
-                      ": must be a non-empty list of {\"kind\", \"job\"} objects");
+    throw ConfigError(
+        "jobs" +
+        (jobs == nullptr ? std::string(": required") : " = " + CutForMessage(jobs->dump())) +
+        ": must be a non-empty list of {\"kind\", \"job\"} objects");
   }
   std::vector<BatchJob> out;
   for (std::size_t i = 0; i < jobs->size(); ++i) {
@@ -286,9 +294,7 @@ std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& li
 }
 
 std::vector<BatchJob> LoadBatchJobs(const std::string& path) {
-  bool ok = false;
-  const std::string text = ReadFile(path, &ok);
-  if (!ok) throw ConfigError(path + ": cannot read the job list: " + std::strerror(errno));
+  const std::string text = ReadInputFile(path, "job list");
   try {
     const std::string dir = fs::path(path).parent_path().string();
     return ParseBatchJobs(ParseJobText(text), dir.empty() ? "." : dir);

@@ -11,6 +11,7 @@
 #include <optional>
 #include <set>
 
+#include "calibrate/input_file.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -74,9 +75,7 @@ constexpr double kDefaultRelativeXTolerance = 0.0;
 constexpr double kDefaultRelativeFTolerance = 1e-4;
 
 std::string ReadText(const std::string& path, const std::string& what) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot read the " + what + ": " + std::strerror(errno));
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return ReadInputFile(path, what);
 }
 
 bool ValidName(const std::string& name) {
@@ -647,8 +646,8 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
         bool known = false;
         for (const DensitySpec& density : job.densities) known |= density.name == item.key();
         if (!known) {
-          throw ConfigError("unknown key '" + s.KeyPath("porosity") + "." + item.key() +
-                            "' (not a density of this job)");
+          throw ConfigError("unknown key '" + s.KeyPath("porosity") + "." +
+                            CutForMessage(item.key()) + "' (not a density of this job)");
         }
       }
     }

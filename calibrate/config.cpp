@@ -15,6 +15,7 @@
 #include <sstream>
 #include <utility>
 
+#include "calibrate/input_file.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -66,7 +67,7 @@ double StiffnessRatio(double kn, double ks) {
 // --- Messages. ---------------------------------------------------------------------------------
 
 [[noreturn]] void FailValue(const std::string& key, const json& value, const std::string& rule) {
-  throw ConfigError(key + " = " + value.dump() + ": " + rule);
+  throw ConfigError(key + " = " + CutForMessage(value.dump()) + ": " + rule);
 }
 
 [[noreturn]] void Fail(const std::string& key, double value, const std::string& rule) {
@@ -582,11 +583,13 @@ json ParseJsonText(const std::string& text) {
   json document;
   try {
     document = json::parse(text, callback);
-  } catch (const json::parse_error& error) {
-    throw ConfigError(std::string("invalid JSON: ") + error.what());
+  } catch (const json::exception& error) {
+    // parse_error, and out_of_range for a number beyond a double (1e999), which nlohmann reports
+    // without a position: DescribeJsonError finds the line, column and key.
+    throw ConfigError(DescribeJsonError(text, error));
   }
   if (!duplicate.empty()) {
-    throw ConfigError("key '" + duplicate + "' appears twice in one object");
+    throw ConfigError("key '" + CutForMessage(duplicate) + "' appears twice in one object");
   }
   return document;
 }
@@ -614,9 +617,7 @@ RunConfig ParseRunConfig(const json& document, const std::string& key_prefix) {
 }
 
 RunConfig LoadRunConfig(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot read the job file: " + std::strerror(errno));
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = ReadInputFile(path, "job file");
   try {
     RunConfig config = ParseRunConfig(ParseJsonText(text));
     LoadJobPacking(std::filesystem::path(path).parent_path().string(), &config);
@@ -629,7 +630,7 @@ RunConfig LoadRunConfig(const std::string& path) {
 void LoadJobPacking(const std::string& job_dir, RunConfig* config) {
   RunConfig::PackingSource& source = config->packing_source;
   if (source.file.empty()) return;
-  const std::string key = "sample.packing_file = " + json(source.file).dump() + ": ";
+  const std::string key = "sample.packing_file = " + CutForMessage(json(source.file).dump()) + ": ";
   std::filesystem::path file(source.file);
   if (file.is_relative()) file = std::filesystem::path(job_dir.empty() ? "." : job_dir) / file;
   std::error_code error;
@@ -643,6 +644,7 @@ void LoadJobPacking(const std::string& job_dir, RunConfig* config) {
   kernel::PackingFileContents contents;
   kernel::Packing packing;
   try {
+    CheckInputFile(path, "packing file", kMaxPackingFileBytes);
     packing = kernel::ReadPackingForTest(path, source.format, checks, source.placement,
                                          sample.particle_density, &contents);
   } catch (const ConfigError& read_error) {

@@ -68,6 +68,7 @@
 #include <vector>
 
 #include "calibrate/fields_output.h"
+#include "calibrate/input_file.h"
 #include "kernel/core/error.h"
 #include "kernel/protocol/triaxial_test.h"
 #include "kernel/state/packing_formats.h"
@@ -122,13 +123,14 @@ class ConfigSection {
       : object_(object), path_(std::move(path)) {
     if (object_ == nullptr) return;
     if (!object_->is_object()) {
-      if (path_.empty()) throw ConfigError("the job must be a JSON object, not " + object_->dump());
+      if (path_.empty())
+        throw ConfigError("the job must be a JSON object, not " + CutForMessage(object_->dump()));
       FailValue(path_, *object_, "must be an object");
     }
     for (const auto& item : object_->items()) {
       if (std::find(allowed.begin(), allowed.end(), item.key()) == allowed.end()) {
-        throw ConfigError("unknown key '" + KeyPath(item.key()) + "' (allowed: " + Join(allowed) +
-                          ")");
+        throw ConfigError("unknown key '" + CutForMessage(KeyPath(item.key())) +
+                          "' (allowed: " + Join(allowed) + ")");
       }
     }
   }
@@ -225,10 +227,11 @@ class ConfigSection {
     return v;
   }
 
-  // Throws ConfigError "<name> = <value as JSON>: <rule>".
+  // Throws ConfigError "<name> = <value as JSON>: <rule>", the value cut as by CutForMessage (a
+  // 5 MB string would otherwise be echoed whole).
   [[noreturn]] static void FailValue(const std::string& name, const nlohmann::json& value,
                                      const std::string& rule) {
-    throw ConfigError(name + " = " + value.dump() + ": " + rule);
+    throw ConfigError(name + " = " + CutForMessage(value.dump()) + ": " + rule);
   }
 
   static std::string Join(const std::vector<std::string>& names) {

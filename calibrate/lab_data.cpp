@@ -12,6 +12,7 @@
 #include <system_error>
 #include <utility>
 
+#include "calibrate/input_file.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -65,13 +66,7 @@ std::string KnownColumnList() {
   return Join(names);
 }
 
-std::string ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError(path + ": cannot open file");
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw ConfigError(path + ": read error");
-  return text;
-}
+std::string ReadFile(const std::string& path) { return ReadInputFile(path, "lab file"); }
 
 // Splits on '\n', drops one trailing '\r' per line (CRLF files) and the empty piece after a
 // final newline.
@@ -148,7 +143,10 @@ json ParseJsonFile(const std::string& path, const std::string& text) {
     document = json::parse(text, callback);
   } catch (const json::parse_error& error) {
     throw ConfigError(path + ":" + std::to_string(LineOfOffset(text, error.byte)) +
-                      ": invalid JSON: " + error.what());
+                      ": invalid JSON: " + CutForMessage(error.what()));
+  } catch (const json::exception& error) {
+    // out_of_range for a number beyond a double (1e999), reported without a position.
+    throw ConfigError(path + ": " + DescribeJsonError(text, error));
   }
   if (!duplicate.empty()) {
     const int line = LineOfKey(text, duplicate, duplicate_occurrence);
@@ -167,7 +165,8 @@ class JsonObjectReader {
     if (!object_.is_object()) throw ConfigError(path_ + ": top level must be a JSON object");
     for (const auto& item : object_.items()) {
       if (std::find(known_keys.begin(), known_keys.end(), item.key()) == known_keys.end()) {
-        Fail(item.key(), "unknown key '" + item.key() + "' (known: " + Join(known_keys) + ")");
+        Fail(item.key(),
+             "unknown key '" + CutForMessage(item.key()) + "' (known: " + Join(known_keys) + ")");
       }
     }
     for (const std::string& key : known_keys) {
@@ -186,7 +185,7 @@ class JsonObjectReader {
   }
 
   [[noreturn]] void FailValue(const std::string& key, const std::string& rule) const {
-    Fail(key, key + " = " + object_.at(key).dump() + ": " + rule);
+    Fail(key, key + " = " + CutForMessage(object_.at(key).dump()) + ": " + rule);
   }
 
   std::string String(const std::string& key) const {
@@ -238,8 +237,8 @@ class JsonObjectReader {
     std::map<std::string, std::string> map;
     for (const auto& item : value.items()) {
       if (!item.value().is_string()) {
-        Fail(item.key(),
-             key + "." + item.key() + " = " + item.value().dump() + ": must be a string");
+        Fail(item.key(), key + "." + CutForMessage(item.key()) + " = " +
+                             CutForMessage(item.value().dump()) + ": must be a string");
       }
       map[item.key()] = item.value().get<std::string>();
     }

@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "calibrate/fields_output.h"
+#include "calibrate/input_file.h"
 #include "calibrate/journal.h"
 #include "calibrate/run_outputs.h"
 #include "calibrate/sweep_sensitivity.h"
@@ -103,10 +104,8 @@ std::string TextCell(const std::string& text) {
   return out + "\"";
 }
 
-std::string ReadText(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw ConfigError("cannot read " + path + ": " + std::strerror(errno));
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+std::string ReadText(const std::string& path, const std::string& what) {
+  return ReadInputFile(path, what);
 }
 
 // FNV-1a, 64 bits: a stable hash (std::hash is not specified across libraries).
@@ -494,9 +493,9 @@ SweepJob ParseSweepJob(const json& document, const std::string& job_dir) {
     fs::path path(base->get<std::string>());
     if (path.is_relative()) path = fs::path(job_dir) / path;
     try {
-      job.base_document = ParseJobText(ReadText(path.string()));
+      job.base_document = ParseJobText(ReadText(path.string(), "base job"));
     } catch (const ConfigError& error) {
-      throw ConfigError("base = " + base->dump() + ": " + error.what());
+      throw ConfigError("base = " + CutForMessage(base->dump()) + ": " + error.what());
     }
   } else if (base->is_object()) {
     job.base_document = *base;
@@ -512,10 +511,10 @@ SweepJob ParseSweepJob(const json& document, const std::string& job_dir) {
 
   const json* parameters = top.Find("parameters");
   if (parameters == nullptr || !parameters->is_array() || parameters->empty()) {
-    throw ConfigError(
-        "parameters" +
-        (parameters == nullptr ? std::string(": required") : " = " + parameters->dump()) +
-        ": must be a non-empty list of parameter objects");
+    throw ConfigError("parameters" +
+                      (parameters == nullptr ? std::string(": required")
+                                             : " = " + CutForMessage(parameters->dump())) +
+                      ": must be a non-empty list of parameter objects");
   }
   for (std::size_t i = 0; i < parameters->size(); ++i) {
     ParseParameter((*parameters)[i], i, &job);
@@ -537,7 +536,7 @@ SweepJob ParseSweepJob(const json& document, const std::string& job_dir) {
 SweepJob LoadSweepJob(const std::string& path) {
   try {
     const std::string dir = fs::path(path).parent_path().string();
-    return ParseSweepJob(ParseJobText(ReadText(path)), dir.empty() ? "." : dir);
+    return ParseSweepJob(ParseJobText(ReadText(path, "sweep file")), dir.empty() ? "." : dir);
   } catch (const ConfigError& error) {
     throw ConfigError(path + ": " + error.what());
   }

@@ -191,7 +191,7 @@ TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
   job = LabJob();
   job["conditions"][0]["lab_metadata"] = "data/lab/fundao/TX-99.json";
   CHECK(ErrorOf(job).find("conditions[0].lab_metadata: " + kSourceDir +
-                          "/data/lab/fundao/TX-99.json: cannot open file") == 0);
+                          "/data/lab/fundao/TX-99.json: cannot read the lab file") == 0);
 
   job = LabJob();
   job["conditions"][0]["confining_kPa"] = 100;

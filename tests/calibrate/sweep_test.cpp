@@ -170,8 +170,10 @@ TEST_CASE("sweep files: repeated keys and a base given as a path", "[calibrate][
   CHECK(plan.configs[1].confining_stresses == std::vector<double>{150e3});
   const std::string missing = dir.Write("missing.json", R"({"base": "none.json",
       "design": {"type": "grid"}, "parameters": [{"key": "test.confining_kPa", "values": [50]}]})");
-  CHECK_THROWS_WITH(LoadSweepJob(missing), Catch::StartsWith(missing + ": base = \"none.json\": "
-                                                                       "cannot read "));
+  CHECK_THROWS_WITH(
+      LoadSweepJob(missing),
+      Catch::StartsWith(missing + ": base = \"none.json\": " + (dir.path() / "none.json").string() +
+                        ": cannot read the base job: No such file or directory"));
   // The resolved sweep parses back to the same plan.
   const SweepJob again = ParseSweepJob(ResolvedSweepJson(job), dir.path().string());
   CHECK(ResolvedSweepJson(again) == ResolvedSweepJson(job));
@@ -276,8 +278,9 @@ TEST_CASE("a failed point is journaled with its reason; the others run", "[calib
   CHECK(outcome.failed == 1);
   CHECK(outcome.completed == 1);
   const std::string table = ReadText(dir.path() / "out" / "table.csv");
-  CHECK_THAT(table, Catch::Contains("\n0,0.25,,,,,,,,,,,,,unreachable_porosity,\"sample.porosity = "
-                                    "0.25 is denser than the compaction method reaches at 100 kPa: "));
+  CHECK_THAT(table,
+             Catch::Contains("\n0,0.25,,,,,,,,,,,,,unreachable_porosity,\"sample.porosity = "
+                             "0.25 is denser than the compaction method reaches at 100 kPa: "));
   CHECK_THAT(table, Catch::Contains(",completed,\n"));
   CHECK_FALSE(fs::exists(dir.path() / "out" / "sensitivity.csv"));  // grids have none
 }
