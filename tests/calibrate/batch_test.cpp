@@ -163,7 +163,7 @@ TEST_CASE("triaxcal batch: a failed job is reported and the rest go on; a rerun 
   CHECK(rows[1][7] == "false");
 }
 
-TEST_CASE("triaxcal batch: a SIGTERM to the batch alone reaches its job, which stops; exit 143",
+TEST_CASE("triaxcal batch: a SIGTERM to the batch alone reaches its job, which stops (exit 143)",
           "[calibrate][batch]") {
   TempDir dir("term");
   // A run sheared slowly to 15 % (tens of seconds): the signal lands while it runs.
