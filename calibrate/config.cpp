@@ -16,6 +16,7 @@
 #include <utility>
 
 #include "calibrate/input_file.h"
+#include "kernel/core/constants.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -542,6 +543,76 @@ void KernelBackstop(const RunConfig& config) {
   }
 }
 
+// --- Bounds on the size of a run, before anything is allocated. ------------------------------
+
+// At most this many spheres in a prepared sample. The default sample (39.1 x 80 mm, radii 0.85 to
+// 1.41 mm, porosity 0.40) holds about 9,000; 5 million is 550 times that, gigabytes of memory and
+// weeks per run on this project's 2 cores, so a larger count is a typo (1e308 mm) rather than a
+// study. The preparation draws the radii until the solid volume is reached, so without this bound
+// such a sample would run the machine out of memory before any other check.
+constexpr double kMaxSampleSpheres = 5e6;
+// At most this many shearing steps. The bench steps about 2e7 particle-steps/s on 2 cores: 1e10
+// steps of even a 1,000-sphere sample would take four months, so a rate that needs more (5e-324
+// /s needs infinitely many) cannot be meant.
+constexpr double kMaxShearSteps = 1e10;
+
+// Refuses a prepared sample of more than kMaxSampleSpheres spheres, estimated as the solid volume
+// (1 - porosity) pi/4 d^2 h over the mean sphere volume 4/3 pi E[r^3], with E[r^3] =
+// (b^4 - a^4) / (4 (b - a)) for radii uniform in [a, b] (kernel::DrawSampleRadii draws them so).
+// Refuses a shear rate that needs more than kMaxShearSteps steps at the largest time step the
+// run could take: engine.time_step_s, else sqrt(m_min / kn), the critical step the safety factor
+// (<= 1) scales down.
+void CheckRunSize(const Section& top, const RunConfig& config) {
+  const kernel::SampleOptions& sample = config.base.sample;
+  const double a = sample.radius_min, b = sample.radius_max;
+  const double mean_r3 = b > a ? (b * b * b * b - a * a * a * a) / (4.0 * (b - a)) : a * a * a;
+  if (config.packing_source.file.empty()) {
+    const double spheres = (1.0 - sample.porosity) * 0.25 * sample.diameter * sample.diameter *
+                           sample.height / (4.0 / 3.0 * mean_r3);  // the pi's cancel
+    if (!(spheres <= kMaxSampleSpheres)) {
+      char count[32];  // an estimate: three digits say it
+      std::snprintf(count, sizeof count, "%.3g", spheres);
+      throw ConfigError(top.KeyPath("sample.diameter_mm") + " = " +
+                        FormatValue(MetresToMillimetres(sample.diameter)) + ", " +
+                        top.KeyPath("sample.height_mm") + " = " +
+                        FormatValue(MetresToMillimetres(sample.height)) +
+                        ": the sample would hold about " + count + " spheres of radius " +
+                        FormatValue(MetresToMillimetres(a)) + " to " +
+                        FormatValue(MetresToMillimetres(b)) + " mm at porosity " +
+                        FormatValue(sample.porosity) + "; must be at most " +
+                        FormatValue(kMaxSampleSpheres) + " (a smaller sample or larger spheres)");
+    }
+  }
+  const kernel::TriaxialOptions& o = config.base;
+  const double kn = o.contact.linear.normal_stiffness;
+  const double m_min = sample.particle_density * 4.0 / 3.0 * kernel::kPi * a * a * a;
+  const double dt = o.engine.time_step > 0.0 ? o.engine.time_step : std::sqrt(m_min / kn);
+  double rate = o.axial_strain_rate;
+  std::string key = top.KeyPath("test.axial_strain_rate_per_s");
+  std::string value = FormatValue(rate);
+  if (!(rate > 0.0)) {
+    // The kernel's rate from the inertial number, I sqrt(p / rho) / d_mean, at the lowest
+    // confining stress of the job.
+    const double p =
+        *std::min_element(config.confining_stresses.begin(), config.confining_stresses.end());
+    rate = o.inertial_number * std::sqrt(p / sample.particle_density) / (a + b);
+    key = top.KeyPath("test.inertial_number");
+    char rate_text[32];
+    std::snprintf(rate_text, sizeof rate_text, "%.3g", rate);
+    value = FormatValue(o.inertial_number) + " (" + rate_text + " /s at " +
+            FormatValue(PascalsToKilopascals(p)) + " kPa)";
+  }
+  const double steps = o.axial_strain_end / (rate * dt);
+  if (!(steps <= kMaxShearSteps)) {
+    char count[32];
+    std::snprintf(count, sizeof count, "%.3g", steps);
+    throw ConfigError(key + " = " + value + ": shearing to " +
+                      FormatValue(FractionToPercent(o.axial_strain_end)) + " % would take about " +
+                      count + " steps of at most " + FormatValue(dt) + " s; must be at most " +
+                      FormatValue(kMaxShearSteps) + " (a faster rate)");
+  }
+}
+
 // --- Reading a file with duplicate keys detected. ---------------------------------------------
 
 json ParseJsonText(const std::string& text) {
@@ -612,6 +683,7 @@ RunConfig ParseRunConfig(const json& document, const std::string& key_prefix) {
   ParseTest(top.Child("test", kTestKeys), &config);
   ParseServo(top.Child("servo", kServoKeys), &config);
   ParseEngine(top.Child("engine", kEngineKeys), &config);
+  CheckRunSize(top, config);
   KernelBackstop(config);
   return config;
 }

@@ -182,4 +182,37 @@ TEST_CASE("lab metadata: 1e999 and a curve file that is a directory are named",
   CHECK_THROWS_WITH(LoadLabTest(folder), Contains("curve_dir: not a regular file (a directory)"));
 }
 
+TEST_CASE("a sample or a shear rate that cannot be run is refused before anything is allocated",
+          "[calibrate][input_file]") {
+  // The estimate is (1 - n) d^2 h / 4 / (4/3 E[r^3]): 1e308 mm overflows to inf, refused too.
+  CHECK_THAT(ParseError(R"({"sample": {"diameter_mm": 1e308}})"),
+             Contains("sample.diameter_mm = 1e+308, sample.height_mm = 80: the sample would hold "
+                      "about inf spheres of radius 0.85 to 1.41 mm at porosity 0.4; must be at "
+                      "most 5000000 (a smaller sample or larger spheres)"));
+  CHECK_THAT(ParseError(R"({"sample": {"height_mm": 1e6}})"),
+             Contains("the sample would hold about 1.12e+08 spheres"));
+  // A 39.1 x 80 mm sample of 9,000 spheres passes; 550 times its volume does not.
+  CHECK(ParseError(R"({"sample": {"height_mm": 40000}})").empty());
+  CHECK_FALSE(ParseError(R"({"sample": {"height_mm": 50000}})").empty());
+  CHECK_THAT(
+      ParseError(R"({"test": {"axial_strain_rate_per_s": 5e-324}})"),
+      Contains("test.axial_strain_rate_per_s = 4.940656458e-324: shearing to 15 % would take "
+               "about inf steps of at most "));
+  CHECK_THAT(ParseError(R"({"test": {"axial_strain_rate_per_s": 5e-324}})"),
+             Contains("must be at most 1e+10 (a faster rate)"));
+  // A rate from the inertial number at a vanishing confining stress.
+  CHECK_THAT(
+      ParseError(R"({"test": {"confining_kPa": 1e-300}})"),
+      Contains(
+          "test.inertial_number = 0.000125 (3.37e-152 /s at 1e-300 kPa): shearing to 15 % would "
+          "take about 4.14e+155 steps"));
+  // Under a calibration's "simulation" the keys carry the prefix.
+  try {
+    ParseRunConfig(json::parse(R"({"sample": {"diameter_mm": 1e308}})"), "simulation");
+    FAIL("no error");
+  } catch (const ConfigError& error) {
+    CHECK_THAT(error.what(), Catch::StartsWith("simulation.sample.diameter_mm = 1e+308"));
+  }
+}
+
 }  // namespace triaxcal::calibrate
