@@ -19,6 +19,7 @@
 #include <system_error>
 
 #include "calibrate/config.h"
+#include "calibrate/input_file.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
 
@@ -40,7 +41,9 @@ constexpr int kExitCompleted = 0;
 constexpr int kExitRunsFailed = 1;
 constexpr int kExitBadInput = 2;
 constexpr int kExitError = 3;
-constexpr int kExitInterrupted = 130;
+constexpr int kExitInterrupted = 130;  // 128 + SIGINT
+constexpr int kExitTerminated = 143;   // 128 + SIGTERM
+constexpr int kExitHangUp = 129;       // 128 + SIGHUP
 
 bool ValidName(const std::string& name) {
   if (name.empty() || name[0] == '.' || name == "batch_summary.csv") return false;
@@ -52,11 +55,17 @@ bool ValidName(const std::string& name) {
   return true;
 }
 
+// The bytes of `path`, or "" with *ok false when it cannot be read as an input file (missing,
+// not a regular file, too large: a FIFO given as a job must not block the batch).
 std::string ReadFile(const std::string& path, bool* ok) {
-  std::ifstream in(path, std::ios::binary);
-  *ok = static_cast<bool>(in);
-  if (!in) return "";
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  try {
+    std::string text = ReadInputFile(path, "file");
+    *ok = true;
+    return text;
+  } catch (const ConfigError&) {
+    *ok = false;
+    return "";
+  }
 }
 
 // FNV-1a, 64 bits, of a job file's bytes: a changed job file runs again.
@@ -85,6 +94,8 @@ std::string StatusOfExit(int code) {
     case kExitError:
       return "error";
     case kExitInterrupted:
+    case kExitTerminated:
+    case kExitHangUp:
       return "stopped";
     default:
       return "crashed";
@@ -135,7 +146,8 @@ struct ChildExit {
 // The child dies with the batch (PR_SET_PDEATHSIG): a killed batch leaves no job running on,
 // holding its journal's lock.
 ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& args,
-                     const std::string& command, const std::string& log_path) {
+                     const std::string& command, const std::string& log_path,
+                     const std::function<void(int)>& on_job_process) {
   std::fflush(stdout);
   std::fflush(stderr);
   const pid_t parent = ::getpid();
@@ -166,10 +178,12 @@ ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& 
     std::fflush(stderr);
     ::_exit(code);
   }
+  if (on_job_process) on_job_process(pid);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) throw std::system_error(errno, std::generic_category(), "batch: waitpid");
   }
+  if (on_job_process) on_job_process(0);
   ChildExit exit;
   if (WIFEXITED(status)) {
     exit.exit_code = WEXITSTATUS(status);
@@ -226,9 +240,10 @@ std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& li
   const ConfigSection top(&document, "", kTopKeys);
   const json* jobs = top.Find("jobs");
   if (jobs == nullptr || !jobs->is_array() || jobs->empty()) {
-    throw ConfigError("jobs" +
-                      (jobs == nullptr ? std::string(": required") : " = " + jobs->dump()) +
-                      ": must be a non-empty list of {\"kind\", \"job\"} objects");
+    throw ConfigError(
+        "jobs" +
+        (jobs == nullptr ? std::string(": required") : " = " + CutForMessage(jobs->dump())) +
+        ": must be a non-empty list of {\"kind\", \"job\"} objects");
   }
   std::vector<BatchJob> out;
   for (std::size_t i = 0; i < jobs->size(); ++i) {
@@ -279,9 +294,7 @@ std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& li
 }
 
 std::vector<BatchJob> LoadBatchJobs(const std::string& path) {
-  bool ok = false;
-  const std::string text = ReadFile(path, &ok);
-  if (!ok) throw ConfigError(path + ": cannot read the job list: " + std::strerror(errno));
+  const std::string text = ReadInputFile(path, "job list");
   try {
     const std::string dir = fs::path(path).parent_path().string();
     return ParseBatchJobs(ParseJobText(text), dir.empty() ? "." : dir);
@@ -355,7 +368,8 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
           << "triaxcal " << BatchJobKindName(job.kind) << ": this build has no such command\n";
       outcome.exit_code = kExitBadInput;
     } else {
-      const ChildExit exit = RunInChild(found->second, args, BatchJobKindName(job.kind), log_path);
+      const ChildExit exit = RunInChild(found->second, args, BatchJobKindName(job.kind), log_path,
+                                        options.on_job_process);
       outcome.exit_code = exit.exit_code;
       killed_by = exit.signal;
       if (exit.signal != 0) {
@@ -367,8 +381,9 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
     outcome.wall_time_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     outcome.status = outcome.exit_code >= 0 ? StatusOfExit(outcome.exit_code)
-                     : killed_by == SIGINT  ? "stopped"
-                                            : "crashed";
+                     : (killed_by == SIGINT || killed_by == SIGTERM || killed_by == SIGHUP)
+                         ? "stopped"
+                         : "crashed";
     if (outcome.status != "completed") outcome.message = FailureMessage(log_path, log_offset);
     if (outcome.status == "stopped") stopped = true;
     const json status = {{"format", kStatusFormat},
