@@ -99,7 +99,7 @@ TEST_CASE("batch job lists: bad keys and values are rejected naming the key",
         "jobs[0].threads = 0: must be an integer in [1, 1024]");
 }
 
-TEST_CASE("triaxcal batch: a failed job is reported and the rest go on; a rerun resumes",
+TEST_CASE("triaxcal batch: a failed job is reported and the rest go on, a rerun resumes",
           "[calibrate][batch]") {
   TempDir dir("resume");
   dir.Write("tiny.json", kTinyRun);

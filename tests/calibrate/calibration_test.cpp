@@ -403,7 +403,7 @@ TEST_CASE("a calibration killed by SIGKILL resumes to the same answer",
   CHECK(resumed_fake.calls == reference_fake.calls - kKillAt);
 }
 
-TEST_CASE("a stop request abandons the running evaluation unjournaled; resume completes it",
+TEST_CASE("a stop request abandons the running evaluation unjournaled, resume completes it",
           "[calibrate][calibration]") {
   const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
   TempDir reference_dir("stop_reference");

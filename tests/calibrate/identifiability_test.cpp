@@ -254,7 +254,7 @@ TEST_CASE("a finite-difference point below the optimum flags its parameter not_a
   CHECK(friction.flags.size() == 1);
 }
 
-TEST_CASE("default identifiability options are valid; bad ones are rejected by key",
+TEST_CASE("default identifiability options are valid, bad ones are rejected by key",
           "[calibrate][identifiability]") {
   CHECK_NOTHROW(IdentifiabilityOptions().Validate());
   IdentifiabilityOptions o;

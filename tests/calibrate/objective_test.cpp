@@ -172,7 +172,7 @@ TEST_CASE("a reference without a positive peak is refused naming the condition",
                     "condition 'TX-99' (ref.json): peak deviator 0 kPa up to 10 %: must be > 0");
 }
 
-TEST_CASE("default objective options are valid; bad ones are rejected by key",
+TEST_CASE("default objective options are valid, bad ones are rejected by key",
           "[calibrate][objective]") {
   CHECK(ErrorOf(ObjectiveOptions()).empty());
   ObjectiveOptions o;

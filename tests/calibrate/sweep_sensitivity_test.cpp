@@ -71,7 +71,7 @@ TEST_CASE("OAT slopes of a linear response are exact, normalised at the base poi
   CHECK(notes.empty());
 }
 
-TEST_CASE("OAT: missing responses are left out; R0 = 0 leaves the normalised slope empty",
+TEST_CASE("OAT: missing responses are left out, R0 = 0 leaves the normalised slope empty",
           "[calibrate][sweep]") {
   DesignOptions options;
   options.kind = DesignKind::kOneAtATime;

@@ -180,7 +180,7 @@ TEST_CASE("sweep files: repeated keys and a base given as a path", "[calibrate][
   CHECK(PlanSweep(again).fingerprint == plan.fingerprint);
 }
 
-TEST_CASE("sweep points: the base job with the keys set; dependent defaults follow",
+TEST_CASE("sweep points: the base job with the keys set, dependent defaults follow",
           "[calibrate][sweep]") {
   const SweepPlan plan = PlanSweep(
       ParseSweepJob(TinySweep(R"({"type": "oat"})",
@@ -264,7 +264,7 @@ TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lon
                     Catch::Contains("directory is not empty and holds no sweep journal"));
 }
 
-TEST_CASE("a failed point is journaled with its reason; the others run", "[calibrate][sweep]") {
+TEST_CASE("a failed point is journaled with its reason, the others run", "[calibrate][sweep]") {
   TempDir dir("failed");
   // The generation friction is searched ("auto"): porosity 0.25 is denser than the generator
   // reaches (refused after the frictionless attempt), 0.45 is reached. About 1.5 s in all.
