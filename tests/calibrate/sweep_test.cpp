@@ -285,35 +285,39 @@ TEST_CASE("a failed point is journaled with its reason, the others run", "[calib
   CHECK_FALSE(fs::exists(dir.path() / "out" / "sensitivity.csv"));  // grids have none
 }
 
-TEST_CASE("triaxcal sweep: killed with SIGKILL mid-sweep, resumed, the same table",
-          "[calibrate][sweep]") {
-  TempDir dir("kill");
-  // Six points at a low inertial number (~0.3 s each, one at a time), so the kill lands mid-sweep.
-  const std::string sweep = dir.Write("sweep.json", R"({"base": {
+namespace {
+
+// Six points at a low inertial number (~0.3 s each, one at a time), so that a signal sent after
+// the first points lands mid-sweep.
+const char* const kSlowSweep = R"({"base": {
       "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45, "generation_friction": 0.3},
       "test": {"confining_kPa": 100, "axial_strain_end_pct": 1, "measurement_radius_mm": 4,
                "inertial_number": 0.00025}},
       "design": {"type": "grid"},
-      "parameters": [{"key": "contact.friction", "values": [0.3, 0.4, 0.5, 0.6, 0.7, 0.8]}]})");
-  const fs::path killed = dir.path() / "killed", fresh = dir.path() / "fresh";
+      "parameters": [{"key": "contact.friction", "values": [0.3, 0.4, 0.5, 0.6, 0.7, 0.8]}]})";
+
+// Starts `triaxcal sweep <sweep> --out <out>` (one worker, one thread; stderr to `err`) and
+// returns its pid once its journal has `lines` lines (header included); fails the test if it
+// exits first or takes over 60 s.
+pid_t StartSweepUntilJournaled(const std::string& sweep, const fs::path& out,
+                               const std::string& err, int lines) {
   const pid_t child = fork();
   REQUIRE(child >= 0);
   if (child == 0) {
     freopen("/dev/null", "w", stdout);
-    freopen("/dev/null", "w", stderr);
-    execl(kBinary.c_str(), kBinary.c_str(), "sweep", sweep.c_str(), "--out",
-          killed.string().c_str(), "--workers", "1", "--threads", "1", static_cast<char*>(nullptr));
+    freopen(err.c_str(), "w", stderr);
+    execl(kBinary.c_str(), kBinary.c_str(), "sweep", sweep.c_str(), "--out", out.string().c_str(),
+          "--workers", "1", "--threads", "1", static_cast<char*>(nullptr));
     _exit(127);
   }
-  // Kill once two points are journaled (header + 2 lines).
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   int status = 0;
   bool exited = false;
   while (std::chrono::steady_clock::now() < deadline) {
-    std::istringstream journal(ReadText(killed / "journal.jsonl"));
-    int lines = 0;
-    for (std::string line; std::getline(journal, line);) ++lines;
-    if (lines >= 3) break;
+    std::istringstream journal(ReadText(out / "journal.jsonl"));
+    int count = 0;
+    for (std::string line; std::getline(journal, line);) ++count;
+    if (count >= lines) break;
     if (waitpid(child, &status, WNOHANG) == child) {
       exited = true;
       break;
@@ -321,7 +325,20 @@ TEST_CASE("triaxcal sweep: killed with SIGKILL mid-sweep, resumed, the same tabl
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   REQUIRE_FALSE(exited);
+  return child;
+}
+
+}  // namespace
+
+TEST_CASE("triaxcal sweep: killed with SIGKILL mid-sweep, resumed, the same table",
+          "[calibrate][sweep]") {
+  TempDir dir("kill");
+  const std::string sweep = dir.Write("sweep.json", kSlowSweep);
+  const fs::path killed = dir.path() / "killed", fresh = dir.path() / "fresh";
+  // Kill once two points are journaled (header + 2 lines).
+  const pid_t child = StartSweepUntilJournaled(sweep, killed, "/dev/null", 3);
   kill(child, SIGKILL);
+  int status = 0;
   waitpid(child, &status, 0);
   REQUIRE(WIFSIGNALED(status));
   const int records =
@@ -347,41 +364,13 @@ TEST_CASE(
       GENERATE(table<int, int>({std::make_tuple(SIGTERM, 143), std::make_tuple(SIGHUP, 129)}));
   INFO("signal " << signal_number);
   TempDir dir("term");
-  // The six slow points of the SIGKILL test above, so the signal lands mid-sweep.
-  const std::string sweep = dir.Write("sweep.json", R"({"base": {
-      "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45, "generation_friction": 0.3},
-      "test": {"confining_kPa": 100, "axial_strain_end_pct": 1, "measurement_radius_mm": 4,
-               "inertial_number": 0.00025}},
-      "design": {"type": "grid"},
-      "parameters": [{"key": "contact.friction", "values": [0.3, 0.4, 0.5, 0.6, 0.7, 0.8]}]})");
+  const std::string sweep = dir.Write("sweep.json", kSlowSweep);
   const fs::path out = dir.path() / "out";
   const std::string err = (dir.path() / "stderr.txt").string();
-  const pid_t child = fork();
-  REQUIRE(child >= 0);
-  if (child == 0) {
-    freopen("/dev/null", "w", stdout);
-    freopen(err.c_str(), "w", stderr);
-    execl(kBinary.c_str(), kBinary.c_str(), "sweep", sweep.c_str(), "--out", out.string().c_str(),
-          "--workers", "1", "--threads", "1", static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // The signal once one point is journaled (header + 1 line).
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  int status = 0;
-  bool exited = false;
-  while (std::chrono::steady_clock::now() < deadline) {
-    std::istringstream journal(ReadText(out / "journal.jsonl"));
-    int lines = 0;
-    for (std::string line; std::getline(journal, line);) ++lines;
-    if (lines >= 2) break;
-    if (waitpid(child, &status, WNOHANG) == child) {
-      exited = true;
-      break;
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  }
-  REQUIRE_FALSE(exited);
+  const pid_t child = StartSweepUntilJournaled(sweep, out, err, 2);
   kill(child, signal_number);
+  int status = 0;
   waitpid(child, &status, 0);
   INFO(ReadText(err));
   REQUIRE(WIFEXITED(status));
