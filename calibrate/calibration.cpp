@@ -37,7 +37,7 @@ constexpr const char* kPhaseTruth = "truth";
 // A twin's fit farther than this many standard errors from the truth gets a note.
 constexpr double kTruthStandardErrors = 3.0;
 // A consolidated porosity further than this from its target is noted in the report: the
-// tolerance the triaxial issue sets on the sheared sample.
+// tolerance the triaxial test sets on the sheared sample.
 constexpr double kPorosityDriftNote = 0.005;
 // A unit coordinate this close to 0 or 1 counts as on the bound: the optimiser's x tolerance
 // (1e-3 by default) cannot tell it from the bound.
@@ -496,7 +496,7 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   const double best =
       failures.empty() && candidate ? std::min(best_so_far, outcome.value) : best_so_far;
   // Progress: this evaluation against the job's budget, and the time the rest of the budget
-  // would take at this session's mean (an upper bound: the optimiser usually stops sooner).
+  // would take at the mean so far (an upper bound: the optimiser usually stops sooner).
   const double seconds = SecondsSince(start);
   computed_seconds_ += seconds;
   const int budget = EvaluationBudget(job_);

@@ -20,7 +20,7 @@ struct BatchOptions {
   int workers = 0;
   // OpenMP threads per run; 0 = cores / workers (at least 1). Several single-threaded runs use
   // two cores better than one two-threaded run when a batch has at least two runs (measured:
-  // see the calibration issue's note), which is why that is the default split.
+  // see experiments/README.md), which is why that is the default split.
   int threads_per_run = 0;
 };
 

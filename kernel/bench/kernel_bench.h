@@ -18,7 +18,7 @@ struct KernelBenchOptions {
   double axial_strain_rate = 2.0;
   // Contact-bond strength, N (tensile and shear): > 0 installs a bond at every contact of the
   // jammed packing before the timed steps (Table 2 prints 5 kN: none breaks), so the bonded
-  // contact law is what is timed. 0 = no bonds, the benchmark.
+  // contact law is what is timed. 0 = no bonds, the benchmark.
   double bond_strength = 0.0;
   // Grown in fixed walls (radius expansion at the generation friction), so the builder alone
   // gives a jammed packing to time, the same sample the bench has always timed.

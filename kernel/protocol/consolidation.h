@@ -17,7 +17,7 @@ namespace triaxcal::kernel {
 struct ServoOptions {
   // Fraction of the stress error removed per step (< 1 avoids overshoot); PFC uses ~0.5.
   double gain = 0.5;
-  // Converged when every servo wall's |stress - target| / target is below this (issue: 0.5 %).
+  // Converged when every servo wall's |stress - target| / target is below this (0.5 %).
   double relative_tolerance = 0.005;
   // ... and the unbalanced-force ratio is below this.
   double force_ratio_tolerance = 0.01;

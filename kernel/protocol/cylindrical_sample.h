@@ -47,8 +47,8 @@ struct SampleOptions {
   double generation_friction = 0.3;
   // Largest friction the search tries; with it the generator reaches its loosest packings.
   double max_generation_friction = 1.0;
-  // The search accepts a consolidated porosity within this of the target (the issue asks for
-  // 0.005). Tight, because the response follows the porosity: on the paper's sample at 0.404
+  // The search accepts a consolidated porosity within this of the target (the sheared
+  // sample's check is 0.005). Tight, because the response follows the porosity: on the paper's sample at 0.404
   // and 100 kPa the peak falls ~1.6 % per 0.001 of porosity, and over 8 packing seeds a
   // tolerance of 0.003 left a porosity spread (SD) of 0.0010 and a peak spread of 1.5 %,
   // 0.0005 left 0.0003 and 0.4 % for ~25 % more preparation (experiments/README.md).

@@ -209,7 +209,7 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       }
     }
   }
-  // The tolerance is 0.005: accept the best attempt within it, refuse otherwise.
+  // The sheared sample's check is 0.005: accept the best attempt within it, refuse otherwise.
   if (best_error <= 0.005) return accept(std::move(best));
   out.status = PreparationStatus::kUnreachablePorosity;
   out.message = "sample.porosity = " + FormatValue(target) + ": no " +

@@ -161,7 +161,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   result.structure = MeasurePackingStructure(*engine);
   // A packing jammed loose with a generation friction above the model's friction compacts when
   // the model's friction takes over: then the target is not reachable with this friction.
-  constexpr double kPorosityTolerance = 0.005;  // the tolerance on the sheared sample
+  constexpr double kPorosityTolerance = 0.005;  // the project's tolerance on the sheared sample
   if (options.sample.auto_generation_friction && !options.porosity_from_packing &&
       std::fabs(result.porosity_consolidated - options.sample.porosity) > kPorosityTolerance) {
     return finish(TriaxialStatus::kUnreachablePorosity,

@@ -1,4 +1,4 @@
-// Tests of calibrate/config: defaults, the issue's example in SI, every kind of bad input rejected
+// Tests of calibrate/config: defaults, the schema's example in SI, every kind of bad input rejected
 // with the job file's key names, and the resolved job reproducing the parsed options exactly.
 #include "calibrate/config.h"
 
@@ -130,7 +130,7 @@ TEST_CASE("an empty job parses to the kernel's defaults, which validate", "[cali
   CHECK(config.confining_stresses == std::vector<double>{100e3});
 }
 
-TEST_CASE("the issue's example parses to the right SI values", "[calibrate][config]") {
+TEST_CASE("the schema's example parses to the right SI values", "[calibrate][config]") {
   const RunConfig c = ParseRunConfig(json::parse(kIssueExample));
   const kernel::TriaxialOptions& o = c.base;
   // Each value is one conversion of a short decimal; 1e-15 relative allows its rounding.
@@ -338,7 +338,7 @@ TEST_CASE("the resolved job reproduces the parsed options exactly", "[calibrate]
   CHECK(resolved["test"]["output_interval_pct"].get<double>() == 0.123);
   CHECK(resolved["test"]["confining_kPa"] == json::parse("[100.3, 12.7, 333.3]"));
   CHECK(resolved["sample"]["seed"].get<std::uint64_t>() == 12345678901u);
-  // Defaults are filled in: the issue's example gains walls, servo and engine sections.
+  // Defaults are filled in: the schema's example gains walls, servo and engine sections.
   const json filled = ResolvedJson(ParseRunConfig(json::parse(kIssueExample)));
   CHECK(filled["walls"]["kn_N_per_m"].get<double>() == 60000.0);
   CHECK(filled["walls"]["friction"].get<double>() == 0.0);

@@ -110,7 +110,7 @@ TEST_CASE("a sphere sliding on a plane starts rolling at t = 2 v0 / (7 mu g) wit
   }
   REQUIRE(t_slip_end > 0.0);
   // The shear spring's elastic stage delays the onset of full friction by ~mu m g / (ks v0)
-  // worth of slip (~1e-4 of t_roll here); 1 % is the issue's tolerance with ample margin.
+  // worth of slip (~1e-4 of t_roll here); 1 % is the project's tolerance with ample margin.
   CHECK(t_slip_end == Approx(t_roll).epsilon(0.01));
   CHECK(v_at_roll == Approx(5.0 * v0 / 7.0).epsilon(0.01));
 }

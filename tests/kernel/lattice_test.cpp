@@ -38,7 +38,7 @@ TEST_CASE("simple cubic lattice: stress / strain = kn / (2R)", "[kernel][physics
   const double area = nx * nx * 4 * radius * radius;  // each column carries a (2R)^2 cell
   const double stress = engine.planes()[1].tally.normal_force / area;
   // Linear springs and exact geometry: the answer is exact up to the residual oscillation and
-  // the second-order change of the cell area, far below the 1 % tolerance of the issue.
+  // the second-order change of the cell area, far below the 1 % tolerance asked for.
   CHECK(stress / strain == Approx(kn / (2 * radius)).epsilon(0.01));
   CHECK(engine.planes()[0].tally.normal_force ==
         Approx(engine.planes()[1].tally.normal_force).epsilon(1e-6));

@@ -164,7 +164,7 @@ TEST_CASE("central differences are stable just below the network limit and not j
   // A 3 x 3 x 3 simple cubic cluster of equal spheres, just touching and bonded: no force at
   // rest (a pre-compressed cluster would buckle by rolling, whatever the step), every spring
   // active. With kn / ks = 1.33 its fastest modes couple shear translation with rotation of
-  // neighbours (the one-particle bound of session 9 allowed a 1.29 times larger step). Small
+  // neighbours (the earlier one-particle bound allowed a 1.29 times larger step). Small
   // random velocities: below the limit the kinetic energy stays of its initial size (undamped,
   // the discrete energy oscillates, more so near the limit: measured x1.5 at 0.97) or decays;
   // above it the fastest mode grows every step, 1e18 in 3,000 steps at 1.03 (every bond broken).

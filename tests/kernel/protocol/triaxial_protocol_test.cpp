@@ -153,7 +153,7 @@ TEST_CASE("drained shearing keeps the radial stress and the deviator rises from 
   const TriaxialResult r = Shear(Drainage::kDrained);
   for (const CurvePoint& c : r.curve) {
     INFO("axial strain " << c.axial_strain);
-    // The servo keeps the lateral wall within 1 % of the confining stress (the issue's bound).
+    // The servo keeps the lateral wall within 1 % of the confining stress (the project's bound).
     CHECK(std::fabs(c.radial_stress - 100e3) / 100e3 < 0.01);
     CHECK(c.excess_pore_pressure == 0.0);
     CHECK(c.deviator == Approx(c.axial_stress - c.radial_stress));
