@@ -23,8 +23,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using testing::kBinary;
 using testing::ReadText;
+using testing::StartTriaxcal;
 using testing::RunTriaxcalToLog;
 using testing::TempDir;
 
@@ -176,15 +176,8 @@ TEST_CASE("triaxcal batch: a SIGTERM to the batch alone reaches its job, which s
   const std::string list = dir.Write("jobs.json", R"({"jobs": [
       {"kind": "run", "job": "long.json"}, {"kind": "run", "job": "tiny.json"}]})");
   const fs::path out = dir.path() / "out";
-  const pid_t child = fork();
+  const pid_t child = StartTriaxcal({"batch", list, "--out", out.string()});
   REQUIRE(child >= 0);
-  if (child == 0) {
-    freopen("/dev/null", "w", stdout);
-    freopen("/dev/null", "w", stderr);
-    execl(kBinary.c_str(), kBinary.c_str(), "batch", list.c_str(), "--out", out.string().c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Until the job has written resolved.json (its process is running), then a little more.
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
   while (!fs::exists(out / "long" / "resolved.json") &&

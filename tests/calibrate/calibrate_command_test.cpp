@@ -23,9 +23,9 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using testing::kBinary;
 using testing::Outcome;
 using testing::ReadText;
+using testing::StartTriaxcal;
 using testing::RunTriaxcal;
 using testing::TempDir;
 
@@ -61,15 +61,7 @@ int JournalLines(const fs::path& path) {
 // Starts `triaxcal calibrate job --out out --quiet`, waits until its journal has `records`
 // records, sends `signal_number` and returns the wait status.
 int RunAndSignal(const std::string& job, const fs::path& out, int records, int signal_number) {
-  const pid_t child = ::fork();
-  if (child == 0) {
-    const std::string null = "/dev/null";
-    std::freopen(null.c_str(), "w", stdout);
-    std::freopen(null.c_str(), "w", stderr);
-    ::execl(kBinary.c_str(), kBinary.c_str(), "calibrate", job.c_str(), "--out",
-            out.string().c_str(), "--quiet", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
+  const pid_t child = StartTriaxcal({"calibrate", job, "--out", out.string(), "--quiet"});
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   while (JournalLines(out / "journal.jsonl") < records + 1 &&
          std::chrono::steady_clock::now() < deadline) {

@@ -24,9 +24,9 @@ namespace triaxcal::calibrate {
 namespace {
 
 namespace fs = std::filesystem;
-using testing::kBinary;
 using testing::Outcome;
 using testing::ReadText;
+using testing::StartTriaxcal;
 using testing::RunTriaxcal;
 using testing::TempDir;
 
@@ -175,16 +175,9 @@ TEST_CASE(
   const std::string job = dir.Write("job.json", kLongJob);
   const fs::path out = dir.path() / "out";
   const std::string err = (dir.path() / "stderr.txt").string();
-  const pid_t child = fork();
+  // stdout and stderr to files: no terminal, no progress line.
+  const pid_t child = StartTriaxcal({"run", job, "--out", out.string()}, err);
   REQUIRE(child >= 0);
-  if (child == 0) {
-    // stdout and stderr to files: no terminal, no progress line.
-    freopen("/dev/null", "w", stdout);
-    freopen(err.c_str(), "w", stderr);
-    execl(kBinary.c_str(), kBinary.c_str(), "run", job.c_str(), "--out", out.string().c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Wait until shearing has written resolved.json and a little more, then send the signal.
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   kill(child, signal_number);
@@ -218,15 +211,8 @@ TEST_CASE("triaxcal run: a second signal kills at once", "[calibrate][run_comman
   TempDir dir("second_signal");
   const std::string job = dir.Write("job.json", kLongJob);
   const fs::path out = dir.path() / "out";
-  const pid_t child = fork();
+  const pid_t child = StartTriaxcal({"run", job, "--out", out.string()});
   REQUIRE(child >= 0);
-  if (child == 0) {
-    freopen("/dev/null", "w", stdout);
-    freopen("/dev/null", "w", stderr);
-    execl(kBinary.c_str(), kBinary.c_str(), "run", job.c_str(), "--out", out.string().c_str(),
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   std::this_thread::sleep_for(std::chrono::milliseconds(1000));
   // A SIGTERM, then a SIGHUP long before the run's next check: the second one kills by its own
   // signal, as the default action would. Both may be pending at once, and the kernel then hands

@@ -29,8 +29,8 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-using testing::kBinary;
 using testing::ReadText;
+using testing::StartTriaxcal;
 using testing::RunTriaxcalToLog;
 using testing::TempDir;
 
@@ -301,15 +301,8 @@ const char* const kSlowSweep = R"({"base": {
 // exits first or takes over 60 s.
 pid_t StartSweepUntilJournaled(const std::string& sweep, const fs::path& out,
                                const std::string& err, int lines) {
-  const pid_t child = fork();
+  const pid_t child = StartTriaxcal({"sweep", sweep, "--out", out.string(), "--workers", "1", "--threads", "1"}, err);
   REQUIRE(child >= 0);
-  if (child == 0) {
-    freopen("/dev/null", "w", stdout);
-    freopen(err.c_str(), "w", stderr);
-    execl(kBinary.c_str(), kBinary.c_str(), "sweep", sweep.c_str(), "--out", out.string().c_str(),
-          "--workers", "1", "--threads", "1", static_cast<char*>(nullptr));
-    _exit(127);
-  }
   const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
   int status = 0;
   bool exited = false;

@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -105,6 +106,24 @@ inline Outcome RunTriaxcal(const TempDir& dir, const std::string& args) {
 inline int RunTriaxcalToLog(const std::string& args, const std::filesystem::path& log) {
   const std::string command = kBinary + " " + args + " >" + log.string() + " 2>&1 </dev/null";
   return ExitCode(std::system(command.c_str()));
+}
+
+// Starts `triaxcal <args>` as a child process (stdout to /dev/null, stderr to `err`, stdin
+// untouched) and returns its pid without waiting, for the tests that signal a running command.
+inline pid_t StartTriaxcal(const std::vector<std::string>& args,
+                           const std::string& err = "/dev/null") {
+  const pid_t child = ::fork();
+  if (child == 0) {
+    std::freopen("/dev/null", "w", stdout);
+    std::freopen(err.c_str(), "w", stderr);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(kBinary.c_str()));
+    for (const std::string& arg : args) argv.push_back(const_cast<char*>(arg.c_str()));
+    argv.push_back(nullptr);
+    ::execv(kBinary.c_str(), argv.data());
+    ::_exit(127);
+  }
+  return child;
 }
 
 }  // namespace triaxcal::calibrate::testing
