@@ -36,9 +36,6 @@ constexpr const char* kPhaseScatter = "scatter";
 constexpr const char* kPhaseTruth = "truth";
 // A twin's fit farther than this many standard errors from the truth gets a note.
 constexpr double kTruthStandardErrors = 3.0;
-// A consolidated porosity further than this from its target is noted in the report: the
-// tolerance the triaxial test sets on the sheared sample.
-constexpr double kPorosityDriftNote = 0.005;
 // A unit coordinate this close to 0 or 1 counts as on the bound: the optimiser's x tolerance
 // (1e-3 by default) cannot tell it from the bound.
 constexpr double kOnBound = 1e-4;
@@ -348,6 +345,14 @@ json Calibration::ConditionPayload(std::size_t c, const SimulatedCondition& sim,
   p["residuals"] = fit.ok ? json(fit.residuals) : json::array();
   p["particles"] = r.particles;
   p["porosity_consolidated"] = Finite(r.porosity_consolidated);
+  p["porosity_target"] = Finite(r.porosity_target > 0.0 ? r.porosity_target : kNaN);
+  p["porosity_tolerance"] = Finite(r.porosity_tolerance > 0.0 ? r.porosity_tolerance : kNaN);
+  p["preparation_attempts"] = r.preparation_attempts.size();
+  p["preparation_steps"] = r.generation_steps;
+  p["consolidation_steps"] = r.consolidation_steps;
+  p["preparation_wall_time_s"] = r.preparation_wall_time_s;
+  p["consolidation_wall_time_s"] = r.consolidation_wall_time_s;
+  p["shear_wall_time_s"] = r.shear_wall_time_s;
   p["shear_steps"] = r.shear_steps;
   p["bonds_installed"] = sim.bonds.bonds_installed;
   p["bonds_broken_tensile"] = sim.bonds.broken_tensile;
@@ -959,27 +964,28 @@ CalibrationResult Calibration::Run() {
       job_.identifiability.enabled) {
     ContinueFromBetterNeighbours(&result, residual_objective);
   }
-  if (const JournalRecord* best = journal_->Find(result.best_point)) {
+  // With the density searched, a condition off its porosity failed; with a fixed preparation
+  // friction the porosity is whatever that friction gives, which the report says.
+  const kernel::SampleOptions& sample = job_.simulation.base.sample;
+  const JournalRecord* best = journal_->Find(result.best_point);
+  if (best != nullptr && !sample.auto_generation_friction) {
     const json& conditions = best->payload["conditions"];
-    const bool searched = job_.simulation.base.sample.auto_generation_friction;
     std::string drift;
     for (std::size_t c = 0; c < conditions.size() && c < job_.conditions.size(); ++c) {
       const double target =
           result.best_values[job_.densities[job_.conditions[c].density].porosity_parameter];
       const double reached = Number(conditions[c], "porosity_consolidated");
-      if (std::isfinite(reached) && std::fabs(reached - target) > kPorosityDriftNote) {
+      if (std::isfinite(reached) && std::fabs(reached - target) > sample.porosity_tolerance) {
         drift += (drift.empty() ? "" : ", ") + job_.conditions[c].name + " " + Short(reached) +
                  " (target " + Short(target) + ")";
       }
     }
     if (!drift.empty()) {
       result.notes.push_back(
-          "consolidated porosity more than " + Short(kPorosityDriftNote) +
-          " from its target at the best parameters: " + drift +
-          (searched ? "; the candidate's stiffness and friction re-compact the packings made at "
-                      "the generation stiffness"
-                    : "; the job fixes simulation.sample.generation_friction, so the packings "
-                      "are not made to the target porosity (\"auto\" searches for it)"));
+          "consolidated porosity more than simulation.sample.porosity_tolerance = " +
+          Short(sample.porosity_tolerance) + " from its target at the best parameters: " + drift +
+          "; the job fixes simulation.sample.generation_friction, so the packings are not made "
+          "to the target porosity (\"auto\" searches for it)");
     }
   }
   const bool stopped = result.optimizer.status == OptimizerStatus::kStopped;
@@ -1030,6 +1036,7 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
   key["porosity_bits"] = Hex(o.sample.porosity);
   key["confining_bits"] = Hex(o.confining_stress);
   key["seed"] = o.sample.seed;
+  key["preparation"] = "candidate_contacts_from_shared_start";
   return job.conditions[condition].name + "_seed" + std::to_string(o.sample.seed) + "_" +
          Fnv1a64Hex(key.dump()) + ".packing";
 }
@@ -1153,41 +1160,80 @@ std::vector<SimulatedCondition> AverageOverPackings(
 DemSimulator::DemSimulator(const CalibrationJob& job, DemSimulatorOptions options)
     : job_(&job), options_(std::move(options)) {}
 
-DemSimulator::PackingOrFailure DemSimulator::PreparePacking(const std::string& name,
-                                                            const std::string& path,
-                                                            const kernel::TriaxialOptions& o,
-                                                            int threads, const Logger& log) const {
-  PackingOrFailure entry;
+namespace {
+
+// The contacts a condition's reference packing is prepared with: the approach stiffness, and
+// the largest preparation friction as the consolidation friction, so that its porosity is the
+// preparation model's (kernel::PreparationPorosityModel) at its own friction.
+kernel::LinearContactParams ApproachContacts(const kernel::SampleOptions& sample) {
+  kernel::LinearContactParams c;
+  c.normal_stiffness = sample.approach_normal_stiffness;
+  c.shear_stiffness = sample.approach_normal_stiffness / sample.approach_stiffness_ratio;
+  c.friction = sample.max_generation_friction;
+  return c;
+}
+
+std::string StartPath(const std::string& reference_path) { return reference_path + ".start"; }
+
+}  // namespace
+
+DemSimulator::StartOrFailure DemSimulator::PrepareStart(const std::string& name,
+                                                        const std::string& path,
+                                                        const kernel::TriaxialOptions& o,
+                                                        int threads, const Logger& log) const {
+  StartOrFailure entry;
   kernel::EngineOptions engine = o.engine;
   engine.threads = threads;
   const Clock::time_point start = Clock::now();
+  const std::function<bool()> keep_going =
+      options_.keep_going ? options_.keep_going : std::function<bool()>();
+  long steps = 0;
+  if (o.sample.method == kernel::PreparationMethod::kCompaction) {
+    const kernel::PreparedSample made = kernel::MakeCompactionStart(
+        o.sample, engine, o.wall_contact, o.confining_stress, o.servo, keep_going);
+    entry.status = kernel::TriaxialStatusOf(made.status);
+    if (made.status != kernel::PreparationStatus::kReady) {
+      entry.message = "preparation: " + made.message;
+      return entry;
+    }
+    steps += made.total_steps;
+    entry.start.compaction_start = std::make_shared<const kernel::Packing>(made.packing);
+  }
   const kernel::PreparedSample prepared =
-      kernel::PrepareSample(o.sample, engine, o.wall_contact, o.confining_stress, o.servo,
-                            options_.keep_going ? options_.keep_going : std::function<bool()>());
+      kernel::PrepareSample(o.sample, engine, ApproachContacts(o.sample), o.wall_contact,
+                            o.confining_stress, o.servo, entry.start, keep_going);
   entry.status = kernel::TriaxialStatusOf(prepared.status);
   if (prepared.status != kernel::PreparationStatus::kReady) {
     entry.message = "preparation: " + prepared.message;
     return entry;
   }
+  steps += prepared.total_steps;
+  // The start first: a reference packing on disk says both are there.
+  if (entry.start.compaction_start) {
+    kernel::SavePacking(StartPath(path), *entry.start.compaction_start);
+  }
   kernel::SavePacking(path, prepared.packing);
+  entry.start.porosity_shift = kernel::LearntPorosityShift(
+      prepared.packing, o.sample.method, o.sample.approach_normal_stiffness);
   if (log) {
     log("packing " + name + ": " + std::to_string(prepared.packing.radii.size()) +
         " spheres, porosity " + Short(prepared.packing.porosity) + " (target " +
-        Short(o.sample.porosity) + ", generation friction " +
-        Short(prepared.packing.generation_friction) + "), " + std::to_string(prepared.total_steps) +
-        " steps, " + Short(SecondsSince(start)) + " s");
+        Short(o.sample.porosity) + ", preparation friction " +
+        Short(prepared.packing.generation_friction) + " at the approach contacts, model shift " +
+        Short(entry.start.porosity_shift) + "), " + std::to_string(steps) + " steps, " +
+        Short(SecondsSince(start)) + " s");
   }
   return entry;
 }
 
-void DemSimulator::PrepareMissingPackings(const std::vector<kernel::TriaxialOptions>& conditions) {
+void DemSimulator::PrepareMissingStarts(const std::vector<kernel::TriaxialOptions>& conditions) {
   std::vector<std::string> names, paths;
   std::vector<const kernel::TriaxialOptions*> options;
   for (std::size_t c = 0; c < conditions.size(); ++c) {
     const std::string name = PackingKey(*job_, conditions[c], c);
     const fs::path path = fs::path(options_.packing_folder) / name;
-    // Conditions differing only in drainage share a packing: prepare it once.
-    if (packings_.count(name) != 0 || fs::exists(path) ||
+    // Conditions differing only in drainage share a start: prepare it once.
+    if (starts_.count(name) != 0 || fs::exists(path) ||
         std::find(names.begin(), names.end(), name) != names.end()) {
       continue;
     }
@@ -1209,26 +1255,22 @@ void DemSimulator::PrepareMissingPackings(const std::vector<kernel::TriaxialOpti
       options_.log(line);
     };
   }
-  std::vector<PackingOrFailure> prepared(names.size());
+  std::vector<StartOrFailure> prepared(names.size());
   ForEachConcurrently(names.size(), workers, [&](std::size_t k) {
-    prepared[k] = PreparePacking(names[k], paths[k], *options[k], threads, log);
+    prepared[k] = PrepareStart(names[k], paths[k], *options[k], threads, log);
   });
   for (std::size_t k = 0; k < names.size(); ++k) {
-    // A failure is remembered (a success is on disk); a stop is not a property of the packing.
-    const kernel::TriaxialStatus status = prepared[k].status;
-    if (status != kernel::TriaxialStatus::kCompleted &&
-        status != kernel::TriaxialStatus::kStopped) {
-      packings_[names[k]] = prepared[k];
-    }
+    // A stop is not a property of the start: it is prepared again on resume.
+    if (prepared[k].status != kernel::TriaxialStatus::kStopped) starts_[names[k]] = prepared[k];
   }
 }
 
-DemSimulator::PackingOrFailure DemSimulator::PackingFor(std::size_t condition,
-                                                        const kernel::TriaxialOptions& o) {
+DemSimulator::StartOrFailure DemSimulator::StartFor(std::size_t condition,
+                                                    const kernel::TriaxialOptions& o) {
   const std::string name = PackingKey(*job_, o, condition);
-  const auto found = packings_.find(name);
-  if (found != packings_.end()) return found->second;
-  PackingOrFailure entry;
+  const auto found = starts_.find(name);
+  if (found != starts_.end()) return found->second;
+  StartOrFailure entry;
   const fs::path path = fs::path(options_.packing_folder) / name;
   if (!fs::exists(path)) {
     // Not prepared: the preparation was stopped.
@@ -1236,9 +1278,14 @@ DemSimulator::PackingOrFailure DemSimulator::PackingFor(std::size_t condition,
     entry.message = "preparation: stopped";
     return entry;
   }
-  // Always the file's copy, so a fresh and a resumed job shear the very same bits.
-  entry.packing = std::make_shared<const kernel::Packing>(kernel::LoadPacking(path.string()));
-  packings_[name] = entry;
+  // Always the files' copies, so a fresh and a resumed job shear the very same bits.
+  if (o.sample.method == kernel::PreparationMethod::kCompaction) {
+    entry.start.compaction_start =
+        std::make_shared<const kernel::Packing>(kernel::LoadPacking(StartPath(path.string())));
+  }
+  entry.start.porosity_shift = kernel::LearntPorosityShift(
+      kernel::LoadPacking(path.string()), o.sample.method, o.sample.approach_normal_stiffness);
+  starts_[name] = entry;
   return entry;
 }
 
@@ -1252,25 +1299,20 @@ std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<doubl
   for (std::size_t c = 0; c < count; ++c) {
     conditions.push_back(ConditionOptions(job, c, values, bond_shear_over_tensile, seed));
   }
-  PrepareMissingPackings(conditions);
+  PrepareMissingStarts(conditions);
   std::vector<kernel::TriaxialOptions> runs;
   std::vector<std::size_t> run_condition;
   for (std::size_t c = 0; c < count; ++c) {
     kernel::TriaxialOptions o = conditions[c];
-    const PackingOrFailure packing = PackingFor(c, o);
-    if (!packing.packing) {
-      out[c].result.status = packing.status;
-      out[c].result.message = packing.message;
+    const StartOrFailure start = StartFor(c, o);
+    if (start.status != kernel::TriaxialStatus::kCompleted) {
+      out[c].result.status = start.status;
+      out[c].result.message = start.message;
       continue;
     }
-    o.packing = packing.packing;
-    // The packing is made: its density search is over. Re-consolidated with a candidate's own
-    // kn and friction it settles a little denser or looser than the target (softer contacts
-    // overlap more), which is part of that candidate's response, not a failure of the
-    // preparation; the run must not refuse it as an unreachable porosity (the kernel checks the
-    // consolidated porosity only while auto_generation_friction is set). The calibration reports
-    // the drift at the optimum instead (CalibrationResult::notes).
-    o.sample.auto_generation_friction = false;
+    // The run prepares its packing with this candidate's contacts from the shared start, and
+    // refuses a consolidated porosity outside the tolerance (kernel::RunTriaxialTest).
+    o.preparation_start = start.start;
     for (int k = 0; k < kForceSamples; ++k) {
       o.snapshot_strains.push_back(o.axial_strain_end * k / (kForceSamples - 1));
     }

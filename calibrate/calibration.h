@@ -82,10 +82,16 @@ struct DemSimulatorOptions {
   std::function<void(const std::string&)> log;
 };
 
-// The simulator of a real calibration: packings from the disk cache or prepared (PrepareSample)
-// and saved; the conditions of a candidate in one RunTriaxialBatch; contact forces sampled at
-// kForceSamples strains per test. A preparation failure (e.g. unreachable porosity) becomes that
-// condition's status.
+// The simulator of a real calibration. Each candidate's runs prepare their packings with that
+// candidate's contacts, so that every condition's porosity is held to its target within
+// simulation.sample.porosity_tolerance whatever the candidate's stiffness and friction (a
+// condition out of it fails with its reason). What every candidate shares, per condition and
+// packing seed, is made once, saved in the packing folder and reused (common random numbers):
+// the compaction's start (the cloud compacted to near its target, kernel::MakeCompactionStart)
+// and a reference packing prepared from it at the approach contacts, whose measured porosity
+// gives every candidate's density search its starting shift (kernel::LearntPorosityShift).
+// The conditions of a candidate run in one RunTriaxialBatch; contact forces are sampled at
+// kForceSamples strains per test.
 class DemSimulator {
  public:
   DemSimulator(const CalibrationJob& job, DemSimulatorOptions options);
@@ -93,26 +99,27 @@ class DemSimulator {
                                              double bond_shear_over_tensile, std::uint64_t seed);
 
  private:
-  struct PackingOrFailure {
-    std::shared_ptr<const kernel::Packing> packing;
+  struct StartOrFailure {
+    kernel::PreparationStart start;
     kernel::TriaxialStatus status = kernel::TriaxialStatus::kCompleted;
     std::string message;
   };
-  // Prepares and saves the packings of these conditions that are neither remembered nor on
-  // disk, several at once (each packing is the same whatever the split).
-  void PrepareMissingPackings(const std::vector<kernel::TriaxialOptions>& conditions);
+  // Prepares and saves the shared starts of these conditions that are neither remembered nor on
+  // disk, several at once (each is the same whatever the split).
+  void PrepareMissingStarts(const std::vector<kernel::TriaxialOptions>& conditions);
   using Logger = std::function<void(const std::string&)>;
-  // Prepares one packing and saves it as `path`; remembers nothing (runs on a worker thread;
-  // `log` must be safe to call from it).
-  PackingOrFailure PreparePacking(const std::string& name, const std::string& path,
-                                  const kernel::TriaxialOptions& options, int threads,
-                                  const Logger& log) const;
-  // The condition's packing: remembered, else loaded from disk (prepared before).
-  PackingOrFailure PackingFor(std::size_t condition, const kernel::TriaxialOptions& options);
+  // Makes one condition's compaction start (saved as `path` + ".start") and reference packing
+  // (saved as `path`); remembers nothing (runs on a worker thread; `log` must be safe to call
+  // from it).
+  StartOrFailure PrepareStart(const std::string& name, const std::string& path,
+                              const kernel::TriaxialOptions& options, int threads,
+                              const Logger& log) const;
+  // The condition's shared start: remembered, else loaded from disk (prepared before).
+  StartOrFailure StartFor(std::size_t condition, const kernel::TriaxialOptions& options);
 
   const CalibrationJob* job_;
   DemSimulatorOptions options_;
-  std::map<std::string, PackingOrFailure> packings_;  // by file name
+  std::map<std::string, StartOrFailure> starts_;  // by reference packing file name
   // Each condition's run time in the last call, s (0 = none yet): the next call's start order.
   std::vector<double> last_run_seconds_;
 };

@@ -134,7 +134,8 @@ std::string ConditionsCsv(const CalibrationJob& job, const CalibrationResult& re
 
 std::string FitTableCsv(const CalibrationJob& job, const CalibrationResult& result) {
   std::string out =
-      "condition,reference,drainage,confining_kPa,status,ref_peak_deviator_kPa,"
+      "condition,reference,drainage,confining_kPa,status,porosity_target,porosity_consolidated,"
+      "ref_peak_deviator_kPa,"
       "sim_peak_deviator_kPa,peak_error_pct,ref_axial_strain_at_peak_pct,"
       "sim_axial_strain_at_peak_pct,modulus,ref_modulus_MPa,sim_modulus_MPa,modulus_error_pct,"
       "deviator_rmse_kPa,deviator_nrmse,volumetric_strain_rmse_pct,pore_pressure_rmse_kPa,"
@@ -160,7 +161,8 @@ std::string FitTableCsv(const CalibrationJob& job, const CalibrationResult& resu
     out += Text(condition.name) + "," +
            (job.reference == ReferenceKind::kLab ? "lab" : "synthetic") + "," +
            DrainageText(condition.drainage) + "," + Cell(condition.confining_stress / 1000.0) +
-           "," + sim.value("status", "not_run") + "," + Cell(ref.peak_kPa) + "," +
+           "," + sim.value("status", "not_run") + "," + Cell(Number(sim, "porosity_target")) + "," +
+           Cell(Number(sim, "porosity_consolidated")) + "," + Cell(ref.peak_kPa) + "," +
            Cell(Number(sim, "peak_kPa")) + "," + Cell(100.0 * Number(sim, "peak_relative_error")) +
            "," + Cell(ref.strain_at_peak_pct) + "," + Cell(Number(sim, "strain_at_peak_pct")) +
            "," + ModulusKindName(job.objective.modulus) + "," + Cell(ref.modulus_MPa) + "," +

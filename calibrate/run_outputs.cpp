@@ -100,10 +100,16 @@ ordered_json SummaryDefinitions() {
            std::to_string(kernel::kStabilityCheckInterval) +
            " steps, last). Above it the run is unstable (it ends so); "
            "time_step_over_stability_limit is time_step_s over it"},
+      {"porosity_consolidated",
+       "1 - the space the solid takes between the walls / that space's volume: the spheres' "
+       "volume less their overlaps with each other (lenses) and with the walls (caps)"},
       {"porosity_error",
        "porosity_consolidated - porosity_target: how far the consolidated sample is from the "
-       "porosity it was prepared for (the density search accepts sample.porosity_tolerance; "
-       "distribute's target is nominal)"},
+       "porosity it was prepared for (distribute's target is nominal)"},
+      {"porosity_tolerance",
+       "the largest |porosity_error| the run accepted (sample.porosity_tolerance): the density "
+       "search's goal, and the test refuses a consolidated sample outside it; null when the "
+       "porosity is not held (a packing from a file, a fixed preparation friction)"},
       {"consolidated_structure",
        "the sample after consolidation, before shearing: porosity_core in the core farther "
        "than core_margin_mm (4 mean diameters) from every wall; radial_porosity_profile in "
@@ -337,6 +343,7 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
       {"porosity_error", result.porosity_target > 0.0 && result.porosity_consolidated > 0.0
                              ? ordered_json(result.porosity_consolidated - result.porosity_target)
                              : ordered_json()},
+      {"porosity_tolerance", UnlessZero(result.porosity_tolerance)},
       {"preparation_method", result.preparation_method},
       {"generation_friction", result.generation_friction},
       {"preparation_attempts", AttemptsJson(result.preparation_attempts)},
@@ -350,10 +357,6 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
       {"axial_strain_rate_per_s", UnlessZero(result.axial_strain_rate)},
       {"confining_consolidated_kPa",
        UnlessZero(ToKilopascals(result.confining_stress_consolidated))},
-      {"porosity_error",
-       "porosity_consolidated - porosity_target: how far the consolidated sample is from the "
-       "porosity it was prepared for (the density search accepts sample.porosity_tolerance; "
-       "distribute's target is nominal)"},
       {"consolidated_structure", StructureJson(result.structure)},
       {"curve_rows", result.curve.size()},
       {"peak_deviator_kPa", Nullable(m.peak_deviator_kPa)},

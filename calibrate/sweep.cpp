@@ -303,11 +303,17 @@ std::string PackingKey(const RunConfig& config) {
   json engine = resolved["engine"];
   engine.erase("threads");  // results do not depend on it (kernel determinism)
   json walls = resolved["walls"];
-  walls.erase("kn_N_per_m");  // preparation uses the generation stiffness for the walls
+  walls.erase("kn_N_per_m");  // preparation gives the walls the particles' stiffness
   walls.erase("kn_over_ks");
+  // Packings are made with the point's own stiffness and consolidated with its own friction
+  // (kernel::PrepareSample): only points alike in those share one.
+  const json& contact = resolved["contact"];
   const json key = {{"sample", resolved["sample"]},
                     {"engine", engine},
-                    {"local_damping", resolved["contact"]["local_damping"]},
+                    {"local_damping", contact["local_damping"]},
+                    {"kn_N_per_m", contact["kn_N_per_m"]},
+                    {"kn_over_ks", contact["kn_over_ks"]},
+                    {"friction", contact["friction"]},
                     {"walls", walls},
                     {"servo", resolved["servo"]},
                     {"confining_kPa", resolved["test"]["confining_kPa"]}};
@@ -745,8 +751,9 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
             " points (porosity " + FormatValue(first.sample.porosity) + ", confining " +
             FormatValue(first.confining_stress / 1000.0) + " kPa)");
       }
-      prepared[g] = kernel::PrepareSample(first.sample, engine, first.wall_contact,
-                                          first.confining_stress, first.servo, proceed);
+      prepared[g] = kernel::PrepareSample(first.sample, engine, first.contact.linear,
+                                          first.wall_contact, first.confining_stress,
+                                          first.servo, kernel::PreparationStart(), proceed);
     });
     for (std::size_t g = 0; g < shared.size(); ++g) {
       const std::vector<std::size_t>& members = *shared[g];

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <map>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -341,6 +342,41 @@ long Engine::InstallBonds(double max_gap) {
   }
   bonds_remaining_ += installed;
   return installed;
+}
+
+std::vector<ShearSpring> Engine::ShearSprings() const {
+  std::vector<ShearSpring> springs;
+  const Particles& p = particles_;
+  for (std::size_t k = 0; k < contacts_.size(); ++k) {
+    if (!contacts_.active[k]) continue;
+    const ContactHistory h = contacts_.history(k);
+    springs.push_back({p.id[contacts_.first[k]], p.id[contacts_.second[k]], h.shear_force});
+  }
+  return springs;
+}
+
+void Engine::RestoreShearSprings(const std::vector<ShearSpring>& springs) {
+  if (springs.empty()) return;
+  if (NeedsRebuild()) Rebuild();
+  // By (lower id, upper id): the force on the lower-id particle.
+  std::map<std::pair<std::int32_t, std::int32_t>, Vec3> by_pair;
+  for (const ShearSpring& s : springs) {
+    if (s.first < s.second) {
+      by_pair[{s.first, s.second}] = s.force;
+    } else {
+      by_pair[{s.second, s.first}] = -s.force;
+    }
+  }
+  const Particles& p = particles_;
+  for (std::size_t k = 0; k < contacts_.size(); ++k) {
+    const std::int32_t a = p.id[contacts_.first[k]], b = p.id[contacts_.second[k]];
+    const auto found = by_pair.find({std::min(a, b), std::max(a, b)});
+    if (found == by_pair.end()) continue;
+    ContactHistory h = contacts_.history(k);
+    h.shear_force = a < b ? found->second : -found->second;
+    h.active = 1;
+    contacts_.set_history(k, h);
+  }
 }
 
 // Raw views of the particle arrays for the hot loops. Hoisting the pointers matters: the loops

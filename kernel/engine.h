@@ -65,6 +65,12 @@ struct StepTiming {
   long rebuilds = 0;
 };
 
+// One contact's shear spring, by the particles' stable ids: the shear force on `first`, N.
+struct ShearSpring {
+  std::int32_t first = 0, second = 0;
+  Vec3 force;
+};
+
 class Engine {
  public:
   Engine(const EngineOptions& options, const ContactModel& model);
@@ -94,6 +100,13 @@ class Engine {
   // Installs bonds at every listed pair whose gap (distance - r_i - r_j) is at most `max_gap`, m.
   // Returns the number of bonds installed. Requires a current contact list (call after a Step).
   long InstallBonds(double max_gap);
+
+  // The shear springs of the touching pairs, by the particles' stable ids (force on `first`),
+  // and their restoration into a rebuilt engine: a packing that keeps them rebuilds as it was,
+  // not with every tangential force released (kernel/protocol/sample_preparation.h).
+  std::vector<ShearSpring> ShearSprings() const;
+  // Gives every listed pair found in `springs` its spring (brings the list up to date first).
+  void RestoreShearSprings(const std::vector<ShearSpring>& springs);
 
   // Multiplies every radius by `factor` (mass follows); the rebuild test accounts for the growth.
   void ScaleRadii(double factor);

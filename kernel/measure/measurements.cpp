@@ -121,6 +121,31 @@ double SolidVolume(const Engine& engine) {
   return v;
 }
 
+double OverlapVolume(const Engine& engine) {
+  const Particles& p = engine.particles();
+  const ContactList& c = engine.contacts();
+  double v = 0.0;
+  // Every touching pair is in the neighbour list (its skin outlasts any step since the rebuild).
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const std::int32_t i = c.first[k], j = c.second[k];
+    v += SphereIntersectionVolume(p.radius[i], p.radius[j], Norm(p.position[j] - p.position[i]));
+  }
+  // A cap of height h of a sphere of radius r: pi h^2 (3 r - h) / 3. The lateral wall's
+  // curvature (radius ~14 x the largest sphere's) changes a cap by well under its own size.
+  auto cap = [](double r, double h) { return h > 0.0 ? kPi * h * h * (3.0 * r - h) / 3.0 : 0.0; };
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (const PlaneWall& w : engine.planes()) {
+      const WallContactGeometry g = w.Probe(p.position[i], p.radius[i]);
+      if (g.in_reach) v += cap(p.radius[i], std::min(g.overlap, 2.0 * p.radius[i]));
+    }
+    for (const CylinderWall& w : engine.cylinders()) {
+      const WallContactGeometry g = w.Probe(p.position[i], p.radius[i]);
+      v += cap(p.radius[i], std::min(g.overlap, 2.0 * p.radius[i]));
+    }
+  }
+  return v;
+}
+
 double MeanContactForce(const Engine& engine) {
   const ContactList& c = engine.contacts();
   double sum = 0.0;

@@ -35,8 +35,13 @@ Coordination CoordinationInSphere(const Engine& engine, const Vec3& center, doub
 // sphere's surface count with their exact lens volume; overlaps between balls are neglected
 // (they are a fraction ~1e-4 of the solid at servo stresses).
 double PorosityInSphere(const Engine& engine, const Vec3& center, double radius);
-// Total volume of all spheres, m^3.
+// Total volume of all spheres, m^3 (what their mass stands for: mass / particle density).
 double SolidVolume(const Engine& engine);
+// The part of SolidVolume that is not space the solid takes inside the walls, m^3: the lenses
+// where touching spheres overlap (counted twice in SolidVolume) and the caps of spheres that
+// overlap a wall (outside it). A few 1e-4 of the solid at 100-300 kPa with kn = 60 kN/m, more
+// with softer contacts: the order of the tolerance porosities are held to.
+double OverlapVolume(const Engine& engine);
 // Volume of the intersection of two spheres of radii r1, r2 whose centres are d apart, m^3.
 double SphereIntersectionVolume(double r1, double r2, double d);
 

@@ -43,8 +43,9 @@ void SampleOptions::Validate() const {
   RequireNonNegative("sample.generation_friction", generation_friction);
   RequirePositive("sample.max_generation_friction", max_generation_friction);
   RequireInRange("sample.porosity_tolerance", porosity_tolerance, 1e-5, 0.05);
-  RequirePositive("sample.generation_normal_stiffness", generation_normal_stiffness);
-  RequirePositive("sample.generation_stiffness_ratio", generation_stiffness_ratio);
+  RequirePositive("sample.approach_normal_stiffness", approach_normal_stiffness);
+  RequirePositive("sample.approach_stiffness_ratio", approach_stiffness_ratio);
+  RequireNonNegative("sample.approach_friction", approach_friction);
   RequireInRange("sample.growth_steps", growth_steps, 10, 1e8);
   RequireInRange("sample.max_settle_steps", max_settle_steps, 0, 1e9);
   RequirePositive("sample.settle_force_ratio", settle_force_ratio);
@@ -128,7 +129,7 @@ SampleWalls AddSampleWalls(double radius, double bottom_z, double top_z,
 double SamplePorosity(const Engine& engine, const SampleWalls& walls) {
   const double height = engine.planes()[walls.top].point.z - engine.planes()[walls.bottom].point.z;
   const double r = engine.cylinders()[walls.lateral].radius;
-  return 1.0 - SolidVolume(engine) / (kPi * r * r * height);
+  return 1.0 - (SolidVolume(engine) - OverlapVolume(engine)) / (kPi * r * r * height);
 }
 
 }  // namespace triaxcal::kernel

@@ -53,10 +53,12 @@ struct SampleOptions {
   // tolerance of 0.003 left a porosity spread (SD) of 0.0010 and a peak spread of 1.5 %,
   // 0.0005 left 0.0003 and 0.4 % for ~25 % more preparation (experiments/README.md).
   double porosity_tolerance = 0.0005;
-  // Contact stiffness while the packing is made, N/m, and kn/ks: fixed, so that the packing does
-  // not depend on the stiffness a calibration varies (common random numbers).
-  double generation_normal_stiffness = 6e4;
-  double generation_stiffness_ratio = 1.33;
+  // The compaction's shared start (kernel/protocol/sample_preparation.h) is made with these
+  // contacts, N/m, kn/ks and friction: fixed, so that it does not depend on the contacts a
+  // calibration varies (common random numbers). The packing itself is made with the model's.
+  double approach_normal_stiffness = 6e4;
+  double approach_stiffness_ratio = 1.33;
+  double approach_friction = 0.3;
   // Steps over which radii grow to full size, and the most settling steps after that. With the
   // walls following (growth_wall_stress), a slow growth lets them keep up: on the paper-size
   // sample (n 0.396, 100 kPa) the core was 0.0204 denser than the whole sample after 4,000
@@ -116,7 +118,9 @@ std::unique_ptr<Engine> BuildCylindricalSample(const SampleOptions& options,
 SampleWalls AddSampleWalls(double radius, double bottom_z, double top_z,
                            const LinearContactParams& wall_contact, Engine* engine);
 
-// Porosity of the space between the platens inside the lateral cylinder.
+// Porosity of the space between the platens inside the lateral cylinder: 1 - the space the solid
+// takes there (the spheres' volume less their overlaps with each other and with the walls,
+// OverlapVolume) / the space's volume.
 double SamplePorosity(const Engine& engine, const SampleWalls& walls = SampleWalls());
 
 }  // namespace triaxcal::kernel

@@ -4,14 +4,16 @@
 #include <cmath>
 
 #include "kernel/core/error.h"
+#include "kernel/protocol/sample_methods.h"
 
 namespace triaxcal::kernel {
 namespace {
 
 // The consolidated porosity a method gives against its preparation friction, measured on the
-// paper-size sample (radius 0.85-1.41 mm in 39.1 x 80 mm, 100 kPa, seed 1): the search's model.
-// Another sample (size, radii, pressure) shifts the curve more than it changes its shape, so
-// the search learns that shift from its own attempts (kernel/protocol/sample_preparation.h).
+// paper-size sample (radius 0.85-1.41 mm in 39.1 x 80 mm, 100 kPa, kn 60 kN/m, seed 1; the
+// compaction from its shared start): the search's model at the reference overlap scale.
+// Another sample (size, radii) shifts the curve more than it changes its shape, so the search
+// learns that shift from its own attempts (kernel/protocol/sample_preparation.h).
 struct FrictionCurve {
   double n[5];
   double mu[5];
@@ -41,18 +43,33 @@ struct FrictionCurve {
 const FrictionCurve& CurveOf(PreparationMethod method) {
   static const FrictionCurve kExpansion{{0.371, 0.395, 0.419, 0.44, 0.46},
                                         {0.0, 0.1, 0.3, 0.6, 1.0}};
-  static const FrictionCurve kCompaction{{0.372, 0.397, 0.417, 0.428, 0.44},
+  static const FrictionCurve kCompaction{{0.372, 0.397, 0.418, 0.427, 0.436},
                                          {0.0, 0.1, 0.3, 0.5, 1.0}};
   return method == PreparationMethod::kCompaction ? kCompaction : kExpansion;
 }
 
-// The curve's shift with the confining stress: compaction's measured range (friction 0 and 1)
-// was [0.3715, 0.4390] at 100 kPa, [0.3630, 0.4340] at 200 and [0.3529, 0.4270] at 300 kPa,
-// about -0.0075 per 100 kPa; radius expansion's is not measured (0).
-double PressureShift(PreparationMethod method, double confining_stress) {
-  if (method != PreparationMethod::kCompaction) return 0.0;
-  return -0.0075 * (confining_stress / 100e3 - 1.0);
+// The contacts' overlap scale sigma d / kn: how far the confining stress presses spheres of
+// mean diameter d into each other, relative to d. Softer contacts or a higher stress pack
+// denser: on the paper-size sample (compaction, friction 0.1 and 0.3) kn 25 / 60 / 150 kN/m at
+// 100 kPa gave 0.3834 / 0.3972 / 0.4044 and 0.4056 / 0.4182 / 0.4234, and 300 kPa at 60 kN/m
+// 0.3778 and 0.4005 (porosity without the overlaps' volume): -2.3 to -3.2 per unit of overlap
+// scale, the pressure's effect and the stiffness's one and the same; with the overlaps
+// subtracted (SamplePorosity) the searches at 200 and 300 kPa and at 25 kN/m measured -1.9 to
+// -2.2. (Radius expansion's is not measured; it is taken alike.)
+constexpr double kReferenceOverlapScale = 100e3 * 2.26e-3 / 6e4;
+constexpr double kPorosityPerOverlapScale = -2.0;
+
+double OverlapScale(double confining_stress, double normal_stiffness, double mean_diameter) {
+  return confining_stress * mean_diameter / normal_stiffness;
 }
+
+double ModelOffset(double confining_stress, double normal_stiffness, double mean_diameter) {
+  return kPorosityPerOverlapScale *
+         (OverlapScale(confining_stress, normal_stiffness, mean_diameter) -
+          kReferenceOverlapScale);
+}
+
+double MeanDiameter(const SampleOptions& sample) { return sample.radius_min + sample.radius_max; }
 
 struct Trial {
   PreparationStatus status = PreparationStatus::kNotConverged;
@@ -61,26 +78,50 @@ struct Trial {
   long steps = 0;
 };
 
-// Grows the sample at fixed walls with friction `mu`, then consolidates it with the same friction.
+PreparationStatus StatusOf(ConsolidationStatus status) {
+  switch (status) {
+    case ConsolidationStatus::kConverged: return PreparationStatus::kReady;
+    case ConsolidationStatus::kNotConverged: return PreparationStatus::kNotConverged;
+    case ConsolidationStatus::kStopped: return PreparationStatus::kStopped;
+    case ConsolidationStatus::kUnstable: return PreparationStatus::kUnstable;
+  }
+  return PreparationStatus::kUnstable;  // not reached
+}
+
+// The walls as the particles see them while a packing is made: their friction, the particles'
+// stiffness (PFC's walls take the balls' stiffness).
+LinearContactParams PreparationWalls(const LinearContactParams& wall,
+                                     const LinearContactParams& particles) {
+  LinearContactParams w = wall;
+  w.normal_stiffness = particles.normal_stiffness;
+  w.shear_stiffness = particles.shear_stiffness;
+  return w;
+}
+
+// Makes the packing with preparation friction `mu`: the method's growth or compaction (the
+// compaction from `start` when given), consolidation with the same friction, then with the
+// model's (contact.friction), which is what the test starts from.
 Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_options,
-                       const LinearContactParams& wall, double confining_stress,
-                       const ServoOptions& servo, double mu,
-                       const std::function<bool()>& keep_going) {
+                       const LinearContactParams& contact, const LinearContactParams& wall,
+                       double confining_stress, const ServoOptions& servo, double mu,
+                       const Packing* start, const std::function<bool()>& keep_going) {
   ContactModel model;
-  model.linear.normal_stiffness = sample.generation_normal_stiffness;
-  model.linear.shear_stiffness =
-      sample.generation_normal_stiffness / sample.generation_stiffness_ratio;
+  model.linear.normal_stiffness = contact.normal_stiffness;
+  model.linear.shear_stiffness = contact.shear_stiffness;
   model.linear.friction = mu;
-  LinearContactParams wall_contact = wall;
-  wall_contact.normal_stiffness = model.linear.normal_stiffness;
-  wall_contact.shear_stiffness = model.linear.shear_stiffness;
+  const LinearContactParams wall_contact = PreparationWalls(wall, contact);
   SampleOptions grow = sample;
   grow.generation_friction = mu;
   if (grow.method == PreparationMethod::kRadiusExpansion)
     grow.growth_wall_stress = confining_stress;
   SampleReport report;
-  std::unique_ptr<Engine> engine =
-      BuildCylindricalSample(grow, engine_options, model, wall_contact, &report);
+  std::unique_ptr<Engine> engine;
+  if (start != nullptr) {
+    engine = BuildEngineFromPacking(*start, engine_options, model, wall_contact);
+    report.porosity = start->porosity;
+  } else {
+    engine = BuildCylindricalSample(grow, engine_options, model, wall_contact, &report);
+  }
   Trial trial;
   trial.steps = report.growth_steps + report.settle_steps;
   // A distributed packing relaxed at fixed walls is prestressed far above the confining
@@ -92,16 +133,20 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
   const double speed_factor = sample.method == PreparationMethod::kDistribute ? 0.1 : 1.0;
   const double max_speed =
       speed_factor * ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
-  const ConsolidationOutcome c = ConsolidateIsotropically(
-      engine.get(), confining_stress, servo, max_speed,
-      [&](long) { return !keep_going || keep_going(); });
-  trial.steps += c.steps;
-  trial.message = c.message;
-  switch (c.status) {
-    case ConsolidationStatus::kConverged: trial.status = PreparationStatus::kReady; break;
-    case ConsolidationStatus::kNotConverged: trial.status = PreparationStatus::kNotConverged; break;
-    case ConsolidationStatus::kStopped: trial.status = PreparationStatus::kStopped; break;
-    case ConsolidationStatus::kUnstable: trial.status = PreparationStatus::kUnstable; break;
+  auto consolidate = [&]() {
+    const ConsolidationOutcome c = ConsolidateIsotropically(
+        engine.get(), confining_stress, servo, max_speed,
+        [&](long) { return !keep_going || keep_going(); });
+    trial.steps += c.steps;
+    trial.message = c.message;
+    trial.status = StatusOf(c.status);
+    return c.steps;
+  };
+  long consolidation_steps = consolidate();
+  if (trial.status == PreparationStatus::kReady && contact.friction != mu) {
+    model.linear.friction = contact.friction;
+    engine->set_contact_model(model);
+    consolidation_steps += consolidate();
   }
   trial.packing = PackingFromEngine(*engine, sample.particle_density);
   trial.packing.method = PreparationMethodName(sample.method);
@@ -109,22 +154,100 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
   trial.packing.confining_stress = confining_stress;
   trial.packing.porosity_generated = report.porosity;
   trial.packing.generation_steps = report.growth_steps + report.settle_steps;
-  trial.packing.consolidation_steps = c.steps;
+  trial.packing.consolidation_steps = consolidation_steps;
   return trial;
 }
 
 }  // namespace
 
+double PreparationPorosityModel(PreparationMethod method, double friction, double confining_stress,
+                                double normal_stiffness, double mean_diameter) {
+  return CurveOf(method).Porosity(friction) +
+         ModelOffset(confining_stress, normal_stiffness, mean_diameter);
+}
+
+double LearntPorosityShift(const Packing& packing, PreparationMethod method,
+                           double normal_stiffness) {
+  double diameter_sum = 0.0;
+  for (const double r : packing.radii) diameter_sum += 2.0 * r;
+  const double mean_diameter = diameter_sum / std::max<std::size_t>(1, packing.radii.size());
+  return packing.porosity - PreparationPorosityModel(method, packing.generation_friction,
+                                                     packing.confining_stress, normal_stiffness,
+                                                     mean_diameter);
+}
+
+PreparedSample MakeCompactionStart(const SampleOptions& sample,
+                                   const EngineOptions& engine_options,
+                                   const LinearContactParams& wall, double confining_stress,
+                                   const ServoOptions& servo,
+                                   const std::function<bool()>& keep_going) {
+  sample.Validate();
+  ContactModel model;
+  model.linear.normal_stiffness = sample.approach_normal_stiffness;
+  model.linear.shear_stiffness = sample.approach_normal_stiffness / sample.approach_stiffness_ratio;
+  model.linear.friction = sample.approach_friction;
+  const LinearContactParams wall_contact = PreparationWalls(wall, model.linear);
+  SampleOptions cloud = sample;
+  cloud.method = PreparationMethod::kCompaction;
+  cloud.generation_friction = sample.approach_friction;
+  std::unique_ptr<Engine> engine =
+      BuildCylindricalSample(cloud, engine_options, model, wall_contact, nullptr);
+  const double start_porosity = std::min(sample.porosity + kStartPorosityOffset,
+                                         0.5 * (sample.porosity + sample.cloud_porosity));
+  const double max_speed =
+      ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
+  bool stopped = false;
+  const ConsolidationOutcome c = ConsolidateIsotropically(
+      engine.get(), confining_stress, servo, max_speed, [&](long) {
+        stopped = keep_going && !keep_going();
+        return !stopped && SamplePorosity(*engine) > start_porosity;
+      });
+  PreparedSample out;
+  out.total_steps = c.steps;
+  out.status = stopped ? PreparationStatus::kStopped : PreparationStatus::kReady;
+  if (!stopped && c.status != ConsolidationStatus::kStopped) {
+    // Converged before it got there: a cloud as dense as the start (cloud_porosity near the
+    // target) stands already; it is as good a start.
+    out.status = StatusOf(c.status);
+  }
+  out.message = out.status == PreparationStatus::kReady ? "ready" : c.message;
+  StopAllMotion(engine.get());
+  out.packing = PackingFromEngine(*engine, sample.particle_density);
+  out.packing.method = "compaction_start";
+  out.packing.generation_friction = sample.approach_friction;
+  out.packing.confining_stress = confining_stress;
+  out.packing.porosity_generated = sample.cloud_porosity;
+  out.packing.generation_steps = c.steps;
+  return out;
+}
+
 PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& engine_options,
-                             const LinearContactParams& wall, double confining_stress,
-                             const ServoOptions& servo, const std::function<bool()>& keep_going) {
+                             const LinearContactParams& contact, const LinearContactParams& wall,
+                             double confining_stress, const ServoOptions& servo,
+                             const PreparationStart& start,
+                             const std::function<bool()>& keep_going) {
   sample.Validate();
   servo.Validate();
   RequirePositive("confining_stress", confining_stress);
   PreparedSample out;
+  std::shared_ptr<const Packing> compaction_start;
+  if (sample.method == PreparationMethod::kCompaction) {
+    compaction_start = start.compaction_start;
+    if (!compaction_start) {
+      PreparedSample made =
+          MakeCompactionStart(sample, engine_options, wall, confining_stress, servo, keep_going);
+      out.total_steps += made.total_steps;
+      if (made.status != PreparationStatus::kReady) {
+        out.status = made.status;
+        out.message = made.message;
+        return out;
+      }
+      compaction_start = std::make_shared<const Packing>(std::move(made.packing));
+    }
+  }
   auto attempt = [&](double mu) {
-    Trial t = MakeWithFriction(sample, engine_options, wall, confining_stress, servo, mu,
-                               keep_going);
+    Trial t = MakeWithFriction(sample, engine_options, contact, wall, confining_stress, servo, mu,
+                               compaction_start.get(), keep_going);
     out.total_steps += t.steps;
     if (t.status == PreparationStatus::kReady) {
       out.attempts.push_back({mu, t.packing.porosity});
@@ -141,7 +264,10 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   if (!sample.auto_generation_friction) return accept(attempt(sample.generation_friction));
 
   const double target = sample.porosity, tol = sample.porosity_tolerance;
-  const double mu_max = sample.max_generation_friction;
+  // A packing prepared with more friction than the model's collapses when the model's friction
+  // takes over: the model's friction bounds the loosest packing it holds.
+  const bool capped_by_model = contact.friction < sample.max_generation_friction;
+  const double mu_max = std::min(sample.max_generation_friction, contact.friction);
   // Bracket: lo gives a porosity below the target, hi above (porosity rises with friction).
   double lo_mu = -1.0, lo_n = 0.0, hi_mu = -1.0, hi_n = 0.0;
   // Until the target is bracketed, each attempt moves the model curve onto the attempt's
@@ -149,11 +275,12 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   // paper-size sample the first guess is usually within tolerance, and a small or otherwise
   // shifted sample needs one or two more, where halving or doubling the friction needed four.
   const FrictionCurve& curve = CurveOf(sample.method);
-  double shift = PressureShift(sample.method, confining_stress);
-  double mu = curve.Friction(target - shift, mu_max);
-  Trial best;
-  double best_error = INFINITY;
-  constexpr int kMaxAttempts = 7;
+  const double offset =
+      ModelOffset(confining_stress, contact.normal_stiffness, MeanDiameter(sample));
+  double shift = std::isfinite(start.porosity_shift) ? start.porosity_shift : 0.0;
+  double mu = curve.Friction(target - offset - shift, mu_max);
+  double best_error = INFINITY, best_porosity = NAN, best_friction = NAN;
+  constexpr int kMaxAttempts = 8;
   for (int k = 0; k < kMaxAttempts; ++k) {
     Trial t = attempt(mu);
     if (t.status != PreparationStatus::kReady) return accept(std::move(t));
@@ -161,7 +288,8 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
     const double error = std::fabs(n - target);
     if (error < best_error) {
       best_error = error;
-      best = t;
+      best_porosity = n;
+      best_friction = mu;
     }
     if (error <= tol) return accept(std::move(t));
     if (n < target) {
@@ -183,13 +311,18 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       const std::string friction = "sample." + PreparationFrictionName(sample.method);
       const bool measured = other.status == PreparationStatus::kReady;
       out.status = PreparationStatus::kUnreachablePorosity;
-      out.message = "sample.porosity = " + FormatValue(target) + " is " +
-                    (too_dense ? "denser" : "looser") + " than the " +
-                    PreparationMethodName(sample.method) + " method reaches at " +
-                    FormatValue(confining_stress * 1e-3) + " kPa: reachable range [" +
-                    (measured || too_dense ? FormatValue(densest) : std::string("?")) + ", " +
-                    (measured || too_loose ? FormatValue(loosest) : std::string("?")) + "] (" +
-                    friction + " 0 to " + FormatValue(mu_max) + ")";
+      out.message =
+          "sample.porosity = " + FormatValue(target) + " is " +
+          (too_dense ? "denser" : "looser") + " than the " + PreparationMethodName(sample.method) +
+          " method reaches at " + FormatValue(confining_stress * 1e-3) + " kPa with kn " +
+          FormatValue(contact.normal_stiffness) + " N/m: reachable range [" +
+          (measured || too_dense ? FormatValue(densest) : std::string("?")) + ", " +
+          (measured || too_loose ? FormatValue(loosest) : std::string("?")) + "] (" + friction +
+          " 0 to " + FormatValue(mu_max) +
+          (capped_by_model ? ", the model's friction: a packing prepared with more collapses "
+                             "when the model's friction takes over"
+                           : "") +
+          ")";
       return out;
     }
     if (lo_mu >= 0.0 && hi_mu >= 0.0) {
@@ -197,8 +330,8 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       const double f = std::clamp((target - lo_n) / (hi_n - lo_n), 0.05, 0.95);
       mu = lo_mu + f * (hi_mu - lo_mu);
     } else {
-      shift = n - curve.Porosity(mu);
-      const double next = curve.Friction(target - shift, mu_max);
+      shift = n - offset - curve.Porosity(mu);
+      const double next = curve.Friction(target - offset - shift, mu_max);
       // The learnt step must move the right way; where the curve's flat ends keep it from
       // moving, go to the end of the range, which also settles whether the target is reachable.
       const bool all_too_loose = lo_mu < 0.0;  // every attempt so far above the target
@@ -209,12 +342,14 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       }
     }
   }
-  // The sheared sample's check is 0.005: accept the best attempt within it, refuse otherwise.
-  if (best_error <= 0.005) return accept(std::move(best));
   out.status = PreparationStatus::kUnreachablePorosity;
   out.message = "sample.porosity = " + FormatValue(target) + ": no " +
-                PreparationFrictionName(sample.method) + " within " + std::to_string(kMaxAttempts) +
-                " attempts came within 0.005 (closest " + FormatValue(best.packing.porosity) + ")";
+                PreparationFrictionName(sample.method) + " within " +
+                std::to_string(kMaxAttempts) + " attempts came within sample.porosity_tolerance = " +
+                FormatValue(tol) + " (closest " + FormatValue(best_porosity) +
+                " at friction " + FormatValue(best_friction) +
+                "; a sample this size scatters by about that much between nearby frictions: " +
+                "a larger tolerance or sample reaches it)";
   return out;
 }
 
@@ -228,6 +363,7 @@ std::unique_ptr<Engine> BuildEngineFromPacking(const Packing& packing,
     engine->AddParticle(packing.positions[k], packing.radii[k], packing.particle_density);
   }
   engine->ResetTimeStep();
+  engine->RestoreShearSprings(packing.shear_springs);
   return engine;
 }
 
@@ -245,6 +381,7 @@ Packing PackingFromEngine(const Engine& engine, double particle_density) {
   p.bottom_z = engine.planes()[0].point.z;
   p.top_z = engine.planes()[1].point.z;
   p.porosity = SamplePorosity(engine);
+  p.shear_springs = engine.ShearSprings();
   return p;
 }
 

@@ -101,7 +101,8 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   if (!packing) {
     long prepared_steps = 0;
     const PreparedSample prepared = PrepareSample(
-        options.sample, options.engine, options.wall_contact, sigma_c, options.servo,
+        options.sample, options.engine, options.contact.linear, options.wall_contact, sigma_c,
+        options.servo, options.preparation_start,
         [&]() { return progress("preparation", ++prepared_steps, 0.0, 0.0, 0.0); });
     result.preparation_attempts = prepared.attempts;
     result.generation_steps = prepared.total_steps;
@@ -134,6 +135,12 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
     }
   }
   result.time_step = engine->time_step();
+  if (options.porosity_from_packing) {
+    // Measured as every other porosity, the overlaps' volume subtracted (which a file's reader,
+    // without contacts, cannot).
+    engine->RefreshContactList();
+    result.porosity_generated = SamplePorosity(*engine);
+  }
   SampleGauge gauge(engine.get());
   double diameter_sum = 0.0;
   for (double r : engine->particles().radius) diameter_sum += 2.0 * r;
@@ -159,20 +166,21 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   if (!options.porosity_from_packing) result.porosity_target = options.sample.porosity;
   result.confining_stress_consolidated = gauge.radial_stress();
   result.structure = MeasurePackingStructure(*engine);
-  // A packing jammed loose with a generation friction above the model's friction compacts when
-  // the model's friction takes over: then the target is not reachable with this friction.
-  constexpr double kPorosityTolerance = 0.005;  // the project's tolerance on the sheared sample
-  if (options.sample.auto_generation_friction && !options.porosity_from_packing &&
-      std::fabs(result.porosity_consolidated - options.sample.porosity) > kPorosityTolerance) {
+  // The preparation held the porosity to the tolerance with these very contacts; rebuilt (shear
+  // springs restored, velocities not), the packing may settle a little further here. Out of
+  // tolerance, the test would not be the one asked for: it is refused, never run at another
+  // density.
+  const bool porosity_held =
+      options.sample.auto_generation_friction && !options.porosity_from_packing;
+  if (porosity_held) result.porosity_tolerance = options.sample.porosity_tolerance;
+  if (porosity_held && std::fabs(result.porosity_consolidated - options.sample.porosity) >
+                           options.sample.porosity_tolerance) {
     return finish(TriaxialStatus::kUnreachablePorosity,
                   "sample.porosity = " + FormatValue(options.sample.porosity) +
-                      ": consolidated with the model's friction " +
-                      FormatValue(options.contact.linear.friction) + " at " +
-                      FormatValue(sigma_c) + " Pa the packing settles at " +
+                      ": consolidated with the model's contacts the prepared packing settles at " +
                       FormatValue(result.porosity_consolidated) +
-                      " (prepared at generation friction " +
-                      FormatValue(packing->generation_friction) +
-                      "); the loosest stable packing with this friction is about that porosity");
+                      ", outside sample.porosity_tolerance = " +
+                      FormatValue(options.sample.porosity_tolerance));
   }
 
   // 3. Bonds at contacts within the gap, on the consolidated packing.

@@ -28,9 +28,13 @@ enum class Drainage { kDrained, kUndrained };
 
 struct TriaxialOptions {
   SampleOptions sample;
-  // A prepared packing to shear instead of preparing one from `sample` (a calibration reuses one
-  // per condition). Must have been prepared at this confining stress.
+  // A prepared packing to shear instead of preparing one from `sample` (a sweep shares one among
+  // points alike in everything the preparation reads). Must have been prepared from `sample` at
+  // this confining stress with these contacts (kernel::PrepareSample).
   std::shared_ptr<const Packing> packing;
+  // Without `packing`: what earlier preparations of this sample hand the preparation (a
+  // calibration's candidates share one compaction start per condition).
+  PreparationStart preparation_start;
   // `packing` was read from a file (kernel/state/packing_formats.h): its porosity is the
   // sample's, so the consolidated porosity is reported, not held to sample.porosity.
   bool porosity_from_packing = false;
@@ -126,8 +130,11 @@ struct TriaxialResult {
   long particles = 0;
   double porosity_generated = 0.0;
   double porosity_consolidated = 0.0;
-  // The porosity the sample was prepared for (0 for a packing from a file).
+  // The porosity the sample was prepared for (0 for a packing from a file) and the largest
+  // distance from it the run accepted (SampleOptions::porosity_tolerance; 0 when the porosity
+  // was not held: a packing from a file or a fixed preparation friction).
   double porosity_target = 0.0;
+  double porosity_tolerance = 0.0;
   // What the user should know about how to read the results (e.g. the measurement sphere in
   // the wall layer); the run's outputs repeat them.
   std::vector<std::string> warnings;

@@ -103,7 +103,9 @@ Packing ReadPackingForTest(const std::string& path, PackingFormat format,
                            const PackingChecks& checks, const PackingPlacement& placement,
                            double density, PackingFileContents* contents_out = nullptr);
 
-// The porosity of spheres in a cylinder of radius r between two platens (1 - solid / volume).
+// The porosity of spheres in a cylinder of radius r between two platens (1 - solid / volume),
+// the spheres' overlaps not subtracted (that needs their contacts: a run measures a packing it
+// reads with them, kernel/protocol/cylindrical_sample.h SamplePorosity).
 double PackingPorosity(const Packing& packing);
 
 // File contents in the text formats ("\n" line ends, %.17g numbers). The liggghts_data file

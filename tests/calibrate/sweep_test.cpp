@@ -204,9 +204,11 @@ TEST_CASE("sweep points: the base job with the keys set, dependent defaults foll
 TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lone run, resume",
           "[calibrate][sweep]") {
   TempDir dir("oat");
+  // Packings are made with each point's stiffness and friction: the bond point (3) shares the
+  // base point's (0), the friction points have their own.
   const SweepJob job = ParseSweepJob(
       TinySweep(R"({"type": "oat"})", R"([{"key": "contact.friction", "values": [0.3, 0.7]},
-                                         {"key": "contact.kn_N_per_m", "values": [120000]}])"),
+                                         {"key": "contact.bond_tensile_N", "values": [2]}])"),
       ".");
   const fs::path out = dir.path() / "out";
   const SweepOutcome first = RunSweep(job, out.string(), QuietOptions());
@@ -222,12 +224,12 @@ TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lon
     CHECK(fs::is_regular_file(out / file));
   }
   const std::string table = ReadText(out / "table.csv");
-  std::string header = "point,friction,kn_N_per_m";
+  std::string header = "point,friction,bond_tensile_N";
   for (const std::string& r : SweepResponseNames()) header += "," + r;
   header += ",status,message\n";
   CHECK(table.substr(0, header.size()) == header);
   CHECK(std::count(table.begin(), table.end(), '\n') == 5);
-  CHECK_THAT(table, Catch::Contains("\n2,0.7,60000,"));
+  CHECK_THAT(table, Catch::Contains("\n2,0.7,0,"));
   const std::string sensitivity = ReadText(out / "sensitivity.csv");
   CHECK_THAT(sensitivity, Catch::StartsWith("parameter,response,oat_slope_normalised,"
                                             "morris_mu_star,morris_sigma"));
@@ -267,9 +269,11 @@ TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lon
 TEST_CASE("a failed point is journaled with its reason, the others run", "[calibrate][sweep]") {
   TempDir dir("failed");
   // The generation friction is searched ("auto"): porosity 0.25 is denser than the generator
-  // reaches (refused after the frictionless attempt), 0.45 is reached. About 1.5 s in all.
+  // reaches (refused after the frictionless attempt), 0.45 is reached within the tolerance this
+  // ~100-sphere sample's scatter allows. About 1.5 s in all.
   const json document = json::parse(R"({"base": {
-      "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45},
+      "sample": {"diameter_mm": 10, "height_mm": 20, "porosity": 0.45,
+                 "porosity_tolerance": 0.005},
       "test": {"confining_kPa": 100, "axial_strain_end_pct": 0.5, "measurement_radius_mm": 4}},
       "design": {"type": "grid"},
       "parameters": [{"key": "sample.porosity", "values": [0.25, 0.45]}]})");
@@ -280,7 +284,8 @@ TEST_CASE("a failed point is journaled with its reason, the others run", "[calib
   const std::string table = ReadText(dir.path() / "out" / "table.csv");
   CHECK_THAT(table,
              Catch::Contains("\n0,0.25,,,,,,,,,,,,,unreachable_porosity,\"sample.porosity = "
-                             "0.25 is denser than the compaction method reaches at 100 kPa: "));
+                             "0.25 is denser than the compaction method reaches at 100 kPa "
+                             "with kn 60000 N/m: "));
   CHECK_THAT(table, Catch::Contains(",completed,\n"));
   CHECK_FALSE(fs::exists(dir.path() / "out" / "sensitivity.csv"));  // grids have none
 }

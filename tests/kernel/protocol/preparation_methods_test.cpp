@@ -27,8 +27,11 @@ SampleOptions SmallFixedFriction(PreparationMethod method) {
 PreparedSample Prepare(const SampleOptions& sample, int threads) {
   EngineOptions engine;
   engine.threads = threads;
-  LinearContactParams wall = Model(6e4, 6e4 / 1.33, 0.0).linear;
-  return PrepareSample(sample, engine, wall, 100e3, ServoOptions(), nullptr);
+  const LinearContactParams contact = Model(6e4, 6e4 / 1.33, 0.5).linear;
+  LinearContactParams wall = contact;
+  wall.friction = 0.0;
+  return PrepareSample(sample, engine, contact, wall, 100e3, ServoOptions(), PreparationStart(),
+                       nullptr);
 }
 
 bool SameBits(const Packing& a, const Packing& b) {

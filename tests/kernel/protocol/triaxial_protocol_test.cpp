@@ -42,8 +42,9 @@ TriaxialOptions SmallTest() {
 std::shared_ptr<const Packing> SharedPacking() {
   static std::shared_ptr<const Packing> packing = [] {
     const TriaxialOptions o = SmallTest();
-    const PreparedSample p = PrepareSample(o.sample, o.engine, o.wall_contact,
-                                           o.confining_stress, o.servo, nullptr);
+    const PreparedSample p =
+        PrepareSample(o.sample, o.engine, o.contact.linear, o.wall_contact, o.confining_stress,
+                      o.servo, PreparationStart(), nullptr);
     REQUIRE(p.status == PreparationStatus::kReady);
     return std::make_shared<const Packing>(p.packing);
   }();
