@@ -1213,8 +1213,8 @@ DemSimulator::StartOrFailure DemSimulator::PrepareStart(const std::string& name,
     kernel::SavePacking(StartPath(path), *entry.start.compaction_start);
   }
   kernel::SavePacking(path, prepared.packing);
-  entry.start.porosity_shift = kernel::LearntPorosityShift(
-      prepared.packing, o.sample.method, o.sample.approach_normal_stiffness);
+  entry.start.porosity_shift = kernel::LearntPorosityShift(prepared.packing, o.sample.method,
+                                                           o.sample.approach_normal_stiffness);
   if (log) {
     log("packing " + name + ": " + std::to_string(prepared.packing.radii.size()) +
         " spheres, porosity " + Short(prepared.packing.porosity) + " (target " +

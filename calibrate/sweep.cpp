@@ -752,8 +752,8 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
             FormatValue(first.confining_stress / 1000.0) + " kPa)");
       }
       prepared[g] = kernel::PrepareSample(first.sample, engine, first.contact.linear,
-                                          first.wall_contact, first.confining_stress,
-                                          first.servo, kernel::PreparationStart(), proceed);
+                                          first.wall_contact, first.confining_stress, first.servo,
+                                          kernel::PreparationStart(), proceed);
     });
     for (std::size_t g = 0; g < shared.size(); ++g) {
       const std::vector<std::size_t>& members = *shared[g];

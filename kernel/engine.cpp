@@ -3,10 +3,10 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <map>
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <map>
 #include <numeric>
 #include <thread>
 #include <utility>

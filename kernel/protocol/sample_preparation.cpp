@@ -65,8 +65,7 @@ double OverlapScale(double confining_stress, double normal_stiffness, double mea
 
 double ModelOffset(double confining_stress, double normal_stiffness, double mean_diameter) {
   return kPorosityPerOverlapScale *
-         (OverlapScale(confining_stress, normal_stiffness, mean_diameter) -
-          kReferenceOverlapScale);
+         (OverlapScale(confining_stress, normal_stiffness, mean_diameter) - kReferenceOverlapScale);
 }
 
 double MeanDiameter(const SampleOptions& sample) { return sample.radius_min + sample.radius_max; }
@@ -80,10 +79,14 @@ struct Trial {
 
 PreparationStatus StatusOf(ConsolidationStatus status) {
   switch (status) {
-    case ConsolidationStatus::kConverged: return PreparationStatus::kReady;
-    case ConsolidationStatus::kNotConverged: return PreparationStatus::kNotConverged;
-    case ConsolidationStatus::kStopped: return PreparationStatus::kStopped;
-    case ConsolidationStatus::kUnstable: return PreparationStatus::kUnstable;
+    case ConsolidationStatus::kConverged:
+      return PreparationStatus::kReady;
+    case ConsolidationStatus::kNotConverged:
+      return PreparationStatus::kNotConverged;
+    case ConsolidationStatus::kStopped:
+      return PreparationStatus::kStopped;
+    case ConsolidationStatus::kUnstable:
+      return PreparationStatus::kUnstable;
   }
   return PreparationStatus::kUnstable;  // not reached
 }
@@ -134,9 +137,9 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
   const double max_speed =
       speed_factor * ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
   auto consolidate = [&]() {
-    const ConsolidationOutcome c = ConsolidateIsotropically(
-        engine.get(), confining_stress, servo, max_speed,
-        [&](long) { return !keep_going || keep_going(); });
+    const ConsolidationOutcome c =
+        ConsolidateIsotropically(engine.get(), confining_stress, servo, max_speed,
+                                 [&](long) { return !keep_going || keep_going(); });
     trial.steps += c.steps;
     trial.message = c.message;
     trial.status = StatusOf(c.status);
@@ -176,8 +179,7 @@ double LearntPorosityShift(const Packing& packing, PreparationMethod method,
                                                      mean_diameter);
 }
 
-PreparedSample MakeCompactionStart(const SampleOptions& sample,
-                                   const EngineOptions& engine_options,
+PreparedSample MakeCompactionStart(const SampleOptions& sample, const EngineOptions& engine_options,
                                    const LinearContactParams& wall, double confining_stress,
                                    const ServoOptions& servo,
                                    const std::function<bool()>& keep_going) {
@@ -197,8 +199,8 @@ PreparedSample MakeCompactionStart(const SampleOptions& sample,
   const double max_speed =
       ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
   bool stopped = false;
-  const ConsolidationOutcome c = ConsolidateIsotropically(
-      engine.get(), confining_stress, servo, max_speed, [&](long) {
+  const ConsolidationOutcome c =
+      ConsolidateIsotropically(engine.get(), confining_stress, servo, max_speed, [&](long) {
         stopped = keep_going && !keep_going();
         return !stopped && SamplePorosity(*engine) > start_porosity;
       });
@@ -312,9 +314,9 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       const bool measured = other.status == PreparationStatus::kReady;
       out.status = PreparationStatus::kUnreachablePorosity;
       out.message =
-          "sample.porosity = " + FormatValue(target) + " is " +
-          (too_dense ? "denser" : "looser") + " than the " + PreparationMethodName(sample.method) +
-          " method reaches at " + FormatValue(confining_stress * 1e-3) + " kPa with kn " +
+          "sample.porosity = " + FormatValue(target) + " is " + (too_dense ? "denser" : "looser") +
+          " than the " + PreparationMethodName(sample.method) + " method reaches at " +
+          FormatValue(confining_stress * 1e-3) + " kPa with kn " +
           FormatValue(contact.normal_stiffness) + " N/m: reachable range [" +
           (measured || too_dense ? FormatValue(densest) : std::string("?")) + ", " +
           (measured || too_loose ? FormatValue(loosest) : std::string("?")) + "] (" + friction +
@@ -344,10 +346,10 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   }
   out.status = PreparationStatus::kUnreachablePorosity;
   out.message = "sample.porosity = " + FormatValue(target) + ": no " +
-                PreparationFrictionName(sample.method) + " within " +
-                std::to_string(kMaxAttempts) + " attempts came within sample.porosity_tolerance = " +
-                FormatValue(tol) + " (closest " + FormatValue(best_porosity) +
-                " at friction " + FormatValue(best_friction) +
+                PreparationFrictionName(sample.method) + " within " + std::to_string(kMaxAttempts) +
+                " attempts came within sample.porosity_tolerance = " + FormatValue(tol) +
+                " (closest " + FormatValue(best_porosity) + " at friction " +
+                FormatValue(best_friction) +
                 "; a sample this size scatters by about that much between nearby frictions: " +
                 "a larger tolerance or sample reaches it)";
   return out;

@@ -112,8 +112,7 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
 // The compaction method's shared start: the sample's loose cloud compacted by the servo walls at
 // the approach contacts (SampleOptions::approach_normal_stiffness) until its porosity is below
 // target + kStartPorosityOffset, then brought to rest. Status kReady, or kStopped.
-PreparedSample MakeCompactionStart(const SampleOptions& sample,
-                                   const EngineOptions& engine_options,
+PreparedSample MakeCompactionStart(const SampleOptions& sample, const EngineOptions& engine_options,
                                    const LinearContactParams& wall, double confining_stress,
                                    const ServoOptions& servo,
                                    const std::function<bool()>& keep_going);

@@ -100,10 +100,10 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   std::shared_ptr<const Packing> packing = options.packing;
   if (!packing) {
     long prepared_steps = 0;
-    const PreparedSample prepared = PrepareSample(
-        options.sample, options.engine, options.contact.linear, options.wall_contact, sigma_c,
-        options.servo, options.preparation_start,
-        [&]() { return progress("preparation", ++prepared_steps, 0.0, 0.0, 0.0); });
+    const PreparedSample prepared =
+        PrepareSample(options.sample, options.engine, options.contact.linear, options.wall_contact,
+                      sigma_c, options.servo, options.preparation_start,
+                      [&]() { return progress("preparation", ++prepared_steps, 0.0, 0.0, 0.0); });
     result.preparation_attempts = prepared.attempts;
     result.generation_steps = prepared.total_steps;
     if (prepared.status != PreparationStatus::kReady) {

@@ -282,10 +282,9 @@ TEST_CASE("a failed point is journaled with its reason, the others run", "[calib
   CHECK(outcome.failed == 1);
   CHECK(outcome.completed == 1);
   const std::string table = ReadText(dir.path() / "out" / "table.csv");
-  CHECK_THAT(table,
-             Catch::Contains("\n0,0.25,,,,,,,,,,,,,unreachable_porosity,\"sample.porosity = "
-                             "0.25 is denser than the compaction method reaches at 100 kPa "
-                             "with kn 60000 N/m: "));
+  CHECK_THAT(table, Catch::Contains("\n0,0.25,,,,,,,,,,,,,unreachable_porosity,\"sample.porosity = "
+                                    "0.25 is denser than the compaction method reaches at 100 kPa "
+                                    "with kn 60000 N/m: "));
   CHECK_THAT(table, Catch::Contains(",completed,\n"));
   CHECK_FALSE(fs::exists(dir.path() / "out" / "sensitivity.csv"));  // grids have none
 }
