@@ -1150,7 +1150,15 @@ std::vector<SimulatedCondition> AverageOverPackings(
           std::max(mean.bonds.max_shear_force_N, s.bonds.max_shear_force_N);
       mean.result.bonds_installed += s.result.bonds_installed;
       mean.result.shear_steps += s.result.shear_steps;
+      mean.result.generation_steps += s.result.generation_steps;
+      mean.result.consolidation_steps += s.result.consolidation_steps;
+      mean.result.preparation_attempts.insert(mean.result.preparation_attempts.end(),
+                                              s.result.preparation_attempts.begin(),
+                                              s.result.preparation_attempts.end());
       mean.result.wall_time_s += s.result.wall_time_s;
+      mean.result.preparation_wall_time_s += s.result.preparation_wall_time_s;
+      mean.result.consolidation_wall_time_s += s.result.consolidation_wall_time_s;
+      mean.result.shear_wall_time_s += s.result.shear_wall_time_s;
     }
     mean.result.particles = static_cast<decltype(mean.result.particles)>(std::lround(particles));
   }

@@ -128,9 +128,10 @@ class DemSimulator {
 // packing (same order in each element of `per_packing`) averaged row by row at the first
 // packing's strains (the others interpolated linearly there; the mean ends at the shortest
 // curve's end strain, with a last row interpolated there), every curve column alike; bond
-// counts and shear steps summed, the largest forces the largest of any packing, consolidated
-// porosities and particle counts averaged, wall times summed; the other run facts (generation
-// and consolidation steps, generated porosity, time step) are the first packing's. A
+// counts, steps (preparation, consolidation, shear), preparation attempts and wall times summed
+// (what the candidate cost), the largest forces the largest of any packing, consolidated
+// porosities and particle counts averaged; the other run facts (generated porosity, time step,
+// porosity target and tolerance) are the first packing's. A
 // condition any of whose packings did not complete takes that packing's result (its failure).
 // One packing is returned unchanged.
 std::vector<SimulatedCondition> AverageOverPackings(

@@ -309,8 +309,22 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                                     bool complete) {
   int optimisation = 0, identifiability = 0, truth = 0, failed = 0;
   double evaluation_time = 0.0;  // over every resume: what the whole calibration cost
+  // Where the runs' steps and time went, summed over every journaled run: preparation (the
+  // density search from the shared start), consolidation with the model's contacts, shearing.
+  long preparation_steps = 0, consolidation_steps = 0, shear_steps = 0, attempts = 0, runs = 0;
+  double preparation_s = 0.0, consolidation_s = 0.0, shear_s = 0.0;
   for (const JournalRecord& r : result.records) {
     evaluation_time += r.wall_time_s;
+    for (const json& c : r.payload.value("conditions", json::array())) {
+      ++runs;
+      preparation_steps += c.value("preparation_steps", 0L);
+      consolidation_steps += c.value("consolidation_steps", 0L);
+      shear_steps += c.value("shear_steps", 0L);
+      attempts += c.value("preparation_attempts", 0L);
+      preparation_s += c.value("preparation_wall_time_s", 0.0);
+      consolidation_s += c.value("consolidation_wall_time_s", 0.0);
+      shear_s += c.value("shear_wall_time_s", 0.0);
+    }
     const std::string phase = r.payload.value("phase", "");
     // identifiability: the finite differences and the scatter packings.
     (phase == "optimisation" ? optimisation : phase == "truth" ? truth : identifiability) += 1;
@@ -389,6 +403,15 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                       {"optimizer_phases", phases},
                       {"wall_time_s", result.wall_time_s},
                       {"evaluations_wall_time_s", evaluation_time},
+                      {"run_cost",
+                       {{"runs", runs},
+                        {"preparation_attempts", attempts},
+                        {"preparation_steps", preparation_steps},
+                        {"consolidation_steps", consolidation_steps},
+                        {"shear_steps", shear_steps},
+                        {"preparation_wall_time_s", preparation_s},
+                        {"consolidation_wall_time_s", consolidation_s},
+                        {"shear_wall_time_s", shear_s}}},
                       {"notes", result.notes}};
   if (result.truth_record >= 0) {
     out["synthetic_truth"] = {
