@@ -1182,6 +1182,9 @@ kernel::LinearContactParams ApproachContacts(const kernel::SampleOptions& sample
 }
 
 std::string StartPath(const std::string& reference_path) { return reference_path + ".start"; }
+// What the reference preparation learnt, kept beside the start: the model shift every
+// candidate's search begins with, and the attempts it came from.
+std::string ShiftPath(const std::string& reference_path) { return reference_path + ".shift.json"; }
 
 }  // namespace
 
@@ -1210,26 +1213,53 @@ DemSimulator::StartOrFailure DemSimulator::PrepareStart(const std::string& name,
   const kernel::PreparedSample prepared =
       kernel::PrepareSample(o.sample, engine, ApproachContacts(o.sample), o.wall_contact,
                             o.confining_stress, o.servo, entry.start, keep_going);
-  entry.status = kernel::TriaxialStatusOf(prepared.status);
-  if (prepared.status != kernel::PreparationStatus::kReady) {
+  steps += prepared.total_steps;
+  // Only the shift is wanted: an attempt that missed the target (or a target these contacts
+  // cannot reach, where a candidate's may) measures it as well as one that met it.
+  if (prepared.attempts.empty()) {
+    entry.status = kernel::TriaxialStatusOf(prepared.status);
+    if (entry.status == kernel::TriaxialStatus::kCompleted) {
+      entry.status = kernel::TriaxialStatus::kUnreachablePorosity;
+    }
     entry.message = "preparation: " + prepared.message;
     return entry;
   }
-  steps += prepared.total_steps;
-  // The start first: a reference packing on disk says both are there.
+  const kernel::PreparationAttempt* closest = &prepared.attempts.front();
+  json attempts = json::array();
+  for (const kernel::PreparationAttempt& a : prepared.attempts) {
+    if (std::fabs(a.porosity - o.sample.porosity) <
+        std::fabs(closest->porosity - o.sample.porosity))
+      closest = &a;
+    attempts.push_back({{"friction", a.friction}, {"porosity_consolidated", a.porosity}});
+  }
+  const double mean_diameter = o.sample.radius_min + o.sample.radius_max;
+  entry.start.porosity_shift =
+      closest->porosity -
+      kernel::PreparationPorosityModel(o.sample.method, closest->friction, o.confining_stress,
+                                       o.sample.approach_normal_stiffness, mean_diameter);
+  // The start first: a shift file on disk says both are there.
   if (entry.start.compaction_start) {
     kernel::SavePacking(StartPath(path), *entry.start.compaction_start);
   }
-  kernel::SavePacking(path, prepared.packing);
-  entry.start.porosity_shift = kernel::LearntPorosityShift(prepared.packing, o.sample.method,
-                                                           o.sample.approach_normal_stiffness);
+  WriteFilesAtomically(
+      {{ShiftPath(path),
+        json{{"porosity_shift", entry.start.porosity_shift},
+             {"approach_kn_N_per_m", o.sample.approach_normal_stiffness},
+             {"attempts", attempts},
+             {"status",
+              prepared.status == kernel::PreparationStatus::kReady ? "ready" : prepared.message}}
+                .dump(1) +
+            "\n"}});
+  entry.status = kernel::TriaxialStatus::kCompleted;
   if (log) {
-    log("packing " + name + ": " + std::to_string(prepared.packing.radii.size()) +
-        " spheres, porosity " + Short(prepared.packing.porosity) + " (target " +
-        Short(o.sample.porosity) + ", preparation friction " +
-        Short(prepared.packing.generation_friction) + " at the approach contacts, model shift " +
-        Short(entry.start.porosity_shift) + "), " + std::to_string(steps) + " steps, " +
-        Short(SecondsSince(start)) + " s");
+    const std::size_t spheres = entry.start.compaction_start
+                                    ? entry.start.compaction_start->radii.size()
+                                    : prepared.packing.radii.size();
+    log("start " + name + ": " + std::to_string(spheres) +
+        " spheres; at the approach contacts preparation friction " + Short(closest->friction) +
+        " gave porosity " + Short(closest->porosity) + " (target " + Short(o.sample.porosity) +
+        "), model shift " + Short(entry.start.porosity_shift) + "; " + std::to_string(steps) +
+        " steps, " + Short(SecondsSince(start)) + " s");
   }
   return entry;
 }
@@ -1241,7 +1271,7 @@ void DemSimulator::PrepareMissingStarts(const std::vector<kernel::TriaxialOption
     const std::string name = PackingKey(*job_, conditions[c], c);
     const fs::path path = fs::path(options_.packing_folder) / name;
     // Conditions differing only in drainage share a start: prepare it once.
-    if (starts_.count(name) != 0 || fs::exists(path) ||
+    if (starts_.count(name) != 0 || fs::exists(ShiftPath(path.string())) ||
         std::find(names.begin(), names.end(), name) != names.end()) {
       continue;
     }
@@ -1280,7 +1310,7 @@ DemSimulator::StartOrFailure DemSimulator::StartFor(std::size_t condition,
   if (found != starts_.end()) return found->second;
   StartOrFailure entry;
   const fs::path path = fs::path(options_.packing_folder) / name;
-  if (!fs::exists(path)) {
+  if (!fs::exists(ShiftPath(path.string()))) {
     // Not prepared: the preparation was stopped.
     entry.status = kernel::TriaxialStatus::kStopped;
     entry.message = "preparation: stopped";
@@ -1291,8 +1321,8 @@ DemSimulator::StartOrFailure DemSimulator::StartFor(std::size_t condition,
     entry.start.compaction_start =
         std::make_shared<const kernel::Packing>(kernel::LoadPacking(StartPath(path.string())));
   }
-  entry.start.porosity_shift = kernel::LearntPorosityShift(
-      kernel::LoadPacking(path.string()), o.sample.method, o.sample.approach_normal_stiffness);
+  std::ifstream shift_in(ShiftPath(path.string()));
+  entry.start.porosity_shift = json::parse(shift_in).at("porosity_shift").get<double>();
   starts_[name] = entry;
   return entry;
 }

@@ -88,8 +88,9 @@ struct DemSimulatorOptions {
 // condition out of it fails with its reason). What every candidate shares, per condition and
 // packing seed, is made once, saved in the packing folder and reused (common random numbers):
 // the compaction's start (the cloud compacted to near its target, kernel::MakeCompactionStart)
-// and a reference packing prepared from it at the approach contacts, whose measured porosity
-// gives every candidate's density search its starting shift (kernel::LearntPorosityShift).
+// and what a reference preparation from it at the approach contacts measured: the shift of the
+// porosity model that every candidate's density search starts from (kept beside the start as
+// <name>.shift.json; a target those contacts cannot reach still measures it).
 // The conditions of a candidate run in one RunTriaxialBatch; contact forces are sampled at
 // kForceSamples strains per test.
 class DemSimulator {
@@ -108,9 +109,9 @@ class DemSimulator {
   // disk, several at once (each is the same whatever the split).
   void PrepareMissingStarts(const std::vector<kernel::TriaxialOptions>& conditions);
   using Logger = std::function<void(const std::string&)>;
-  // Makes one condition's compaction start (saved as `path` + ".start") and reference packing
-  // (saved as `path`); remembers nothing (runs on a worker thread; `log` must be safe to call
-  // from it).
+  // Makes one condition's compaction start (saved as `path` + ".start") and its model shift
+  // (`path` + ".shift.json"); remembers nothing (runs on a worker thread; `log` must be safe to
+  // call from it).
   StartOrFailure PrepareStart(const std::string& name, const std::string& path,
                               const kernel::TriaxialOptions& options, int threads,
                               const Logger& log) const;

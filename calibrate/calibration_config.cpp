@@ -776,6 +776,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   fingerprinted["identifiability"].erase("max_relative_uncertainty");
   // The scatter seeds add evaluations at other points; they change none.
   fingerprinted["identifiability"].erase("scatter_seeds");
+  // The sample preparation is part of what a journal's numbers mean: since packings are made
+  // with each candidate's contacts, a journal of the earlier pipeline (packings made at a fixed
+  // stiffness, re-consolidated by every candidate) must not resume into this one.
+  fingerprinted["preparation"] = "candidate_contacts";
   job.fingerprint = "triaxcal-calibration/1:" + Fnv1a64Hex(fingerprinted.dump());
   return job;
 }

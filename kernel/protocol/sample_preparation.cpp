@@ -169,16 +169,6 @@ double PreparationPorosityModel(PreparationMethod method, double friction, doubl
          ModelOffset(confining_stress, normal_stiffness, mean_diameter);
 }
 
-double LearntPorosityShift(const Packing& packing, PreparationMethod method,
-                           double normal_stiffness) {
-  double diameter_sum = 0.0;
-  for (const double r : packing.radii) diameter_sum += 2.0 * r;
-  const double mean_diameter = diameter_sum / std::max<std::size_t>(1, packing.radii.size());
-  return packing.porosity - PreparationPorosityModel(method, packing.generation_friction,
-                                                     packing.confining_stress, normal_stiffness,
-                                                     mean_diameter);
-}
-
 PreparedSample MakeCompactionStart(const SampleOptions& sample, const EngineOptions& engine_options,
                                    const LinearContactParams& wall, double confining_stress,
                                    const ServoOptions& servo,

@@ -68,8 +68,8 @@ struct PreparationStart {
   // The cloud compacted to porosity target + kStartPorosityOffset at the approach contacts
   // (MakeCompactionStart). Null: the preparation makes its own.
   std::shared_ptr<const Packing> compaction_start;
-  // Measured minus modelled porosity of an earlier preparation of this sample
-  // (LearntPorosityShift). NaN: none; the search starts from the model itself.
+  // Measured minus modelled porosity (PreparationPorosityModel) of an earlier preparation of
+  // this sample. NaN: none; the search starts from the model itself.
   double porosity_shift = NAN;
 };
 
@@ -78,11 +78,6 @@ struct PreparationStart {
 // normal stiffness `normal_stiffness` (N/m) between spheres of mean diameter `mean_diameter` (m).
 double PreparationPorosityModel(PreparationMethod method, double friction, double confining_stress,
                                 double normal_stiffness, double mean_diameter);
-
-// How far a packing prepared by the search lies from that model (its porosity minus the model's
-// at its own friction): the shift the next search on the same sample starts from.
-double LearntPorosityShift(const Packing& packing, PreparationMethod method,
-                           double normal_stiffness);
 
 enum class PreparationStatus { kReady, kUnreachablePorosity, kNotConverged, kStopped, kUnstable };
 
