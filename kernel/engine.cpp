@@ -127,20 +127,46 @@ std::int32_t Engine::IndexOfId(std::int32_t id) const {
 }
 
 double Engine::CriticalTimeStep() const {
-  double m_min = std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; i < particles_.size(); ++i) m_min = std::min(m_min, particles_.mass(i));
-  double k_max = std::max(model_.linear.normal_stiffness, model_.linear.shear_stiffness);
-  for (int w = 0; w < wall_count(); ++w) {
-    k_max = std::max({k_max, WallParams(w).normal_stiffness, WallParams(w).shear_stiffness});
+  // One contact, the other end held (a wall, or a much heavier neighbour), on a sphere of mass m,
+  // inertia I and radius r, with the contact point at r from its centre:
+  // - normal: m u'' = -kn u, so omega^2 = kn / m;
+  // - tangential: the spring stretches by delta = u + r theta (translation u of the centre across
+  //   the normal, rotation theta about the axis normal to both), so m u'' = -ks delta and
+  //   I theta'' = -r ks delta give delta'' = -ks (1 / m + r^2 / I) delta:
+  //   omega^2 = ks (1 + m r^2 / I) / m = 3.5 ks / m for a solid sphere (I = 0.4 m r^2). (With
+  //   the centre held by other contacts, rotation alone gives ks r^2 / I = 2.5 ks / m, slower
+  //   than the free sphere's coupled mode.) The other combination, rolling (delta = 0), has no
+  //   stiffness.
+  // So the tangential mode is the faster one whenever kn / ks < 1 + m r^2 / I = 3.5, as with
+  // the paper's kn / ks = 1.33 (omega 1.62 times the normal one). The contact point is a little
+  // nearer the centre (r - overlap / 2), which only lowers the frequency: r bounds it. Both the
+  // particle law and every wall's law count; a wall does not move, so for it the model is exact
+  // (tests/kernel/engine_physics_test.cpp steps a sphere on a plane either side of 2 / omega).
+  // A pair of free spheres vibrates sqrt(2) times faster and a particle with several contacts
+  // faster still: the safety factor and the contact network's limit (kernel/measure/stability.h)
+  // are for those.
+  std::vector<const LinearContactParams*> laws = {&model_.linear};
+  for (int w = 0; w < wall_count(); ++w) laws.push_back(&WallParams(w));
+  // sqrt(m / k) = 1 / omega, as sqrt(m_min / k_max) was written before rotation counted: where
+  // the normal mode is the faster one the step keeps its bits.
+  double critical = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < particles_.size(); ++i) {
+    const double m = particles_.mass(i), r = particles_.radius[i];
+    const double rotation_factor = 1.0 + m * r * r * particles_.inv_inertia[i];
+    for (const LinearContactParams* law : laws) {
+      const double k = std::max(law->normal_stiffness, rotation_factor * law->shear_stiffness);
+      critical = std::min(critical, std::sqrt(m / k));
+    }
   }
-  return std::sqrt(m_min / k_max);
+  return critical;
 }
 
 void Engine::SetTimeStep(double dt) {
   const double critical = CriticalTimeStep();
   if (!(dt > 0.0 && dt <= critical)) {
     throw ConfigError("engine.time_step = " + FormatValue(dt) + " s: must be in (0, " +
-                      FormatValue(critical) + "] (critical step sqrt(m_min / k_max))");
+                      FormatValue(critical) +
+                      "] (critical step 1 / omega of one contact, rotation included)");
   }
   time_step_ = dt;
 }

@@ -28,8 +28,9 @@
 namespace triaxcal::kernel {
 
 struct EngineOptions {
-  // Time step as a fraction of the critical estimate sqrt(m_min / k_max) (FACTS.md, "Scale of
-  // one simulated test"); 0.2 leaves room for the several contacts a particle carries.
+  // Time step as a fraction of the critical estimate CriticalTimeStep() (FACTS.md, "Scale of
+  // one simulated test", with rotation); 0.2 leaves room for the several contacts a particle
+  // carries.
   double time_step_safety = 0.2;
   // Fixed time step, s; 0 = safety * critical. A value above critical is refused.
   double time_step = 0.0;
@@ -87,8 +88,11 @@ class Engine {
     for (long s = 0; s < steps; ++s) Step();
   }
 
-  // Critical time step estimate sqrt(m_min / k_max), s, over the current particles and all
-  // contact stiffnesses (particles and walls).
+  // Critical time step estimate, s: 1 / omega of the fastest one-contact mode of any current
+  // particle with the particle law or any wall's law, rotation included: sqrt(m / k) with
+  // k = max(kn, (1 + m r^2 / I) ks), i.e. max(kn, 3.5 ks) for a solid sphere (the derivation
+  // is in engine.cpp). It counts one contact only: the network limit of several
+  // (kernel/measure/stability.h) is lower. Infinite without particles.
   double CriticalTimeStep() const;
   // The step in use; fixed at the first Step() or by SetTimeStep()/ResetTimeStep().
   double time_step() const { return time_step_; }

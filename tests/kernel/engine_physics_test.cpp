@@ -2,6 +2,7 @@
 // pair, resting contact, and conservation laws. Each tolerance states its reason.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <limits>
 
 #include "kernel/measure/measurements.h"
 #include "tests/kernel/test_helpers.h"
@@ -228,8 +229,87 @@ TEST_CASE("a time step above critical is refused with the limit in the message",
   Engine engine(UndampedOptions(0.0), Model(kKn, kKn / 1.33, 0.5));
   engine.AddParticle(Vec3(), kRadius, kDensity);
   const double critical = engine.CriticalTimeStep();
-  CHECK(critical == Approx(std::sqrt(SphereMass(kRadius) / kKn)).epsilon(1e-12));
   CHECK_THROWS_WITH(engine.SetTimeStep(1.5 * critical),
                     Catch::Contains("engine.time_step") && Catch::Contains("critical"));
   CHECK_NOTHROW(engine.SetTimeStep(0.5 * critical));
+}
+
+TEST_CASE("the critical step is 1 / omega of the fastest one-contact mode, rotation included",
+          "[kernel][validation]") {
+  // omega^2 = max(kn, (1 + m r^2 / I) ks) / m with I = 0.4 m r^2 (engine.cpp): 3.5 ks / m once
+  // kn / ks < 3.5. Only round-off separates the formula from the code: 1e-12.
+  const double mass = SphereMass(kRadius);
+  auto critical = [&](double kn, double ks, const PlaneWall* wall) {
+    Engine engine(UndampedOptions(0.0), Model(kn, ks, 0.5));
+    if (wall) engine.AddPlane(*wall);
+    engine.AddParticle(Vec3(0, 0, 1e-2), 1.2 * kRadius, kDensity);  // the heavier one
+    engine.AddParticle(Vec3(), kRadius, kDensity);
+    return engine.CriticalTimeStep();
+  };
+  SECTION("kn / ks = 1.33: the tangential spring and rotation, 1.62 times faster than normal") {
+    CHECK(critical(kKn, kKn / 1.33, nullptr) ==
+          Approx(std::sqrt(mass / (3.5 * kKn / 1.33))).epsilon(1e-12));
+  }
+  SECTION("kn / ks = 5: the normal spring, sqrt(m_min / kn), bit for bit as before") {
+    CHECK(critical(kKn, kKn / 5.0, nullptr) == std::sqrt(mass / kKn));
+  }
+  SECTION("a stiffer wall sets it, its shear spring with rotation too") {
+    PlaneWall wall;
+    wall.contact.normal_stiffness = 2.0 * kKn;
+    wall.contact.shear_stiffness = 2.0 * kKn;  // 3.5 x 2 kn: the fastest
+    CHECK(critical(kKn, kKn / 5.0, &wall) == Approx(std::sqrt(mass / (7.0 * kKn))).epsilon(1e-12));
+    wall.contact.shear_stiffness = 0.1 * kKn;  // now its normal spring, 2 kn
+    CHECK(critical(kKn, kKn / 5.0, &wall) == Approx(std::sqrt(mass / (2.0 * kKn))).epsilon(1e-12));
+  }
+  SECTION("no particles: no limit") {
+    Engine engine(UndampedOptions(0.0), Model(kKn, kKn, 0.5));
+    CHECK(engine.CriticalTimeStep() == std::numeric_limits<double>::infinity());
+  }
+}
+
+TEST_CASE("a sphere on a plane rocks stably just below 2 x the critical step, not just above",
+          "[kernel][physics]") {
+  // One sticking wall contact, kn / ks = 1.33: the fastest mode is the shear spring against the
+  // rotation it drives, omega^2 = 3.5 ks / m (the normal mode, kn / m, is 1.62 times slower).
+  // The critical step is 1 / omega, and central differences are stable up to 2 / omega: at
+  // 0.97 of that the motion stays bounded, at 1.03 it grows by ~1.6 a step. The contact point is
+  // at r - m g / (2 kn), 1e-6 r nearer the centre than the formula's r: negligible against 3 %.
+  const double g = 9.81, ks = kKn / 1.33;
+  const double mass = SphereMass(kRadius);
+  auto largest_energy_ratio = [&](double step_over_limit) {
+    EngineOptions options = UndampedOptions(0.0);
+    options.gravity = Vec3(0, 0, -g);
+    Engine engine(options, Model(kKn, ks, 0.5));
+    PlaneWall floor;
+    floor.contact.normal_stiffness = kKn;
+    floor.contact.shear_stiffness = ks;
+    floor.contact.friction = 1e6;  // sticks: the linear spring is the whole law
+    floor.name = "floor";
+    engine.AddPlane(floor);
+    engine.AddParticle(Vec3(0, 0, kRadius - mass * g / kKn), kRadius, kDensity);
+    const double critical = engine.CriticalTimeStep();
+    REQUIRE(critical == Approx(std::sqrt(mass / (3.5 * ks))).epsilon(1e-12));
+    // The engine refuses any step above 1 / omega, so the step stays at that and the shear
+    // springs stiffen instead (omega dt depends on ks dt^2 only); the normal spring and with it
+    // the resting overlap stay, at omega_n dt = sqrt(1.33 / 3.5) = 0.62.
+    engine.SetTimeStep(critical);
+    const double scale = (2.0 * step_over_limit) * (2.0 * step_over_limit);
+    ContactModel stiffer = engine.contact_model();
+    stiffer.linear.shear_stiffness *= scale;
+    engine.set_contact_model(stiffer);
+    engine.planes()[0].contact.shear_stiffness *= scale;
+    engine.Run(1);
+    engine.particles().velocity[0] = Vec3(1e-6, 0, 0);  // a small push along the floor
+    const double initial = KineticEnergy(engine);
+    double largest = initial;
+    for (int k = 0; k < 400; ++k) {
+      engine.Step();
+      largest = std::max(largest, KineticEnergy(engine));
+    }
+    return largest / initial;
+  };
+  // Bounded: the half-step kinetic energy of a leapfrog oscillator swings more near its limit
+  // (up to ~1 / (1 - (omega dt / 2)^2), 17 at 0.97); unstable: 1.6^400.
+  CHECK(largest_energy_ratio(0.97) < 50.0);
+  CHECK(largest_energy_ratio(1.03) > 1e10);
 }
