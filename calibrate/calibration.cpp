@@ -354,6 +354,9 @@ json Calibration::ConditionPayload(std::size_t c, const SimulatedCondition& sim,
   p["consolidation_wall_time_s"] = r.consolidation_wall_time_s;
   p["shear_wall_time_s"] = r.shear_wall_time_s;
   p["shear_steps"] = r.shear_steps;
+  p["time_step_s"] = r.time_step;
+  p["time_step_limit_s"] = r.time_step_limit;  // 0: shearing did not start
+  p["time_step_over_limit"] = r.time_step_over_limit;
   p["bonds_installed"] = sim.bonds.bonds_installed;
   p["bonds_broken_tensile"] = sim.bonds.broken_tensile;
   p["bonds_broken_shear"] = sim.bonds.broken_shear;
@@ -1138,6 +1141,11 @@ std::vector<SimulatedCondition> AverageOverPackings(
       mean.result.porosity_consolidated += s.result.porosity_consolidated / n;
       particles += static_cast<double>(s.result.particles) / n;
       if (k == 0) continue;
+      if (s.result.time_step_over_limit > mean.result.time_step_over_limit) {  // nearest its limit
+        mean.result.time_step = s.result.time_step;
+        mean.result.time_step_limit = s.result.time_step_limit;
+        mean.result.time_step_over_limit = s.result.time_step_over_limit;
+      }
       mean.bonds.bonds_installed += s.bonds.bonds_installed;
       mean.bonds.broken_tensile += s.bonds.broken_tensile;
       mean.bonds.broken_shear += s.bonds.broken_shear;

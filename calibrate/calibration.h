@@ -130,8 +130,9 @@ class DemSimulator {
 // curve's end strain, with a last row interpolated there), every curve column alike; bond
 // counts, steps (preparation, consolidation, shear), preparation attempts and wall times summed
 // (what the candidate cost), the largest forces the largest of any packing, consolidated
-// porosities and particle counts averaged; the other run facts (generated porosity, time step,
-// porosity target and tolerance) are the first packing's. A
+// porosities and particle counts averaged; the other run facts (generated porosity, porosity
+// target and tolerance) are the first packing's; the time step, its limit and their ratio are
+// those of the packing whose step is nearest its limit. A
 // condition any of whose packings did not complete takes that packing's result (its failure).
 // One packing is returned unchanged.
 std::vector<SimulatedCondition> AverageOverPackings(

@@ -18,6 +18,7 @@
 #include "calibrate/input_file.h"
 #include "kernel/core/constants.h"
 #include "kernel/core/error.h"
+#include "kernel/measure/stability.h"
 
 namespace triaxcal::calibrate {
 namespace {
@@ -516,7 +517,8 @@ void ParseEngine(const Section& s, RunConfig* config) {
   RequireNonNegative(s.KeyPath("time_step_s"), o.time_step);
   double& fraction = config->base.time_step_limit_fraction;
   fraction = s.Number("time_step_limit_fraction", 0.0);
-  RequireInRange(s.KeyPath("time_step_limit_fraction"), fraction, 0.0, 1.0);
+  // Above the stability check's margin the first check would refuse the step it sets.
+  RequireInRange(s.KeyPath("time_step_limit_fraction"), fraction, 0.0, kernel::kStabilityMargin);
   if (fraction > 0.0 && o.time_step > 0.0) {
     throw ConfigError(s.KeyPath("time_step_limit_fraction") + " = " + FormatValue(fraction) +
                       " and " + s.KeyPath("time_step_s") + " = " + FormatValue(o.time_step) +

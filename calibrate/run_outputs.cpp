@@ -97,9 +97,15 @@ ordered_json SummaryDefinitions() {
        "largest stable time step of the contact network: 2 / omega_max (all touching or bonded "
        "contacts and walls as linear springs, rotation included; Lanczos), lowered for local "
        "and viscous damping; the smallest over the shear checks (first step, every " +
-           std::to_string(kernel::kStabilityCheckInterval) +
-           " steps, last). Above it the run is unstable (it ends so); "
-           "time_step_over_stability_limit is time_step_s over it"},
+           Cell(100.0 * kernel::kStabilityCheckStrain) +
+           " % of axial strain, last); time_step_over_stability_limit is time_step_s over it"},
+      {"time_step_limit_s",
+       "largest time step the run accepts: the smaller of the one-contact critical step "
+       "(rotation included) and " +
+           Cell(kernel::kStabilityMargin) +
+           " x stability_limit_s (a margin for the network stiffening between checks and for "
+           "the damping estimate); a check that finds the step above it ends the run as "
+           "unstable. time_step_over_limit is time_step_s over it: at most 1 in a completed run"},
       {"porosity_consolidated",
        "1 - the space the solid takes between the walls / that space's volume: the spheres' "
        "volume less their overlaps with each other (lenses) and with the walls (caps)"},
@@ -354,6 +360,9 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
       {"time_step_s", UnlessZero(result.time_step)},
       {"stability_limit_s", UnlessZero(result.stability_limit)},
       {"time_step_over_stability_limit", step_over_limit},
+      {"time_step_limit_s", UnlessZero(result.time_step_limit)},
+      {"time_step_over_limit", UnlessZero(result.time_step_over_limit)},
+      {"stability_checks", result.stability_checks},
       {"axial_strain_rate_per_s", UnlessZero(result.axial_strain_rate)},
       {"confining_consolidated_kPa",
        UnlessZero(ToKilopascals(result.confining_stress_consolidated))},

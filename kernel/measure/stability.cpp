@@ -121,6 +121,32 @@ void NetworkStiffness::Apply(const Eigen::VectorXd& x, Eigen::VectorXd* y) const
   }
 }
 
+double NetworkStiffness::GershgorinBound() const {
+  // Per spring and end: the diagonal block's top eigenvalue (normal kn / m, across the normal
+  // ks (1 / m + a^2 / I): the spring's translation and rotation rows of B^T D B, B the
+  // displacement map of Apply), then each particle's block row sum.
+  auto one_end = [](const Spring& s, double inv_sqrt_mass, double inv_sqrt_inertia, double arm) {
+    const double inv_m = inv_sqrt_mass * inv_sqrt_mass;
+    const double turn = arm * inv_sqrt_inertia;
+    return std::max(s.kn * inv_m, s.ks * (inv_m + turn * turn));
+  };
+  std::vector<double> row(inv_sqrt_mass_.size(), 0.0);
+  for (const Spring& s : springs_) {
+    const double wi = one_end(s, inv_sqrt_mass_[s.i], inv_sqrt_inertia_[s.i], s.arm_i);
+    if (s.j < 0) {
+      row[s.i] += wi;
+      continue;
+    }
+    const double wj = one_end(s, inv_sqrt_mass_[s.j], inv_sqrt_inertia_[s.j], s.arm_j);
+    const double coupling = std::sqrt(wi * wj);
+    row[s.i] += wi + coupling;
+    row[s.j] += wj + coupling;
+  }
+  double bound = 0.0;
+  for (double r : row) bound = std::max(bound, r);
+  return bound;
+}
+
 NetworkStability NetworkStabilityLimit(const Engine& engine, int max_iterations,
                                        double relative_tolerance) {
   const NetworkStiffness a(engine);
@@ -129,6 +155,7 @@ NetworkStability NetworkStabilityLimit(const Engine& engine, int max_iterations,
   out.limit_s = out.undamped_limit_s = std::numeric_limits<double>::infinity();
   const long n = a.dimension();
   if (a.springs() == 0 || n == 0) return out;
+  out.omega_bound_rad_s = std::sqrt(a.GershgorinBound());
 
   // A fixed pseudo-random start: it has a component along every mode (with probability one),
   // and the same state always gives the same answer.
@@ -177,19 +204,21 @@ NetworkStability NetworkStabilityLimit(const Engine& engine, int max_iterations,
 std::string UnstableStepMessage(const Engine& engine, const NetworkStability& network,
                                 const std::string& stage) {
   const double dt = engine.time_step();
-  if (dt <= network.limit_s) return "";
+  const double accepted = AcceptedStepLimit(network);
+  if (dt <= accepted) return "";
   const EngineOptions& options = engine.options();
   const std::string setting =
       options.time_step > 0.0
           ? "engine.time_step (now " + FormatValue(options.time_step) + " s; at most " +
-                FormatValue(network.limit_s) + " s for these contacts)"
+                FormatValue(accepted) + " s for these contacts)"
           : "engine.time_step_safety (now " + FormatValue(options.time_step_safety) +
-                "; at most about " + FormatValue(options.time_step_safety * network.limit_s / dt) +
+                "; at most about " + FormatValue(options.time_step_safety * accepted / dt) +
                 " for these contacts; default 0.2)";
   return "time step " + FormatValue(dt) + " s above the stability limit " +
          FormatValue(network.limit_s) + " s (2 / omega_max of the contact network, " +
-         std::to_string(network.springs) + " contact springs) during " + stage + ": lower " +
-         setting;
+         std::to_string(network.springs) + " contact springs) x the margin " +
+         FormatValue(kStabilityMargin) + " = " + FormatValue(accepted) + " s during " + stage +
+         ": lower " + setting;
 }
 
 }  // namespace triaxcal::kernel

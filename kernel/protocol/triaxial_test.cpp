@@ -46,7 +46,9 @@ void TriaxialOptions::Validate() const {
   sample.Validate();
   engine.Validate();
   contact.Validate();
-  RequireInRange("engine.time_step_limit_fraction", time_step_limit_fraction, 0.0, 1.0);
+  // Above the margin the first check would refuse the step it sets.
+  RequireInRange("engine.time_step_limit_fraction", time_step_limit_fraction, 0.0,
+                 kStabilityMargin);
   if (time_step_limit_fraction > 0.0 && engine.time_step > 0.0) {
     throw ConfigError("engine.time_step_limit_fraction = " + FormatValue(time_step_limit_fraction) +
                       " and a fixed engine.time_step both choose the time step: set one");
@@ -87,6 +89,11 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   auto finish = [&](TriaxialStatus status, const std::string& message) {
     result.status = status;
     result.message = message;
+    if (result.stability_checks > 0 && result.time_step > 0.0) {
+      result.time_step_limit =
+          std::min(result.critical_time_step, kStabilityMargin * result.stability_limit);
+      result.time_step_over_limit = result.time_step / result.time_step_limit;
+    }
     result.wall_time_s = omp_get_wtime() - start;
     if (shear_start_time_s >= 0.0) result.shear_wall_time_s = omp_get_wtime() - shear_start_time_s;
     const double steps = static_cast<double>(result.generation_steps +
@@ -135,6 +142,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
     }
   }
   result.time_step = engine->time_step();
+  result.critical_time_step = engine->CriticalTimeStep();
   if (options.porosity_from_packing) {
     // Measured as every other porosity, the overlaps' volume subtracted (which a file's reader,
     // without contacts, cannot).
@@ -287,6 +295,16 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   };
   take_snapshots(0.0);
   double next_output = options.output_interval;
+  // The shear checks: the smallest limit met and the step against it go into the result.
+  double checked_strain = 0.0;
+  auto check_stability = [&]() {
+    const NetworkStability network = NetworkStabilityLimit(*engine);
+    result.stability_limit = result.stability_checks == 0
+                                 ? network.limit_s
+                                 : std::min(result.stability_limit, network.limit_s);
+    ++result.stability_checks;
+    return UnstableStepMessage(*engine, network, "shearing");
+  };
   long step = 0;
   while (true) {
     const double strain = (h0 - gauge.height()) / h0;
@@ -312,12 +330,11 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
                       "non-finite stress at axial strain " + FormatValue(now));
       }
     }
-    if (step == 1 || step % kStabilityCheckInterval == 0) {
-      // The first shear step checks the network with its bonds, which count as springs.
-      const NetworkStability network = NetworkStabilityLimit(*engine);
-      result.stability_limit =
-          step == 1 ? network.limit_s : std::min(result.stability_limit, network.limit_s);
-      const std::string unstable = UnstableStepMessage(*engine, network, "shearing");
+    // The first shear step checks the network with its bonds, which count as springs; then
+    // every kStabilityCheckStrain of strain (stability.h: the network changes with the strain).
+    if (step == 1 || now - checked_strain >= kStabilityCheckStrain) {
+      checked_strain = now;
+      const std::string unstable = check_stability();
       if (!unstable.empty()) return finish(TriaxialStatus::kUnstable, unstable);
     }
     if (step % kObserverInterval == 0) {
@@ -330,7 +347,8 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
       }
     }
   }
-  result.stability_limit = std::min(result.stability_limit, NetworkStabilityLimit(*engine).limit_s);
+  const std::string unstable = check_stability();
+  if (!unstable.empty()) return finish(TriaxialStatus::kUnstable, unstable);
   return finish(TriaxialStatus::kCompleted, "completed");
 }
 

@@ -41,8 +41,9 @@ struct TriaxialOptions {
   EngineOptions engine;
   // > 0: after the engine is built on the prepared packing, its time step is this fraction of
   // the contact network's stability limit there (kernel/measure/stability.h) instead of
-  // engine.time_step_safety x sqrt(m_min / k_max) (which the preparation keeps using); the
-  // checks during the test refuse a step the contacts outgrow. 0 = off.
+  // engine.time_step_safety x Engine::CriticalTimeStep() (which the preparation keeps using);
+  // the checks during the test refuse a step the contacts outgrow. 0 = off; at most
+  // kStabilityMargin (0.9), above which the first check would refuse it.
   double time_step_limit_fraction = 0.0;
   // Particle-particle contacts (kn, ks, friction, dashpots) and bond strengths; bond strength 0
   // means no bonds.
@@ -147,10 +148,18 @@ struct TriaxialResult {
   long shear_steps = 0;
   long bonds_installed = 0;
   double time_step = 0.0;                 // s
+  // The engine's one-contact estimate on the consolidation engine (Engine::CriticalTimeStep), s.
+  double critical_time_step = 0.0;
   // The contact network's stability limit 2 / omega_max (kernel/measure/stability.h), the
-  // smallest of those checked while shearing (first step, every kStabilityCheckInterval, last),
-  // s; 0 if shearing did not start.
+  // smallest of those checked while shearing (first step, every kStabilityCheckStrain of axial
+  // strain, last; an unstable run's last check included), s; 0 if shearing did not start.
   double stability_limit = 0.0;
+  int stability_checks = 0;
+  // The largest step these checks accept, s: the smaller of critical_time_step and
+  // kStabilityMargin x stability_limit; and time_step over it (<= 1 in a completed run, > 1
+  // where a check ended the run). Both 0 if shearing did not start.
+  double time_step_limit = 0.0;
+  double time_step_over_limit = 0.0;
   double axial_strain_rate = 0.0;         // 1/s
   double confining_stress_consolidated = 0.0;  // mean radial stress at the end of consolidation
   // The consolidated sample's homogeneity and fabric, just before shearing.

@@ -115,6 +115,10 @@ ConditionSimulator MakeFake(const CalibrationJob& job, FakeDem* fake) {
       if (v[0] > fake->fail_above) {
         r.status = kernel::TriaxialStatus::kUnstable;
         r.message = "fake: unstable above friction " + FormatValue(fake->fail_above);
+        // As a shear check that refused the step records it: above its accepted limit.
+        r.time_step = 3e-6;
+        r.time_step_limit = 2.5e-6;
+        r.time_step_over_limit = 1.2;
         continue;
       }
       const double sigma = job.conditions[c].confining_stress;
@@ -137,6 +141,9 @@ ConditionSimulator MakeFake(const CalibrationJob& job, FakeDem* fake) {
       r.status = kernel::TriaxialStatus::kCompleted;
       r.message = "completed";
       r.particles = 250;
+      r.time_step = 1e-6;
+      r.time_step_limit = 2.5e-6;
+      r.time_step_over_limit = 0.4;
       r.bonds_installed = v[3] > 0.0 ? 500 : 0;
       out[c].bonds.bonds_installed = r.bonds_installed;
       out[c].bonds.max_bond_tension_N = 0.3;
@@ -559,6 +566,12 @@ TEST_CASE("failed simulations are journaled with their reason and penalised",
   const CalibrationResult result = Calibrate(job, &fake, out.str());
   int failed = 0;
   for (const JournalRecord& r : result.records) {
+    // Every condition's journal entry records the step against its limit, failed or not.
+    for (const json& c : r.payload["conditions"]) {
+      CHECK(c["time_step_s"].get<double>() == (r.status == "failed" ? 3e-6 : 1e-6));
+      CHECK(c["time_step_limit_s"].get<double>() == 2.5e-6);
+      CHECK(c["time_step_over_limit"].get<double>() == (r.status == "failed" ? 1.2 : 0.4));
+    }
     if (r.status != "failed") continue;
     ++failed;
     CHECK(r.value == job.objective.failure_penalty);

@@ -312,8 +312,8 @@ TEST_CASE("values out of range are rejected naming key, value and range", "[cali
   CHECK(ErrorOf(R"({"engine": {"threads": -1}})") ==
         "engine.threads = -1: must be an integer in [0, 1024]");
   CHECK(ErrorOf(R"({"engine": {"skin_mm": 0}})") == "engine.skin_mm = 0: must be > 0");
-  CHECK(ErrorOf(R"({"engine": {"time_step_limit_fraction": 1.5}})") ==
-        "engine.time_step_limit_fraction = 1.5: must be in [0, 1]");
+  CHECK(ErrorOf(R"({"engine": {"time_step_limit_fraction": 0.95}})") ==
+        "engine.time_step_limit_fraction = 0.95: must be in [0, 0.9]");
   CHECK(ErrorOf(R"({"engine": {"time_step_limit_fraction": 0.8, "time_step_s": 1e-7}})") ==
         "engine.time_step_limit_fraction = 0.8 and engine.time_step_s = 1e-07 both choose the "
         "time step: set one of them");

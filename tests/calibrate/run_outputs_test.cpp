@@ -49,6 +49,9 @@ kernel::TriaxialResult FixtureResult(kernel::Drainage drainage = kernel::Drainag
   result.shear_steps = 800;
   result.time_step = 2e-6;
   result.stability_limit = 5e-6;
+  result.stability_checks = 7;
+  result.time_step_limit = 4.5e-6;
+  result.time_step_over_limit = 2e-6 / 4.5e-6;
   result.axial_strain_rate = 2.5;
   result.confining_stress_consolidated = 100e3;
   result.wall_time_s = 2.0;
@@ -172,6 +175,9 @@ TEST_CASE("summary.json has every documented key and the fixture's values",
                           "time_step_s",
                           "stability_limit_s",
                           "time_step_over_stability_limit",
+                          "time_step_limit_s",
+                          "time_step_over_limit",
+                          "stability_checks",
                           "wall_time_s",
                           "particle_steps_per_s",
                           "definitions",
@@ -194,6 +200,11 @@ TEST_CASE("summary.json has every documented key and the fixture's values",
   CHECK(s["stability_limit_s"].get<double>() == 5e-6);
   CHECK(s["time_step_over_stability_limit"].get<double>() == Approx(0.4).epsilon(kExactTolerance));
   CHECK(s["definitions"].contains("stability_limit_s"));
+  CHECK(s["time_step_limit_s"].get<double>() == 4.5e-6);
+  CHECK(s["time_step_over_limit"].get<double>() == Approx(2.0 / 4.5).epsilon(kExactTolerance));
+  CHECK(s["stability_checks"] == 7);
+  CHECK_THAT(s["definitions"]["time_step_limit_s"].get<std::string>(),
+             Catch::Contains("0.9 x stability_limit_s"));
   CHECK_THAT(s["definitions"]["residual_deviator_kPa"].get<std::string>(),
              Catch::Contains("last 1 % of axial strain"));
   CHECK_THAT(s["definitions"]["initial_modulus_MPa"].get<std::string>(),

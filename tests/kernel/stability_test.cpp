@@ -222,3 +222,80 @@ TEST_CASE("central differences are stable just below the network limit and not j
     CHECK(energy_growth(1.03 * s.limit_s, damping) > 1e10);
   }
 }
+
+TEST_CASE("the block Gershgorin bound is exact for one contact and brackets the top from above",
+          "[kernel][stability]") {
+  const double kn = 6e4, ks = 6e4 / 1.33;
+  SECTION("a sphere on a plane: the bound is the one mode, omega^2 = ks (1 / m + a^2 / I)") {
+    EngineOptions options = UndampedOptions(1e-7);
+    options.gravity = Vec3(0, 0, -9.81);
+    Engine engine(options, Model(kn, ks, 0.5));
+    engine.AddPlane(Plane(Vec3(0, 0, 0), Vec3(0, 0, 1), kn, ks, "floor"));
+    engine.AddParticle(Vec3(0, 0, kRadius - 1e-6), kRadius, kDensity);
+    engine.Run(1);
+    const NetworkStability s = NetworkStabilityLimit(engine);
+    CHECK(s.omega_bound_rad_s == Approx(s.omega_max_rad_s).epsilon(1e-9));
+  }
+  SECTION("a 20-sphere chain: 4 kn / m against 4 kn / m sin^2(N pi / (2 (N + 1)))") {
+    Engine engine = CompressedChain(20, kn, kn / 1000.0, 2e-6, 1e-8);
+    engine.Run(1);
+    const NetworkStability s = NetworkStabilityLimit(engine);
+    // Two springs per sphere, each w = kn / m with a coupling of w: the bound is 4 kn / m.
+    CHECK(s.omega_bound_rad_s == Approx(2.0 * std::sqrt(kn / SphereMass(kRadius))).epsilon(1e-9));
+    CHECK(s.omega_bound_rad_s > s.omega_max_rad_s);
+  }
+  SECTION("a jittered 4 x 4 x 4 lattice on a floor: Lanczos <= dense top <= bound") {
+    EngineOptions options = UndampedOptions(1e-9);
+    Engine engine(options, Model(kn, ks, 0.5));
+    engine.AddPlane(Plane(Vec3(0, 0, 0), Vec3(0, 0, 1), kn, ks, "floor"));
+    Rng rng(11);
+    for (int x = 0; x < 4; ++x) {
+      for (int y = 0; y < 4; ++y) {
+        for (int z = 0; z < 4; ++z) {
+          const Vec3 at(x * 2e-3 + rng.Uniform(-5e-5, 5e-5), y * 2e-3 + rng.Uniform(-5e-5, 5e-5),
+                        (z + 0.5) * 2e-3 + rng.Uniform(-5e-5, 5e-5));
+          engine.AddParticle(at, rng.Uniform(0.95e-3, 1.1e-3), kDensity);
+        }
+      }
+    }
+    engine.Run(1);
+    const NetworkStiffness a(engine);
+    const double top =
+        Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(Dense(a), Eigen::EigenvaluesOnly)
+            .eigenvalues()
+            .maxCoeff();
+    const NetworkStability s = NetworkStabilityLimit(engine);
+    // Lanczos from below to its tolerance (1e-4 on the residual; the value converges faster).
+    CHECK(s.omega_max_rad_s * s.omega_max_rad_s <= top * (1.0 + 1e-12));
+    CHECK(s.omega_max_rad_s * s.omega_max_rad_s == Approx(top).epsilon(1e-6));
+    CHECK(a.GershgorinBound() >= top);
+  }
+}
+
+TEST_CASE("on a dense packing Lanczos's lower bound is converged and the upper bound is loose",
+          "[kernel][stability]") {
+  // ~1,000 spheres grown in fixed walls, 12 x 16 mm, kn / ks 1.33: ~6,000 coordinates, too many
+  // for a dense solve, so the default iteration (tolerance 1e-4, ~30 iterations) is held against
+  // a strict one (1e-12): what the margin of kStabilityMargin needs for the Lanczos part.
+  const double kn = 6e4, ks = 6e4 / 1.33;
+  EngineOptions options;
+  options.threads = 1;
+  ContactModel model = Model(kn, ks, 0.5);
+  LinearContactParams wall = model.linear;
+  wall.friction = 0.0;
+  const std::unique_ptr<Engine> engine =
+      BuildCylindricalSample(SmallSampleOptions(), options, model, wall, nullptr);
+  engine->Run(200);
+  const NetworkStability fast = NetworkStabilityLimit(*engine);
+  const NetworkStability strict = NetworkStabilityLimit(*engine, 2000, 1e-12);
+  REQUIRE(fast.springs > 2000);
+  INFO("iterations " << fast.iterations << " and " << strict.iterations);
+  CHECK(fast.omega_max_rad_s <= strict.omega_max_rad_s * (1.0 + 1e-12));
+  // Measured 7e-11 relative; 1e-6 is what the margin's budget states.
+  CHECK(fast.omega_max_rad_s == Approx(strict.omega_max_rad_s).epsilon(1e-6));
+  // The rigorous upper bound: 1.49 times higher in omega here, 1.5-1.6 on consolidated and
+  // sheared samples (a step limit from it would give away a third of the step).
+  const double ratio = fast.omega_bound_rad_s / strict.omega_max_rad_s;
+  CHECK(ratio > 1.3);
+  CHECK(ratio < 1.8);
+}

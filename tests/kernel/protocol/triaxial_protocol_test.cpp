@@ -5,6 +5,7 @@
 #include <cstring>
 #include <memory>
 
+#include "kernel/measure/stability.h"
 #include "kernel/protocol/triaxial_test.h"
 
 using namespace triaxcal::kernel;
@@ -83,7 +84,7 @@ TEST_CASE("an unreachable porosity is refused with the reachable range", "[kerne
 
 TEST_CASE("an unstable time step ends the test as unstable at the first check",
           "[kernel][protocol]") {
-  // sqrt(m_min / k_max) is a one-contact estimate; with five or more contacts and ks = kn a
+  // The critical step is a one-contact estimate; with five or more contacts and ks = kn a
   // particle's rotation is faster than 2 / dt at the largest accepted safety, 1. Before the
   // stability check the motion stayed finite and consolidation ran all its 200,000 steps
   // (80 s) to "did not converge".
@@ -99,24 +100,47 @@ TEST_CASE("an unstable time step ends the test as unstable at the first check",
   CHECK(r.consolidation_steps <= 50);
 }
 
-TEST_CASE("the reported stability limit is where the test's time step becomes unstable",
-          "[kernel][protocol]") {
+TEST_CASE("the shear checks record the step against the limit they accept", "[kernel][protocol]") {
   const TriaxialResult r = Shear(Drainage::kDrained);
   REQUIRE(r.stability_limit > 0.0);
-  // The default safety 0.2 stays well inside the limit: 0.46-0.55 of it measured on paper-size
-  // samples (kn / ks 1-1.33, 100-600 kPa), 0.43 on this one.
+  // The default safety 0.2 of the one-contact step with rotation stays well inside the limit:
+  // 0.26 of it on this sample, 0.29 on the paper-size one (kn / ks 1.33; before rotation counted
+  // 0.43 and 0.46-0.48).
   const double fraction = r.time_step / r.stability_limit;
-  CHECK(fraction > 0.25);
-  CHECK(fraction < 0.6);
-  // 10 % above the safety the limit allows is refused at consolidation's first check.
+  CHECK(fraction > 0.2);
+  CHECK(fraction < 0.35);
+  // A check at the first step, every 0.25 % of strain to 2 %, and at the end: 1 + 8 + 1 (the
+  // last interval's check may fall on the end step, one fewer).
+  CHECK(r.stability_checks >= 9);
+  CHECK(r.stability_checks <= 10);
+  // The accepted limit is the margin's share of the network limit (the one-contact critical
+  // step is far above it in a packing), and the ratio the journals and summaries report is the
+  // step over it.
+  CHECK(r.critical_time_step == Approx(r.time_step / 0.2).epsilon(1e-12));
+  CHECK(r.time_step_limit == Approx(kStabilityMargin * r.stability_limit).epsilon(1e-12));
+  CHECK(r.time_step_over_limit == Approx(r.time_step / r.time_step_limit).epsilon(1e-12));
+  CHECK(r.time_step_over_limit <= 1.0);
+}
+
+TEST_CASE("a step between the margin and the stability limit is refused at the first check",
+          "[kernel][protocol]") {
+  // 0.95 of the limit would be stable now, but the margin (0.9) is there for the contacts that
+  // form before the next check: the step is refused, and the message names the margin.
+  const TriaxialResult r = Shear(Drainage::kDrained);
   TriaxialOptions o = SmallTest();
   o.packing = SharedPacking();
-  o.engine.time_step_safety = 1.1 * 0.2 / fraction;
+  o.engine.time_step_safety = 0.95 * 0.2 * r.stability_limit / r.time_step;
   const TriaxialResult u = RunTriaxialTest(o);
   CHECK(u.status == TriaxialStatus::kUnstable);
   CHECK_THAT(u.message, Catch::Contains("above the stability limit") &&
+                            Catch::Contains("x the margin 0.9") &&
                             Catch::Contains("during consolidation"));
   CHECK(u.consolidation_steps <= 50);
+  // 0.85 of it is accepted through the whole test.
+  o.engine.time_step_safety = 0.85 * 0.2 * r.stability_limit / r.time_step;
+  const TriaxialResult a = RunTriaxialTest(o);
+  CHECK(a.status == TriaxialStatus::kCompleted);
+  CHECK(a.time_step_over_limit <= 1.0);
 }
 
 TEST_CASE("a time step chosen as a fraction of the stability limit is that fraction of it",
@@ -127,13 +151,14 @@ TEST_CASE("a time step chosen as a fraction of the stability limit is that fract
   const TriaxialResult r = RunTriaxialTest(o);
   REQUIRE(r.status == TriaxialStatus::kCompleted);
   // Set from the contacts of the prepared packing; the shear checks' smallest limit differs a
-  // little (measured 0.83 of it here: consolidation stiffens the contacts).
-  CHECK(r.time_step / r.stability_limit == Approx(0.8).margin(0.1));
-  // The default, 0.2 x sqrt(m_min / k_max), is 0.43 of the limit on this sample: 1.9 times the
-  // step, half the steps, the same strain.
+  // little (consolidation and shearing change the contacts).
+  CHECK(r.time_step / r.stability_limit == Approx(0.8).margin(0.05));
+  CHECK(r.time_step_over_limit <= 1.0);
+  // The default, 0.2 x the critical step, is 0.26 of the limit on this sample: 3 times the step,
+  // a third of the steps, the same strain.
   const TriaxialResult d = Shear(Drainage::kDrained);
-  CHECK(r.time_step > 1.7 * d.time_step);
-  CHECK(r.shear_steps < d.shear_steps / 1.7);
+  CHECK(r.time_step > 2.7 * d.time_step);
+  CHECK(r.shear_steps < d.shear_steps / 2.7);
   CHECK(r.curve.back().axial_strain == Approx(d.curve.back().axial_strain).margin(1e-4));
 }
 
