@@ -115,8 +115,10 @@ TEST_CASE("triaxcal calibrate: bad jobs and arguments exit 2 and write nothing",
   CHECK_FALSE(fs::exists(fs::path(out) / "resolved.json"));
 }
 
-TEST_CASE("triaxcal calibrate: a tiny twin recovers friction, a killed run resumes to it",
-          "[calibrate][calibrate_command][twin]") {
+TEST_CASE(
+    "triaxcal calibrate: a tiny twin's friction leaves its start for near the truth (seed "
+    "regression), a killed run resumes to it",
+    "[calibrate][calibrate_command][twin]") {
   TempDir dir("twin");
   const std::string job = dir.Write("twin.json", kTinyTwin);
   const fs::path out = dir.path() / "out";

@@ -7,6 +7,7 @@
 
 #include <atomic>
 #include <catch2/catch.hpp>
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -17,6 +18,7 @@
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "calibrate/optimizer.h"
@@ -274,6 +276,7 @@ TEST_CASE("JournaledObjective computes new points once and replays known ones",
       [&calls](const std::vector<double>& x) {
         ++calls;
         if (x[0] < 0) throw std::runtime_error("simulation crashed");
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));  // a measurable evaluation
         return RosenbrockOutcome(x);
       },
       &journal);
@@ -284,7 +287,8 @@ TEST_CASE("JournaledObjective computes new points once and replays known ones",
   CHECK(objective.replayed_evaluations() == 1);
   REQUIRE(journal.records().size() == 1);
   CHECK(journal.records()[0].payload["valley"] == 0.25);
-  CHECK(journal.records()[0].wall_time_s >= 0.0);
+  // The evaluation's own time is journaled: at least the 20 ms it slept (a steady clock).
+  CHECK(journal.records()[0].wall_time_s >= 0.02);
   // A crash is not an evaluation: nothing journaled, and the next call tries again.
   CHECK_THROWS_WITH(objective.Evaluate({-1.0, 0.0}), "simulation crashed");
   CHECK_THROWS_WITH(objective.Evaluate({-1.0, 0.0}), "simulation crashed");

@@ -47,8 +47,9 @@ TEST_CASE("porosity, coordination and contacts of a touching chain", "[kernel][m
   const double big = 20 * r;
   const double expected = 1.0 - 5 * std::pow(r, 3) / std::pow(big, 3);
   CHECK(PorosityInSphere(engine, middle, big) == Approx(expected).epsilon(1e-9));
-  // At rest and unloaded except for the tiny overlaps: kinetic energy is O(dt) small, the
-  // unbalanced-force ratio is defined (contacts carry force).
+  // At rest and unloaded except for the tiny overlaps: every contact carries kn x overlap; the
+  // three inner balls are pushed equally from both sides, the two end balls outwards by one
+  // contact's force, so the mean net force is 2 / 5 of a contact's: ratio 0.4.
   CHECK(MeanContactForce(engine) == Approx(6e4 * overlap).epsilon(1e-6));
-  CHECK(UnbalancedForceRatio(engine) >= 0.0);
+  CHECK(UnbalancedForceRatio(engine) == Approx(0.4).epsilon(1e-6));
 }

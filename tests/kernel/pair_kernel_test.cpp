@@ -10,6 +10,7 @@
 #include "kernel/contact/undamped_pair_kernel.h"
 #include "kernel/core/rng.h"
 #include "kernel/neighbor/cell_grid.h"
+#include "tests/kernel/test_helpers.h"
 
 using namespace triaxcal::kernel;
 
@@ -195,8 +196,11 @@ bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
 // build without the AVX path both runs take the portable one and the test says so.
 TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
           "[kernel][contact]") {
-  if (kFastestSimdPath == SimdPath::kPortable)
-    WARN("built without the AVX path: both runs are portable");
+  if (kFastestSimdPath == SimdPath::kPortable) {
+    // Both runs would take the portable path: a comparison of it with itself.
+    testing::SkipTest("built without the AVX path (needs -march=native on an AVX2 CPU)");
+    return;
+  }
   const LinearContactParams law = SceneLaw();
   const BondStrength bond = SceneBond();
   for (const bool with_bonds : {false, true}) {

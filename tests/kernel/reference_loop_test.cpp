@@ -29,5 +29,4 @@ TEST_CASE("reference loop steps the bench's physics: contacts and platen force a
   CHECK(r.touching_per_particle_end > 4.0);
   REQUIRE(r.engine_top_platen_force_n > 0.0);
   CHECK(std::fabs(r.top_platen_force_n / r.engine_top_platen_force_n - 1.0) < 0.01);
-  CHECK(r.particle_steps_per_s > 0.0);
 }

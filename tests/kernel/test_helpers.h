@@ -1,11 +1,20 @@
 // Small builders shared by the kernel tests.
 #pragma once
 
+#include <iostream>
+
 #include "kernel/core/constants.h"
 #include "kernel/engine.h"
 #include "kernel/protocol/cylindrical_sample.h"
 
 namespace triaxcal::kernel::testing {
+
+// Ends a test that cannot test anything on this build, visibly: the line it prints makes ctest
+// report the test skipped (SKIP_REGULAR_EXPRESSION in CMakeLists.txt), where a WARN and a pass
+// looked like a pass. Call it, then return.
+inline void SkipTest(const char* why) {
+  std::cout << "TRIAXCAL_TEST_SKIPPED: " << why << std::endl;
+}
 
 constexpr double kDensity = 2700.0;  // kg/m^3, the paper's assumed grain density
 

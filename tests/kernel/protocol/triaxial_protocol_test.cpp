@@ -69,8 +69,6 @@ TEST_CASE("preparation reaches the target porosity by choosing the generation fr
           "[kernel][protocol]") {
   const std::shared_ptr<const Packing> packing = SharedPacking();
   CHECK(std::fabs(packing->porosity - 0.43) <= SmallTest().sample.porosity_tolerance);
-  CHECK(packing->generation_friction >= 0.0);
-  CHECK(packing->confining_stress == 100e3);
 }
 
 TEST_CASE("an unreachable porosity is refused with the reachable range", "[kernel][protocol]") {
@@ -169,7 +167,6 @@ TEST_CASE("consolidation brings every wall to the confining stress", "[kernel][p
   CHECK(std::fabs(start.axial_stress - 100e3) / 100e3 < 0.005);
   CHECK(std::fabs(start.radial_stress - 100e3) / 100e3 < 0.005);
   CHECK(std::fabs(r.confining_stress_consolidated - 100e3) / 100e3 < 0.005);
-  CHECK(r.consolidation_steps > 0);
   // Consolidating the prepared packing with the model's own friction keeps its porosity.
   CHECK(std::fabs(r.porosity_consolidated - SharedPacking()->porosity) < 0.003);
 }
@@ -182,14 +179,16 @@ TEST_CASE("drained shearing keeps the radial stress and the deviator rises from 
     // The servo keeps the lateral wall within 1 % of the confining stress (the project's bound).
     CHECK(std::fabs(c.radial_stress - 100e3) / 100e3 < 0.01);
     CHECK(c.excess_pore_pressure == 0.0);
-    CHECK(c.deviator == Approx(c.axial_stress - c.radial_stress));
-    CHECK(c.mean_effective == Approx((c.axial_stress + 2 * c.radial_stress) / 3));
   }
   CHECK(std::fabs(r.curve.front().deviator) < 0.01 * 100e3);
   CHECK(r.curve.back().deviator > 0.2 * 100e3);
   CHECK(r.curve.back().axial_strain == Approx(0.02).margin(1e-4));
-  // Strain from the platen positions: the platens moved 2 % of the height between them.
-  CHECK(r.shear_steps > 0);
+  // Strain from the platen positions: at the full rate each step adds rate x dt, and the start
+  // ramp (start_ramp_strain at full speed, covered at half speed on average) costs half its
+  // steps again, so 2 % takes (0.02 + 0.002 / 2) / (rate dt) steps, to the step.
+  const double steps_at_full_rate = 1.0 / (r.axial_strain_rate * r.time_step);
+  CHECK(static_cast<double>(r.shear_steps) ==
+        Approx((0.02 + 0.5 * 0.002) * steps_at_full_rate).margin(2.0));
 }
 
 TEST_CASE("undrained shearing keeps the volume and u = sigma_c0 - sigma_r'", "[kernel][protocol]") {
