@@ -61,18 +61,24 @@ Engine CompressedChain(int count, double kn, double ks, double overlap, double t
   return engine;
 }
 
+// One sphere resting on a floor under gravity, 1 um into it, after one step: a single spring.
+Engine SphereOnPlane(double kn, double ks) {
+  EngineOptions options = UndampedOptions(1e-7);
+  options.gravity = Vec3(0, 0, -9.81);
+  Engine engine(options, Model(kn, ks, 0.5));
+  engine.AddPlane(Plane(Vec3(0, 0, 0), Vec3(0, 0, 1), kn, ks, "floor"));
+  engine.AddParticle(Vec3(0, 0, kRadius - 1e-6), kRadius, kDensity);
+  engine.Run(1);
+  return engine;
+}
+
 }  // namespace
 
 TEST_CASE("network stiffness of one and two contacts: the analytic modes", "[kernel][stability]") {
   const double kn = 6e4, ks = 6e4 / 1.33;
   const double mass = SphereMass(kRadius), inertia = Inertia(kRadius);
   SECTION("a sphere on a plane: normal kn / m; tangential ks (1 / m + a^2 / I), rotation coupled") {
-    EngineOptions options = UndampedOptions(1e-7);
-    options.gravity = Vec3(0, 0, -9.81);
-    Engine engine(options, Model(kn, ks, 0.5));
-    engine.AddPlane(Plane(Vec3(0, 0, 0), Vec3(0, 0, 1), kn, ks, "floor"));
-    engine.AddParticle(Vec3(0, 0, kRadius - 1e-6), kRadius, kDensity);
-    engine.Run(1);
+    Engine engine = SphereOnPlane(kn, ks);
     const double arm = kRadius - 0.5 * (kRadius - engine.particles().position[0].z);
     const double expected = std::max(kn / mass, ks * (1.0 / mass + arm * arm / inertia));
     const NetworkStability s = NetworkStabilityLimit(engine);
@@ -227,12 +233,7 @@ TEST_CASE("the block Gershgorin bound is exact for one contact and brackets the 
           "[kernel][stability]") {
   const double kn = 6e4, ks = 6e4 / 1.33;
   SECTION("a sphere on a plane: the bound is the one mode, omega^2 = ks (1 / m + a^2 / I)") {
-    EngineOptions options = UndampedOptions(1e-7);
-    options.gravity = Vec3(0, 0, -9.81);
-    Engine engine(options, Model(kn, ks, 0.5));
-    engine.AddPlane(Plane(Vec3(0, 0, 0), Vec3(0, 0, 1), kn, ks, "floor"));
-    engine.AddParticle(Vec3(0, 0, kRadius - 1e-6), kRadius, kDensity);
-    engine.Run(1);
+    const Engine engine = SphereOnPlane(kn, ks);
     const NetworkStability s = NetworkStabilityLimit(engine);
     CHECK(s.omega_bound_rad_s == Approx(s.omega_max_rad_s).epsilon(1e-9));
   }
