@@ -128,9 +128,10 @@ TEST_CASE(
   const json summary = json::parse(ReadText(out / "calibration.json"));
   const json& friction = summary["parameters"]["friction"];
   // A seed regression, not a recovery test: on ~250 spheres the scatter between the
-  // reference's packing (seed 7) and the calibration's (seed 1) moves the optimum far (0.62
-  // with these packings, +24 %; the paper-size twins recover friction within a few %). What it
-  // checks is that the search leaves its start (0.25) and lands near the truth, not on a bound.
+  // reference's packing (seed 7) and the calibration's (seed 1) can move the optimum far (0.62,
+  // +24 %, with earlier packings; 0.498 since the critical step counts rotation; the paper-size
+  // twins recover friction within a few %). What it checks is that the search leaves its start
+  // (0.25) and lands near the truth, not on a bound.
   CHECK(friction["value"].get<double>() == Approx(0.5).epsilon(0.30));
   CHECK(friction["value"].get<double>() > 0.35);
   CHECK(friction["synthetic_true_value"] == 0.5);
