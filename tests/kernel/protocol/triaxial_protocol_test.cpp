@@ -101,12 +101,13 @@ TEST_CASE("an unstable time step ends the test as unstable at the first check",
 TEST_CASE("the shear checks record the step against the limit they accept", "[kernel][protocol]") {
   const TriaxialResult r = Shear(Drainage::kDrained);
   REQUIRE(r.stability_limit > 0.0);
-  // The default safety 0.2 of the one-contact step with rotation stays well inside the limit:
-  // 0.26 of it on this sample, 0.29 on the paper-size one (kn / ks 1.33; before rotation counted
-  // 0.43 and 0.46-0.48).
+  // The default safety 0.32 of the one-contact step with rotation stays well inside the limit:
+  // 0.41 of it on this sample, 0.47 on the paper-size one (kn / ks 1.33; the step the earlier
+  // 0.2 of the rotation-blind estimate took).
+  const double safety = EngineOptions().time_step_safety;
   const double fraction = r.time_step / r.stability_limit;
-  CHECK(fraction > 0.2);
-  CHECK(fraction < 0.35);
+  CHECK(fraction > 0.3);
+  CHECK(fraction < 0.5);
   // A check at the first step, every 0.25 % of strain to 2 %, and at the end: 1 + 8 + 1 (the
   // last interval's check may fall on the end step, one fewer).
   CHECK(r.stability_checks >= 9);
@@ -114,7 +115,7 @@ TEST_CASE("the shear checks record the step against the limit they accept", "[ke
   // The accepted limit is the margin's share of the network limit (the one-contact critical
   // step is far above it in a packing), and the ratio the journals and summaries report is the
   // step over it.
-  CHECK(r.critical_time_step == Approx(r.time_step / 0.2).epsilon(1e-12));
+  CHECK(r.critical_time_step == Approx(r.time_step / safety).epsilon(1e-12));
   CHECK(r.time_step_limit == Approx(kStabilityMargin * r.stability_limit).epsilon(1e-12));
   CHECK(r.time_step_over_limit == Approx(r.time_step / r.time_step_limit).epsilon(1e-12));
   CHECK(r.time_step_over_limit <= 1.0);
@@ -127,7 +128,8 @@ TEST_CASE("a step between the margin and the stability limit is refused at the f
   const TriaxialResult r = Shear(Drainage::kDrained);
   TriaxialOptions o = SmallTest();
   o.packing = SharedPacking();
-  o.engine.time_step_safety = 0.95 * 0.2 * r.stability_limit / r.time_step;
+  const double safety = EngineOptions().time_step_safety;
+  o.engine.time_step_safety = 0.95 * safety * r.stability_limit / r.time_step;
   const TriaxialResult u = RunTriaxialTest(o);
   CHECK(u.status == TriaxialStatus::kUnstable);
   CHECK_THAT(u.message, Catch::Contains("above the stability limit") &&
@@ -135,7 +137,7 @@ TEST_CASE("a step between the margin and the stability limit is refused at the f
                             Catch::Contains("during consolidation"));
   CHECK(u.consolidation_steps <= 50);
   // 0.85 of it is accepted through the whole test.
-  o.engine.time_step_safety = 0.85 * 0.2 * r.stability_limit / r.time_step;
+  o.engine.time_step_safety = 0.85 * safety * r.stability_limit / r.time_step;
   const TriaxialResult a = RunTriaxialTest(o);
   CHECK(a.status == TriaxialStatus::kCompleted);
   CHECK(a.time_step_over_limit <= 1.0);
@@ -152,11 +154,11 @@ TEST_CASE("a time step chosen as a fraction of the stability limit is that fract
   // little (consolidation and shearing change the contacts).
   CHECK(r.time_step / r.stability_limit == Approx(0.8).margin(0.05));
   CHECK(r.time_step_over_limit <= 1.0);
-  // The default, 0.2 x the critical step, is 0.26 of the limit on this sample: 3 times the step,
-  // a third of the steps, the same strain.
+  // The default, 0.32 x the critical step, is 0.41 of the limit on this sample: about twice the
+  // step, half the steps, the same strain.
   const TriaxialResult d = Shear(Drainage::kDrained);
-  CHECK(r.time_step > 2.7 * d.time_step);
-  CHECK(r.shear_steps < d.shear_steps / 2.7);
+  CHECK(r.time_step > 1.8 * d.time_step);
+  CHECK(r.shear_steps < d.shear_steps / 1.8);
   CHECK(r.curve.back().axial_strain == Approx(d.curve.back().axial_strain).margin(1e-4));
 }
 
