@@ -123,13 +123,10 @@ double SolidVolume(const Engine& engine) {
 
 double OverlapVolume(const Engine& engine) {
   const Particles& p = engine.particles();
-  const ContactList& c = engine.contacts();
   double v = 0.0;
-  // Every touching pair is in the neighbour list (its skin outlasts any step since the rebuild).
-  for (std::size_t k = 0; k < c.size(); ++k) {
-    const std::int32_t i = c.first[k], j = c.second[k];
-    v += SphereIntersectionVolume(p.radius[i], p.radius[j], Norm(p.position[j] - p.position[i]));
-  }
+  ForEachListedPair(engine, [&](double ri, double rj, double d) {
+    v += SphereIntersectionVolume(ri, rj, d);
+  });
   // A cap of height h of a sphere of radius r: pi h^2 (3 r - h) / 3. The lateral wall's
   // curvature (radius ~14 x the largest sphere's) changes a cap by well under its own size.
   auto cap = [](double r, double h) { return h > 0.0 ? kPi * h * h * (3.0 * r - h) / 3.0 : 0.0; };

@@ -35,6 +35,18 @@ Coordination CoordinationInSphere(const Engine& engine, const Vec3& center, doub
 // sphere's surface count with their exact lens volume; overlaps between balls are neglected
 // (they are a fraction ~1e-4 of the solid at servo stresses).
 double PorosityInSphere(const Engine& engine, const Vec3& center, double radius);
+// Calls f(r_i, r_j, d_ij) with the radii and the centre distance of every pair in the engine's
+// neighbour list (every touching pair is in it: its skin outlasts any step since the rebuild).
+template <typename F>
+void ForEachListedPair(const Engine& engine, F&& f) {
+  const Particles& p = engine.particles();
+  const ContactList& c = engine.contacts();
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    const std::int32_t i = c.first[k], j = c.second[k];
+    f(p.radius[i], p.radius[j], Norm(p.position[j] - p.position[i]));
+  }
+}
+
 // Total volume of all spheres, m^3 (what their mass stands for: mass / particle density).
 double SolidVolume(const Engine& engine);
 // The part of SolidVolume that is not space the solid takes inside the walls, m^3: the lenses

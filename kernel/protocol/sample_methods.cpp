@@ -76,13 +76,10 @@ Vec3 RandomCentre(Rng* rng, double R, double H, double r) {
 
 // Largest overlap of any listed particle pair, m.
 double LargestOverlap(const Engine& engine) {
-  const Particles& p = engine.particles();
-  const ContactList& c = engine.contacts();
   double largest = 0.0;
-  for (std::size_t k = 0; k < c.size(); ++k) {
-    const std::int32_t i = c.first[k], j = c.second[k];
-    largest = std::max(largest, p.radius[i] + p.radius[j] - Norm(p.position[j] - p.position[i]));
-  }
+  ForEachListedPair(engine, [&](double ri, double rj, double d) {
+    largest = std::max(largest, ri + rj - d);
+  });
   return largest;
 }
 
