@@ -89,7 +89,10 @@ if(TRIAXCAL_BUILD_TESTS)
   # (spinning) then lets a thread spin on a core that the thread it waits for needs: two 2-thread
   # kernel tests side by side on 2 cores took 259 s each in CI instead of 13-30 s (measured:
   # three such pairs 106 s spinning, 7.5 s with PASSIVE). Results do not depend on it.
-  catch_discover_tests(triaxcal_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+  # A test that cannot run on this build (one that compares the AVX path with the portable one,
+  # in a build without it) prints TRIAXCAL_SKIPPED (tests/skip.h), and ctest reports it skipped.
+  catch_discover_tests(triaxcal_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE"
+                       SKIP_REGULAR_EXPRESSION "TRIAXCAL_SKIPPED:")
   # The plotting scripts, headless, on small synthetic fixture outputs (Debian's python3 has
   # matplotlib; a python3 elsewhere on PATH may not). The timeout only guards against hangs:
   # ~30-50 s alone, over 120 s on 2 cores shared with a running calibration.

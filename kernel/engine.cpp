@@ -82,40 +82,24 @@ std::int32_t Engine::AddParticle(const Vec3& position, double radius, double den
 
 int Engine::AddPlane(const PlaneWall& wall) {
   TRIAXCAL_CHECK(wall_count() < kMaxWalls);
-  TRIAXCAL_CHECK(cylinders_.empty());  // planes are numbered first
+  TRIAXCAL_CHECK(walls_.cylinders.empty());  // planes are numbered first
   ValidateLinear("wall." + wall.name + ".", wall.contact);
   PlaneWall w = wall;
   w.SetNormal(w.normal);
-  planes_.push_back(w);
+  walls_.planes.push_back(w);
   wall_history_.emplace_back(particles_.size());
   rebuild_requested_ = true;
-  return static_cast<int>(planes_.size()) - 1;
+  return static_cast<int>(walls_.planes.size()) - 1;
 }
 
 int Engine::AddCylinder(const CylinderWall& wall) {
   TRIAXCAL_CHECK(wall_count() < kMaxWalls);
   ValidateLinear("wall." + wall.name + ".", wall.contact);
   RequirePositive("wall." + wall.name + ".radius", wall.radius);
-  cylinders_.push_back(wall);
+  walls_.cylinders.push_back(wall);
   wall_history_.emplace_back(particles_.size());
   rebuild_requested_ = true;
-  return static_cast<int>(cylinders_.size()) - 1;
-}
-
-const LinearContactParams& Engine::WallParams(int wall) const {
-  const int planes = static_cast<int>(planes_.size());
-  return wall < planes ? planes_[wall].contact : cylinders_[wall - planes].contact;
-}
-
-WallTally& Engine::WallTallyOf(int wall) {
-  const int planes = static_cast<int>(planes_.size());
-  return wall < planes ? planes_[wall].tally : cylinders_[wall - planes].tally;
-}
-
-WallContactGeometry Engine::ProbeWall(int wall, const Vec3& p, double radius) const {
-  const int planes = static_cast<int>(planes_.size());
-  return wall < planes ? planes_[wall].Probe(p, radius)
-                       : cylinders_[wall - planes].Probe(p, radius);
+  return static_cast<int>(walls_.cylinders.size()) - 1;
 }
 
 std::int32_t Engine::IndexOfId(std::int32_t id) const {
@@ -185,11 +169,8 @@ bool Engine::NeedsRebuild() const {
   if (rebuild_requested_ || !list_valid_) return true;
   const double reach = max_displacement_ + radius_growth_;
   if (2.0 * reach > options_.skin) return true;
-  const int planes = static_cast<int>(planes_.size());
   for (int w = 0; w < wall_count(); ++w) {
-    const double now =
-        w < planes ? Dot(planes_[w].point, planes_[w].normal) : cylinders_[w - planes].radius;
-    if (reach + std::fabs(now - wall_ref_[w]) > options_.skin) return true;
+    if (reach + std::fabs(walls_.Position(w) - wall_ref_[w]) > options_.skin) return true;
   }
   return false;
 }
@@ -297,7 +278,7 @@ void Engine::Rebuild() {
     for (long i = ranges_.Begin(count, thread, team); i < end; ++i) {
       std::uint8_t mask = 0;
       for (int w = 0; w < walls; ++w) {
-        const WallContactGeometry g = ProbeWall(w, position[i], radius[i]);
+        const WallContactGeometry g = walls_.Probe(w, position[i], radius[i]);
         if (g.overlap > -skin) {
           mask |= static_cast<std::uint8_t>(1u << w);
           ++candidates[w];
@@ -311,12 +292,8 @@ void Engine::Rebuild() {
   }
   for (int w = 0; w < kMaxWalls; ++w) wall_candidates_[w] = static_cast<std::size_t>(candidates[w]);
 
-  const int planes = static_cast<int>(planes_.size());
   wall_ref_.resize(walls);
-  for (int w = 0; w < walls; ++w) {
-    wall_ref_[w] =
-        w < planes ? Dot(planes_[w].point, planes_[w].normal) : cylinders_[w - planes].radius;
-  }
+  for (int w = 0; w < walls; ++w) wall_ref_[w] = walls_.Position(w);
   max_displacement_ = 0.0;
   radius_growth_ = 0.0;
   rebuild_requested_ = false;
@@ -416,28 +393,21 @@ void Engine::ComputePairForces() {
     const std::int32_t i = list->first[k], j = list->second[k];
     const Vec3 d = p.position[j] - p.position[i];
     const double ri = p.radius[i], rj = p.radius[j];
-    const double dist2 = SquaredNorm(d);
-    const double reach = ri + rj;
     ContactHistory h = list->history(k);
-    if (dist2 >= reach * reach && !h.bonded) {  // the common case of a listed, untouching pair
+    if (CertainlyApart(SquaredNorm(d), ri + rj) && !h.bonded) {  // most listed pairs
       list->set_history(k, ContactHistory());
       list->set_force(k, Vec3(), Vec3(), Vec3());
       continue;
     }
-    const double dist = std::sqrt(dist2);
-    const Vec3 n = d * (1.0 / dist);  // one division, not three
-    const double overlap = reach - dist;
-    // Lever arms from each centre to the contact point, the middle of the overlap.
-    const double arm_i = ri - 0.5 * overlap, arm_j = rj - 0.5 * overlap;
-    const Vec3 vrel = p.velocity[j] - p.velocity[i] -
-                      Cross(p.angular_velocity[i] * arm_i + p.angular_velocity[j] * arm_j, n);
+    const ContactGeometry g = SphereSphereGeometry(d, ri, rj, CentreDistanceOf(d));
+    const Vec3 vrel = RelativeVelocity(p.velocity[j] - p.velocity[i], p.angular_velocity[i],
+                                       p.angular_velocity[j], g);
     const double inv_mass_sum = p.inv_mass[i] + p.inv_mass[j];
-    const ContactForce c = LinearContact(n, overlap, vrel, inv_mass_sum, params, bond, dt, &h);
+    const ContactForce c = LinearContact(g, vrel, inv_mass_sum, params, bond, dt, &h);
     broke_tensile += c.event == ContactEvent::kBondBrokeInTension;
     broke_shear += c.event == ContactEvent::kBondBrokeInShear;
-    const Vec3 lever = Cross(n, c.tangential);
     list->set_history(k, h);
-    list->set_force(k, c.force, lever * arm_i, lever * arm_j);
+    list->set_force(k, c.force, c.torque_first, c.torque_second);
   }
   bond_breaks_.tensile += broke_tensile;
   bond_breaks_.shear += broke_shear;
@@ -597,7 +567,7 @@ double Engine::MoveShare(const MotionPass pass, int thread, int team, WallTally*
 }
 
 void Engine::FinishMotionPass(const WallTally* tallies, double max_d2) {
-  for (int w = 0; w < wall_count(); ++w) WallTallyOf(w) = tallies[w];
+  for (int w = 0; w < wall_count(); ++w) walls_.tally(w) = tallies[w];
   max_displacement_ = std::sqrt(max_d2);
   packed_current_ = true;
 }
@@ -668,23 +638,16 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
   const Particles& p = particles_;
   const Vec3 x = p.position[i], v = p.velocity[i], w = p.angular_velocity[i];
   const double radius = p.radius[i];
-  const int planes = static_cast<int>(planes_.size());
   for (int wall = 0; wall < walls; ++wall) {
     if (!(wall_mask_[i] & (1u << wall))) continue;
-    // The probes inline here (ProbeWall is for the rebuild): this runs for every particle near
-    // a wall in every step.
-    const WallContactGeometry geo =
-        wall < planes ? planes_[wall].Probe(x, radius) : cylinders_[wall - planes].Probe(x, radius);
+    const WallContactGeometry geo = walls_.Probe(wall, x, radius);
     ContactHistory& h = wall_history_[wall][i];
-    if (!geo.in_reach || geo.overlap <= 0.0) {
+    if (!geo.in_reach || !Touching(geo.overlap)) {
       h = ContactHistory();
       continue;
     }
-    const LinearContactParams& law = WallParams(wall);
-    const double arm = radius - 0.5 * geo.overlap;
-    const Vec3 vrel = geo.surface_velocity - (v + Cross(w, geo.normal * arm));
-    const ContactForce c =
-        LinearContact(geo.normal, geo.overlap, vrel, p.inv_mass[i], law, {}, dt, &h);
+    const Vec3 vrel = RelativeVelocity(geo.surface_velocity - v, w, Vec3(), geo);
+    const ContactForce c = LinearContact(geo, vrel, p.inv_mass[i], WallParams(wall), {}, dt, &h);
     if (h.active) {
       // Component by component: a whole-Vec3 copy went through the stack as three 8-byte
       // stores and a 16-byte reload, a failed store forward.
@@ -695,7 +658,7 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
       listed.normal_spring = c.normal_spring;
     }
     load.force += c.force;
-    load.torque += Cross(geo.normal, c.tangential) * arm;
+    load.torque += c.torque_first;
   }
   return load;
 }
@@ -724,10 +687,7 @@ void Engine::AddToWallTallies(const ThreadWallContacts& found, WallTally* tallie
   }
 }
 
-void Engine::MoveWalls() {
-  for (auto& wall : planes_) wall.Move(time_step_);
-  for (auto& wall : cylinders_) wall.Move(time_step_);
-}
+void Engine::MoveWalls() { walls_.Move(time_step_); }
 
 void Engine::Step() {
   if (time_step_ <= 0.0) ResetTimeStep();

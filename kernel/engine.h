@@ -23,6 +23,7 @@
 #include "kernel/neighbor/contact_list.h"
 #include "kernel/state/particle_split.h"
 #include "kernel/state/particles.h"
+#include "kernel/wall/wall_set.h"
 #include "kernel/wall/walls.h"
 
 namespace triaxcal::kernel {
@@ -129,10 +130,12 @@ class Engine {
   bool packed_rows_marked_current() const { return packed_current_; }
   bool PackedRowsMatchParticles() const;
   const ContactList& contacts() const { return contacts_; }
-  std::vector<PlaneWall>& planes() { return planes_; }
-  const std::vector<PlaneWall>& planes() const { return planes_; }
-  std::vector<CylinderWall>& cylinders() { return cylinders_; }
-  const std::vector<CylinderWall>& cylinders() const { return cylinders_; }
+  std::vector<PlaneWall>& planes() { return walls_.planes; }
+  const std::vector<PlaneWall>& planes() const { return walls_.planes; }
+  std::vector<CylinderWall>& cylinders() { return walls_.cylinders; }
+  const std::vector<CylinderWall>& cylinders() const { return walls_.cylinders; }
+  // Every wall under one numbering (planes first), for loops over walls of either kind.
+  const WallSet& walls() const { return walls_; }
   // Index of the particle with a stable id, or -1.
   std::int32_t IndexOfId(std::int32_t id) const;
 
@@ -165,7 +168,7 @@ class Engine {
     std::size_t count[kMaxWalls] = {};  // entries of of_wall[w] filled in this step
   };
 
-  int wall_count() const { return static_cast<int>(planes_.size() + cylinders_.size()); }
+  int wall_count() const { return walls_.count(); }
   bool NeedsRebuild() const;
   void Rebuild();
   // The force pass with viscous dashpots (LinearContact per pair), then the particle update:
@@ -197,9 +200,7 @@ class Engine {
   // Adds the contacts a thread found to each wall's tally (after pass 2).
   void AddToWallTallies(const ThreadWallContacts& found, WallTally* tallies) const;
   void MoveWalls();
-  WallContactGeometry ProbeWall(int wall, const Vec3& p, double radius) const;
-  const LinearContactParams& WallParams(int wall) const;
-  WallTally& WallTallyOf(int wall);
+  const LinearContactParams& WallParams(int wall) const { return walls_.contact(wall); }
 
   EngineOptions options_;
   ContactModel model_;
@@ -214,8 +215,7 @@ class Engine {
   // anything else changes the particles (reordering, radii, the mutable accessor).
   std::vector<PackedParticle> packed_particles_;
   CellGrid grid_;
-  std::vector<PlaneWall> planes_;
-  std::vector<CylinderWall> cylinders_;
+  WallSet walls_;
 
   // Per wall, per particle: contact history.
   std::vector<std::vector<ContactHistory>> wall_history_;

@@ -6,10 +6,14 @@
 #include <cmath>
 #include <vector>
 
+#include "kernel/contact/contact_geometry.h"
+#include "kernel/contact/contact_law.h"
+#include "kernel/contact/linear_contact.h"
 #include "kernel/core/error.h"
 #include "kernel/neighbor/cell_grid.h"
 #include "kernel/neighbor/contact_list.h"
 #include "kernel/state/leapfrog_update.h"
+#include "kernel/wall/wall_set.h"
 
 namespace triaxcal::kernel {
 namespace {
@@ -18,8 +22,9 @@ double TouchingPerParticle(const Particles& p, const ContactList& list) {
   long touching = 0;
   for (std::size_t k = 0; k < list.size(); ++k) {
     const std::int32_t i = list.first[k], j = list.second[k];
-    const double reach = p.radius[i] + p.radius[j];
-    touching += SquaredNorm(p.position[j] - p.position[i]) < reach * reach;
+    const Vec3 d = p.position[j] - p.position[i];
+    touching +=
+        Touching(SphereSphereGeometry(d, p.radius[i], p.radius[j], CentreDistanceOf(d)).overlap);
   }
   return p.size() > 0 ? 2.0 * static_cast<double>(touching) / static_cast<double>(p.size()) : 0.0;
 }
@@ -29,15 +34,13 @@ class ReferenceLoop {
  public:
   ReferenceLoop(const Engine& engine, double skin)
       : p_(engine.particles()),
-        planes_(engine.planes()),
-        cylinders_(engine.cylinders()),
-        law_(engine.contact_model().linear),
+        walls_(engine.walls()),
+        params_(engine.contact_model().linear),
         dt_(engine.time_step()),
         alpha_(engine.options().local_damping),
         skin_(skin) {
     TRIAXCAL_CHECK(engine.contact_model().bond.tensile == 0.0);
-    for (const auto& w : planes_) TRIAXCAL_CHECK(w.contact.friction == 0.0);
-    for (const auto& w : cylinders_) TRIAXCAL_CHECK(w.contact.friction == 0.0);
+    for (int w = 0; w < walls_.count(); ++w) TRIAXCAL_CHECK(walls_.contact(w).friction == 0.0);
     // The engine's list, histories included, rebuilt for the current positions (the engine's
     // was built at its last rebuild), so the displacement test starts from here.
     list_ = engine.contacts();
@@ -79,67 +82,33 @@ class ReferenceLoop {
     const double* __restrict r = p_.radius.data();
     std::fill(force_.begin(), force_.end(), Vec3());
     std::fill(torque_.begin(), torque_.end(), Vec3());
-    const double kn = law_.normal_stiffness, ks_dt = law_.shear_stiffness * dt_;
-    const double mu = law_.friction;
-    const long pairs = static_cast<long>(list_.size());
-    for (long k = 0; k < pairs; ++k) {
+    const LinearContactLaw law(params_, BondStrength(), dt_);
+    const std::size_t pairs = list_.size();
+    for (std::size_t k = 0; k < pairs; ++k) {
+      const ContactLoad load = ReferencePairLoad(p_, law, k, &list_);
       const std::int32_t i = list_.first[k], j = list_.second[k];
-      const Vec3 d = x[j] - x[i];
-      const double reach = r[i] + r[j];
-      const double dist2 = SquaredNorm(d);
-      if (dist2 >= reach * reach) {
-        list_.shear_x[k] = list_.shear_y[k] = list_.shear_z[k] = 0.0;
-        list_.active[k] = 0;
-        continue;
-      }
-      const double dist = std::sqrt(dist2);
-      const Vec3 nrm = d * (1.0 / dist);
-      const double overlap = reach - dist;
-      const double arm_i = r[i] - 0.5 * overlap, arm_j = r[j] - 0.5 * overlap;
-      const Vec3 vrel = v[j] - v[i] - Cross(w[i] * arm_i + w[j] * arm_j, nrm);
-      const Vec3 vt = vrel - nrm * Dot(vrel, nrm);
-      // The engine's shear-history rotation (linear_contact.h), then the increment.
-      Vec3 s(list_.shear_x[k], list_.shear_y[k], list_.shear_z[k]);
-      const double off = Dot(s, nrm), s2 = SquaredNorm(s);
-      const double keep = s2 > 0.0 ? 1.0 + 0.5 * off * off / s2 : 1.0;
-      s = (s - nrm * off) * keep + vt * ks_dt;
-      const double fn = kn * overlap, limit = mu * fn, m2 = SquaredNorm(s);
-      if (m2 > limit * limit) s = s * (limit / std::sqrt(m2));
-      list_.shear_x[k] = s.x;
-      list_.shear_y[k] = s.y;
-      list_.shear_z[k] = s.z;
-      list_.active[k] = 1;
-      const Vec3 fc = s - nrm * fn;
-      const Vec3 lever = Cross(nrm, s);
-      f[i] += fc;
-      f[j] -= fc;
-      t[i] += lever * arm_i;
-      t[j] += lever * arm_j;
+      f[i] += load.force;
+      f[j] -= load.force;
+      t[i] += load.torque_first;
+      t[j] += load.torque_second;
     }
     // Walls, then the update; both in one pass over the particles.
     double top_force = 0.0;
     double largest = 0.0;
+    const int walls = walls_.count();
     for (long i = 0; i < n; ++i) {
       Vec3 fi = f[i];
       const Vec3 xi = x[i];
-      for (std::size_t wl = 0; wl < planes_.size(); ++wl) {
-        const PlaneWall& plane = planes_[wl];
-        const double overlap = r[i] - plane.Distance(xi);
-        if (overlap > 0.0) {  // the platens are wider than the sample: no edge test
-          const double fn = plane.contact.normal_stiffness * overlap;
-          fi += plane.normal * fn;
-          if (static_cast<int>(wl) == SampleWalls().top) top_force += fn;
-        }
-      }
-      for (const CylinderWall& cyl : cylinders_) {
-        const double dx = xi.x - cyl.center_x, dy = xi.y - cyl.center_y;
-        const double rho = std::sqrt(dx * dx + dy * dy);
-        const double overlap = r[i] - (cyl.radius - rho);
-        if (overlap > 0.0 && rho > 0.0) {
-          const double fn = cyl.contact.normal_stiffness * overlap / rho;
-          fi.x -= fn * dx;
-          fi.y -= fn * dy;
-        }
+      for (int wl = 0; wl < walls; ++wl) {
+        const WallContactGeometry geo = walls_.Probe(wl, xi, r[i]);
+        if (!geo.in_reach || !Touching(geo.overlap)) continue;
+        // Frictionless walls (checked above) keep no shear spring: a history of one step.
+        ContactHistory h;
+        const Vec3 vrel = RelativeVelocity(geo.surface_velocity - v[i], w[i], Vec3(), geo);
+        const ContactForce c =
+            LinearContact(geo, vrel, p_.inv_mass[i], walls_.contact(wl), {}, dt_, &h);
+        fi += c.force;
+        if (wl == SampleWalls().top) top_force += c.normal_spring;
       }
       Vec3& vi = p_.velocity[i];
       Vec3& wi = p_.angular_velocity[i];
@@ -156,14 +125,12 @@ class ReferenceLoop {
     }
     max_displacement_ = std::sqrt(largest);
     top_platen_force_ = top_force;
-    for (auto& plane : planes_) plane.Move(dt_);
-    for (auto& cyl : cylinders_) cyl.Move(dt_);
+    walls_.Move(dt_);
   }
 
   Particles p_;
-  std::vector<PlaneWall> planes_;
-  std::vector<CylinderWall> cylinders_;
-  LinearContactParams law_;
+  WallSet walls_;
+  LinearContactParams params_;
   double dt_, alpha_, skin_;
   ContactList list_;
   CellGrid grid_;
@@ -174,6 +141,30 @@ class ReferenceLoop {
 };
 
 }  // namespace
+
+ContactLoad ReferencePairLoad(const Particles& p, const LinearContactLaw& law, std::size_t k,
+                              ContactList* list) {
+  const std::int32_t i = list->first[k], j = list->second[k];
+  const Vec3 d = p.position[j] - p.position[i];
+  // The engine's law (contact_law.h), stage by stage, on the pairs that may touch.
+  if (CertainlyApart(SquaredNorm(d), p.radius[i] + p.radius[j])) {
+    list->shear_x[k] = list->shear_y[k] = list->shear_z[k] = 0.0;
+    list->active[k] = 0;
+    return ContactLoad();
+  }
+  const ContactGeometry g = SphereSphereGeometry(d, p.radius[i], p.radius[j], CentreDistanceOf(d));
+  const Vec3 vrel = RelativeVelocity(p.velocity[j] - p.velocity[i], p.angular_velocity[i],
+                                     p.angular_velocity[j], g);
+  const Vec3 history(list->shear_x[k], list->shear_y[k], list->shear_z[k]);
+  const ContactOutcome o =
+      law.Limit(Touching(g.overlap), 0.0, g.overlap,
+                law.TrialShear(history, g.normal, TangentialPart(vrel, g.normal)));
+  list->shear_x[k] = o.shear.x;
+  list->shear_y[k] = o.shear.y;
+  list->shear_z[k] = o.shear.z;
+  list->active[k] = o.active != 0.0;
+  return LinearContactLaw::Load(g, o.active, o.normal_force, o.shear);
+}
 
 ReferenceLoopResult RunReferenceLoop(const KernelBenchOptions& bench) {
   KernelBenchOptions options = bench;

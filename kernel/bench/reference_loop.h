@@ -6,12 +6,19 @@
 // reports how many listed pairs still touch at the end: a loop whose sample has flown apart
 // (no walls, or a list never rebuilt) skips almost every pair and looks several times faster.
 //
-// It shares the engine's neighbour search (CellGrid, RebuildContactList) and its rebuild rule,
-// not its force or integration code. The walls are the bench's: frictionless (the bench gives
-// them mu = 0, so their shear springs carry nothing), normal springs with the particles' kn.
+// It shares the engine's neighbour search (CellGrid, RebuildContactList), its rebuild rule and
+// its contact law (kernel/contact/contact_law.h, stage by stage for the pairs, the scalar
+// LinearContact for the walls), not its force loops or its integration code. The walls are the
+// bench's: frictionless (the bench gives them mu = 0, so their shear springs carry nothing),
+// normal springs with the particles' kn.
 #pragma once
 
+#include <cstddef>
+
 #include "kernel/bench/kernel_bench.h"
+#include "kernel/contact/contact_law.h"
+#include "kernel/neighbor/contact_list.h"
+#include "kernel/state/particles.h"
 
 namespace triaxcal::kernel {
 
@@ -29,6 +36,12 @@ struct ReferenceLoopResult {
   double top_platen_force_n = 0.0;
   double engine_top_platen_force_n = 0.0;
 };
+
+// The reference loop's work on listed pair k of `list`, unbonded: updates the pair's shear spring
+// and flag and returns the load on its particles (none where they do not touch). Also for
+// tests/kernel/contact_paths_test.cpp, which checks that it gives the engine's numbers.
+ContactLoad ReferencePairLoad(const Particles& particles, const LinearContactLaw& law,
+                              std::size_t k, ContactList* list);
 
 // Builds the bench sample (options.sample, options.axial_strain_rate), takes one engine step,
 // then runs options.steps with the engine (untimed, for the platen-force check) and the same

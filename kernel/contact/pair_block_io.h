@@ -2,7 +2,7 @@
 // packed into rows, a block of pairs gathered into lanes, and the block's forces written to the
 // pairs' contribution records. Each has a portable version and an AVX one that moves the
 // same values with whole-row loads, in-register transposes and vector stores; they give the
-// same bits (tests/kernel/pair_kernel_test.cpp).
+// same bits (tests/kernel/contact_paths_test.cpp).
 #pragma once
 
 #include <cstdint>

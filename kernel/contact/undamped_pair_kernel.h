@@ -1,8 +1,8 @@
 // The particle-particle force pass for the common case, written for SIMD: no viscous dashpots
-// (PFC's default), with or without contact bonds. The arithmetic is the linear law and the
-// contact bond of linear_contact.h with every branch turned into a select, so that the compiler
-// evaluates 8 (AVX-512) or 4 (AVX2) pairs at once; tests/kernel/pair_kernel_test.cpp checks it
-// against LinearContact.
+// (PFC's default), with or without contact bonds. It runs the stages of the contact law
+// (contact_law.h: the same branch-free functions the scalar LinearContact calls) in loops over
+// blocks of pairs, so that the compiler evaluates 8 (AVX-512) or 4 (AVX2) pairs at once;
+// tests/kernel/contact_paths_test.cpp checks that it gives LinearContact's bits.
 //
 // Thread-count independence: pairs are processed in blocks of kPairBlock with no scalar
 // remainder (the list is padded to a whole block), so every pair goes through the same

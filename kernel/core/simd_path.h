@@ -2,7 +2,7 @@
 // gathers, in-register transposes, 4-particle updates) needs AVX2 and FMA, that is a build with
 // -march=native (TRIAXCAL_NATIVE, the setup script's default) on any x86-64 CPU since 2013. The
 // portable path is plain C++ for every other target. Both compute the same numbers bit for bit;
-// tests/kernel/pair_kernel_test.cpp and leapfrog_update_test.cpp run both and compare them.
+// tests/kernel/contact_paths_test.cpp and leapfrog_update_test.cpp run both and compare them.
 #pragma once
 
 #if defined(__AVX2__) && defined(__FMA__)

@@ -5,8 +5,10 @@
 #include <cmath>
 #include <limits>
 
+#include "kernel/contact/contact_geometry.h"
 #include "kernel/core/error.h"
 #include "kernel/core/rng.h"
+#include "kernel/wall/wall_set.h"
 
 namespace triaxcal::kernel {
 namespace {
@@ -55,32 +57,28 @@ NetworkStiffness::NetworkStiffness(const Engine& engine) {
   for (std::size_t k = 0; k < list.size(); ++k) {
     const std::int32_t i = list.first[k], j = list.second[k];
     const Vec3 d = p.position[j] - p.position[i];
-    const double dist = Norm(d);
-    const double overlap = p.radius[i] + p.radius[j] - dist;
-    if (!(dist > 0.0) || (overlap <= 0.0 && !list.bonded[k])) continue;
-    springs_.push_back({i, j, d * (1.0 / dist), p.radius[i] - 0.5 * overlap,
-                        p.radius[j] - 0.5 * overlap, law.normal_stiffness, law.shear_stiffness});
+    const CentreDistance c = CentreDistanceOf(d);
+    const ContactGeometry g = SphereSphereGeometry(d, p.radius[i], p.radius[j], c);
+    if (!(c.distance > 0.0) || (!Touching(g.overlap) && !list.bonded[k])) continue;
+    springs_.push_back(
+        {i, j, g.normal, g.arm_first, g.arm_second, law.normal_stiffness, law.shear_stiffness});
     NoteDamping(law, 1.0 / (p.inv_mass[i] + p.inv_mass[j]));
   }
-  const int planes = static_cast<int>(engine.planes().size());
-  const int walls = planes + static_cast<int>(engine.cylinders().size());
-  for (int w = 0; w < walls; ++w) {
-    const LinearContactParams& wall_law =
-        w < planes ? engine.planes()[w].contact : engine.cylinders()[w - planes].contact;
+  const WallSet& walls = engine.walls();
+  for (int w = 0; w < walls.count(); ++w) {
+    const LinearContactParams& wall_law = walls.contact(w);
     for (std::size_t i = 0; i < n; ++i) {
-      const WallContactGeometry g =
-          w < planes ? engine.planes()[w].Probe(p.position[i], p.radius[i])
-                     : engine.cylinders()[w - planes].Probe(p.position[i], p.radius[i]);
-      if (!g.in_reach || g.overlap <= 0.0) continue;
-      springs_.push_back({static_cast<std::int32_t>(i), -1, g.normal, p.radius[i] - 0.5 * g.overlap,
-                          0.0, wall_law.normal_stiffness, wall_law.shear_stiffness});
+      const WallContactGeometry g = walls.Probe(w, p.position[i], p.radius[i]);
+      if (!g.in_reach || !Touching(g.overlap)) continue;
+      springs_.push_back({static_cast<std::int32_t>(i), -1, g.normal, g.arm_first, 0.0,
+                          wall_law.normal_stiffness, wall_law.shear_stiffness});
       NoteDamping(wall_law, 1.0 / p.inv_mass[i]);
     }
   }
 }
 
 void NetworkStiffness::NoteDamping(const LinearContactParams& law, double effective_mass) {
-  // The engine's dashpots (linear_contact.h): c = 2 zeta sqrt(m* k).
+  // The engine's dashpots (kernel/contact/damping_models.h): c = 2 zeta sqrt(m* k), over k.
   damping_time_ =
       std::max({damping_time_,
                 2.0 * law.normal_damping_ratio * std::sqrt(effective_mass / law.normal_stiffness),

@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "kernel/contact/linear_contact.h"
+#include "kernel/contact/contact_history.h"
 #include "kernel/core/simd_path.h"
 #include "kernel/neighbor/cell_grid.h"
 #include "kernel/state/particle_split.h"

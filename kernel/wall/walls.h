@@ -1,12 +1,15 @@
 // Rigid walls: planes (the platens) and a vertical cylinder (the lateral membrane). Each wall has
 // its own contact stiffness and friction, a prescribed velocity, and after every step reports what
 // the particles do to it: the servo (kernel/wall/servo.h) and the stress measurements read that.
+// Where a particle meets a wall is the contact geometry of kernel/contact/contact_geometry.h;
+// wall_set.h numbers the walls and dispatches on their kind.
 #pragma once
 
 #include <cmath>
 #include <string>
 
-#include "kernel/contact/linear_contact.h"
+#include "kernel/contact/contact_geometry.h"
+#include "kernel/contact/contact_law.h"
 #include "kernel/core/vec3.h"
 
 namespace triaxcal::kernel {
@@ -23,10 +26,10 @@ struct WallTally {
   double stiffness = 0.0;
 };
 
-// Where a particle meets a wall.
-struct WallContactGeometry {
-  Vec3 normal;            // unit vector from the particle centre towards the wall
-  double overlap = 0.0;   // radius - distance to the wall surface, m (> 0 touching)
+// Where a particle meets a wall: the contact's geometry (the particle first, the wall second:
+// the normal points from the particle towards the wall, arm_second is 0) and how the wall's
+// surface moves there.
+struct WallContactGeometry : ContactGeometry {
   Vec3 surface_velocity;  // velocity of the wall surface at the contact point, m/s
   bool in_reach = false;  // false when a finite plane's edge is passed
 };
@@ -56,12 +59,7 @@ struct PlaneWall {
   double Distance(const Vec3& p) const { return Dot(p - point, normal); }
 
   WallContactGeometry Probe(const Vec3& p, double radius) const {
-    WallContactGeometry g;
-    const double distance = Distance(p);
-    g.normal = -normal;
-    g.overlap = radius - distance;
-    g.surface_velocity = velocity;
-    g.in_reach = true;
+    WallContactGeometry g{SpherePlaneGeometry(p, radius, point, normal), velocity, true};
     if (half_size > 0.0) {  // a square of side 2 half_size around `point`
       const Vec3 offset = p - point;
       g.in_reach = std::fabs(Dot(offset, axis1)) <= half_size &&
@@ -83,15 +81,9 @@ struct CylinderWall {
   std::string name;
 
   WallContactGeometry Probe(const Vec3& p, double particle_radius) const {
-    WallContactGeometry g;
-    const double dx = p.x - center_x, dy = p.y - center_y;
-    const double rho = std::sqrt(dx * dx + dy * dy);
-    // On the axis every direction is radial; pick x so the geometry stays defined.
-    g.normal = rho > 0.0 ? Vec3(dx / rho, dy / rho, 0.0) : Vec3(1, 0, 0);
-    g.overlap = particle_radius - (radius - rho);
-    g.surface_velocity = g.normal * radial_velocity;
-    g.in_reach = true;
-    return g;
+    const ContactGeometry g =
+        SphereCylinderGeometry(p, particle_radius, center_x, center_y, radius);
+    return {g, g.normal * radial_velocity, true};
   }
   void Move(double dt) { radius += radial_velocity * dt; }
 };

@@ -19,18 +19,30 @@ LinearContactParams Params() {
 
 constexpr double kDt = 1e-6;       // s
 constexpr double kInvMass = 1e5;   // 1/kg (unused without dashpots)
+constexpr double kRadius = 1e-3;   // m, both spheres
 const Vec3 kNormal(0, 0, 1);       // from the first body towards the second
+
+// LinearContact on two spheres of radius kRadius whose contact has this normal and overlap.
+ContactForce Contact(const Vec3& normal, double overlap, const Vec3& relative_velocity,
+                     double inv_mass_sum, const LinearContactParams& params,
+                     const BondStrength& bond, double dt, ContactHistory* history) {
+  ContactGeometry g;
+  g.normal = normal;
+  g.overlap = overlap;
+  g.arm_first = g.arm_second = kRadius - 0.5 * overlap;
+  return LinearContact(g, relative_velocity, inv_mass_sum, params, bond, dt, history);
+}
 
 }  // namespace
 
 TEST_CASE("normal force is kn * overlap and vanishes without overlap", "[kernel][contact]") {
   ContactHistory h;
-  const ContactForce c = LinearContact(kNormal, 1e-5, Vec3(), kInvMass, Params(), {}, kDt, &h);
+  const ContactForce c = Contact(kNormal, 1e-5, Vec3(), kInvMass, Params(), {}, kDt, &h);
   // Exact arithmetic: one multiplication.
   CHECK(c.normal_spring == 6e4 * 1e-5);
   CHECK(c.force.z == Approx(-0.6).epsilon(1e-14));  // the first body is pushed away (-n)
   CHECK(h.active == 1);
-  const ContactForce gone = LinearContact(kNormal, -1e-6, Vec3(), kInvMass, Params(), {}, kDt, &h);
+  const ContactForce gone = Contact(kNormal, -1e-6, Vec3(), kInvMass, Params(), {}, kDt, &h);
   CHECK(gone.force.z == 0.0);
   CHECK(h.active == 0);
   CHECK(h.shear_force.x == 0.0);
@@ -42,11 +54,11 @@ TEST_CASE("shear spring grows by ks * v * dt, then slides at mu * Fn", "[kernel]
   const double overlap = 1e-5;      // Fn = 0.6 N, so the Coulomb limit is 0.3 N
   const Vec3 slip(0.01, 0, 0);      // second body moves +x relative to the first, m/s
   // Elastic part: after k steps |Fs| = ks * v * dt * k (exact up to round-off).
-  for (int k = 0; k < 100; ++k) LinearContact(kNormal, overlap, slip, kInvMass, p, {}, kDt, &h);
+  for (int k = 0; k < 100; ++k) Contact(kNormal, overlap, slip, kInvMass, p, {}, kDt, &h);
   CHECK(h.shear_force.x == Approx(4.5e4 * 0.01 * kDt * 100).epsilon(1e-12));
   // Keep slipping well past the limit: the force stays at mu * Fn.
   ContactForce c;
-  for (int k = 0; k < 2000; ++k) c = LinearContact(kNormal, overlap, slip, kInvMass, p, {}, kDt, &h);
+  for (int k = 0; k < 2000; ++k) c = Contact(kNormal, overlap, slip, kInvMass, p, {}, kDt, &h);
   CHECK(Norm(c.tangential) == Approx(0.5 * 0.6).epsilon(1e-12));
   // Friction drags the first body along the slip direction.
   CHECK(c.tangential.x > 0.0);
@@ -65,7 +77,7 @@ TEST_CASE("shear history turns with the contact normal and keeps its magnitude",
   for (int k = 1; k <= steps; ++k) {
     const double a = (3.14159265358979 / 6) * k / steps;
     const Vec3 n(std::sin(a), 0, std::cos(a));
-    LinearContact(n, 1e-5, Vec3(), kInvMass, p, {}, kDt, &h);
+    Contact(n, 1e-5, Vec3(), kInvMass, p, {}, kDt, &h);
     REQUIRE(std::fabs(Dot(h.shear_force, n)) < 1e-12);
   }
   // The rotation keeps the magnitude to second order in the per-step turn (1.7e-3 rad here, a
@@ -83,12 +95,12 @@ TEST_CASE("a bond carries tension up to its tensile strength and breaks above it
   ContactHistory h;
   h.bonded = 1;
   const ContactForce hold =
-      LinearContact(kNormal, -0.999 * gap_at_strength, Vec3(), kInvMass, p, bond, kDt, &h);
+      Contact(kNormal, -0.999 * gap_at_strength, Vec3(), kInvMass, p, bond, kDt, &h);
   CHECK(h.bonded == 1);
   CHECK(hold.event == ContactEvent::kNone);
   CHECK(hold.force.z == Approx(0.999).epsilon(1e-12));  // tension pulls the first body towards +n
   const ContactForce brk =
-      LinearContact(kNormal, -1.001 * gap_at_strength, Vec3(), kInvMass, p, bond, kDt, &h);
+      Contact(kNormal, -1.001 * gap_at_strength, Vec3(), kInvMass, p, bond, kDt, &h);
   CHECK(brk.event == ContactEvent::kBondBrokeInTension);
   CHECK(h.bonded == 0);
   CHECK(brk.force.z == 0.0);
@@ -109,7 +121,7 @@ TEST_CASE("a sheared bond holds past mu Fn, breaks at its shear strength, then s
   ContactForce c;
   int steps = 0;
   do {
-    c = LinearContact(kNormal, overlap, slip, kInvMass, p, bond, kDt, &h);
+    c = Contact(kNormal, overlap, slip, kInvMass, p, bond, kDt, &h);
     ++steps;
   } while (c.event == ContactEvent::kNone && steps < 100000);
   REQUIRE(c.event == ContactEvent::kBondBrokeInShear);
@@ -118,6 +130,6 @@ TEST_CASE("a sheared bond holds past mu Fn, breaks at its shear strength, then s
   CHECK((steps - 1) * increment <= bond.shear);
   // The same step continues as a frictional contact: capped at mu Fn.
   CHECK(Norm(c.tangential) == Approx(0.3).epsilon(1e-12));
-  c = LinearContact(kNormal, overlap, slip, kInvMass, p, bond, kDt, &h);
+  c = Contact(kNormal, overlap, slip, kInvMass, p, bond, kDt, &h);
   CHECK(Norm(c.tangential) == Approx(0.3).epsilon(1e-12));
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "kernel/core/rng.h"
+#include "tests/skip.h"
 
 using namespace triaxcal::kernel;
 
@@ -62,8 +63,7 @@ bool SameBits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 }  // namespace
 
 TEST_CASE("the particle update gives the same bits on the AVX and the portable path", "[kernel]") {
-  if (kFastestSimdPath == SimdPath::kPortable)
-    WARN("built without the AVX path: both runs are portable");
+  if (kFastestSimdPath == SimdPath::kPortable) TRIAXCAL_SKIP("built without the AVX path");
   const int n = 4 * 25 + 3;  // whole blocks and a partial one
   for (const bool gravity : {false, true}) {
     INFO("gravity: " << gravity);

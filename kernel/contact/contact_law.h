@@ -1,0 +1,139 @@
+// A contact law is a set of sub-models, as in LAMMPS GRANULAR: normal (normal_models.h), damping
+// (damping_models.h), tangential (tangential_models.h) with Coulomb's limit (coulomb_slip.h),
+// rolling and twisting (none yet), and the contact bond (contact_bond.h). This file composes
+// them into the law every force loop runs: the linear contact model and the linear contact bond
+// of PFC 5 ("linear", "linearcbond"). It serves particle-particle and particle-wall contacts
+// alike (one set of physics, several geometries: contact_geometry.h).
+//
+// Law (FACTS.md, "contact model"), forces on the first body:
+//   normal:  Fn = kn * overlap (compressive positive), plus a viscous dashpot -cn * vn with
+//            cn = 2 zeta_n sqrt(m* kn). Unbonded contacts carry no tension: they exist only while
+//            they touch.
+//   shear:   incremental spring: Fs += ks * vt * dt, the history first carried into the current
+//            contact frame (RotateShearHistory). Coulomb limit |Fs| <= mu * Fn (sliding). A shear
+//            dashpot cs = 2 zeta_s sqrt(m* ks) acts while not sliding.
+//   bond:    a bonded contact also carries tension (Fn < 0) and never slides. Tension above the
+//            tensile strength breaks it and zeroes both forces; |Fs| above the shear strength
+//            breaks it and the contact goes on as linear frictional.
+//
+// The law runs in stages, in this order, which each force loop calls (the scalar one in
+// linear_contact.h, the SIMD pass in undamped_pair_kernel.cpp, the benchmark's reference loop):
+//   1. geometry and relative velocity at the contact point (contact_geometry.h);
+//   2. TrialShear: the tangential sub-model's spring before the limits;
+//   3. Limit: the normal force, the bond's step and Coulomb's limit;
+//   4. the dashpots (scalar loop only: the SIMD pass runs undamped laws);
+//   5. Load: force and torques on the two bodies.
+// The SIMD pass runs the stages in loops of their own, each over a block of contacts, so every
+// stage is branch-free arithmetic on one contact's doubles (flags are doubles 0 or 1) that the
+// compiler vectorizes lane by lane; the scalar loops call the same functions. One formula per
+// sub-model, the same bits on every path (tests/kernel/contact_paths_test.cpp).
+//
+// A new law (Hertz-Mindlin, rolling resistance) is new sub-models and a composition like
+// LinearContactLaw with the same stages; the loops call the stages and need not change beyond
+// naming the composition they run.
+#pragma once
+
+#include "kernel/contact/contact_bond.h"
+#include "kernel/contact/contact_geometry.h"
+#include "kernel/contact/coulomb_slip.h"
+#include "kernel/contact/damping_models.h"
+#include "kernel/contact/normal_models.h"
+#include "kernel/contact/tangential_models.h"
+#include "kernel/core/vec3.h"
+
+namespace triaxcal::kernel {
+
+// Stiffness, friction and damping of one kind of contact (particle-particle or particle-wall).
+struct LinearContactParams {
+  // Normal stiffness kn, N/m.
+  double normal_stiffness = 6e4;
+  // Shear stiffness ks, N/m.
+  double shear_stiffness = 6e4 / 1.33;
+  // Coulomb friction coefficient mu (-).
+  double friction = 0.5;
+  // Viscous dashpots as fractions of critical damping (-); 0 = none (PFC's default).
+  double normal_damping_ratio = 0.0;
+  double shear_damping_ratio = 0.0;
+};
+
+// One contact after the limits (stage 3). Flags are doubles, 0 or 1, so that the SIMD pass
+// combines them by arithmetic and selects.
+struct ContactOutcome {
+  Vec3 shear;                 // shear force on the first body, N: the history for the next step
+  double normal_force = 0.0;  // spring normal force where the contact carries force, else 0, N
+  double active = 0.0;        // 1: the contact carries force (touching, or bonded)
+  double bonded = 0.0;        // 1: the bond holds
+  double event = 0.0;         // 0 none, 1 the bond broke in tension, 2 in shear (ContactEvent)
+  double sliding = 0.0;       // 1: at Coulomb's limit
+};
+
+// Force on the first body, N (the second gets its opposite), and the torques on both, N m.
+struct ContactLoad {
+  Vec3 force, torque_first, torque_second;
+};
+
+class LinearContactLaw {
+ public:
+  // The sub-models' coefficients for a pass with time step `dt`, s (LAMMPS's coeffs_to_local).
+  LinearContactLaw(const LinearContactParams& params, const BondStrength& bond, double dt)
+      : normal_{params.normal_stiffness},
+        tangential_{params.shear_stiffness, params.shear_stiffness * dt},
+        coulomb_{params.friction},
+        damping_{params.normal_damping_ratio, params.shear_damping_ratio},
+        bond_{bond.tensile, bond.shear * bond.shear} {}
+
+  const HookeNormal& normal() const { return normal_; }
+  const ViscousDamping& damping() const { return damping_; }
+
+  // Stage 2: the shear spring before the limits, N, from the stored one (ContactHistory), the
+  // unit normal and the tangential relative velocity at the contact point, m/s.
+  Vec3 TrialShear(const Vec3& history, const Vec3& normal, const Vec3& tangential_velocity) const {
+    return tangential_.Trial(history, normal, tangential_velocity);
+  }
+
+  // Stage 3, from whether the bodies touch (Touching), whether they were bonded (0 or 1), the
+  // overlap, m, and the trial shear force, N.
+  ContactOutcome Limit(bool touching, double was_bonded, double overlap, const Vec3& trial) const {
+    const double fn = normal_.Force(overlap);
+    const double shear2 = SquaredNorm(trial);
+    const BondStep bond = bond_.Step(was_bonded, fn, shear2);
+    // Frictional: never bonded, or just broken in shear, and touching.
+    const double frictional = touching ? 1.0 - bond.bonded - bond.broke_in_tension : 0.0;
+    const double limit = coulomb_.Limit(fn);
+    const double slide = CoulombSlip::Scale(limit, shear2);
+    // An intact bond keeps its spring whole; a frictional contact is held to the limit; a
+    // contact that carries nothing forgets its spring.
+    const double keep = bond.bonded != 0.0 ? 1.0 : (frictional != 0.0 ? slide : 0.0);
+    ContactOutcome o;
+    o.active = bond.bonded + frictional;
+    o.bonded = bond.bonded;
+    o.event = bond.broke_in_tension + 2.0 * bond.broke_in_shear;
+    o.sliding = frictional != 0.0 && CoulombSlip::Slides(limit, shear2) ? 1.0 : 0.0;
+    o.shear = trial * keep;
+    o.normal_force = o.active != 0.0 ? fn : 0.0;
+    return o;
+  }
+
+  // Stage 5: the load of a contact whose normal force is `normal_total` (N, compressive
+  // positive) and whose shear force is `tangential` (N), dashpots included where they act. The
+  // torques are the branch vectors crossed with the shear force; nothing for a contact that
+  // carries no force (`active` 0).
+  static ContactLoad Load(const ContactGeometry& g, double active, double normal_total,
+                          const Vec3& tangential) {
+    ContactLoad load;
+    load.force = tangential - g.normal * normal_total;
+    const Vec3 lever = Cross(g.normal, tangential);
+    load.torque_first = lever * (active != 0.0 ? g.arm_first : 0.0);
+    load.torque_second = lever * (active != 0.0 ? g.arm_second : 0.0);
+    return load;
+  }
+
+ private:
+  HookeNormal normal_;
+  LinearHistoryTangential tangential_;
+  CoulombSlip coulomb_;
+  ViscousDamping damping_;
+  LinearContactBond bond_;
+};
+
+}  // namespace triaxcal::kernel
