@@ -106,7 +106,7 @@ class ReferenceLoop {
         ContactHistory h;
         const Vec3 vrel = RelativeVelocity(geo.surface_velocity - v[i], w[i], Vec3(), geo);
         const ContactForce c =
-            LinearContact(geo, vrel, p_.inv_mass[i], walls_.contact(wl), {}, dt_, &h);
+            LinearContact(geo, vrel, 0.0, p_.inv_mass[i], walls_.contact(wl), {}, dt_, &h);
         fi += c.force;
         if (wl == SampleWalls().top) top_force += c.normal_spring;
       }
@@ -156,9 +156,11 @@ ContactLoad ReferencePairLoad(const Particles& p, const LinearContactLaw& law, s
   const Vec3 vrel = RelativeVelocity(p.velocity[j] - p.velocity[i], p.angular_velocity[i],
                                      p.angular_velocity[j], g);
   const Vec3 history(list->shear_x[k], list->shear_y[k], list->shear_z[k]);
+  const double twist =
+      TwistAngle(p.angular_velocity[i], p.angular_velocity[j], g.normal, law.half_dt());
   const ContactOutcome o =
       law.Limit(Touching(g.overlap), 0.0, g.overlap,
-                law.TrialShear(history, g.normal, TangentialPart(vrel, g.normal)));
+                law.TrialShear(history, g.normal, TangentialPart(vrel, g.normal), twist));
   list->shear_x[k] = o.shear.x;
   list->shear_y[k] = o.shear.y;
   list->shear_z[k] = o.shear.z;

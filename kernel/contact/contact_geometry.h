@@ -109,4 +109,11 @@ inline Vec3 TangentialPart(const Vec3& v, const Vec3& normal) {
   return v - normal * Dot(v, normal);
 }
 
+// The angle the pair turns about its normal in one step, rad: the mean of the two spins' normal
+// components, 0.5 (w1 + w2).n, times dt (`half_dt` = dt / 2). A wall does not turn (w2 = 0).
+// The tangential models turn their history by it (tangential_models.h).
+inline double TwistAngle(const Vec3& w1, const Vec3& w2, const Vec3& normal, double half_dt) {
+  return Dot(w1 + w2, normal) * half_dt;
+}
+
 }  // namespace triaxcal::kernel

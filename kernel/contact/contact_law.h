@@ -10,15 +10,16 @@
 //            cn = 2 zeta_n sqrt(m* kn). Unbonded contacts carry no tension: they exist only while
 //            they touch.
 //   shear:   incremental spring: Fs += ks * vt * dt, the history first carried into the current
-//            contact frame (RotateShearHistory). Coulomb limit |Fs| <= mu * Fn (sliding). A shear
-//            dashpot cs = 2 zeta_s sqrt(m* ks) acts while not sliding.
+//            contact frame: turned with the normal and with the pair's mean spin about it
+//            (RotateShearHistory). Coulomb limit |Fs| <= mu * Fn (sliding). A shear dashpot
+//            cs = 2 zeta_s sqrt(m* ks) acts while not sliding.
 //   bond:    a bonded contact also carries tension (Fn < 0) and never slides. Tension above the
 //            tensile strength breaks it and zeroes both forces; |Fs| above the shear strength
 //            breaks it and the contact goes on as linear frictional.
 //
 // The law runs in stages, in this order, which each force loop calls (the scalar one in
 // linear_contact.h, the SIMD pass in undamped_pair_kernel.cpp, the benchmark's reference loop):
-//   1. geometry and relative velocity at the contact point (contact_geometry.h);
+//   1. geometry, relative velocity at the contact point and twist (contact_geometry.h);
 //   2. TrialShear: the tangential sub-model's spring before the limits;
 //   3. Limit: the normal force, the bond's step and Coulomb's limit;
 //   4. the dashpots (scalar loop only: the SIMD pass runs undamped laws);
@@ -80,15 +81,20 @@ class LinearContactLaw {
         tangential_{params.shear_stiffness, params.shear_stiffness * dt},
         coulomb_{params.friction},
         damping_{params.normal_damping_ratio, params.shear_damping_ratio},
-        bond_{bond.tensile, bond.shear * bond.shear} {}
+        bond_{bond.tensile, bond.shear * bond.shear},
+        half_dt_(0.5 * dt) {}
 
   const HookeNormal& normal() const { return normal_; }
   const ViscousDamping& damping() const { return damping_; }
+  // Half the time step, s: what TwistAngle takes.
+  double half_dt() const { return half_dt_; }
 
   // Stage 2: the shear spring before the limits, N, from the stored one (ContactHistory), the
-  // unit normal and the tangential relative velocity at the contact point, m/s.
-  Vec3 TrialShear(const Vec3& history, const Vec3& normal, const Vec3& tangential_velocity) const {
-    return tangential_.Trial(history, normal, tangential_velocity);
+  // unit normal, the tangential relative velocity at the contact point, m/s, and the pair's twist
+  // in this step (TwistAngle(..., half_dt())), rad.
+  Vec3 TrialShear(const Vec3& history, const Vec3& normal, const Vec3& tangential_velocity,
+                  double twist) const {
+    return tangential_.Trial(history, normal, tangential_velocity, twist);
   }
 
   // Stage 3, from whether the bodies touch (Touching), whether they were bonded (0 or 1), the
@@ -127,6 +133,11 @@ class LinearContactLaw {
     load.torque_second = lever * (active != 0.0 ? g.arm_second : 0.0);
     return load;
   }
+  // The force on the first body of a contact that carries only a normal force, N: Load with no
+  // shear force, whose torques are nil.
+  static Vec3 NormalLoad(const ContactGeometry& g, double normal_total) {
+    return g.normal * -normal_total;
+  }
 
  private:
   HookeNormal normal_;
@@ -134,6 +145,7 @@ class LinearContactLaw {
   CoulombSlip coulomb_;
   ViscousDamping damping_;
   LinearContactBond bond_;
+  double half_dt_;
 };
 
 }  // namespace triaxcal::kernel

@@ -23,33 +23,20 @@ struct ContactForce {
   ContactEvent event = ContactEvent::kNone;
 };
 
-// Evaluates one contact and updates its history. `relative_velocity` is RelativeVelocity() at
-// the contact; `inv_mass_sum` is 1/m1 + 1/m2 (1/m for a wall), the inverse of the effective
-// mass the dashpots need. `dt` is the time step, s.
-inline ContactForce LinearContact(const ContactGeometry& g, const Vec3& relative_velocity,
-                                  double inv_mass_sum, const LinearContactParams& params,
-                                  const BondStrength& bond, double dt, ContactHistory* history) {
+// Every stage of the law for one contact that touches or is bonded (LinearContact's general
+// case): updates its history and returns its load.
+[[gnu::always_inline]] inline ContactForce LinearContactStages(const ContactGeometry& g,
+                                                               const Vec3& relative_velocity,
+                                                               double twist, double inv_mass_sum,
+                                                               const LinearContactParams& params,
+                                                               const BondStrength& bond, double dt,
+                                                               ContactHistory* history) {
   ContactForce out;
-  if (!Touching(g.overlap) && !history->bonded) {
-    history->shear_force = Vec3();
-    history->active = 0;
-    return out;
-  }
   const LinearContactLaw law(params, bond, dt);
   const double normal_speed = Dot(relative_velocity, g.normal);  // > 0: separating
   const Vec3 tangential_velocity = TangentialPart(relative_velocity, g.normal);
-  ContactOutcome o;
-  if (params.friction == 0.0 && params.normal_damping_ratio == 0.0 && !history->bonded) {
-    // Frictionless and undamped (the paper's walls): the Coulomb limit mu Fn = 0 caps the shear
-    // spring at zero in every step, so the contact always slides and a shear dashpot never acts;
-    // only the normal spring does. The numbers Limit gives, without its arithmetic.
-    o.normal_force = law.normal().Force(g.overlap);
-    o.active = 1.0;
-    o.sliding = 1.0;
-  } else {
-    const Vec3 trial = law.TrialShear(history->shear_force, g.normal, tangential_velocity);
-    o = law.Limit(Touching(g.overlap), history->bonded, g.overlap, trial);
-  }
+  const Vec3 trial = law.TrialShear(history->shear_force, g.normal, tangential_velocity, twist);
+  const ContactOutcome o = law.Limit(Touching(g.overlap), history->bonded, g.overlap, trial);
   history->shear_force = o.shear;
   history->bonded = o.bonded != 0.0;
   history->active = o.active != 0.0;
@@ -77,6 +64,38 @@ inline ContactForce LinearContact(const ContactGeometry& g, const Vec3& relative
   out.torque_second = load.torque_second;
   out.normal_spring = o.normal_force;
   return out;
+}
+
+// Evaluates one contact and updates its history. `relative_velocity` is RelativeVelocity() at
+// the contact, m/s; `twist` the pair's turn about its normal in this step, TwistAngle(), rad;
+// `inv_mass_sum` is 1/m1 + 1/m2 (1/m for a wall), the inverse of the effective mass the dashpots
+// need. `dt` is the time step, s. Always inlined, stages and all: called, it returned its
+// 120-byte result through memory, which the wall loop read back field by field, failed store
+// forwards that doubled the wall contacts' time.
+[[gnu::always_inline]] inline ContactForce LinearContact(const ContactGeometry& g,
+                                                         const Vec3& relative_velocity,
+                                                         double twist, double inv_mass_sum,
+                                                         const LinearContactParams& params,
+                                                         const BondStrength& bond, double dt,
+                                                         ContactHistory* history) {
+  if (!Touching(g.overlap) && !history->bonded) {
+    history->shear_force = Vec3();
+    history->active = 0;
+    return ContactForce();
+  }
+  if (params.friction == 0.0 && params.normal_damping_ratio == 0.0 && !history->bonded) {
+    // Frictionless and undamped (the paper's walls): the Coulomb limit mu Fn = 0 caps the shear
+    // spring at zero in every step, so the contact always slides and a shear dashpot never acts;
+    // only the normal spring does. The numbers Limit and Load give, without their square root,
+    // division and torques.
+    ContactForce out;
+    out.normal_spring = HookeNormal{params.normal_stiffness}.Force(g.overlap);
+    out.force = LinearContactLaw::NormalLoad(g, out.normal_spring);
+    history->shear_force = Vec3();
+    history->active = 1;
+    return out;
+  }
+  return LinearContactStages(g, relative_velocity, twist, inv_mass_sum, params, bond, dt, history);
 }
 
 }  // namespace triaxcal::kernel

@@ -78,11 +78,11 @@ BondBreaks UndampedPairForcesShare(const Particles& particles, const LinearConta
       const long k = k0 + l;
       const ContactGeometry g = SphereSphereGeometry(Lane(in.dx, in.dy, in.dz, l), in.ri[l],
                                                      in.rj[l], {mid.dist[l], mid.inv[l]});
-      const Vec3 vrel =
-          RelativeVelocity(Lane(in.dvx, in.dvy, in.dvz, l), Lane(in.wix, in.wiy, in.wiz, l),
-                           Lane(in.wjx, in.wjy, in.wjz, l), g);
+      const Vec3 wi = Lane(in.wix, in.wiy, in.wiz, l), wj = Lane(in.wjx, in.wjy, in.wjz, l);
+      const Vec3 vrel = RelativeVelocity(Lane(in.dvx, in.dvy, in.dvz, l), wi, wj, g);
       const Vec3 trial = law.TrialShear(Lane(shear_x, shear_y, shear_z, k), g.normal,
-                                        TangentialPart(vrel, g.normal));
+                                        TangentialPart(vrel, g.normal),
+                                        TwistAngle(wi, wj, g.normal, law.half_dt()));
       mid.sx[l] = trial.x;
       mid.sy[l] = trial.y;
       mid.sz[l] = trial.z;

@@ -22,7 +22,8 @@ constexpr double kInvMass = 1e5;   // 1/kg (unused without dashpots)
 constexpr double kRadius = 1e-3;   // m, both spheres
 const Vec3 kNormal(0, 0, 1);       // from the first body towards the second
 
-// LinearContact on two spheres of radius kRadius whose contact has this normal and overlap.
+// LinearContact on two spheres of radius kRadius whose contact has this normal and overlap, not
+// spinning about it.
 ContactForce Contact(const Vec3& normal, double overlap, const Vec3& relative_velocity,
                      double inv_mass_sum, const LinearContactParams& params,
                      const BondStrength& bond, double dt, ContactHistory* history) {
@@ -30,7 +31,7 @@ ContactForce Contact(const Vec3& normal, double overlap, const Vec3& relative_ve
   g.normal = normal;
   g.overlap = overlap;
   g.arm_first = g.arm_second = kRadius - 0.5 * overlap;
-  return LinearContact(g, relative_velocity, inv_mass_sum, params, bond, dt, history);
+  return LinearContact(g, relative_velocity, 0.0, inv_mass_sum, params, bond, dt, history);
 }
 
 }  // namespace

@@ -123,8 +123,11 @@ PairOutcome FromScalarLaw(const Particles& p, const ContactList& list, std::size
   const ContactGeometry g = SphereSphereGeometry(d, p.radius[i], p.radius[j], CentreDistanceOf(d));
   const Vec3 vrel = RelativeVelocity(p.velocity[j] - p.velocity[i], p.angular_velocity[i],
                                      p.angular_velocity[j], g);
+  const double twist =
+      TwistAngle(p.angular_velocity[i], p.angular_velocity[j], g.normal, 0.5 * kDt);
   ContactHistory h = list.history(k);
-  const ContactForce c = LinearContact(g, vrel, p.inv_mass[i] + p.inv_mass[j], law, bond, kDt, &h);
+  const ContactForce c =
+      LinearContact(g, vrel, twist, p.inv_mass[i] + p.inv_mass[j], law, bond, kDt, &h);
   breaks->tensile += c.event == ContactEvent::kBondBrokeInTension;
   breaks->shear += c.event == ContactEvent::kBondBrokeInShear;
   PairOutcome o;
