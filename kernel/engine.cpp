@@ -462,12 +462,10 @@ void Engine::ComputePairForces() {
       continue;
     }
     const ContactGeometry g = SphereSphereGeometry(d, ri, rj, CentreDistanceOf(d));
-    const Vec3 vrel = RelativeVelocity(p.velocity[j] - p.velocity[i], p.angular_velocity[i],
-                                       p.angular_velocity[j], g);
-    const double twist =
-        TwistAngle(p.angular_velocity[i], p.angular_velocity[j], g.normal, 0.5 * dt);
+    const BodyMotion motion{p.velocity[j] - p.velocity[i], p.angular_velocity[i],
+                            p.angular_velocity[j]};
     const double inv_mass_sum = p.inv_mass[i] + p.inv_mass[j];
-    const ContactForce c = LinearContact(g, vrel, twist, inv_mass_sum, params, bond, dt, &h);
+    const ContactForce c = LinearContact(g, motion, inv_mass_sum, params, bond, dt, &h);
     broke_tensile += c.event == ContactEvent::kBondBrokeInTension;
     broke_shear += c.event == ContactEvent::kBondBrokeInShear;
     list->set_history(k, h);
@@ -710,10 +708,8 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
       h = ContactHistory();
       continue;
     }
-    const Vec3 vrel = RelativeVelocity(geo.surface_velocity - v, w, Vec3(), geo);
-    const double twist = TwistAngle(w, Vec3(), geo.normal, 0.5 * dt);
-    const ContactForce c =
-        LinearContact(geo, vrel, twist, p.inv_mass[i], WallParams(wall), {}, dt, &h);
+    const BodyMotion motion{geo.surface_velocity - v, w, Vec3()};
+    const ContactForce c = LinearContact(geo, motion, p.inv_mass[i], WallParams(wall), {}, dt, &h);
     if (h.active) {
       // Component by component: a whole-Vec3 copy went through the stack as three 8-byte
       // stores and a 16-byte reload, a failed store forward.

@@ -29,6 +29,54 @@ double TouchingPerParticle(const Particles& p, const ContactList& list) {
   return p.size() > 0 ? 2.0 * static_cast<double>(touching) / static_cast<double>(p.size()) : 0.0;
 }
 
+// Raw views of what a pair's work reads and writes: copied into the loop's locals, which the
+// byte stores of the activity flags cannot alias (through the vectors, GCC reloaded every data
+// pointer after each).
+struct PairArrays {
+  const Vec3 *position, *velocity, *spin;
+  const double* radius;
+  const std::int32_t *first, *second;
+  double *shear_x, *shear_y, *shear_z;
+  std::uint8_t* active;
+
+  PairArrays(const Particles& p, ContactList* list)
+      : position(p.position.data()),
+        velocity(p.velocity.data()),
+        spin(p.angular_velocity.data()),
+        radius(p.radius.data()),
+        first(list->first.data()),
+        second(list->second.data()),
+        shear_x(list->shear_x.data()),
+        shear_y(list->shear_y.data()),
+        shear_z(list->shear_z.data()),
+        active(list->active.data()) {}
+};
+
+// ReferencePairLoad, inlined into the loop (called, the loop ran ~5 % slower).
+[[gnu::always_inline]] inline ContactLoad PairLoad(const PairArrays& a, const LinearContactLaw& law,
+                                                   std::size_t k) {
+  const std::int32_t i = a.first[k], j = a.second[k];
+  const Vec3 d = a.position[j] - a.position[i];
+  // The engine's law (contact_law.h), stage by stage, on the pairs that may touch.
+  if (CertainlyApart(SquaredNorm(d), a.radius[i] + a.radius[j])) {
+    a.shear_x[k] = a.shear_y[k] = a.shear_z[k] = 0.0;
+    a.active[k] = 0;
+    return ContactLoad();
+  }
+  const ContactGeometry g = SphereSphereGeometry(d, a.radius[i], a.radius[j], CentreDistanceOf(d));
+  const BodyMotion m{a.velocity[j] - a.velocity[i], a.spin[i], a.spin[j]};
+  const Vec3 history(a.shear_x[k], a.shear_y[k], a.shear_z[k]);
+  const Vec3 trial =
+      law.TrialShear(history, g.normal, TangentialPart(RelativeVelocity(m, g), g.normal),
+                     TwistAngle(m, g.normal, law.half_dt()));
+  const ContactOutcome o = law.Limit(Touching(g.overlap), 0.0, g.overlap, trial);
+  a.shear_x[k] = o.shear.x;
+  a.shear_y[k] = o.shear.y;
+  a.shear_z[k] = o.shear.z;
+  a.active[k] = o.active != 0.0;
+  return LinearContactLaw::Load(g, o.active, o.normal_force, o.shear);
+}
+
 // The loop's whole state: its own copy of the particles, list and walls.
 class ReferenceLoop {
  public:
@@ -83,10 +131,11 @@ class ReferenceLoop {
     std::fill(force_.begin(), force_.end(), Vec3());
     std::fill(torque_.begin(), torque_.end(), Vec3());
     const LinearContactLaw law(params_, BondStrength(), dt_);
+    const PairArrays arrays(p_, &list_);
     const std::size_t pairs = list_.size();
     for (std::size_t k = 0; k < pairs; ++k) {
-      const ContactLoad load = ReferencePairLoad(p_, law, k, &list_);
-      const std::int32_t i = list_.first[k], j = list_.second[k];
+      const ContactLoad load = PairLoad(arrays, law, k);
+      const std::int32_t i = arrays.first[k], j = arrays.second[k];
       f[i] += load.force;
       f[j] -= load.force;
       t[i] += load.torque_first;
@@ -104,9 +153,9 @@ class ReferenceLoop {
         if (!geo.in_reach || !Touching(geo.overlap)) continue;
         // Frictionless walls (checked above) keep no shear spring: a history of one step.
         ContactHistory h;
-        const Vec3 vrel = RelativeVelocity(geo.surface_velocity - v[i], w[i], Vec3(), geo);
+        const BodyMotion motion{geo.surface_velocity - v[i], w[i], Vec3()};
         const ContactForce c =
-            LinearContact(geo, vrel, 0.0, p_.inv_mass[i], walls_.contact(wl), {}, dt_, &h);
+            LinearContact(geo, motion, p_.inv_mass[i], walls_.contact(wl), {}, dt_, &h);
         fi += c.force;
         if (wl == SampleWalls().top) top_force += c.normal_spring;
       }
@@ -144,28 +193,7 @@ class ReferenceLoop {
 
 ContactLoad ReferencePairLoad(const Particles& p, const LinearContactLaw& law, std::size_t k,
                               ContactList* list) {
-  const std::int32_t i = list->first[k], j = list->second[k];
-  const Vec3 d = p.position[j] - p.position[i];
-  // The engine's law (contact_law.h), stage by stage, on the pairs that may touch.
-  if (CertainlyApart(SquaredNorm(d), p.radius[i] + p.radius[j])) {
-    list->shear_x[k] = list->shear_y[k] = list->shear_z[k] = 0.0;
-    list->active[k] = 0;
-    return ContactLoad();
-  }
-  const ContactGeometry g = SphereSphereGeometry(d, p.radius[i], p.radius[j], CentreDistanceOf(d));
-  const Vec3 vrel = RelativeVelocity(p.velocity[j] - p.velocity[i], p.angular_velocity[i],
-                                     p.angular_velocity[j], g);
-  const Vec3 history(list->shear_x[k], list->shear_y[k], list->shear_z[k]);
-  const double twist =
-      TwistAngle(p.angular_velocity[i], p.angular_velocity[j], g.normal, law.half_dt());
-  const ContactOutcome o =
-      law.Limit(Touching(g.overlap), 0.0, g.overlap,
-                law.TrialShear(history, g.normal, TangentialPart(vrel, g.normal), twist));
-  list->shear_x[k] = o.shear.x;
-  list->shear_y[k] = o.shear.y;
-  list->shear_z[k] = o.shear.z;
-  list->active[k] = o.active != 0.0;
-  return LinearContactLaw::Load(g, o.active, o.normal_force, o.shear);
+  return PairLoad(PairArrays(p, list), law, k);
 }
 
 ReferenceLoopResult RunReferenceLoop(const KernelBenchOptions& bench) {

@@ -95,12 +95,22 @@ inline ContactGeometry SphereCylinderGeometry(const Vec3& centre, double radius,
   return g;
 }
 
-// Velocity of the second body's surface relative to the first's at the contact point, m/s, from
-// dv = v2 - v1 (a wall: its surface velocity minus the particle's) and the spins w1, w2 (rad/s;
-// 0 for a wall): (v2 + w2 x b2) - (v1 + w1 x b1) with the branch vectors above.
+// How the two bodies move: what a contact law needs of their velocities.
+struct BodyMotion {
+  Vec3 velocity_difference;  // v2 - v1, m/s; a wall: its surface's velocity minus the particle's
+  Vec3 spin_first;           // w1, rad/s
+  Vec3 spin_second;          // w2, rad/s; a wall: 0
+};
+
+// Velocity of the second body's surface relative to the first's at the contact point, m/s:
+// (v2 + w2 x b2) - (v1 + w1 x b1) with the branch vectors above; dv = v2 - v1. (The SIMD pass
+// takes the three vectors apart: GCC 12 does not vectorize its loop with a BodyMotion in it.)
 inline Vec3 RelativeVelocity(const Vec3& dv, const Vec3& w1, const Vec3& w2,
                              const ContactGeometry& g) {
   return dv - Cross(w1 * g.arm_first + w2 * g.arm_second, g.normal);
+}
+inline Vec3 RelativeVelocity(const BodyMotion& m, const ContactGeometry& g) {
+  return RelativeVelocity(m.velocity_difference, m.spin_first, m.spin_second, g);
 }
 
 // The part of a relative velocity in the tangent plane of unit normal `normal`, m/s (its normal
@@ -114,6 +124,9 @@ inline Vec3 TangentialPart(const Vec3& v, const Vec3& normal) {
 // The tangential models turn their history by it (tangential_models.h).
 inline double TwistAngle(const Vec3& w1, const Vec3& w2, const Vec3& normal, double half_dt) {
   return Dot(w1 + w2, normal) * half_dt;
+}
+inline double TwistAngle(const BodyMotion& m, const Vec3& normal, double half_dt) {
+  return TwistAngle(m.spin_first, m.spin_second, normal, half_dt);
 }
 
 }  // namespace triaxcal::kernel

@@ -26,13 +26,15 @@ struct ContactForce {
 // Every stage of the law for one contact that touches or is bonded (LinearContact's general
 // case): updates its history and returns its load.
 [[gnu::always_inline]] inline ContactForce LinearContactStages(const ContactGeometry& g,
-                                                               const Vec3& relative_velocity,
-                                                               double twist, double inv_mass_sum,
+                                                               const BodyMotion& motion,
+                                                               double inv_mass_sum,
                                                                const LinearContactParams& params,
                                                                const BondStrength& bond, double dt,
                                                                ContactHistory* history) {
   ContactForce out;
   const LinearContactLaw law(params, bond, dt);
+  const Vec3 relative_velocity = RelativeVelocity(motion, g);
+  const double twist = TwistAngle(motion, g.normal, law.half_dt());
   const double normal_speed = Dot(relative_velocity, g.normal);  // > 0: separating
   const Vec3 tangential_velocity = TangentialPart(relative_velocity, g.normal);
   const Vec3 trial = law.TrialShear(history->shear_force, g.normal, tangential_velocity, twist);
@@ -66,15 +68,14 @@ struct ContactForce {
   return out;
 }
 
-// Evaluates one contact and updates its history. `relative_velocity` is RelativeVelocity() at
-// the contact, m/s; `twist` the pair's turn about its normal in this step, TwistAngle(), rad;
-// `inv_mass_sum` is 1/m1 + 1/m2 (1/m for a wall), the inverse of the effective mass the dashpots
-// need. `dt` is the time step, s. Always inlined, stages and all: called, it returned its
-// 120-byte result through memory, which the wall loop read back field by field, failed store
-// forwards that doubled the wall contacts' time.
+// Evaluates one contact of bodies moving as `motion` and updates its history. `inv_mass_sum` is
+// 1/m1 + 1/m2 (1/m for a wall), the inverse of the effective mass the dashpots need. `dt` is the
+// time step, s. The frictionless case never looks at the motion. Always inlined, stages and
+// all: called, it returned its 120-byte result through memory, which the wall loop read back
+// field by field, failed store forwards that doubled the wall contacts' time.
 [[gnu::always_inline]] inline ContactForce LinearContact(const ContactGeometry& g,
-                                                         const Vec3& relative_velocity,
-                                                         double twist, double inv_mass_sum,
+                                                         const BodyMotion& motion,
+                                                         double inv_mass_sum,
                                                          const LinearContactParams& params,
                                                          const BondStrength& bond, double dt,
                                                          ContactHistory* history) {
@@ -95,7 +96,7 @@ struct ContactForce {
     history->active = 1;
     return out;
   }
-  return LinearContactStages(g, relative_velocity, twist, inv_mass_sum, params, bond, dt, history);
+  return LinearContactStages(g, motion, inv_mass_sum, params, bond, dt, history);
 }
 
 }  // namespace triaxcal::kernel

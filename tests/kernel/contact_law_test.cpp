@@ -23,7 +23,7 @@ constexpr double kRadius = 1e-3;   // m, both spheres
 const Vec3 kNormal(0, 0, 1);       // from the first body towards the second
 
 // LinearContact on two spheres of radius kRadius whose contact has this normal and overlap, not
-// spinning about it.
+// spinning, the second sliding past the first at `relative_velocity`.
 ContactForce Contact(const Vec3& normal, double overlap, const Vec3& relative_velocity,
                      double inv_mass_sum, const LinearContactParams& params,
                      const BondStrength& bond, double dt, ContactHistory* history) {
@@ -31,7 +31,8 @@ ContactForce Contact(const Vec3& normal, double overlap, const Vec3& relative_ve
   g.normal = normal;
   g.overlap = overlap;
   g.arm_first = g.arm_second = kRadius - 0.5 * overlap;
-  return LinearContact(g, relative_velocity, 0.0, inv_mass_sum, params, bond, dt, history);
+  return LinearContact(g, BodyMotion{relative_velocity, Vec3(), Vec3()}, inv_mass_sum, params, bond,
+                       dt, history);
 }
 
 }  // namespace

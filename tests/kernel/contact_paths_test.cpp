@@ -121,13 +121,11 @@ PairOutcome FromScalarLaw(const Particles& p, const ContactList& list, std::size
   const std::int32_t i = list.first[k], j = list.second[k];
   const Vec3 d = p.position[j] - p.position[i];
   const ContactGeometry g = SphereSphereGeometry(d, p.radius[i], p.radius[j], CentreDistanceOf(d));
-  const Vec3 vrel = RelativeVelocity(p.velocity[j] - p.velocity[i], p.angular_velocity[i],
-                                     p.angular_velocity[j], g);
-  const double twist =
-      TwistAngle(p.angular_velocity[i], p.angular_velocity[j], g.normal, 0.5 * kDt);
+  const BodyMotion motion{p.velocity[j] - p.velocity[i], p.angular_velocity[i],
+                          p.angular_velocity[j]};
   ContactHistory h = list.history(k);
   const ContactForce c =
-      LinearContact(g, vrel, twist, p.inv_mass[i] + p.inv_mass[j], law, bond, kDt, &h);
+      LinearContact(g, motion, p.inv_mass[i] + p.inv_mass[j], law, bond, kDt, &h);
   breaks->tensile += c.event == ContactEvent::kBondBrokeInTension;
   breaks->shear += c.event == ContactEvent::kBondBrokeInShear;
   PairOutcome o;

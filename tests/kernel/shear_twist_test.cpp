@@ -88,19 +88,17 @@ void CheckTurnedWithThePair(const Vec3& shear, const Vec3& tangential_force, dou
   CHECK(shear.x == 0.0);  // it stays in the tangent plane
 }
 
-// The scalar loop: LinearContact with the pair's geometry, relative velocity and twist.
+// The scalar loop: LinearContact with the pair's geometry and motion.
 void RunScalar(double f0, const BondStrength& bond, bool bonded) {
   const SpinningPair s = MakePair(f0, bonded);
   const Particles& p = s.particles;
   const Vec3 d = p.position[1] - p.position[0];
   const ContactGeometry g = SphereSphereGeometry(d, kRadius, kRadius, CentreDistanceOf(d));
-  const Vec3 vrel = RelativeVelocity(Vec3(), p.angular_velocity[0], p.angular_velocity[1], g);
-  REQUIRE(SquaredNorm(vrel) == 0.0);  // no slip at the contact point
-  const double twist =
-      TwistAngle(p.angular_velocity[0], p.angular_velocity[1], g.normal, 0.5 * kDt);
+  const BodyMotion motion{Vec3(), p.angular_velocity[0], p.angular_velocity[1]};
+  REQUIRE(SquaredNorm(RelativeVelocity(motion, g)) == 0.0);  // no slip at the contact point
   ContactHistory h = s.list.history(0);
   ContactForce c;
-  for (long k = 0; k < kSteps; ++k) c = LinearContact(g, vrel, twist, 1.0, Law(), bond, kDt, &h);
+  for (long k = 0; k < kSteps; ++k) c = LinearContact(g, motion, 1.0, Law(), bond, kDt, &h);
   REQUIRE(h.active == 1);
   CHECK(h.bonded == bonded);
   CheckTurnedWithThePair(h.shear_force, c.tangential, f0);
