@@ -166,21 +166,10 @@ void CheckSame(const PairOutcome& got, const PairOutcome& want) {
 }
 
 // The paper's contact law.
-LinearContactParams SceneLaw() {
-  LinearContactParams law;
-  law.normal_stiffness = 6e4;
-  law.shear_stiffness = 6e4 / 1.33;
-  law.friction = 0.5;
-  return law;
-}
+LinearContactParams SceneLaw() { return testing::Model(6e4, 6e4 / 1.33, 0.5).linear; }
 
 // Strengths inside the range of the scene's forces, so bonds hold, and break both ways.
-BondStrength SceneBond() {
-  BondStrength bond;
-  bond.tensile = 3.0;
-  bond.shear = 8.0;
-  return bond;
-}
+BondStrength SceneBond() { return BondStrength{3.0, 8.0}; }  // tensile, shear, N
 
 struct Tally {
   int touching = 0, sliding = 0, bonded_after = 0;

@@ -14,6 +14,7 @@
 #include "kernel/contact/linear_contact.h"
 #include "kernel/contact/undamped_pair_kernel.h"
 #include "kernel/neighbor/cell_grid.h"
+#include "tests/kernel/test_helpers.h"
 
 using namespace triaxcal::kernel;
 
@@ -33,21 +34,10 @@ constexpr double kAngleTolerance = 1e-8;  // rad
 // a step, 5e-5 over the run.
 constexpr double kMagnitudeTolerance = 1e-11;  // relative
 
-LinearContactParams Law() {
-  LinearContactParams law;
-  law.normal_stiffness = 6e4;
-  law.shear_stiffness = 4.5e4;
-  law.friction = 0.5;
-  return law;
-}
+LinearContactParams Law() { return testing::Model(6e4, 4.5e4, 0.5).linear; }
 
-// Strong enough that nothing breaks: the spring below stays far from it.
-BondStrength StrongBond() {
-  BondStrength bond;
-  bond.tensile = 100.0;
-  bond.shear = 100.0;
-  return bond;
-}
+// Strong enough that nothing breaks: the spring below stays far from it (tensile, shear, N).
+BondStrength StrongBond() { return BondStrength{100.0, 100.0}; }
 
 struct SpinningPair {
   Particles particles;
