@@ -1,6 +1,7 @@
 #include "calibrate/calibration.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cinttypes>
 #include <cmath>
@@ -351,16 +352,29 @@ json Calibration::ConditionPayload(std::size_t c, const SimulatedCondition& sim,
   p["preparation_attempts"] = r.preparation_attempts.size();
   json preparations = json::array();
   for (const PackingPreparation& k : sim.preparations) {
-    preparations.push_back({{"packing_seed", k.packing_seed},
-                            {"searched", k.searched},
-                            {"run_kn_N_per_m", k.contact.normal_stiffness},
-                            {"run_ks_N_per_m", k.contact.shear_stiffness},
-                            {"run_friction", k.contact.friction},
-                            {"kn_N_per_m", k.preparation.contact.normal_stiffness},
-                            {"ks_N_per_m", k.preparation.contact.shear_stiffness},
-                            {"friction", k.preparation.contact.friction},
-                            {"generation_friction", k.preparation.friction},
-                            {"porosity_consolidated", k.preparation.porosity}});
+    json record = {{"packing_seed", k.packing_seed},
+                   {"searched", k.searched},
+                   {"run_kn_N_per_m", k.contact.normal_stiffness},
+                   {"run_ks_N_per_m", k.contact.shear_stiffness},
+                   {"run_friction", k.contact.friction},
+                   {"kn_N_per_m", k.preparation.contact.normal_stiffness},
+                   {"ks_N_per_m", k.preparation.contact.shear_stiffness},
+                   {"friction", k.preparation.contact.friction},
+                   {"generation_friction", k.preparation.friction},
+                   {"porosity_consolidated", k.preparation.porosity}};
+    // The law's other parameters, where the law reads them (a linear job's records stay as
+    // they were); moduli in Pa, so that they read back bit for bit.
+    if (k.contact.rolling_friction > 0.0 || k.preparation.contact.rolling_friction > 0.0) {
+      record["run_rolling_friction"] = k.contact.rolling_friction;
+      record["rolling_friction"] = k.preparation.contact.rolling_friction;
+    }
+    if (k.contact.hertz()) {
+      record["run_shear_modulus_Pa"] = k.contact.shear_modulus;
+      record["run_poisson_ratio"] = k.contact.poisson_ratio;
+      record["shear_modulus_Pa"] = k.preparation.contact.shear_modulus;
+      record["poisson_ratio"] = k.preparation.contact.poisson_ratio;
+    }
+    preparations.push_back(std::move(record));
   }
   p["preparations"] = preparations;
   p["preparation_steps"] = r.generation_steps;
@@ -1393,25 +1407,14 @@ std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<doubl
     // consolidates that packing with this candidate's contacts. Either way it refuses a
     // consolidated porosity outside the tolerance (kernel::RunTriaxialTest).
     o.preparation_start = start.start;
-    // The journal keeps kn, ks and friction, what a calibration varies; the law and its other
-    // parameters are the job's, the same for every candidate.
-    const auto with_job_law = [&](kernel::EarlierPreparation e) {
-      const double kn = e.contact.normal_stiffness, ks = e.contact.shear_stiffness;
-      const double mu = e.contact.friction;
-      e.contact = o.contact.linear;
-      e.contact.normal_stiffness = kn;
-      e.contact.shear_stiffness = ks;
-      e.contact.friction = mu;
-      return e;
-    };
     if (const PackingPreparation* s = NearestLearnt(c, seed, o.contact.linear, true)) {
-      o.preparation_start.earlier = with_job_law(s->preparation);
+      o.preparation_start.earlier = s->preparation;
     }
     std::optional<SearchedPacking> parent;
     const PackingPreparation* nearest = NearestLearnt(c, seed, o.contact.linear, false);
     if (o.sample.auto_generation_friction && nearest != nullptr &&
         WithinReconsolidationReach(nearest->preparation.contact, o.contact.linear)) {
-      parent = SearchedPackingOf(c, seed, o, with_job_law(nearest->preparation), &reprepared_steps);
+      parent = SearchedPackingOf(c, seed, o, nearest->preparation, &reprepared_steps);
       o.packing = parent->packing;
     }
     for (int k = 0; k < kForceSamples; ++k) {
@@ -1504,16 +1507,25 @@ double ContactLogDistance(double a, double b) {
   return std::fabs(std::log(std::max(a, 1e-3) / std::max(b, 1e-3)));
 }
 
+// Per contact parameter a calibration varies, |ln ratio| between two contact sets: the normal
+// and shear stiffness coefficients (kn and ks; Hertz-Mindlin's 4/3 E* and 8 G*), the sliding
+// and the rolling friction.
+std::array<double, 4> ContactLogDistances(const kernel::LinearContactParams& a,
+                                          const kernel::LinearContactParams& b) {
+  const kernel::StiffnessCoefficients ka = a.Coefficients(), kb = b.Coefficients();
+  return {ContactLogDistance(ka.normal, kb.normal), ContactLogDistance(ka.shear, kb.shear),
+          ContactLogDistance(a.friction, b.friction),
+          ContactLogDistance(a.rolling_friction, b.rolling_friction)};
+}
+
 }  // namespace
 
 bool WithinReconsolidationReach(const kernel::LinearContactParams& searched,
                                 const kernel::LinearContactParams& candidate) {
-  const auto within = [](double a, double b) {
-    return ContactLogDistance(a, b) <= kReconsolidationReach;
-  };
-  return within(searched.normal_stiffness, candidate.normal_stiffness) &&
-         within(searched.shear_stiffness, candidate.shear_stiffness) &&
-         within(searched.friction, candidate.friction);
+  for (const double d : ContactLogDistances(searched, candidate)) {
+    if (d > kReconsolidationReach) return false;
+  }
+  return true;
 }
 
 void DemSimulator::KeepSearchedPacking(std::size_t condition, std::uint64_t seed,
@@ -1558,15 +1570,26 @@ void DemSimulator::Learn(const json& payload) {
     while (c < job_->conditions.size() && job_->conditions[c].name != name) ++c;
     if (c == job_->conditions.size()) continue;
     for (const json& k : condition.value("preparations", json::array())) {
+      // The law and the parameters a record leaves out are the job's, the same for every
+      // candidate.
+      const kernel::LinearContactParams& law = job_->simulation.base.contact.linear;
       PackingPreparation p;
       p.packing_seed = k.at("packing_seed").get<std::uint64_t>();
       p.searched = k.at("searched").get<bool>();
+      p.contact = law;
       p.contact.normal_stiffness = k.at("run_kn_N_per_m").get<double>();
       p.contact.shear_stiffness = k.at("run_ks_N_per_m").get<double>();
       p.contact.friction = k.at("run_friction").get<double>();
+      p.contact.rolling_friction = k.value("run_rolling_friction", law.rolling_friction);
+      p.contact.shear_modulus = k.value("run_shear_modulus_Pa", law.shear_modulus);
+      p.contact.poisson_ratio = k.value("run_poisson_ratio", law.poisson_ratio);
+      p.preparation.contact = law;
       p.preparation.contact.normal_stiffness = k.at("kn_N_per_m").get<double>();
       p.preparation.contact.shear_stiffness = k.at("ks_N_per_m").get<double>();
       p.preparation.contact.friction = k.at("friction").get<double>();
+      p.preparation.contact.rolling_friction = k.value("rolling_friction", law.rolling_friction);
+      p.preparation.contact.shear_modulus = k.value("shear_modulus_Pa", law.shear_modulus);
+      p.preparation.contact.poisson_ratio = k.value("poisson_ratio", law.poisson_ratio);
       p.preparation.friction = k.at("generation_friction").get<double>();
       p.preparation.porosity = k.at("porosity_consolidated").get<double>();
       learnt_[{c, p.packing_seed}].push_back(p);
@@ -1579,17 +1602,12 @@ const PackingPreparation* DemSimulator::NearestLearnt(std::size_t condition, std
                                                       bool searched_only) const {
   const auto found = learnt_.find({condition, seed});
   if (found == learnt_.end()) return nullptr;
-  const auto log_ratio2 = [](double a, double b) {
-    const double r = ContactLogDistance(a, b);
-    return r * r;
-  };
   const PackingPreparation* nearest = nullptr;
   double nearest_distance = INFINITY;
   for (const PackingPreparation& p : found->second) {
     if (searched_only && !p.searched) continue;
-    const double distance = log_ratio2(p.contact.normal_stiffness, contact.normal_stiffness) +
-                            log_ratio2(p.contact.shear_stiffness, contact.shear_stiffness) +
-                            log_ratio2(p.contact.friction, contact.friction);
+    double distance = 0.0;
+    for (const double d : ContactLogDistances(p.contact, contact)) distance += d * d;
     if (distance <= nearest_distance) {  // the latest of equals
       nearest_distance = distance;
       nearest = &p;

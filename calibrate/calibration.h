@@ -64,9 +64,10 @@ struct PackingPreparation {
 };
 
 // How far a candidate's contacts may lie from a searched packing's for the candidate to
-// consolidate that packing instead of searching its own: |ln(ratio)| of kn, ks and friction
-// each at most this (DemSimulator). The porosity decides in the end: a packing that settles
-// outside the tolerance is searched after all.
+// consolidate that packing instead of searching its own: |ln(ratio)| of the normal and shear
+// stiffness coefficients (kn and ks; Hertz-Mindlin's 4/3 E* and 8 G*), the friction and the
+// rolling friction each at most this (DemSimulator). The porosity decides in the end: a packing
+// that settles outside the tolerance is searched after all.
 inline constexpr double kReconsolidationReach = 0.25;
 bool WithinReconsolidationReach(const kernel::LinearContactParams& searched,
                                 const kernel::LinearContactParams& candidate);

@@ -30,9 +30,12 @@ const std::vector<std::string> kSyntheticConditionKeys = {"name", "density", "co
                                                           "drainage", "axial_strain_end_pct"};
 const std::vector<std::string> kSyntheticKeys = {"seed", "seeds", "parameters", "porosity",
                                                  "score_truth"};
-const std::vector<std::string> kModelParameterKeys = {kFrictionName, kNormalStiffnessName,
-                                                      kStiffnessRatioName, kBondTensileName,
-                                                      "bond_shear_over_tensile"};
+const std::vector<std::string> kModelParameterKeys = {
+    kFrictionName,        kNormalStiffnessName, kStiffnessRatioName, kBondTensileName,
+    kRollingFrictionName, kShearModulusName,    kPoissonRatioName,   "bond_shear_over_tensile"};
+// The number of model parameters every job has (friction, kn, kn/ks, bond tensile); the law's
+// other ones follow them when named.
+constexpr std::size_t kAlwaysModelParameters = 4;
 const std::vector<std::string> kFreeParameterKeys = {"initial", "lower", "upper", "log"};
 const std::vector<std::string> kObjectiveKeys = {"grid_points",     "modulus",
                                                  "initial_tangent_strain_pct",
@@ -351,6 +354,43 @@ double StiffnessRatioOf(const kernel::LinearContactParams& p) {
   return p.normal_stiffness / p.shear_stiffness;
 }
 
+// A parameter of the contact law besides the four every job has, with the simulation's value in
+// the job's units.
+struct LawParameter {
+  const char* name;
+  ParameterKind kind;
+  double simulation_value;
+};
+
+std::vector<LawParameter> LawParameters(const kernel::LinearContactParams& contact) {
+  return {{kRollingFrictionName, ParameterKind::kRollingFriction, contact.rolling_friction},
+          {kShearModulusName, ParameterKind::kShearModulus,
+           PascalsToMegapascals(contact.shear_modulus)},
+          {kPoissonRatioName, ParameterKind::kPoissonRatio, contact.poisson_ratio}};
+}
+
+// A free parameter the job's law does not read would move the optimiser through a flat valley
+// (and a named Hertz modulus on the linear law is a job that meant "hertz").
+void RequireReadByTheLaw(const std::vector<ParameterSpec>& specs,
+                         const kernel::LinearContactParams& contact, const ConfigSection& params) {
+  for (const ParameterSpec& spec : specs) {
+    const bool hertz_only =
+        spec.kind == ParameterKind::kShearModulus || spec.kind == ParameterKind::kPoissonRatio;
+    const bool linear_only =
+        spec.kind == ParameterKind::kNormalStiffness || spec.kind == ParameterKind::kStiffnessRatio;
+    if (hertz_only && !contact.hertz()) {
+      throw ConfigError(params.KeyPath(spec.name) +
+                        ": only the Hertz-Mindlin law reads it, and simulation.contact.model is "
+                        "\"linear\" (set it to \"hertz\")");
+    }
+    if (linear_only && contact.hertz() && !spec.fixed) {
+      throw ConfigError(params.KeyPath(spec.name) +
+                        ": simulation.contact.model \"hertz\" does not read it (its stiffness "
+                        "comes from shear_modulus_MPa and poisson_ratio): it must be fixed");
+    }
+  }
+}
+
 }  // namespace
 
 std::string Fnv1a64Hex(const std::string& text) {
@@ -391,6 +431,8 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
       ParseRunConfig(simulation != nullptr ? *simulation : json::object(), "simulation");
   job.walls_follow_normal_stiffness = !SimulationSets(simulation, "walls", "kn_N_per_m");
   job.walls_follow_stiffness_ratio = !SimulationSets(simulation, "walls", "kn_over_ks");
+  job.walls_follow_shear_modulus = !SimulationSets(simulation, "walls", "shear_modulus_MPa");
+  job.walls_follow_poisson_ratio = !SimulationSets(simulation, "walls", "poisson_ratio");
   const kernel::TriaxialOptions& base = job.simulation.base;
 
   // --- parameters (model) ----------------------------------------------------------------------
@@ -415,6 +457,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   model_parameter(kStiffnessRatioName, ParameterKind::kStiffnessRatio,
                   StiffnessRatioOf(base.contact.linear));
   model_parameter(kBondTensileName, ParameterKind::kBondTensile, base.contact.bond.tensile);
+  for (const LawParameter& law : LawParameters(base.contact.linear)) {
+    if (params.Has(law.name)) model_parameter(law.name, law.kind, law.simulation_value);
+  }
+  RequireReadByTheLaw(specs, base.contact.linear, params);
   const double simulation_ratio =
       base.contact.bond.tensile > 0.0 ? base.contact.bond.shear / base.contact.bond.tensile : 1.0;
   job.bond_shear_over_tensile = params.Number("bond_shear_over_tensile", simulation_ratio);
@@ -608,9 +654,18 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     const std::vector<ParameterSpec>& all = job.parameters.parameters();
     job.synthetic.values.resize(all.size());
     json resolved_values = json::object();
-    const double fallback[] = {base.contact.linear.friction, base.contact.linear.normal_stiffness,
-                               StiffnessRatioOf(base.contact.linear), base.contact.bond.tensile};
-    for (std::size_t i = 0; i < 4; ++i) {
+    std::vector<double> fallback = {
+        base.contact.linear.friction, base.contact.linear.normal_stiffness,
+        StiffnessRatioOf(base.contact.linear), base.contact.bond.tensile};
+    for (const LawParameter& law : LawParameters(base.contact.linear)) {
+      if (job.parameters.Find(law.name) < all.size()) fallback.push_back(law.simulation_value);
+      if (p.Has(law.name) && job.parameters.Find(law.name) == all.size()) {
+        throw ConfigError(p.KeyPath(law.name) + ": parameters." + law.name +
+                          " is not a parameter of this job (name it in \"parameters\" to vary "
+                          "it; otherwise the twin's truth takes simulation.contact's value)");
+      }
+    }
+    for (std::size_t i = 0; i < fallback.size(); ++i) {
       job.synthetic.values[i] = p.Number(all[i].name, fallback[i]);
       ParameterSpec check = all[i];
       check.fixed = true;
@@ -802,8 +857,8 @@ kernel::TriaxialOptions ConditionOptions(const CalibrationJob& job, std::size_t 
   TRIAXCAL_CHECK(values.size() == job.parameters.parameters().size());
   const ConditionSpec& c = job.conditions[condition];
   kernel::TriaxialOptions o = job.simulation.base;
-  // Parameters in CalibrationJob::parameters order: friction, kn, kn/ks, bond tensile, then the
-  // densities' porosities.
+  // Parameters in CalibrationJob::parameters order: friction, kn, kn/ks, bond tensile, the named
+  // ones of the law's others, then the densities' porosities.
   o.contact.linear.friction = values[0];
   o.contact.linear.normal_stiffness = values[1];
   o.contact.linear.shear_stiffness = values[1] / values[2];
@@ -815,6 +870,26 @@ kernel::TriaxialOptions ConditionOptions(const CalibrationJob& job, std::size_t 
                                 : job.simulation.base.wall_contact.normal_stiffness /
                                       job.simulation.base.wall_contact.shear_stiffness;
   o.wall_contact.shear_stiffness = o.wall_contact.normal_stiffness / wall_ratio;
+  const std::vector<ParameterSpec>& specs = job.parameters.parameters();
+  for (std::size_t i = kAlwaysModelParameters; i < specs.size(); ++i) {
+    switch (specs[i].kind) {
+      case ParameterKind::kRollingFriction:
+        // Walls keep their own (default 0: platens and membrane let grains roll).
+        o.contact.linear.rolling_friction = values[i];
+        break;
+      case ParameterKind::kShearModulus:
+        o.contact.linear.shear_modulus = MegapascalsToPascals(values[i]);
+        if (job.walls_follow_shear_modulus)
+          o.wall_contact.shear_modulus = o.contact.linear.shear_modulus;
+        break;
+      case ParameterKind::kPoissonRatio:
+        o.contact.linear.poisson_ratio = values[i];
+        if (job.walls_follow_poisson_ratio) o.wall_contact.poisson_ratio = values[i];
+        break;
+      default:
+        break;
+    }
+  }
   o.sample.porosity = values[job.densities[c.density].porosity_parameter];
   o.sample.seed = seed;
   o.drainage = c.drainage;

@@ -8,7 +8,8 @@
 //                  refused here: test.confining_kPa and test.drainage (they come from each
 //                  condition) and, when "densities" is given, sample.porosity (per density).
 //                  contact gives the value of every model parameter that "parameters" does not
-//                  name. Walls without their own kn_N_per_m / kn_over_ks follow the candidate's.
+//                  name. Walls without their own kn_N_per_m / kn_over_ks (shear_modulus_MPa /
+//                  poisson_ratio) follow the candidate's.
 //   "densities":   [{"name": "loose", "porosity": <parameter>}, ...]; default: one density
 //                  "default" at simulation.sample.porosity. A density is one DEM porosity; its
 //                  packings are made per (confining pressure, seed).
@@ -27,12 +28,18 @@
 //                  are never mixed in one job.
 //                  {"seed": <packing seed, != simulation.sample.seed>,
 //                   "parameters": {"friction", "kn_N_per_m", "kn_over_ks", "bond_tensile_N",
-//                                  "bond_shear_over_tensile"}  (numbers; default simulation's),
+//                                  "bond_shear_over_tensile", and those of the law's other
+//                                  parameters that "parameters" names}  (numbers; default
+//                                  simulation's),
 //                   "porosity": {"<density>": n}  (default the density's fixed porosity; required
 //                                                  for a density whose porosity is calibrated),
 //                   "score_truth": true  (the truth simulated with the calibration's packings
 //                                         once at the end; SyntheticReference)}
 //   "parameters":  {"friction", "kn_N_per_m", "kn_over_ks", "bond_tensile_N": <parameter>,
+//                   "rolling_friction", "shear_modulus_MPa", "poisson_ratio": <parameter>
+//                   (optional: named, they become parameters; the last two need
+//                   simulation.contact.model "hertz", which leaves kn and kn/ks unread, so they
+//                   must stay fixed),
 //                   "bond_shear_over_tensile": number > 0 (bond shear strength = this x tensile;
 //                   default simulation.contact's ratio, or 1 without bonds)}
 //                  <parameter> = a number (fixed) | {"fixed": v} |
@@ -85,6 +92,11 @@ inline constexpr const char* kFrictionName = "friction";
 inline constexpr const char* kNormalStiffnessName = "kn_N_per_m";
 inline constexpr const char* kStiffnessRatioName = "kn_over_ks";
 inline constexpr const char* kBondTensileName = "bond_tensile_N";
+// The contact law's other parameters follow the four above, in this order, only when the job's
+// "parameters" names them (so that a linear job's history.csv and journal stay as they were).
+inline constexpr const char* kRollingFrictionName = "rolling_friction";
+inline constexpr const char* kShearModulusName = "shear_modulus_MPa";
+inline constexpr const char* kPoissonRatioName = "poisson_ratio";
 
 struct DensitySpec {
   std::string name;
@@ -131,11 +143,15 @@ struct CalibrationJob {
   // Walls take the candidate's kn and kn/ks unless the job's walls section set them.
   bool walls_follow_normal_stiffness = true;
   bool walls_follow_stiffness_ratio = true;
+  // Hertz-Mindlin walls take the candidate's G and nu unless the job's walls section set them.
+  bool walls_follow_shear_modulus = true;
+  bool walls_follow_poisson_ratio = true;
   std::vector<DensitySpec> densities;
   std::vector<ConditionSpec> conditions;
   ReferenceKind reference = ReferenceKind::kLab;
   SyntheticReference synthetic;  // used when reference == kSynthetic
-  // friction, kn_N_per_m, kn_over_ks, bond_tensile_N, porosity_<density>..., in this order.
+  // friction, kn_N_per_m, kn_over_ks, bond_tensile_N, the named ones of rolling_friction,
+  // shear_modulus_MPa and poisson_ratio, porosity_<density>..., in this order.
   ParameterSpace parameters;
   double bond_shear_over_tensile = 1.0;
   ObjectiveOptions objective;

@@ -30,7 +30,6 @@ using nlohmann::json;
 // config value that converts back to a given SI value exactly.
 double MillimetresToMetres(double mm) { return mm / 1000.0; }
 double KilopascalsToPascals(double kpa) { return kpa * 1000.0; }
-double MegapascalsToPascals(double mpa) { return mpa * 1e6; }
 double PercentToFraction(double pct) { return pct / 100.0; }
 
 // The shortest decimal u near `guess` with forward(u) == target exactly, so that the resolved job
@@ -55,14 +54,20 @@ double ShortestPreimage(double target, double guess, Forward forward) {
   return guess;
 }
 
+}  // namespace
+
+double MegapascalsToPascals(double mpa) { return mpa * 1e6; }
+double PascalsToMegapascals(double pa) {
+  return ShortestPreimage(pa, pa / 1e6, MegapascalsToPascals);
+}
+
+namespace {
+
 double MetresToMillimetres(double m) {
   return ShortestPreimage(m, m * 1000.0, MillimetresToMetres);
 }
 double PascalsToKilopascals(double pa) {
   return ShortestPreimage(pa, pa / 1000.0, KilopascalsToPascals);
-}
-double PascalsToMegapascals(double pa) {
-  return ShortestPreimage(pa, pa / 1e6, MegapascalsToPascals);
 }
 double FractionToPercent(double f) { return ShortestPreimage(f, f * 100.0, PercentToFraction); }
 // kn / ks as written in the job, given the stored kn and ks = kn / ratio.

@@ -104,6 +104,11 @@ struct RunConfig {
   } packing_source;
 };
 
+// The job files' moduli, MPa, and the kernel's, Pa. PascalsToMegapascals gives the shortest
+// decimal that converts back exactly, as the resolved job writes it.
+double MegapascalsToPascals(double mpa);
+double PascalsToMegapascals(double pa);
+
 // Parses a job document. Throws ConfigError for a non-object document or section, an unknown key
 // at any level, a value of the wrong type or outside its range (messages as in the file comment).
 // `key_prefix` is prepended to every key path in the messages: a calibration job holds these

@@ -26,7 +26,15 @@ void CheckPhysical(const ParameterSpec& p, const std::string& key, double value)
       RequirePositive(key, value);
       break;
     case ParameterKind::kBondTensile:
+    case ParameterKind::kRollingFriction:
       RequireNonNegative(key, value);
+      break;
+    case ParameterKind::kShearModulus:
+      RequirePositive(key, value);
+      break;
+    case ParameterKind::kPoissonRatio:
+      // The range contact.poisson_ratio accepts (E* needs nu < 0.5).
+      RequireInHalfOpenRange(key, value, 0.0, 0.5);
       break;
     case ParameterKind::kPorosity:
       // The range `triaxcal run` accepts for sample.porosity.

@@ -24,6 +24,9 @@ enum class ParameterKind {
   kNormalStiffness,  // "kn_N_per_m": particle normal stiffness kn, N/m
   kStiffnessRatio,   // "kn_over_ks": kn / ks (-)
   kBondTensile,      // "bond_tensile_N": contact-bond tensile strength, N (shear = ratio x it)
+  kRollingFriction,  // "rolling_friction": rolling resistance mu_r (-), either law
+  kShearModulus,     // "shear_modulus_MPa": Hertz-Mindlin grain shear modulus G, MPa
+  kPoissonRatio,     // "poisson_ratio": Hertz-Mindlin grain Poisson's ratio nu (-)
   kPorosity,         // "porosity_<density>": DEM target porosity of one density (-)
 };
 

@@ -44,9 +44,16 @@ const std::vector<SweepableKey> kSweepableKeys = {
     {"contact.bond_tensile_N", "bond_tensile_N"},
     {"contact.bond_shear_N", "bond_shear_N"},
     {"contact.bond_gap_mm", "bond_gap_mm"},
+    {"contact.rolling_friction", "rolling_friction"},
+    {"contact.rolling_stiffness_factor", "rolling_stiffness_factor"},
+    {"contact.shear_modulus_MPa", "shear_modulus_MPa"},
+    {"contact.poisson_ratio", "poisson_ratio"},
     {"walls.friction", "wall_friction"},
     {"walls.kn_N_per_m", "wall_kn_N_per_m"},
     {"walls.kn_over_ks", "wall_kn_over_ks"},
+    {"walls.rolling_friction", "wall_rolling_friction"},
+    {"walls.shear_modulus_MPa", "wall_shear_modulus_MPa"},
+    {"walls.poisson_ratio", "wall_poisson_ratio"},
     {"sample.porosity", "porosity"},
     {"sample.particle_density_kg_m3", "particle_density_kg_m3"},
     {"sample.radius_min_mm", "radius_min_mm"},
@@ -305,18 +312,20 @@ std::string PackingKey(const RunConfig& config) {
   json walls = resolved["walls"];
   walls.erase("kn_N_per_m");  // preparation gives the walls the particles' stiffness
   walls.erase("kn_over_ks");
-  // Packings are made with the point's own stiffness and consolidated with its own friction
-  // (kernel::PrepareSample): only points alike in those share one.
+  // Packings are made with the point's own law (stiffness, rolling resistance, Hertz moduli)
+  // and consolidated with its own friction (kernel::PrepareSample): only points alike in those
+  // share one.
   const json& contact = resolved["contact"];
-  const json key = {{"sample", resolved["sample"]},
-                    {"engine", engine},
-                    {"local_damping", contact["local_damping"]},
-                    {"kn_N_per_m", contact["kn_N_per_m"]},
-                    {"kn_over_ks", contact["kn_over_ks"]},
-                    {"friction", contact["friction"]},
-                    {"walls", walls},
-                    {"servo", resolved["servo"]},
-                    {"confining_kPa", resolved["test"]["confining_kPa"]}};
+  json key = {{"sample", resolved["sample"]},
+              {"engine", engine},
+              {"local_damping", contact["local_damping"]},
+              {"walls", walls},
+              {"servo", resolved["servo"]},
+              {"confining_kPa", resolved["test"]["confining_kPa"]}};
+  for (const char* law : {"kn_N_per_m", "kn_over_ks", "friction", "model", "rolling_friction",
+                          "rolling_stiffness_factor", "shear_modulus_MPa", "poisson_ratio"}) {
+    key[law] = contact[law];
+  }
   return key.dump();
 }
 

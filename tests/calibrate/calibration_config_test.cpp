@@ -82,6 +82,71 @@ TEST_CASE("ConditionOptions sets the candidate's values, the condition and the s
   CHECK(o.snapshot_strains.empty());
 }
 
+TEST_CASE("the contact law's other parameters are parameters when the job names them",
+          "[calibrate][calibration_config]") {
+  // Rolling friction on the linear law: after the bond strength, before the porosities, and
+  // walls keep their own rolling friction (0: grains roll on them freely).
+  json rolling = TwinJob();
+  rolling["parameters"]["rolling_friction"] = {{"initial", 0.1}, {"lower", 0.0}, {"upper", 0.5}};
+  rolling["synthetic_reference"]["parameters"]["rolling_friction"] = 0.3;
+  const CalibrationJob r = ParseCalibrationJob(rolling, kSourceDir);
+  const std::vector<ParameterSpec>& p = r.parameters.parameters();
+  REQUIRE(p.size() == 6);
+  CHECK(p[4].name == "rolling_friction");
+  CHECK(p[5].name == "porosity_loose");
+  CHECK(r.parameters.free() == std::vector<std::size_t>({0, 1, 4}));
+  CHECK(r.synthetic.values[4] == 0.3);
+  CHECK(r.densities[0].porosity_parameter == 5);
+  const kernel::TriaxialOptions o = ConditionOptions(r, 0, {0.4, 8e4, 2.0, 0.0, 0.2, 0.41}, 1, 9);
+  CHECK(o.contact.linear.rolling_friction == 0.2);
+  CHECK(o.wall_contact.rolling_friction == 0.0);
+  CHECK(o.sample.porosity == 0.41);
+
+  // Hertz-Mindlin: G in MPa in the job, Pa in the kernel; walls follow the candidate's G and nu
+  // unless the walls section sets them.
+  json hertz = TwinJob();
+  hertz["simulation"]["contact"]["model"] = "hertz";
+  hertz["simulation"]["walls"] = {{"poisson_ratio", 0.2}};
+  hertz["parameters"] = {
+      {"friction", {{"initial", 0.3}, {"lower", 0.1}, {"upper", 1.0}}},
+      {"shear_modulus_MPa", {{"initial", 100}, {"lower", 10}, {"upper", 1000}, {"log", true}}},
+      {"poisson_ratio", 0.25}};
+  const CalibrationJob h = ParseCalibrationJob(hertz, kSourceDir);
+  const std::vector<ParameterSpec>& q = h.parameters.parameters();
+  REQUIRE(q.size() == 7);
+  CHECK(q[4].name == "shear_modulus_MPa");
+  CHECK(q[5].name == "poisson_ratio");
+  CHECK(q[5].fixed);
+  CHECK(h.parameters.free() == std::vector<std::size_t>({0, 4}));
+  CHECK(h.synthetic.values[4] == 100.0);  // the simulation's (default) G
+  const kernel::TriaxialOptions k =
+      ConditionOptions(h, 0, {0.4, 6e4, 1.33, 0.0, 250.0, 0.25, 0.41}, 1, 9);
+  CHECK(k.contact.linear.hertz());
+  CHECK(k.contact.linear.shear_modulus == 250e6);
+  CHECK(k.contact.linear.poisson_ratio == 0.25);
+  CHECK(k.wall_contact.shear_modulus == 250e6);
+  CHECK(k.wall_contact.poisson_ratio == 0.2);
+
+  // A parameter the law does not read is refused, naming it.
+  json linear_g = TwinJob();
+  linear_g["parameters"]["shear_modulus_MPa"] = 100;
+  CHECK(ErrorOf(linear_g) ==
+        "parameters.shear_modulus_MPa: only the Hertz-Mindlin law reads it, and "
+        "simulation.contact.model is \"linear\" (set it to \"hertz\")");
+  json hertz_kn = hertz;
+  hertz_kn["parameters"]["kn_N_per_m"] = {{"initial", 6e4}, {"lower", 1e4}, {"upper", 1e5}};
+  CHECK(ErrorOf(hertz_kn).find("parameters.kn_N_per_m: simulation.contact.model \"hertz\" does "
+                               "not read it") == 0);
+  json truth_only = TwinJob();
+  truth_only["synthetic_reference"]["parameters"]["rolling_friction"] = 0.3;
+  CHECK(ErrorOf(truth_only)
+            .find("synthetic_reference.parameters.rolling_friction: "
+                  "parameters.rolling_friction is not a parameter of this job") == 0);
+  json bad_nu = hertz;
+  bad_nu["parameters"]["poisson_ratio"] = 0.5;
+  CHECK(ErrorOf(bad_nu).find("parameters.poisson_ratio = 0.5: must be in [0, 0.5)") == 0);
+}
+
 TEST_CASE("a lab job takes confining pressure and drainage from the metadata",
           "[calibrate][calibration_config]") {
   const CalibrationJob job = ParseCalibrationJob(LabJob(), kSourceDir);

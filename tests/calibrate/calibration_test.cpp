@@ -585,5 +585,38 @@ TEST_CASE("failed simulations are journaled with their reason and penalised",
   CHECK(ReadText(out.path() / "history.csv").find(",inf,") != std::string::npos);
 }
 
+TEST_CASE("the reconsolidation reach measures each law's own parameters",
+          "[calibrate][calibration]") {
+  // |ln ratio| <= 0.25 on each: kn and ks (Hertz-Mindlin: its coefficients from G and nu),
+  // friction and rolling friction.
+  kernel::LinearContactParams a;
+  kernel::LinearContactParams b = a;
+  b.normal_stiffness *= 1.2;
+  b.shear_stiffness *= 1.2;
+  b.friction *= 0.8;
+  CHECK(WithinReconsolidationReach(a, b));
+  b.shear_stiffness = a.shear_stiffness * 1.3;
+  CHECK_FALSE(WithinReconsolidationReach(a, b));
+
+  kernel::LinearContactParams rolling = a;
+  rolling.rolling_friction = 0.2;
+  kernel::LinearContactParams near_rolling = rolling;
+  near_rolling.rolling_friction = 0.24;
+  CHECK(WithinReconsolidationReach(rolling, near_rolling));
+  near_rolling.rolling_friction = 0.3;
+  CHECK_FALSE(WithinReconsolidationReach(rolling, near_rolling));
+  CHECK_FALSE(WithinReconsolidationReach(a, rolling));  // none against some
+
+  kernel::LinearContactParams hertz = a;
+  hertz.model = kernel::ContactModelKind::kHertz;
+  kernel::LinearContactParams stiffer = hertz;
+  stiffer.normal_stiffness *= 10.0;  // not read by Hertz-Mindlin
+  CHECK(WithinReconsolidationReach(hertz, stiffer));
+  stiffer.shear_modulus = hertz.shear_modulus * 1.5;
+  CHECK_FALSE(WithinReconsolidationReach(hertz, stiffer));
+  stiffer.shear_modulus = hertz.shear_modulus * 1.2;
+  CHECK(WithinReconsolidationReach(hertz, stiffer));
+}
+
 }  // namespace
 }  // namespace triaxcal::calibrate

@@ -199,22 +199,37 @@ TEST_CASE("sweep points: the base job with the keys set, dependent defaults foll
   CHECK(plan.configs[3].base.sample.porosity == 0.45);
   CHECK(plan.configs[4].base.sample.porosity == 0.44);
   CHECK(plan.configs[4].base.contact.bond.tensile == 0.0);
+
+  // The contact laws' keys: rolling resistance, and Hertz-Mindlin's G (MPa in the job, Pa in
+  // the kernel), which the walls follow unless the base sets theirs.
+  const SweepPlan laws = PlanSweep(
+      ParseSweepJob(TinySweep(R"({"type": "grid"})",
+                              R"([{"key": "contact.rolling_friction", "values": [0.1, 0.4]},
+                    {"key": "contact.shear_modulus_MPa", "values": [250]}])"),
+                    "."));
+  REQUIRE(laws.configs.size() == 2);
+  CHECK(laws.configs[1].base.contact.linear.rolling_friction == 0.4);
+  CHECK(laws.configs[1].base.wall_contact.rolling_friction == 0.0);
+  CHECK(laws.configs[1].base.contact.linear.shear_modulus == 250e6);
+  CHECK(laws.configs[1].base.wall_contact.shear_modulus == 250e6);
 }
 
 TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lone run, resume",
           "[calibrate][sweep]") {
   TempDir dir("oat");
-  // Packings are made with each point's stiffness and friction: the bond point (3) shares the
-  // base point's (0), the friction points have their own.
+  // Packings are made with each point's law and friction: the bond point (3) shares the base
+  // point's (0), the friction points and the rolling point (4: prepared with its rolling
+  // resistance) have their own.
   const SweepJob job = ParseSweepJob(
       TinySweep(R"({"type": "oat"})", R"([{"key": "contact.friction", "values": [0.3, 0.7]},
-                                         {"key": "contact.bond_tensile_N", "values": [2]}])"),
+                                         {"key": "contact.bond_tensile_N", "values": [2]},
+                                         {"key": "contact.rolling_friction", "values": [0.2]}])"),
       ".");
   const fs::path out = dir.path() / "out";
   const SweepOutcome first = RunSweep(job, out.string(), QuietOptions());
-  CHECK(first.points == 4);
-  CHECK(first.computed == 4);
-  CHECK(first.completed == 4);
+  CHECK(first.points == 5);
+  CHECK(first.computed == 5);
+  CHECK(first.completed == 5);
   CHECK(first.complete);
   for (const char* file :
        {"resolved.json", "base_resolved.json", "design.csv", "journal.jsonl", "table.csv",
@@ -224,12 +239,13 @@ TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lon
     CHECK(fs::is_regular_file(out / file));
   }
   const std::string table = ReadText(out / "table.csv");
-  std::string header = "point,friction,bond_tensile_N";
+  std::string header = "point,friction,bond_tensile_N,rolling_friction";
   for (const std::string& r : SweepResponseNames()) header += "," + r;
   header += ",status,message\n";
   CHECK(table.substr(0, header.size()) == header);
-  CHECK(std::count(table.begin(), table.end(), '\n') == 5);
-  CHECK_THAT(table, Catch::Contains("\n2,0.7,0,"));
+  CHECK(std::count(table.begin(), table.end(), '\n') == 6);
+  CHECK_THAT(table, Catch::Contains("\n2,0.7,0,0,"));
+  CHECK_THAT(table, Catch::Contains("\n4,0.5,0,0.2,"));
   const std::string sensitivity = ReadText(out / "sensitivity.csv");
   CHECK_THAT(sensitivity, Catch::StartsWith("parameter,response,oat_slope_normalised,"
                                             "morris_mu_star,morris_sigma"));
@@ -238,19 +254,23 @@ TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lon
   CHECK(summary["shared_packings"] == 1);
   CHECK(summary["complete"] == true);
 
-  // Point 3 was sheared on the shared packing: a lone run of its resolved job is identical.
-  const RunConfig lone =
-      ParseRunConfig(json::parse(ReadText(out / "points/point_0003/resolved.json")));
-  const kernel::TriaxialResult result = kernel::RunTriaxialTest(OptionsForConfining(lone, 0));
-  REQUIRE(result.status == kernel::TriaxialStatus::kCompleted);
-  CHECK(CurveCsv(result.curve) == ReadText(out / "points/point_0003/curve.csv"));
+  // Point 3 was sheared on the shared packing, point 4 on its own: a lone run of either's
+  // resolved job is identical.
+  for (const char* point : {"points/point_0003", "points/point_0004"}) {
+    INFO(point);
+    const fs::path folder = out / point;
+    const RunConfig lone = ParseRunConfig(json::parse(ReadText(folder / "resolved.json")));
+    const kernel::TriaxialResult result = kernel::RunTriaxialTest(OptionsForConfining(lone, 0));
+    REQUIRE(result.status == kernel::TriaxialStatus::kCompleted);
+    CHECK(CurveCsv(result.curve) == ReadText(folder / "curve.csv"));
+  }
 
   // What a kill after two points leaves: the rest is computed, the tables are the same bytes.
   CutJournal(out / "journal.jsonl", 2);
   fs::remove(out / "table.csv");
   const SweepOutcome resumed = RunSweep(job, out.string(), QuietOptions());
   CHECK(resumed.replayed == 2);
-  CHECK(resumed.computed == 2);
+  CHECK(resumed.computed == 3);
   CHECK(ReadText(out / "table.csv") == table);
   CHECK(ReadText(out / "sensitivity.csv") == sensitivity);
   // Nothing left to do: everything replays.
