@@ -786,6 +786,10 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
       listed.force.y = c.force.y;
       listed.force.z = c.force.z;
       listed.normal_spring = c.normal_spring;
+      const LinearContactParams& law = WallParams(wall);
+      listed.normal_stiffness =
+          law.hertz() ? 1.5 * law.Coefficients().normal * law.StiffnessScale(geo.overlap, radius)
+                      : law.normal_stiffness;
     }
     load.force += c.force;
     load.torque += c.torque_first;
@@ -795,7 +799,6 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
 
 void Engine::AddToWallTallies(const ThreadWallContacts& found, WallTally* tallies) const {
   for (int w = 0; w < wall_count(); ++w) {
-    const double kn = WallParams(w).normal_stiffness;
     const WallContactForce* __restrict contact = found.of_wall[w].data();
     const std::size_t count = found.count[w];
     // The running sums in locals: added through `tallies`, which the compiler cannot tell from
@@ -808,7 +811,7 @@ void Engine::AddToWallTallies(const ThreadWallContacts& found, WallTally* tallie
       fy -= contact[k].force.y;
       fz -= contact[k].force.z;
       normal += contact[k].normal_spring;
-      stiffness += kn;
+      stiffness += contact[k].normal_stiffness;
     }
     tallies[w].force = Vec3(fx, fy, fz);
     tallies[w].normal_force = normal;

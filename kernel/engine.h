@@ -189,6 +189,9 @@ class Engine {
   struct WallContactForce {
     Vec3 force;            // on the particle, N
     double normal_spring;  // normal force, N
+    // dFn / d(overlap), N/m: kn for the linear law, 3/2 of the secant for Hertz-Mindlin, whose
+    // stiffness grows with the overlap. The servo divides the stress error by their sum.
+    double normal_stiffness;
   };
   struct alignas(64) ThreadWallContacts {
     std::vector<WallContactForce> of_wall[kMaxWalls];

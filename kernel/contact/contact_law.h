@@ -97,6 +97,16 @@ struct LinearContactParams {
   double NormalSpringForce(double overlap, double effective_radius) const {
     return Coefficients().normal * overlap * StiffnessScale(overlap, effective_radius);
   }
+  // The secant normal stiffness Fn / delta, N/m, of a contact carrying `force` (N > 0) at
+  // effective radius R* (m): kn for the linear law; for Hertz-Mindlin 4/3 E* sqrt(R* delta) at
+  // the overlap delta = (Fn / (4/3 E* sqrt(R*)))^(2/3) that carries it. What a servo's speed cap
+  // and the preparation's porosity model, sized for a linear kn, read of either law.
+  double SecantNormalStiffness(double force, double effective_radius) const {
+    if (!hertz()) return normal_stiffness;
+    const double c = Coefficients().normal;
+    const double overlap = std::cbrt(std::pow(force / (c * std::sqrt(effective_radius)), 2.0));
+    return c * HertzContactRadius(overlap, effective_radius);
+  }
 };
 
 // One contact after the limits (stage 3). Flags are doubles, 0 or 1, so that the SIMD pass

@@ -51,12 +51,14 @@ void SampleGauge::ServoLateral(double target, const ServoOptions& servo, double 
 }
 
 double ServoMaxSpeed(const Engine& engine, const ServoOptions& servo, double target_stress,
-                     double wall_normal_stiffness) {
+                     const LinearContactParams& wall_law) {
   const Particles& p = engine.particles();
   double diameter_sum = 0.0;
   for (double r : p.radius) diameter_sum += 2.0 * r;
   const double d = p.size() > 0 ? diameter_sum / p.size() : 1e-3;
-  return servo.max_speed_fraction * target_stress * d * d / wall_normal_stiffness /
+  // A wall contact carries about sigma d^2; its effective radius is the grain's, d / 2.
+  const double force = target_stress * d * d;
+  return servo.max_speed_fraction * force / wall_law.SecantNormalStiffness(force, 0.5 * d) /
          engine.time_step();
 }
 

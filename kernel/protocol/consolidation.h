@@ -63,9 +63,11 @@ class SampleGauge {
   WallServo top_servo_, bottom_servo_, lateral_servo_;
 };
 
-// Largest servo wall speed for a target stress, m/s (see ServoOptions::max_speed_fraction).
+// Largest servo wall speed for a target stress, m/s (see ServoOptions::max_speed_fraction),
+// from the walls' contact law: its secant normal stiffness at the force a wall contact carries
+// under that stress (LinearContactParams::SecantNormalStiffness; kn for the linear law).
 double ServoMaxSpeed(const Engine& engine, const ServoOptions& servo, double target_stress,
-                     double wall_normal_stiffness);
+                     const LinearContactParams& wall_law);
 
 enum class ConsolidationStatus { kConverged, kNotConverged, kStopped, kUnstable };
 

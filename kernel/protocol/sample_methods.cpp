@@ -147,7 +147,7 @@ void GrowByRadiusExpansion(const SampleOptions& options, const LinearContactPara
     if (options.growth_wall_stress > 0.0) {
       if (engine->time_step() <= 0.0) engine->ResetTimeStep();
       const double max_speed =
-          ServoMaxSpeed(*engine, servo, options.growth_wall_stress, wall_contact.normal_stiffness);
+          ServoMaxSpeed(*engine, servo, options.growth_wall_stress, wall_contact);
       gauge.ServoPlatens(options.growth_wall_stress, servo, max_speed);
       gauge.ServoLateral(options.growth_wall_stress, servo,
                          max_speed * gauge.radius() / (0.5 * gauge.height()));

@@ -138,7 +138,7 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
   // elastically, keeping the density the overlaps stood for.
   const double speed_factor = sample.method == PreparationMethod::kDistribute ? 0.1 : 1.0;
   const double max_speed =
-      speed_factor * ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
+      speed_factor * ServoMaxSpeed(*engine, servo, confining_stress, wall_contact);
   auto consolidate = [&]() {
     const ConsolidationOutcome c =
         ConsolidateIsotropically(engine.get(), confining_stress, servo, max_speed,
@@ -166,6 +166,13 @@ Trial MakeWithFriction(const SampleOptions& sample, const EngineOptions& engine_
 
 }  // namespace
 
+double ConfinedNormalStiffness(const LinearContactParams& contact, double confining_stress,
+                               double mean_diameter) {
+  // Two grains of the mean size: R* = d / 4.
+  return contact.SecantNormalStiffness(confining_stress * mean_diameter * mean_diameter,
+                                       0.25 * mean_diameter);
+}
+
 double PreparationPorosityModel(PreparationMethod method, double friction, double confining_stress,
                                 double normal_stiffness, double mean_diameter) {
   return CurveOf(method).Porosity(friction) +
@@ -189,8 +196,7 @@ PreparedSample MakeCompactionStart(const SampleOptions& sample, const EngineOpti
       BuildCylindricalSample(cloud, engine_options, model, wall_contact, nullptr);
   const double start_porosity = std::min(sample.porosity + kStartPorosityOffset,
                                          0.5 * (sample.porosity + sample.cloud_porosity));
-  const double max_speed =
-      ServoMaxSpeed(*engine, servo, confining_stress, wall_contact.normal_stiffness);
+  const double max_speed = ServoMaxSpeed(*engine, servo, confining_stress, wall_contact);
   bool stopped = false;
   const ConsolidationOutcome c =
       ConsolidateIsotropically(engine.get(), confining_stress, servo, max_speed, [&](long) {
@@ -270,15 +276,17 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   // paper-size sample the first guess is usually within tolerance, and a small or otherwise
   // shifted sample needs one or two more, where halving or doubling the friction needed four.
   const FrictionCurve& curve = CurveOf(sample.method);
+  const double d = MeanDiameter(sample);
   const double offset =
-      ModelOffset(confining_stress, contact.normal_stiffness, MeanDiameter(sample));
+      ModelOffset(confining_stress, ConfinedNormalStiffness(contact, confining_stress, d), d);
   double shift = std::isfinite(start.porosity_shift) ? start.porosity_shift : 0.0;
   double mu = curve.Friction(target - offset - shift, mu_max);
   if (start.earlier) {
     const EarlierPreparation& e = *start.earlier;
     const bool same_contacts = SamePreparationContacts(e.contact, contact);
-    shift = e.porosity - PreparationPorosityModel(sample.method, e.friction, confining_stress,
-                                                  e.contact.normal_stiffness, MeanDiameter(sample));
+    shift = e.porosity -
+            PreparationPorosityModel(sample.method, e.friction, confining_stress,
+                                     ConfinedNormalStiffness(e.contact, confining_stress, d), d);
     mu = same_contacts ? std::min(e.friction, mu_max)
                        : curve.Friction(target - offset - shift, mu_max);
   }
@@ -317,8 +325,11 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       out.message =
           "sample.porosity = " + FormatValue(target) + " is " + (too_dense ? "denser" : "looser") +
           " than the " + PreparationMethodName(sample.method) + " method reaches at " +
-          FormatValue(confining_stress * 1e-3) + " kPa with kn " +
-          FormatValue(contact.normal_stiffness) + " N/m: reachable range [" +
+          FormatValue(confining_stress * 1e-3) + " kPa with " +
+          (contact.hertz() ? "Hertz-Mindlin G " + FormatValue(contact.shear_modulus * 1e-6) +
+                                 " MPa, nu " + FormatValue(contact.poisson_ratio)
+                           : "kn " + FormatValue(contact.normal_stiffness) + " N/m") +
+          ": reachable range [" +
           (measured || too_dense ? FormatValue(densest) : std::string("?")) + ", " +
           (measured || too_loose ? FormatValue(loosest) : std::string("?")) + "] (" + friction +
           " 0 to " + FormatValue(mu_max) +

@@ -97,6 +97,12 @@ struct PreparationStart {
   std::optional<EarlierPreparation> earlier;
 };
 
+// The normal stiffness, N/m, the porosity model reads for `contact`: its secant at the force
+// sigma d^2 a contact between grains of the mean diameter d (m) carries under the confining
+// stress sigma (Pa): kn for the linear law (LinearContactParams::SecantNormalStiffness).
+double ConfinedNormalStiffness(const LinearContactParams& contact, double confining_stress,
+                               double mean_diameter);
+
 // The model the density search inverts: the consolidated porosity of a method's packing prepared
 // with friction `friction` at the confining stress `confining_stress` (Pa) with contacts of
 // normal stiffness `normal_stiffness` (N/m) between spheres of mean diameter `mean_diameter` (m).

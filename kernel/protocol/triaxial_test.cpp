@@ -155,8 +155,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   for (double r : engine->particles().radius) diameter_sum += 2.0 * r;
   const double d_mean = diameter_sum / std::max<std::size_t>(1, engine->particles().size());
   const double rho = options.sample.particle_density;
-  const double max_speed =
-      ServoMaxSpeed(*engine, options.servo, sigma_c, options.wall_contact.normal_stiffness);
+  const double max_speed = ServoMaxSpeed(*engine, options.servo, sigma_c, options.wall_contact);
   const ConsolidationOutcome consolidated = ConsolidateIsotropically(
       engine.get(), sigma_c, options.servo, max_speed,
       [&](long s) { return progress("consolidation", s, 0.0, 0.0, 0.0); });

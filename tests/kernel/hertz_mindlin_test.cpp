@@ -6,6 +6,7 @@
 
 #include "kernel/contact/linear_contact.h"
 #include "kernel/measure/measurements.h"
+#include "kernel/protocol/triaxial_test.h"
 #include "tests/kernel/test_helpers.h"
 
 using namespace triaxcal::kernel;
@@ -129,4 +130,60 @@ TEST_CASE("Hertz: a head-on collision lasts 2.87 (m*^2 / (R* E*^2 v))^(1/5)",
   // The linear law's duration, pi sqrt(m* / kn), is another number at the paper's kn.
   const auto [linear_duration, linear_restitution] = collide(Model(6e4, 6e4 / 1.33, 0.5));
   CHECK(std::fabs(linear_duration / expected - 1.0) > 0.05);
+}
+
+TEST_CASE("Hertz walls: the servo reads each wall contact's tangent stiffness 3/2 Fn / delta",
+          "[kernel][physics][hertz]") {
+  // A sphere pressed into a Hertz floor by `overlap`: the floor's tally sums dFn / d(delta) =
+  // 2 E* sqrt(R delta) (R* of a wall contact is the sphere's radius), 3/2 of the secant, which
+  // the servo divides the stress error by; the linear law's kn there would misjudge a stiff Hertz
+  // wall (G = 1 GPa, 100 kPa: the tangent is ~2.5 times the default kn) and overdrive it.
+  const double overlap = 2e-6;
+  Engine engine(UndampedOptions(1e-8), HertzModel(0.5));
+  PlaneWall floor;
+  floor.contact = HertzModel(0.5).linear;
+  floor.name = "floor";
+  engine.AddPlane(floor);
+  engine.AddParticle(Vec3(0, 0, kRadius - overlap), kRadius, kDensity);
+  engine.Step();
+  const WallTally& tally = engine.walls().tally(0);
+  const double force = 4.0 / 3.0 * kEStar * std::sqrt(kRadius) * std::pow(overlap, 1.5);
+  REQUIRE(tally.contacts == 1);
+  CHECK(tally.normal_force == Approx(force).epsilon(1e-6));  // one 1e-8 s step of motion
+  CHECK(tally.stiffness == Approx(2.0 * kEStar * std::sqrt(kRadius * overlap)).epsilon(1e-6));
+  CHECK(tally.stiffness == Approx(1.5 * force / overlap).epsilon(1e-6));
+  // The servo's speed cap takes the walls' secant stiffness at the force a contact carries
+  // under the target stress: below the linear default's where the Hertz wall is stiffer.
+  const double d = 2.0 * kRadius, target = 1e5;
+  const double secant = floor.contact.SecantNormalStiffness(target * d * d, kRadius);
+  const double delta =
+      std::cbrt(std::pow(target * d * d / (4.0 / 3.0 * kEStar * std::sqrt(kRadius)), 2));
+  CHECK(secant == Approx(target * d * d / delta).epsilon(1e-12));
+  LinearContactParams linear = floor.contact;
+  linear.model = ContactModelKind::kLinear;
+  CHECK(linear.SecantNormalStiffness(target * d * d, kRadius) == linear.normal_stiffness);
+}
+
+TEST_CASE("a stiff Hertz sample consolidates and holds its porosity", "[kernel][protocol][hertz]") {
+  // G = 1 GPa: Hertz contacts about twice as stiff as the linear default at 100 kPa. With its
+  // gain sized from the linear kn, the servo overdrove the walls of the paper's sample, whose
+  // consolidation never converged (platens at 99.5 and 89 kPa after 200,000 steps,
+  // experiments/contact_models/pressure_hertz.json); this small sample converged even so, so
+  // here it guards the Hertz path of preparation, servo and porosity check as a whole.
+  TriaxialOptions o = SmallTriaxialTest(16e-3);
+  o.contact.linear.model = ContactModelKind::kHertz;
+  o.contact.linear.shear_modulus = 1e9;
+  o.wall_contact = o.contact.linear;
+  o.wall_contact.friction = 0.0;
+  o.sample.porosity = 0.41;
+  o.sample.porosity_tolerance = 0.005;
+  o.axial_strain_end = 0.002;
+  o.engine.threads = 1;
+  const TriaxialResult r = RunTriaxialTest(o);
+  INFO(r.message);
+  REQUIRE(r.status == TriaxialStatus::kCompleted);
+  CHECK(std::fabs(r.porosity_consolidated - 0.41) <= 0.005);
+  // The consolidation ended at the confining stress: the curve's first row (within 2 %, the
+  // servo's own tolerance and a step of motion).
+  CHECK(r.curve.front().radial_stress == Approx(100e3).epsilon(0.02));
 }

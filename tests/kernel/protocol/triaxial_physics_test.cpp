@@ -190,8 +190,7 @@ TEST_CASE("the wall stresses are the Love-Weber average of the contact forces",
   const std::unique_ptr<Engine> engine =
       BuildEngineFromPacking(*packing, o.engine, o.contact, o.wall_contact);
   SampleGauge gauge(engine.get());
-  const double max_speed =
-      ServoMaxSpeed(*engine, o.servo, o.confining_stress, o.wall_contact.normal_stiffness);
+  const double max_speed = ServoMaxSpeed(*engine, o.servo, o.confining_stress, o.wall_contact);
   REQUIRE(ConsolidateIsotropically(engine.get(), o.confining_stress, o.servo, max_speed, nullptr)
               .status == ConsolidationStatus::kConverged);
   auto compare = [&](double tolerance) {
