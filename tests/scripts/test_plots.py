@@ -330,6 +330,35 @@ class ScriptTest(PlotTestCase):
         self.assert_png(os.path.join(copy, "force_chains.png"))
 
 
+class ContactLawsTest(PlotTestCase):
+    """scripts/plot/contact_laws.py on small sweep tables written here (synthetic numbers)."""
+
+    def write_sweep(self, name, columns, rows, confining_kPa=100):
+        folder = self.out(name)
+        os.makedirs(folder, exist_ok=True)
+        with open(os.path.join(folder, "table.csv"), "w") as f:
+            f.write(",".join(["point"] + columns + ["status", "message"]) + "\n")
+            for k, row in enumerate(rows):
+                f.write(",".join([str(k)] + [str(v) for v in row] + ["completed", ""]) + "\n")
+        with open(os.path.join(folder, "base_resolved.json"), "w") as f:
+            f.write('{"test": {"confining_kPa": [%s]}}' % confining_kPa)
+        return folder
+
+    def test_angles_and_moduli(self):
+        # q = 200 kPa at sigma3 = 100 kPa: sin(phi) = 200 / 400, phi = 30 degrees.
+        rolling = self.write_sweep("rolling", ["rolling_friction", "peak_deviator_kPa"],
+                                   [(0.3, 300.0), (0, 200.0)])
+        import contact_laws
+        self.assertAlmostEqual(contact_laws.peak_friction_angle_deg(200.0, 100.0), 30.0)
+        linear = self.write_sweep("linear", ["confining_kPa", "E50_MPa"], [(100, 10), (300, 11)])
+        hertz = self.write_sweep("hertz", ["confining_kPa", "E50_MPa"], [(300, 14), (100, 10)])
+        self.assert_plot("contact_laws", "--rolling", rolling, "--pressure", "linear=" + linear,
+                         "--pressure", "hertz=" + hertz)
+        result = self.call("contact_laws", "--rolling", rolling, "--pressure", "no_folder_given")
+        self.assertEqual(result.returncode, 2)
+        self.assertIn("expected LABEL=SWEEP_DIR", result.stderr)
+
+
 class OutputVariantTest(PlotTestCase):
     """Variants of the run outputs that triaxcal may write: the readers must cope."""
 
