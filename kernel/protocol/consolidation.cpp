@@ -56,10 +56,10 @@ double ServoMaxSpeed(const Engine& engine, const ServoOptions& servo, double tar
   double diameter_sum = 0.0;
   for (double r : p.radius) diameter_sum += 2.0 * r;
   const double d = p.size() > 0 ? diameter_sum / p.size() : 1e-3;
-  // A wall contact carries about sigma d^2; its effective radius is the grain's, d / 2.
-  const double force = target_stress * d * d;
-  return servo.max_speed_fraction * force / wall_law.SecantNormalStiffness(force, 0.5 * d) /
-         engine.time_step();
+  // A wall contact carries about sigma d^2; its effective radius is the grain's, d / 2. (The
+  // products in this order: the linear law's cap to the bit as before the Hertz law.)
+  const double stiffness = wall_law.SecantNormalStiffness(target_stress * d * d, 0.5 * d);
+  return servo.max_speed_fraction * target_stress * d * d / stiffness / engine.time_step();
 }
 
 ConsolidationOutcome ConsolidateIsotropically(Engine* engine, double target,

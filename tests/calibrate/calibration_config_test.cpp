@@ -390,6 +390,9 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
 // two different sample generators. The sample section's `method` (new with the generators) is
 // what moves their fingerprints; with it set to a value, every other key still fingerprints as
 // before (checked by hand: ParseCalibrationJob of each folder's job, minus the new keys).
+// The one committed result folder that today's code resumes (experiments/table2/results/).
+constexpr const char* kCurrentResultFolder = "twin_table2_density_held_final";
+
 TEST_CASE("the committed result folders' jobs parse but no longer resume",
           "[calibrate][calibration_config]") {
   namespace fs = std::filesystem;
@@ -415,6 +418,12 @@ TEST_CASE("the committed result folders' jobs parse but no longer resume",
       // Lab paths in a resolved job are relative to the job file's folder, two levels up.
       const std::string folder = (entry.path().parent_path().parent_path()).string();
       const std::string fingerprint = json::parse(header)["fingerprint"];
+      if (entry.path().filename() == kCurrentResultFolder) {
+        // Made by today's pipeline: it resumes. When a change moves the fingerprint, this fails:
+        // say in the folder's README that it is stale, and clear kCurrentResultFolder.
+        CHECK(fingerprint == ParseCalibrationJob(job, folder).fingerprint);
+        continue;
+      }
       CHECK(fingerprint != ParseCalibrationJob(job, folder).fingerprint);
       // ... and so does the job file of the same name, which would resume the folder.
       const fs::path job_file = fs::path(folder) / (entry.path().filename().string() + ".json");
