@@ -105,8 +105,7 @@ ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
       "friction " + Short(v[0]) + ", kn " + Short(v[1]) + " N/m, kn/ks " + Short(v[2]) +
       ", bond tensile " + Short(v[3]) + " N (shear " +
       Short(v[3] * job.synthetic.bond_shear_over_tensile) + " N), porosity " +
-      Short(v[job.densities[condition.density].porosity_parameter]) + ", packing " +
-      SeedsDescription(job.synthetic);
+      Short(ConditionPorosity(job, c, v)) + ", packing " + SeedsDescription(job.synthetic);
   const double p0 = result.curve.empty() ? condition.confining_stress / 1000.0
                                          : result.curve.front().mean_effective / 1000.0;
   return ordered_json{
@@ -131,8 +130,7 @@ ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
       {"void_ratio_initial", nullptr},
       {"dry_density_g_cm3", nullptr},
       {"relative_density_pct", nullptr},
-      {"density_note", "synthetic: DEM porosity " +
-                           Short(v[job.densities[condition.density].porosity_parameter]) +
+      {"density_note", "synthetic: DEM porosity " + Short(ConditionPorosity(job, c, v)) +
                            " (consolidated " + Short(result.porosity_consolidated) + ")"},
       {"specific_gravity", nullptr},
       {"specific_gravity_note", "synthetic: particle density " +
@@ -1009,8 +1007,7 @@ CalibrationResult Calibration::Run() {
     const json& conditions = best->payload["conditions"];
     std::string drift;
     for (std::size_t c = 0; c < conditions.size() && c < job_.conditions.size(); ++c) {
-      const double target =
-          result.best_values[job_.densities[job_.conditions[c].density].porosity_parameter];
+      const double target = ConditionPorosity(job_, c, result.best_values);
       const double reached = Number(conditions[c], "porosity_consolidated");
       if (std::isfinite(reached) && std::fabs(reached - target) > sample.porosity_tolerance) {
         drift += (drift.empty() ? "" : ", ") + job_.conditions[c].name + " " + Short(reached) +

@@ -21,13 +21,23 @@ using nlohmann::json;
 namespace fs = std::filesystem;
 
 const std::vector<std::string> kTopKeys = {
-    "format",     "simulation", "densities", "conditions",      "synthetic_reference",
+    "format",     "simulation", "densities", "density_map",     "conditions", "synthetic_reference",
     "parameters", "objective",  "optimizer", "identifiability", "evaluation"};
+const std::vector<std::string> kDensityMapKeys = {"variable", "reference", "porosity_at_reference",
+                                                  "porosity_slope"};
+constexpr const char* kVoidRatio = "void_ratio";
+constexpr const char* kRelativeDensity = "relative_density_pct";
+constexpr const char* kMapDensityName = "density_map";
 const std::vector<std::string> kDensityKeys = {"name", "porosity"};
 const std::vector<std::string> kLabConditionKeys = {"name", "lab_metadata", "density",
                                                     "axial_strain_end_pct"};
-const std::vector<std::string> kSyntheticConditionKeys = {"name", "density", "confining_kPa",
-                                                          "drainage", "axial_strain_end_pct"};
+const std::vector<std::string> kSyntheticConditionKeys = {"name",
+                                                          "density",
+                                                          "confining_kPa",
+                                                          "drainage",
+                                                          "axial_strain_end_pct",
+                                                          "void_ratio",
+                                                          "relative_density_pct"};
 const std::vector<std::string> kSyntheticKeys = {"seed", "seeds", "parameters", "porosity",
                                                  "score_truth"};
 const std::vector<std::string> kModelParameterKeys = {
@@ -308,7 +318,7 @@ void ParseIdentifiability(const ConfigSection& s, const std::vector<std::uint64_
 }
 
 // Keys a calibration sets per condition or per density, refused in the shared simulation.
-void RejectPerConditionKeys(const json* simulation, bool densities_given) {
+void RejectPerConditionKeys(const json* simulation, bool densities_given, bool map_given) {
   if (simulation == nullptr || !simulation->is_object()) return;
   auto refuse = [&](const char* section, const char* key, const std::string& why) {
     const auto it = simulation->find(section);
@@ -320,6 +330,7 @@ void RejectPerConditionKeys(const json* simulation, bool densities_given) {
          "set per condition (a lab test's metadata or conditions[].confining_kPa)");
   refuse("test", "drainage", "set per condition (a lab test's metadata or conditions[].drainage)");
   if (densities_given) refuse("sample", "porosity", "set per density in densities[].porosity");
+  if (map_given) refuse("sample", "porosity", "set per condition by the density_map");
   const std::string no_fields =
       "a calibration writes no field snapshots (run the best parameters with `triaxcal run` "
       "for those)";
@@ -426,7 +437,7 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   // --- simulation ---------------------------------------------------------------------------
   const json* simulation = top.Find("simulation");
   const json* densities = top.Find("densities");
-  RejectPerConditionKeys(simulation, densities != nullptr);
+  RejectPerConditionKeys(simulation, densities != nullptr, top.Find("density_map") != nullptr);
   job.simulation =
       ParseRunConfig(simulation != nullptr ? *simulation : json::object(), "simulation");
   job.walls_follow_normal_stiffness = !SimulationSets(simulation, "walls", "kn_N_per_m");
@@ -468,7 +479,51 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
 
   // --- densities -------------------------------------------------------------------------------
   json resolved_densities = json::array();
-  if (densities == nullptr) {
+  const json* map = top.Find("density_map");
+  json resolved_map;
+  if (map != nullptr && densities != nullptr) {
+    throw ConfigError(
+        "density_map: give either \"densities\" (one porosity per density) or "
+        "\"density_map\" (the porosity from each test's lab density), not both");
+  }
+  if (map != nullptr) {
+    const ConfigSection m(map, "density_map", kDensityMapKeys);
+    for (const char* required :
+         {"variable", "reference", "porosity_at_reference", "porosity_slope"}) {
+      if (!m.Has(required)) throw ConfigError(m.KeyPath(required) + ": required");
+    }
+    DensityMap density_map;
+    density_map.variable = m.String("variable", "");
+    if (density_map.variable != kVoidRatio && density_map.variable != kRelativeDensity) {
+      ConfigSection::FailValue(m.KeyPath("variable"), json(density_map.variable),
+                               "must be \"void_ratio\" or \"relative_density_pct\"");
+    }
+    density_map.reference = m.Number("reference", 0.0);
+    if (density_map.variable == kVoidRatio) {
+      RequireInRange(m.KeyPath("reference"), density_map.reference, 0.05, 5.0);
+    } else {
+      RequireInRange(m.KeyPath("reference"), density_map.reference, -50.0, 150.0);
+    }
+    ParameterSpec intercept =
+        ParseParameter(*m.Find("porosity_at_reference"), m.KeyPath("porosity_at_reference"),
+                       "porosity_at_reference", ParameterKind::kPorosity);
+    intercept.density = kMapDensityName;
+    intercept.Validate(m.KeyPath("porosity_at_reference"));
+    ParameterSpec slope = ParseParameter(*m.Find("porosity_slope"), m.KeyPath("porosity_slope"),
+                                         "porosity_slope", ParameterKind::kPorositySlope);
+    slope.density = kMapDensityName;
+    slope.Validate(m.KeyPath("porosity_slope"));
+    density_map.intercept_parameter = specs.size();
+    specs.push_back(intercept);
+    density_map.slope_parameter = specs.size();
+    specs.push_back(slope);
+    job.densities.push_back({kMapDensityName, density_map.intercept_parameter});
+    job.density_map = density_map;
+    resolved_map = {{"variable", density_map.variable},
+                    {"reference", density_map.reference},
+                    {"porosity_at_reference", ParameterJson(intercept)},
+                    {"porosity_slope", ParameterJson(slope)}};
+  } else if (densities == nullptr) {
     ParameterSpec spec;
     spec.name = "porosity_default";
     spec.kind = ParameterKind::kPorosity;
@@ -508,10 +563,13 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   }
   json resolved_parameters = json::object();
   for (const ParameterSpec& spec : job.parameters.parameters()) {
-    if (spec.kind != ParameterKind::kPorosity) resolved_parameters[spec.name] = ParameterJson(spec);
+    if (spec.kind != ParameterKind::kPorosity && spec.kind != ParameterKind::kPorositySlope) {
+      resolved_parameters[spec.name] = ParameterJson(spec);
+    }
   }
   resolved_parameters["bond_shear_over_tensile"] = job.bond_shear_over_tensile;
   for (const DensitySpec& density : job.densities) {
+    if (job.density_map) break;
     resolved_densities.push_back(
         {{"name", density.name},
          {"porosity", ParameterJson(job.parameters.parameters()[density.porosity_parameter])}});
@@ -582,7 +640,39 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     }
     // Density.
     const json* density = c.Find("density");
-    if (density == nullptr) {
+    for (const char* variable : {kVoidRatio, kRelativeDensity}) {
+      if (c.Has(variable) && (!job.density_map || job.density_map->variable != variable)) {
+        throw ConfigError(c.KeyPath(variable) +
+                          ": read only by a density_map whose variable is \"" + variable + "\"");
+      }
+    }
+    if (job.density_map) {
+      if (density != nullptr) {
+        throw ConfigError(c.KeyPath("density") +
+                          ": the density_map sets every condition's porosity from its lab "
+                          "density: leave it out");
+      }
+      const std::string& variable = job.density_map->variable;
+      if (lab) {
+        const std::optional<double>& x = variable == kVoidRatio
+                                             ? condition.lab.void_ratio_initial
+                                             : condition.lab.relative_density_pct;
+        if (!x) {
+          throw ConfigError(c.KeyPath("lab_metadata") + ": " + condition.lab_metadata +
+                            " gives no " +
+                            (variable == kVoidRatio ? "void_ratio_initial" : kRelativeDensity) +
+                            ", which density_map.variable \"" + variable + "\" needs");
+        }
+        condition.density_variable = *x;
+      } else {
+        if (!c.Has(variable)) {
+          throw ConfigError(c.KeyPath(variable) + ": required by the density_map");
+        }
+        condition.density_variable = c.Number(variable, 0.0);
+        resolved_condition[variable] = condition.density_variable;
+      }
+      condition.density = 0;
+    } else if (density == nullptr) {
       if (job.densities.size() != 1) {
         throw ConfigError(c.KeyPath("density") + ": required when the job has " +
                           std::to_string(job.densities.size()) + " densities");
@@ -619,7 +709,7 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
                         FormatValue(condition.lab.axial_strain_pct.back()) + " %: must be > 0");
     }
     resolved_condition["name"] = condition.name;
-    resolved_condition["density"] = job.densities[condition.density].name;
+    if (!job.density_map) resolved_condition["density"] = job.densities[condition.density].name;
     resolved_condition["axial_strain_end_pct"] = end_pct;
     resolved_conditions.push_back(resolved_condition);
     job.conditions.push_back(std::move(condition));
@@ -681,28 +771,46 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
       ConfigSection::FailValue(s.KeyPath("porosity"), *porosity,
                                "must be an object {\"<density>\": porosity}");
     }
+    // The true porosity parameters: each density's, or the density map's two coefficients.
+    struct TruePorosity {
+      std::string name;
+      std::size_t parameter;
+      double lo, hi;
+    };
+    std::vector<TruePorosity> truths;
+    if (job.density_map) {
+      truths.push_back({"porosity_at_reference", job.density_map->intercept_parameter, 0.2, 0.9});
+      truths.push_back({"porosity_slope", job.density_map->slope_parameter, -10.0, 10.0});
+    } else {
+      for (const DensitySpec& density : job.densities) {
+        truths.push_back({density.name, density.porosity_parameter, 0.2, 0.9});
+      }
+    }
     json resolved_porosity = json::object();
-    for (const DensitySpec& density : job.densities) {
-      const ParameterSpec& spec = all[density.porosity_parameter];
-      const std::string key = s.KeyPath("porosity") + "." + density.name;
+    for (const TruePorosity& truth : truths) {
+      const ParameterSpec& spec = all[truth.parameter];
+      const std::string key = s.KeyPath("porosity") + "." + truth.name;
       double value = spec.value;
-      if (porosity != nullptr && porosity->contains(density.name)) {
-        value = ConfigSection::NumberOf(key, porosity->at(density.name));
+      if (porosity != nullptr && porosity->contains(truth.name)) {
+        value = ConfigSection::NumberOf(key, porosity->at(truth.name));
       } else if (!spec.fixed) {
-        throw ConfigError(key + ": required, since densities' porosity of '" + density.name +
+        throw ConfigError(key + ": required, since the porosity parameter '" + truth.name +
                           "' is calibrated (the twin needs its true value)");
       }
-      RequireInRange(key, value, 0.2, 0.9);
-      job.synthetic.values[density.porosity_parameter] = value;
-      resolved_porosity[density.name] = value;
+      RequireInRange(key, value, truth.lo, truth.hi);
+      job.synthetic.values[truth.parameter] = value;
+      resolved_porosity[truth.name] = value;
     }
     if (porosity != nullptr) {
       for (const auto& item : porosity->items()) {
         bool known = false;
-        for (const DensitySpec& density : job.densities) known |= density.name == item.key();
+        for (const TruePorosity& truth : truths) known |= truth.name == item.key();
         if (!known) {
           throw ConfigError("unknown key '" + s.KeyPath("porosity") + "." +
-                            CutForMessage(item.key()) + "' (not a density of this job)");
+                            CutForMessage(item.key()) +
+                            (job.density_map ? "' (the density map's are porosity_at_reference "
+                                               "and porosity_slope)"
+                                             : "' (not a density of this job)"));
         }
       }
     }
@@ -759,8 +867,13 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   const ObjectiveOptions& o = job.objective;
   const OptimizerOptions& opt = job.optimizer;
   const IdentifiabilityOptions& id = job.identifiability;
-  resolved["simulation"] = ResolvedSimulation(job.simulation, densities != nullptr);
-  resolved["densities"] = resolved_densities;
+  resolved["simulation"] =
+      ResolvedSimulation(job.simulation, densities != nullptr || job.density_map.has_value());
+  if (job.density_map) {
+    resolved["density_map"] = resolved_map;
+  } else {
+    resolved["densities"] = resolved_densities;
+  }
   resolved["conditions"] = resolved_conditions;
   if (synthetic != nullptr) resolved["synthetic_reference"] = resolved_synthetic;
   resolved["parameters"] = resolved_parameters;
@@ -850,6 +963,18 @@ CalibrationJob LoadCalibrationJob(const std::string& path) {
   }
 }
 
+double ConditionPorosity(const CalibrationJob& job, std::size_t condition,
+                         const std::vector<double>& values) {
+  TRIAXCAL_CHECK(condition < job.conditions.size());
+  const ConditionSpec& c = job.conditions[condition];
+  if (job.density_map) {
+    const DensityMap& map = *job.density_map;
+    return values[map.intercept_parameter] +
+           values[map.slope_parameter] * (c.density_variable - map.reference);
+  }
+  return values[job.densities[c.density].porosity_parameter];
+}
+
 kernel::TriaxialOptions ConditionOptions(const CalibrationJob& job, std::size_t condition,
                                          const std::vector<double>& values,
                                          double bond_shear_over_tensile, std::uint64_t seed) {
@@ -890,7 +1015,7 @@ kernel::TriaxialOptions ConditionOptions(const CalibrationJob& job, std::size_t 
         break;
     }
   }
-  o.sample.porosity = values[job.densities[c.density].porosity_parameter];
+  o.sample.porosity = ConditionPorosity(job, condition, values);
   o.sample.seed = seed;
   o.drainage = c.drainage;
   o.confining_stress = c.confining_stress;

@@ -13,13 +13,20 @@
 //   "densities":   [{"name": "loose", "porosity": <parameter>}, ...]; default: one density
 //                  "default" at simulation.sample.porosity. A density is one DEM porosity; its
 //                  packings are made per (confining pressure, seed).
+//   "density_map": instead of "densities" (DensityMap below): {"variable": "void_ratio" |
+//                  "relative_density_pct", "reference": x0, "porosity_at_reference": <parameter>,
+//                  "porosity_slope": <parameter>}; every condition's DEM porosity is
+//                  porosity_at_reference + porosity_slope (x - x0), x its lab test's
+//                  void_ratio_initial or relative_density_pct (a synthetic condition gives
+//                  "void_ratio" or "relative_density_pct"); conditions name no density.
 //   "conditions":  non-empty list, one triaxial test each:
 //                  lab:       {"lab_metadata": "<path to a data/lab test .json>", "name"?,
 //                              "density"?, "axial_strain_end_pct"?}
 //                             (confining pressure and drainage from the metadata; path relative to
 //                             the job file's folder; name defaults to "<data_set>_<test_id>")
 //                  synthetic: {"confining_kPa": 100, "drainage": "drained", "name"?, "density"?,
-//                              "axial_strain_end_pct"?}  (only with "synthetic_reference")
+//                              "axial_strain_end_pct"?, "void_ratio"? |
+//                              "relative_density_pct"?}  (only with "synthetic_reference")
 //                  "density" may be left out when there is one density; axial_strain_end_pct
 //                  defaults to simulation.test.axial_strain_end_pct. Names are [A-Za-z0-9_.-]+,
 //                  unique (they name output folders).
@@ -71,6 +78,7 @@
 #include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -116,6 +124,20 @@ struct ConditionSpec {
   std::string lab_metadata;
   std::string lab_metadata_path;
   LabTest lab;
+  // With a density map: the lab's value of the map's variable for this test (its void ratio or
+  // relative density, %), or conditions[].void_ratio / relative_density_pct of a synthetic one.
+  double density_variable = 0.0;
+};
+
+// "density_map": the DEM porosity of every condition from its lab density, linear in the lab's
+// void ratio e (or relative density Dr, %) with two calibrated coefficients:
+//   n_DEM = porosity_at_reference + porosity_slope (x - reference),  x = e or Dr.
+// A calibration then gives the porosity for any lab density, not only the fitted ones.
+struct DensityMap {
+  std::string variable;                 // "void_ratio" or "relative_density_pct"
+  double reference = 0.0;               // x at which porosity_at_reference applies
+  std::size_t intercept_parameter = 0;  // "porosity_at_reference" in CalibrationJob::parameters
+  std::size_t slope_parameter = 0;      // "porosity_slope"
 };
 
 struct SyntheticReference {
@@ -146,7 +168,9 @@ struct CalibrationJob {
   // Hertz-Mindlin walls take the candidate's G and nu unless the job's walls section set them.
   bool walls_follow_shear_modulus = true;
   bool walls_follow_poisson_ratio = true;
+  // One entry, "density_map", when the job has a density map.
   std::vector<DensitySpec> densities;
+  std::optional<DensityMap> density_map;
   std::vector<ConditionSpec> conditions;
   ReferenceKind reference = ReferenceKind::kLab;
   SyntheticReference synthetic;  // used when reference == kSynthetic
@@ -180,6 +204,11 @@ CalibrationJob LoadCalibrationJob(const std::string& path);
 
 // FNV-1a 64-bit hash of `text`, as 16 hex digits (fingerprints, packing file names).
 std::string Fnv1a64Hex(const std::string& text);
+
+// The DEM porosity of condition `condition` at `values` (CalibrationJob::parameters order): its
+// density's porosity parameter, or the density map at its lab density.
+double ConditionPorosity(const CalibrationJob& job, std::size_t condition,
+                         const std::vector<double>& values);
 
 // The kernel options of one condition of a candidate: `values` in CalibrationJob::parameters
 // order (physical), `seed` the packing seed. The packing itself is set by the caller.

@@ -125,7 +125,7 @@ std::string ConditionsCsv(const CalibrationJob& job, const CalibrationResult& re
     out += Text(condition.name) + "," + Text(metadata) + "," +
            Cell(condition.confining_stress / 1000.0) + "," + DrainageText(condition.drainage) +
            "," + Text(job.densities[condition.density].name) + "," +
-           Cell(values[job.densities[condition.density].porosity_parameter]) + "," +
+           Cell(ConditionPorosity(job, c, values)) + "," +
            (job.reference == ReferenceKind::kLab ? "lab" : "synthetic") + "," +
            Cell(condition.axial_strain_end * 100.0) + "\n";
   }

@@ -147,6 +147,78 @@ TEST_CASE("the contact law's other parameters are parameters when the job names 
   CHECK(ErrorOf(bad_nu).find("parameters.poisson_ratio = 0.5: must be in [0, 0.5)") == 0);
 }
 
+TEST_CASE("a density map gives every condition its porosity from its lab density",
+          "[calibrate][calibration_config]") {
+  // TX-18: void ratio 0.809, TX-02: 0.838 (data/lab/fundao). n = 0.40 + 0.5 (e - 0.8).
+  json lab = LabJob();
+  lab["density_map"] = {
+      {"variable", "void_ratio"},
+      {"reference", 0.8},
+      {"porosity_at_reference", {{"initial", 0.40}, {"lower", 0.36}, {"upper", 0.45}}},
+      {"porosity_slope", {{"initial", 0.5}, {"lower", -1.0}, {"upper", 2.0}}}};
+  const CalibrationJob job = ParseCalibrationJob(lab, kSourceDir);
+  const std::vector<ParameterSpec>& p = job.parameters.parameters();
+  REQUIRE(p.size() == 6);
+  CHECK(p[4].name == "porosity_at_reference");
+  CHECK(p[5].name == "porosity_slope");
+  CHECK(job.parameters.free() == std::vector<std::size_t>({0, 4, 5}));
+  REQUIRE(job.density_map.has_value());
+  CHECK(job.conditions[0].density_variable == 0.809);
+  CHECK(job.conditions[1].density_variable == 0.838);
+  const std::vector<double> values = {0.5, 6e4, 1.33, 0.0, 0.41, 0.6};
+  CHECK(ConditionPorosity(job, 0, values) == Approx(0.41 + 0.6 * 0.009).epsilon(1e-12));
+  CHECK(ConditionOptions(job, 1, values, 1.0, 3).sample.porosity ==
+        Approx(0.41 + 0.6 * 0.038).epsilon(1e-12));
+  // The resolved job parses back to the same job (a folder resumes with it).
+  json resolved = job.resolved;
+  for (json& condition : resolved["conditions"]) condition.erase("lab_content_fnv1a64");
+  CHECK(ParseCalibrationJob(resolved, kSourceDir).fingerprint == job.fingerprint);
+  CHECK(resolved.count("densities") == 0);
+
+  // A twin: synthetic conditions give the variable, the truth gives both coefficients.
+  json twin = TwinJob();
+  twin.erase("densities");
+  twin["density_map"] = {{"variable", "relative_density_pct"},
+                         {"reference", 50},
+                         {"porosity_at_reference", 0.42},
+                         {"porosity_slope", {{"initial", -1e-3}, {"lower", -3e-3}, {"upper", 0}}}};
+  twin["conditions"][0]["relative_density_pct"] = 30;
+  twin["conditions"][1]["relative_density_pct"] = 80;
+  twin["synthetic_reference"]["porosity"] = {{"porosity_slope", -1.2e-3}};
+  const CalibrationJob t = ParseCalibrationJob(twin, kSourceDir);
+  CHECK(ConditionPorosity(t, 1, t.synthetic.values) == Approx(0.42 - 1.2e-3 * 30).epsilon(1e-12));
+
+  // Bad maps are refused, naming the key.
+  json both = lab;
+  both["densities"] = {{{"name", "loose"}, {"porosity", 0.42}}};
+  CHECK(ErrorOf(both).find("density_map: give either \"densities\"") == 0);
+  json variable = lab;
+  variable["density_map"]["variable"] = "dry_density";
+  CHECK(ErrorOf(variable) ==
+        "density_map.variable = \"dry_density\": must be \"void_ratio\" or "
+        "\"relative_density_pct\"");
+  json no_dr = lab;
+  no_dr["density_map"]["variable"] = "relative_density_pct";
+  no_dr["density_map"]["reference"] = 50;
+  CHECK(ErrorOf(no_dr).find("conditions[0].lab_metadata: data/lab/fundao/TX-18.json gives no "
+                            "relative_density_pct, which density_map.variable") == 0);
+  json named = lab;
+  named["conditions"][0]["density"] = "default";
+  CHECK(ErrorOf(named).find("conditions[0].density: the density_map sets every condition's") == 0);
+  json missing = twin;
+  missing["conditions"][0].erase("relative_density_pct");
+  CHECK(ErrorOf(missing) == "conditions[0].relative_density_pct: required by the density_map");
+  json stray = TwinJob();
+  stray["conditions"][0]["void_ratio"] = 0.8;
+  CHECK(ErrorOf(stray).find("conditions[0].void_ratio: read only by a density_map") == 0);
+  json slope = lab;
+  slope["density_map"]["porosity_slope"] = 20;
+  CHECK(ErrorOf(slope) == "density_map.porosity_slope = 20: must be in [-10, 10]");
+  json truth = twin;
+  truth["synthetic_reference"]["porosity"] = json::object();
+  CHECK(ErrorOf(truth).find("synthetic_reference.porosity.porosity_slope: required") == 0);
+}
+
 TEST_CASE("a lab job takes confining pressure and drainage from the metadata",
           "[calibrate][calibration_config]") {
   const CalibrationJob job = ParseCalibrationJob(LabJob(), kSourceDir);
