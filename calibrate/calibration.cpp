@@ -989,9 +989,18 @@ CalibrationResult Calibration::Run() {
     return v;
   };
   const std::size_t n = job_.parameters.dimension();
-  result.optimizer =
-      Minimize(residual_objective, job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
-               std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
+  if (n == 0) {
+    // Every parameter fixed (a prediction): the one point, evaluated once.
+    result.optimizer.best_x.clear();
+    result.optimizer.best_value = residual_objective({}).value;
+    result.optimizer.evaluations = 1;
+    result.optimizer.status = OptimizerStatus::kConverged;
+    result.optimizer.message = "no free parameter: the fixed point evaluated once";
+  } else {
+    result.optimizer =
+        Minimize(residual_objective, job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
+                 std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
+  }
   AdoptOptimizerBest(&result);
   // A reached stop value is the user's "good enough": no continuation then.
   if (result.best_record >= 0 && result.optimizer.status != OptimizerStatus::kStopped &&

@@ -424,7 +424,8 @@ std::string SeedsDescription(const SyntheticReference& reference) {
   return seeds.size() == 1 ? out : out + " (curves averaged)";
 }
 
-CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_folder) {
+CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_folder,
+                                   bool evaluate_only) {
   const ConfigSection top(&document, "", kTopKeys);
   if (top.Has("format") && *top.Find("format") != kCalibrationJobFormat) {
     ConfigSection::FailValue("format", *top.Find("format"),
@@ -556,7 +557,7 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     }
   }
   job.parameters = ParameterSpace(specs);
-  if (job.parameters.dimension() == 0) {
+  if (job.parameters.dimension() == 0 && !evaluate_only) {
     throw ConfigError(
         "parameters: every parameter is fixed: give at least one {\"initial\", "
         "\"lower\", \"upper\"} (in parameters or densities[].porosity)");

@@ -197,7 +197,10 @@ struct CalibrationJob {
 
 // Parses a job document; relative lab paths are resolved against `job_folder`. Loads and checks
 // every lab test (calibrate/lab_data.h). Throws ConfigError (see the file comment).
-CalibrationJob ParseCalibrationJob(const nlohmann::json& document, const std::string& job_folder);
+// `evaluate_only`: a job whose parameters are all fixed is taken (a prediction: the calibration
+// then evaluates that one point, calibrate/commands/predict_command.cpp); otherwise refused.
+CalibrationJob ParseCalibrationJob(const nlohmann::json& document, const std::string& job_folder,
+                                   bool evaluate_only = false);
 
 // Reads and parses a job file; messages start with "<path>: ".
 CalibrationJob LoadCalibrationJob(const std::string& path);

@@ -25,6 +25,9 @@ void PrintUsage(std::FILE* out) {
                "  calibrate  fit DEM micro-parameters to lab (or synthetic twin) curves,\n"
                "             resumable: triaxcal calibrate <job.json> --out <dir> [--threads N]\n"
                "             [--quiet]\n"
+               "  predict    run a calibration's parameters on other lab tests, scored:\n"
+               "             triaxcal predict <calibration-dir> <lab.json>... --out <dir>\n"
+               "             [--density NAME] [--threads N] [--quiet]\n"
                "  batch      runs, sweeps and calibrations unattended, resumable:\n"
                "             triaxcal batch <jobs.json> --out <dir> [--quiet]\n"
                "  bench      time the DEM kernel on the paper-size sample\n"
@@ -48,6 +51,7 @@ int main(int argc, char** argv) {
     if (command == "run") return triaxcal::calibrate::RunRunCommand(args);
     if (command == "sweep") return triaxcal::calibrate::RunSweepCommand(args);
     if (command == "calibrate") return triaxcal::calibrate::RunCalibrateCommand(args);
+    if (command == "predict") return triaxcal::calibrate::RunPredictCommand(args);
     if (command == "batch") return triaxcal::calibrate::RunBatchCommand(args);
     if (command == "bench") return triaxcal::calibrate::RunBenchCommand(args);
     std::fprintf(stderr, "triaxcal: unknown command '%s'\n", command.c_str());

@@ -49,23 +49,24 @@ constexpr int kExitAllFailed = 1;
 
 // Refuses an --out that cannot be this job's: a file, a non-empty folder without a journal, or
 // a journal of another job. Returns true when a journal of this job is there (resume).
-bool CheckOutputDirectory(const std::string& out, const CalibrationJob& job) {
+bool CheckOutputDirectory(const std::string& command, const std::string& out,
+                          const CalibrationJob& job) {
   std::error_code error;
   const fs::file_status status = fs::status(out, error);
   if (!fs::exists(status)) return false;
   if (!fs::is_directory(status)) {
-    throw ConfigError("calibrate --out " + out + ": exists and is not a directory");
+    throw ConfigError(command + " --out " + out + ": exists and is not a directory");
   }
   if (fs::is_empty(out, error)) return false;
   const fs::path journal = fs::path(out) / kJournalFile;
   if (!fs::exists(journal)) {
-    throw ConfigError("calibrate --out " + out + ": directory is not empty and holds no " +
+    throw ConfigError(command + " --out " + out + ": directory is not empty and holds no " +
                       kJournalFile +
                       " (choose a new one; a calibration resumes only from its own journal)");
   }
   const JournalContents contents = ReadJournal(journal.string());
   if (contents.fingerprint != job.fingerprint) {
-    throw JournalError("calibrate --out " + out + ": " + journal.string() +
+    throw JournalError(command + " --out " + out + ": " + journal.string() +
                        " was written by another job (fingerprint '" + contents.fingerprint +
                        "', this job's is '" + job.fingerprint +
                        "'): choose a new --out, or run the job that wrote it");
@@ -173,10 +174,15 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
 
   // 1. Everything that can be refused, refused before anything is written.
   const CalibrationJob job = LoadCalibrationJob(job_path);
-  const bool resume = CheckOutputDirectory(out, job);
+  return CalibrateInto("calibrate", job, job_path, out, threads, quiet);
+}
+
+int CalibrateInto(const std::string& command, const CalibrationJob& job,
+                  const std::string& job_label, const std::string& out, int threads, bool quiet) {
+  const bool resume = CheckOutputDirectory(command, out, job);
   std::error_code error;
   fs::create_directories(out, error);
-  if (error) throw ConfigError("calibrate --out " + out + ": cannot create: " + error.message());
+  if (error) throw ConfigError(command + " --out " + out + ": cannot create: " + error.message());
   WriteFilesAtomically({{(fs::path(out) / "resolved.json").string(), job.resolved.dump(2) + "\n"}});
 
   // 2. The split of the cores (see the file comment).
@@ -197,7 +203,7 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
     std::fflush(stderr);
   };
   sim.log = log;
-  log(std::string(resume ? "resuming" : "starting") + " " + job_path + ": " +
+  log(std::string(resume ? "resuming" : "starting") + " " + job_label + ": " +
       std::to_string(conditions) + " conditions (" +
       (job.reference == ReferenceKind::kLab ? "lab" : "SYNTHETIC twin") + "), " +
       std::to_string(job.parameters.dimension()) + " free parameters; " +
@@ -227,9 +233,9 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
     WriteFilesAtomically(
         {{(fs::path(out) / "history.csv").string(), HistoryCsv(job, result.records)}});
     std::fprintf(stderr,
-                 "triaxcal calibrate: stopped on request after %zu journaled evaluations; run "
+                 "triaxcal %s: stopped on request after %zu journaled evaluations; run "
                  "the same command again to resume\n",
-                 result.records.size());
+                 command.c_str(), result.records.size());
     return InterruptGuard::ExitCode();
   }
   WriteCalibrationOutputs(job, result, out, /*complete=*/true);
@@ -237,8 +243,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
   bool any_ok = false;
   for (const JournalRecord& r : result.records) any_ok |= r.status == "ok";
   if (!any_ok) {
-    std::fprintf(stderr, "triaxcal calibrate: every evaluation failed; see %s/evaluations.csv\n",
-                 out.c_str());
+    std::fprintf(stderr, "triaxcal %s: every evaluation failed; see %s/evaluations.csv\n",
+                 command.c_str(), out.c_str());
     return kExitAllFailed;
   }
   return kExitFinished;

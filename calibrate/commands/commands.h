@@ -7,6 +7,8 @@
 
 namespace triaxcal::calibrate {
 
+struct CalibrationJob;
+
 int RunBenchCommand(const std::vector<std::string>& args);
 
 // `triaxcal run <test.json> --out <dir> [--threads N] [--quiet]`: the triaxial tests of a job
@@ -23,6 +25,18 @@ int RunSweepCommand(const std::vector<std::string>& args);
 // to lab or synthetic twin curves (calibrate/calibration.h), resumable from its journal. Returns 0
 // when it finished, 1 when every evaluation failed, 130 when stopped by Ctrl-C.
 int RunCalibrateCommand(const std::vector<std::string>& args);
+
+// What `calibrate` does with its parsed job, for it and `predict`: refuses an --out that is not
+// empty and holds no journal of this job, writes resolved.json, runs (or resumes) the
+// calibration and writes its outputs. `command` names the subcommand in messages, `job_label`
+// the job in the first log line. Returns the exit code.
+int CalibrateInto(const std::string& command, const CalibrationJob& job,
+                  const std::string& job_label, const std::string& out, int threads, bool quiet);
+
+// `triaxcal predict <calibration-dir> <lab test .json>... --out <dir> [--density NAME]
+// [--threads N] [--quiet]`: the calibrated parameters run on other lab tests
+// (calibrate/commands/predict_command.cpp). Returns 0 when every test ran, 1 when one failed.
+int RunPredictCommand(const std::vector<std::string>& args);
 
 // `triaxcal batch <jobs.json> --out <dir> [--quiet]`: runs, sweeps and calibrations one after
 // another (calibrate/batch.h), resumable. Returns 0 when every job completed, 1 otherwise, 130

@@ -1,0 +1,128 @@
+// Tests of `triaxcal predict` through the real executable and the real DEM: a tiny lab
+// calibration with a density map, then its parameters on two lab tests it did not fit, each at
+// the porosity the map gives its void ratio; bad input exits 2 naming the file or option, and
+// writes nothing.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "tests/calibrate/test_support.h"
+
+namespace triaxcal::calibrate {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+using testing::Outcome;
+using testing::ReadText;
+using testing::RunTriaxcal;
+using testing::TempDir;
+
+const std::string kLab = std::string(TRIAXCAL_SOURCE_DIR) + "/data/lab/fundao/";
+
+// Two real Fundao tests fitted (TX-18: e 0.809, drained 100 kPa; TX-02: e 0.838, undrained
+// 200 kPa) on a 12 x 24 mm sample (~250 spheres) to 3 %, friction and the map's porosity at
+// e = 0.8 free, its slope fixed at 0.5; four BOBYQA evaluations, ~4 s.
+std::string TinyMapJob() {
+  return R"({
+    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": "auto",
+                              "porosity_tolerance": 0.005},
+                   "test": {"axial_strain_end_pct": 3, "measurement_radius_mm": 5}},
+    "density_map": {"variable": "void_ratio", "reference": 0.8,
+                    "porosity_at_reference": {"initial": 0.42, "lower": 0.38, "upper": 0.45},
+                    "porosity_slope": 0.5},
+    "conditions": [{"lab_metadata": ")" +
+         kLab + R"(TX-18.json"}, {"lab_metadata": ")" + kLab + R"(TX-02.json"}],
+    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0}},
+    "optimizer": {"local_algorithm": "bobyqa", "max_evaluations": 4},
+    "identifiability": {"enabled": false}
+  })";
+}
+
+// The rows of a CSV as column -> text, keyed by the first column.
+std::map<std::string, std::map<std::string, std::string>> Rows(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream h(line);
+  for (std::string cell; std::getline(h, cell, ',');) header.push_back(cell);
+  std::map<std::string, std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream r(line);
+    std::map<std::string, std::string> row;
+    std::string cell;
+    for (std::size_t k = 0; k < header.size() && std::getline(r, cell, ','); ++k) {
+      row[header[k]] = cell;
+    }
+    rows[row[header[0]]] = row;
+  }
+  return rows;
+}
+
+TEST_CASE("triaxcal predict runs a calibration's parameters on lab tests it did not fit",
+          "[calibrate][predict]") {
+  TempDir dir("predict");
+  const std::string calibration = (dir.path() / "calibration").string();
+  Outcome o = RunTriaxcal(dir, "calibrate " + dir.Write("job.json", TinyMapJob()) + " --out " +
+                                   calibration + " --quiet");
+  REQUIRE(o.exit_code == 0);
+  const json summary = json::parse(ReadText(fs::path(calibration) / "calibration.json"));
+  const double n0 = summary["parameters"]["porosity_at_reference"]["value"];
+  const double friction = summary["parameters"]["friction"]["value"];
+
+  // TX-30: e 0.784 (drained 200 kPa), TX-13: e 0.689 (undrained 600 kPa).
+  const std::string out = (dir.path() / "prediction").string();
+  o = RunTriaxcal(dir, "predict " + calibration + " " + kLab + "TX-30.json " + kLab +
+                           "TX-13.json --out " + out + " --quiet");
+  INFO(o.err);
+  REQUIRE(o.exit_code == 0);
+  const auto rows = Rows(ReadText(fs::path(out) / "prediction_table.csv"));
+  REQUIRE(rows.size() == 2);
+  for (const auto& [name, e] :
+       {std::pair<std::string, double>{"fundao_TX-30", 0.784}, {"fundao_TX-13", 0.689}}) {
+    INFO(name);
+    REQUIRE(rows.count(name) == 1);
+    const auto& row = rows.at(name);
+    CHECK(row.at("reference") == "lab");
+    CHECK(row.at("status") == "completed");
+    // The map at the test's own void ratio, held within the job's tolerance.
+    const double target = std::stod(row.at("porosity_target"));
+    CHECK(target == Approx(n0 + 0.5 * (e - 0.8)).epsilon(1e-9));
+    CHECK(std::fabs(std::stod(row.at("porosity_consolidated")) - target) <= 0.005);
+    CHECK(std::isfinite(std::stod(row.at("sim_peak_deviator_kPa"))));
+    CHECK(fs::exists(fs::path(out) / "fit" / name / "curve.csv"));
+  }
+  // The prediction job holds the calibrated values, fixed.
+  const json resolved = json::parse(ReadText(fs::path(out) / "resolved.json"));
+  CHECK(resolved["parameters"]["friction"] == json{{"fixed", friction}});
+  CHECK(ReadText(fs::path(out) / "prediction_table.csv") ==
+        ReadText(fs::path(out) / "fit_table.csv"));
+
+  // Bad input: exit 2, the file or option named, nothing written.
+  const std::string bad_out = (dir.path() / "bad").string();
+  o = RunTriaxcal(dir, "predict " + calibration + " " + kLab + "TX-99.json --out " + bad_out);
+  CHECK(o.exit_code == 2);
+  CHECK_THAT(o.err, Catch::Contains("TX-99.json"));
+  o = RunTriaxcal(
+      dir, "predict " + calibration + " " + kLab + "TX-30.json --density loose --out " + bad_out);
+  CHECK(o.exit_code == 2);
+  CHECK_THAT(o.err, Catch::Contains("predict --density loose: the calibration has a density map"));
+  o = RunTriaxcal(dir, "predict " + (dir.path() / "none").string() + " " + kLab +
+                           "TX-30.json --out " + bad_out);
+  CHECK(o.exit_code == 2);
+  CHECK_THAT(o.err, Catch::Contains("none/resolved.json: cannot read"));
+  o = RunTriaxcal(dir, "predict " + calibration + " --out " + bad_out);
+  CHECK(o.exit_code == 2);
+  CHECK_THAT(o.err, Catch::Contains("predict: needs a calibration folder and lab tests"));
+  CHECK_FALSE(fs::exists(bad_out));
+}
+
+}  // namespace
+}  // namespace triaxcal::calibrate
