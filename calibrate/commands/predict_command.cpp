@@ -10,7 +10,7 @@
 // --density NAME (needed when it has several). Outputs: what `calibrate` writes (resolved.json
 // holds the prediction job; fit/<test>/ the curves) plus prediction_table.csv, the fit table of
 // the predicted tests (the columns of fit_table.csv). Figures: scripts/plot/calibration.py
-// <dir>. Exit codes: 0 every test ran, 1 a test failed, 2 bad input (nothing written),
+// <dir> --kind fit. Exit codes: 0 every test ran, 1 a test failed, 2 bad input (nothing written),
 // 130/143/129 stopped (run the same command again to resume).
 #include <filesystem>
 #include <fstream>
