@@ -14,13 +14,39 @@ bool ArgumentReader::Flag(const std::string& name) {
 }
 
 bool ArgumentReader::Option(const std::string& name) {
-  if (!More() || args_[next_] != name) return false;
+  if (!More()) return false;
+  const std::string& arg = args_[next_];
+  inline_value_.reset();
+  if (arg.size() > name.size() && arg.compare(0, name.size(), name) == 0 &&
+      arg[name.size()] == '=') {
+    inline_value_ = arg.substr(name.size() + 1);
+  } else if (arg != name) {
+    return false;
+  }
   option_ = name;
   ++next_;
   return true;
 }
 
+bool ArgumentReader::OutThreadsQuiet(std::string* out, int* threads, bool* quiet) {
+  if (Flag("--quiet")) {
+    *quiet = true;
+  } else if (Option("--out")) {
+    *out = Text();
+  } else if (threads != nullptr && Option("--threads")) {
+    *threads = static_cast<int>(Integer(1, 1024));
+  } else {
+    return false;
+  }
+  return true;
+}
+
 std::string ArgumentReader::ValueOf() {
+  if (inline_value_) {
+    std::string value = *inline_value_;
+    inline_value_.reset();
+    return value;
+  }
   if (!More()) throw ConfigError(command_ + " " + option_ + ": needs a value");
   return args_[next_++];
 }

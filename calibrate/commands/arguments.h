@@ -2,6 +2,7 @@
 // errors that name the subcommand, the argument and what was expected.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,8 +16,12 @@ class ArgumentReader {
   bool More() const { return next_ < args_.size(); }
   // True (and consumes it) if the next argument is `name`.
   bool Flag(const std::string& name);
-  // True if the next argument is `name`; its value is then read by Integer()/Number()/Text().
+  // True if the next argument is `name` (its value the argument after it) or `name=value`; the
+  // value is then read by Integer()/Number()/Text().
   bool Option(const std::string& name);
+  // The options of every long-running command: --out DIR, --threads N (when `threads` is not
+  // null), --quiet. True (and consumed, the value stored) if the next argument is one of them.
+  bool OutThreadsQuiet(std::string* out, int* threads, bool* quiet);
   long Integer(long lo, long hi);
   double Number();
   std::string Text();
@@ -30,6 +35,8 @@ class ArgumentReader {
   std::vector<std::string> args_;
   std::size_t next_ = 0;
   std::string option_;
+  // The value given as `option=value`, if the current option came so.
+  std::optional<std::string> inline_value_;
 };
 
 }  // namespace triaxcal::calibrate

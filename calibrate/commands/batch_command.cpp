@@ -30,11 +30,8 @@ int RunBatchCommand(const std::vector<std::string>& args) {
   ArgumentReader reader("batch", args);
   while (reader.More()) {
     std::string positional;
-    if (reader.Flag("--quiet")) {
-      quiet = true;
-    } else if (reader.Option("--out")) {
-      out = reader.Text();
-    } else if (list_path.empty() && reader.Positional(&positional)) {
+    if (reader.OutThreadsQuiet(&out, nullptr, &quiet)) continue;
+    if (list_path.empty() && reader.Positional(&positional)) {
       list_path = positional;
     } else {
       reader.Unknown();

@@ -153,13 +153,8 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
   ArgumentReader reader("calibrate", args);
   while (reader.More()) {
     std::string positional;
-    if (reader.Flag("--quiet")) {
-      quiet = true;
-    } else if (reader.Option("--out")) {
-      out = reader.Text();
-    } else if (reader.Option("--threads")) {
-      threads = static_cast<int>(reader.Integer(1, 1024));
-    } else if (job_path.empty() && reader.Positional(&positional)) {
+    if (reader.OutThreadsQuiet(&out, &threads, &quiet)) continue;
+    if (job_path.empty() && reader.Positional(&positional)) {
       job_path = positional;
     } else {
       reader.Unknown();

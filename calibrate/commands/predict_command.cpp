@@ -118,14 +118,9 @@ int RunPredictCommand(const std::vector<std::string>& args) {
   ArgumentReader reader("predict", args);
   while (reader.More()) {
     std::string positional;
-    if (reader.Flag("--quiet")) {
-      quiet = true;
-    } else if (reader.Option("--out")) {
-      out = reader.Text();
-    } else if (reader.Option("--density")) {
+    if (reader.OutThreadsQuiet(&out, &threads, &quiet)) continue;
+    if (reader.Option("--density")) {
       density = reader.Text();
-    } else if (reader.Option("--threads")) {
-      threads = static_cast<int>(reader.Integer(1, 1024));
     } else if (reader.Positional(&positional)) {
       if (calibration_dir.empty()) {
         calibration_dir = positional;

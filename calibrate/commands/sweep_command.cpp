@@ -36,14 +36,9 @@ int RunSweepCommand(const std::vector<std::string>& args) {
   ArgumentReader reader("sweep", args);
   while (reader.More()) {
     std::string positional;
-    if (reader.Flag("--quiet")) {
-      quiet = true;
-    } else if (reader.Option("--out")) {
-      out = reader.Text();
-    } else if (reader.Option("--workers")) {
+    if (reader.OutThreadsQuiet(&out, &batch.threads_per_run, &quiet)) continue;
+    if (reader.Option("--workers")) {
       batch.workers = static_cast<int>(reader.Integer(1, 1024));
-    } else if (reader.Option("--threads")) {
-      batch.threads_per_run = static_cast<int>(reader.Integer(1, 1024));
     } else if (job_path.empty() && reader.Positional(&positional)) {
       job_path = positional;
     } else {
