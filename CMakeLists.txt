@@ -73,6 +73,8 @@ target_link_libraries(triaxcal_calibrate PUBLIC triaxcal_kernel nlohmann_json::n
 
 add_executable(triaxcal calibrate/main.cpp)
 target_link_libraries(triaxcal PRIVATE triaxcal_calibrate)
+# `triaxcal --version` prints the project's version.
+target_compile_definitions(triaxcal PRIVATE TRIAXCAL_VERSION="${PROJECT_VERSION}")
 
 # Tests ---------------------------------------------------------------------------
 if(TRIAXCAL_BUILD_TESTS)
@@ -83,7 +85,8 @@ if(TRIAXCAL_BUILD_TESTS)
   add_executable(triaxcal_tests ${TRIAXCAL_TEST_SOURCES})
   target_link_libraries(triaxcal_tests PRIVATE triaxcal_calibrate Catch2::Catch2)
   target_compile_definitions(triaxcal_tests PRIVATE
-    TRIAXCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRIAXCAL_BINARY="$<TARGET_FILE:triaxcal>")
+    TRIAXCAL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRIAXCAL_BINARY="$<TARGET_FILE:triaxcal>"
+    TRIAXCAL_TEST_VERSION="${PROJECT_VERSION}")
   add_dependencies(triaxcal_tests triaxcal)
   # ctest -j runs several multi-threaded tests at once on few cores. libgomp's default waiting
   # (spinning) then lets a thread spin on a core that the thread it waits for needs: two 2-thread

@@ -536,8 +536,16 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   computed_seconds_ += seconds;
   const int budget = EvaluationBudget(job_);
   const int left = std::max(0, budget - (index + 1));
-  Log("evaluation " + std::to_string(index) + " of at most " + std::to_string(budget) + " (" +
-      phase_ + "): " +
+  // The optimiser's own budget beside the job's: "of at most 147" alone read as the search's
+  // budget where max_evaluations said 40 (the rest are the identifiability runs and the
+  // continuations that may follow).
+  const OptimizerOptions& opt = job_.optimizer;
+  const int search_budget = (opt.local_algorithm ? opt.max_evaluations : 0) +
+                            (opt.global_algorithm ? opt.global_max_evaluations : 0);
+  const std::string where =
+      phase_ == kPhaseOptimisation ? phase_ + ", budget " + std::to_string(search_budget) : phase_;
+  Log("evaluation " + std::to_string(index) + " (" + where + "; at most " + std::to_string(budget) +
+      " in all): " +
       (failures.empty() ? "objective " + Short(outcome.value)
                         : "FAILED, penalty " + Short(outcome.value) + " (" +
                               failures[0].get<std::string>() + ")") +

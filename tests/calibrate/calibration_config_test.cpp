@@ -410,7 +410,7 @@ TEST_CASE("every shipped calibration job parses", "[calibrate][calibration_confi
   CHECK(twin.synthetic.values[3] == 5000.0);
 }
 
-// The progress line's "of at most N": every evaluation the job can spend, so the remaining-time
+// The progress line's "at most N in all": every evaluation the job can spend, so the remaining-time
 // estimate is an upper bound.
 TEST_CASE("the evaluation budget counts both optimiser phases and the identifiability runs",
           "[calibrate][calibration_config]") {
