@@ -387,7 +387,7 @@ TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
 
 TEST_CASE("every shipped calibration job parses", "[calibrate][calibration_config]") {
   int files = 0;
-  for (const char* folder : {"/experiments/table2", "/experiments/fundao"}) {
+  for (const char* folder : {"/experiments/table2", "/experiments/fundao", "/experiments/kfs"}) {
     for (const auto& entry : std::filesystem::directory_iterator(kSourceDir + folder)) {
       if (entry.path().extension() != ".json") continue;
       INFO(entry.path().string());
