@@ -15,7 +15,8 @@ CAL_DIR is the output folder of `triaxcal calibrate`:
                               (drained) or excess pore pressure (undrained) (bottom) against axial
                               strain, the lab curve as markers labelled "lab: <test_id> (<data
                               set>)" (a twin's: "SYNTHETIC reference") and the fitted DEM curve
-                              as a line.
+                              as a line ("DEM prediction" in a `triaxcal predict` folder,
+                              one with prediction_table.csv).
 The lab test of a condition is a lab metadata JSON (format triaxcal-lab-test/1) found in
 fit/<condition>/ if there is one, else conditions.csv's lab_metadata, resolved as an absolute path,
 relative to CAL_DIR, to the working directory, or to any folder above CAL_DIR (so a
@@ -155,8 +156,15 @@ def plot_convergence(cal_dir, out):
     return common.save_figure(fig, out)
 
 
+def is_prediction(cal_dir):
+    """A `triaxcal predict` folder: the curves are the calibrated parameters on tests they were
+    not fitted to, and the figure must not call them a fit."""
+    return os.path.isfile(os.path.join(cal_dir, "prediction_table.csv"))
+
+
 def plot_fit(cal_dir, out):
     conditions = load_conditions(cal_dir)
+    prediction = is_prediction(cal_dir)
     n = len(conditions)
     fig, axes = common.new_figure(2, n, figsize=(max(6.4, 3.3 * n + 0.6), 6.4), sharex="col")
     for j, cond in enumerate(conditions):
@@ -176,7 +184,8 @@ def plot_fit(cal_dir, out):
                         ha="center", fontsize=7, color="0.4")
             if cond.fit_curve.has(column):
                 ax.plot(cond.fit_curve.column("axial_strain_pct"), cond.fit_curve.column(column),
-                        "-", color=colour, linewidth=1.8, label="DEM fit")
+                        "-", color=colour, linewidth=1.8,
+                        label="DEM prediction" if prediction else "DEM fit")
             ax.axhline(0.0, color="0.75", linewidth=0.6, zorder=0)
             ax.grid(True, color="0.9", linewidth=0.6)
             ax.tick_params(labelsize=8)
@@ -191,9 +200,12 @@ def plot_fit(cal_dir, out):
             else:
                 ax.set_xlabel("axial strain \u03b5\u2090 (%)", fontsize=8.5)
     synthetic = all(c.lab.synthetic for c in conditions)
-    fig.suptitle("Calibration: %s curves and the fitted DEM curves"
-                 % ("SYNTHETIC reference (twin experiment)" if synthetic else "laboratory"),
-                 fontsize=10)
+    reference = "SYNTHETIC reference (twin experiment)" if synthetic else "laboratory"
+    if prediction:
+        fig.suptitle("Prediction: %s curves and the DEM at the calibrated parameters (not fitted "
+                     "to these tests)" % reference, fontsize=10)
+    else:
+        fig.suptitle("Calibration: %s curves and the fitted DEM curves" % reference, fontsize=10)
     fig.tight_layout()
     common.add_lab_caption(fig, [c.lab for c in conditions])
     return common.save_figure(fig, out)

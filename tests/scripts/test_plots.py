@@ -423,6 +423,27 @@ class LabellingTest(PlotTestCase):
             common.save_figure = original
         return figures
 
+    def test_a_prediction_is_not_called_a_fit(self):
+        import calibration
+
+        # A `triaxcal predict` folder is a calibration folder with prediction_table.csv.
+        prediction = os.path.join(self.tmp, "prediction")
+        shutil.copytree(CALIBRATION, prediction)
+        # Its lab paths are repository-relative: made absolute for the copy outside the tree.
+        conditions = os.path.join(prediction, "conditions.csv")
+        with open(conditions) as f:
+            text = f.read()
+        with open(conditions, "w") as f:
+            f.write(text.replace("data/lab/", os.path.join(REPO, "data", "lab") + os.sep))
+        with open(os.path.join(prediction, "prediction_table.csv"), "w") as f:
+            f.write("condition\n")
+        legend, texts = self.capture(calibration.plot_fit, prediction, self.out("p.png"))
+        labels = [t for t, _ in legend]
+        self.assertIn("DEM prediction", labels)
+        self.assertNotIn("DEM fit", labels)
+        legend, _ = self.capture(calibration.plot_fit, CALIBRATION, self.out("f.png"))
+        self.assertIn("DEM fit", [t for t, _ in legend])
+
     def test_deviator_labels_and_colours(self):
         import deviator
 
