@@ -350,29 +350,7 @@ json Calibration::ConditionPayload(std::size_t c, const SimulatedCondition& sim,
   p["preparation_attempts"] = r.preparation_attempts.size();
   json preparations = json::array();
   for (const PackingPreparation& k : sim.preparations) {
-    json record = {{"packing_seed", k.packing_seed},
-                   {"searched", k.searched},
-                   {"run_kn_N_per_m", k.contact.normal_stiffness},
-                   {"run_ks_N_per_m", k.contact.shear_stiffness},
-                   {"run_friction", k.contact.friction},
-                   {"kn_N_per_m", k.preparation.contact.normal_stiffness},
-                   {"ks_N_per_m", k.preparation.contact.shear_stiffness},
-                   {"friction", k.preparation.contact.friction},
-                   {"generation_friction", k.preparation.friction},
-                   {"porosity_consolidated", k.preparation.porosity}};
-    // The law's other parameters, where the law reads them (a linear job's records stay as
-    // they were); moduli in Pa, so that they read back bit for bit.
-    if (k.contact.rolling_friction > 0.0 || k.preparation.contact.rolling_friction > 0.0) {
-      record["run_rolling_friction"] = k.contact.rolling_friction;
-      record["rolling_friction"] = k.preparation.contact.rolling_friction;
-    }
-    if (k.contact.hertz()) {
-      record["run_shear_modulus_Pa"] = k.contact.shear_modulus;
-      record["run_poisson_ratio"] = k.contact.poisson_ratio;
-      record["shear_modulus_Pa"] = k.preparation.contact.shear_modulus;
-      record["poisson_ratio"] = k.preparation.contact.poisson_ratio;
-    }
-    preparations.push_back(std::move(record));
+    preparations.push_back(PreparationRecord(k));
   }
   p["preparations"] = preparations;
   p["preparation_steps"] = r.generation_steps;
@@ -1542,6 +1520,61 @@ bool WithinReconsolidationReach(const kernel::LinearContactParams& searched,
   return true;
 }
 
+namespace {
+
+// One contact set's keys of a preparation record, each name after `prefix`.
+void WriteContact(const std::string& prefix, const kernel::LinearContactParams& contact,
+                  bool with_rolling, bool with_hertz, json* record) {
+  (*record)[prefix + "kn_N_per_m"] = contact.normal_stiffness;
+  (*record)[prefix + "ks_N_per_m"] = contact.shear_stiffness;
+  (*record)[prefix + "friction"] = contact.friction;
+  if (with_rolling) (*record)[prefix + "rolling_friction"] = contact.rolling_friction;
+  if (with_hertz) {
+    (*record)[prefix + "shear_modulus_Pa"] = contact.shear_modulus;
+    (*record)[prefix + "poisson_ratio"] = contact.poisson_ratio;
+  }
+}
+
+kernel::LinearContactParams ReadContact(const std::string& prefix, const json& record,
+                                        const kernel::LinearContactParams& law) {
+  kernel::LinearContactParams contact = law;
+  contact.normal_stiffness = record.at(prefix + "kn_N_per_m").get<double>();
+  contact.shear_stiffness = record.at(prefix + "ks_N_per_m").get<double>();
+  contact.friction = record.at(prefix + "friction").get<double>();
+  contact.rolling_friction = record.value(prefix + "rolling_friction", law.rolling_friction);
+  contact.shear_modulus = record.value(prefix + "shear_modulus_Pa", law.shear_modulus);
+  contact.poisson_ratio = record.value(prefix + "poisson_ratio", law.poisson_ratio);
+  return contact;
+}
+
+}  // namespace
+
+json PreparationRecord(const PackingPreparation& p) {
+  json record = {{"packing_seed", p.packing_seed},
+                 {"searched", p.searched},
+                 {"generation_friction", p.preparation.friction},
+                 {"porosity_consolidated", p.preparation.porosity}};
+  // A linear job's records stay as they were.
+  const bool rolling =
+      p.contact.rolling_friction > 0.0 || p.preparation.contact.rolling_friction > 0.0;
+  const bool hertz = p.contact.hertz();
+  WriteContact("run_", p.contact, rolling, hertz, &record);
+  WriteContact("", p.preparation.contact, rolling, hertz, &record);
+  return record;
+}
+
+PackingPreparation PreparationFromRecord(const json& record,
+                                         const kernel::LinearContactParams& law) {
+  PackingPreparation p;
+  p.packing_seed = record.at("packing_seed").get<std::uint64_t>();
+  p.searched = record.at("searched").get<bool>();
+  p.contact = ReadContact("run_", record, law);
+  p.preparation.contact = ReadContact("", record, law);
+  p.preparation.friction = record.at("generation_friction").get<double>();
+  p.preparation.porosity = record.at("porosity_consolidated").get<double>();
+  return p;
+}
+
 void DemSimulator::KeepSearchedPacking(std::size_t condition, std::uint64_t seed,
                                        const kernel::EarlierPreparation& preparation,
                                        std::shared_ptr<const kernel::Packing> packing) {
@@ -1584,28 +1617,7 @@ void DemSimulator::Learn(const json& payload) {
     while (c < job_->conditions.size() && job_->conditions[c].name != name) ++c;
     if (c == job_->conditions.size()) continue;
     for (const json& k : condition.value("preparations", json::array())) {
-      // The law and the parameters a record leaves out are the job's, the same for every
-      // candidate.
-      const kernel::LinearContactParams& law = job_->simulation.base.contact.linear;
-      PackingPreparation p;
-      p.packing_seed = k.at("packing_seed").get<std::uint64_t>();
-      p.searched = k.at("searched").get<bool>();
-      p.contact = law;
-      p.contact.normal_stiffness = k.at("run_kn_N_per_m").get<double>();
-      p.contact.shear_stiffness = k.at("run_ks_N_per_m").get<double>();
-      p.contact.friction = k.at("run_friction").get<double>();
-      p.contact.rolling_friction = k.value("run_rolling_friction", law.rolling_friction);
-      p.contact.shear_modulus = k.value("run_shear_modulus_Pa", law.shear_modulus);
-      p.contact.poisson_ratio = k.value("run_poisson_ratio", law.poisson_ratio);
-      p.preparation.contact = law;
-      p.preparation.contact.normal_stiffness = k.at("kn_N_per_m").get<double>();
-      p.preparation.contact.shear_stiffness = k.at("ks_N_per_m").get<double>();
-      p.preparation.contact.friction = k.at("friction").get<double>();
-      p.preparation.contact.rolling_friction = k.value("rolling_friction", law.rolling_friction);
-      p.preparation.contact.shear_modulus = k.value("shear_modulus_Pa", law.shear_modulus);
-      p.preparation.contact.poisson_ratio = k.value("poisson_ratio", law.poisson_ratio);
-      p.preparation.friction = k.at("generation_friction").get<double>();
-      p.preparation.porosity = k.at("porosity_consolidated").get<double>();
+      const PackingPreparation p = PreparationFromRecord(k, job_->simulation.base.contact.linear);
       learnt_[{c, p.packing_seed}].push_back(p);
     }
   }

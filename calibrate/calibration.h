@@ -72,6 +72,15 @@ inline constexpr double kReconsolidationReach = 0.25;
 bool WithinReconsolidationReach(const kernel::LinearContactParams& searched,
                                 const kernel::LinearContactParams& candidate);
 
+// A preparation as its journal record (each condition's "preparations") and back
+// (DemSimulator::Learn): the packing seed, whether it was searched, the run's contacts (keys
+// "run_...") and the packing's, the preparation friction and porosity. Of each contact set kn,
+// ks and friction always, the law's other parameters where it reads them (moduli in Pa, so that
+// they read back bit for bit); what a record leaves out is `law`'s, the job's.
+nlohmann::json PreparationRecord(const PackingPreparation& preparation);
+PackingPreparation PreparationFromRecord(const nlohmann::json& record,
+                                         const kernel::LinearContactParams& law);
+
 // What one condition of one candidate gave.
 struct SimulatedCondition {
   kernel::TriaxialResult result;  // with its curve

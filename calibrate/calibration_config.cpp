@@ -10,6 +10,7 @@
 #include <iterator>
 #include <optional>
 #include <set>
+#include <utility>
 
 #include "calibrate/input_file.h"
 #include "kernel/core/error.h"
@@ -505,25 +506,21 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     } else {
       RequireInRange(m.KeyPath("reference"), density_map.reference, -50.0, 150.0);
     }
-    ParameterSpec intercept =
-        ParseParameter(*m.Find("porosity_at_reference"), m.KeyPath("porosity_at_reference"),
-                       "porosity_at_reference", ParameterKind::kPorosity);
-    intercept.density = kMapDensityName;
-    intercept.Validate(m.KeyPath("porosity_at_reference"));
-    ParameterSpec slope = ParseParameter(*m.Find("porosity_slope"), m.KeyPath("porosity_slope"),
-                                         "porosity_slope", ParameterKind::kPorositySlope);
-    slope.density = kMapDensityName;
-    slope.Validate(m.KeyPath("porosity_slope"));
-    density_map.intercept_parameter = specs.size();
-    specs.push_back(intercept);
-    density_map.slope_parameter = specs.size();
-    specs.push_back(slope);
+    resolved_map = {{"variable", density_map.variable}, {"reference", density_map.reference}};
+    const std::pair<const char*, ParameterKind> coefficients[] = {
+        {"porosity_at_reference", ParameterKind::kPorosity},
+        {"porosity_slope", ParameterKind::kPorositySlope}};
+    for (const auto& [name, kind] : coefficients) {
+      ParameterSpec spec = ParseParameter(*m.Find(name), m.KeyPath(name), name, kind);
+      spec.density = kMapDensityName;
+      spec.Validate(m.KeyPath(name));
+      resolved_map[name] = ParameterJson(spec);
+      specs.push_back(spec);
+    }
+    density_map.intercept_parameter = specs.size() - 2;
+    density_map.slope_parameter = specs.size() - 1;
     job.densities.push_back({kMapDensityName, density_map.intercept_parameter});
     job.density_map = density_map;
-    resolved_map = {{"variable", density_map.variable},
-                    {"reference", density_map.reference},
-                    {"porosity_at_reference", ParameterJson(intercept)},
-                    {"porosity_slope", ParameterJson(slope)}};
   } else if (densities == nullptr) {
     ParameterSpec spec;
     spec.name = "porosity_default";
