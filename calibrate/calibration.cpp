@@ -350,7 +350,7 @@ json Calibration::ConditionPayload(std::size_t c, const SimulatedCondition& sim,
   p["preparation_attempts"] = r.preparation_attempts.size();
   json preparations = json::array();
   for (const PackingPreparation& k : sim.preparations) {
-    preparations.push_back(PreparationRecord(k));
+    preparations.push_back(PreparationRecord(k, job_.simulation.base.contact.linear));
   }
   p["preparations"] = preparations;
   p["preparation_steps"] = r.generation_steps;
@@ -1522,15 +1522,21 @@ bool WithinReconsolidationReach(const kernel::LinearContactParams& searched,
 
 namespace {
 
-// One contact set's keys of a preparation record, each name after `prefix`.
+// One contact set's keys of a preparation record, each name after `prefix`: kn, ks and
+// friction, and each of the law's other parameters that differs from `law`'s (what ReadContact
+// takes for a key left out).
 void WriteContact(const std::string& prefix, const kernel::LinearContactParams& contact,
-                  bool with_rolling, bool with_hertz, json* record) {
+                  const kernel::LinearContactParams& law, json* record) {
   (*record)[prefix + "kn_N_per_m"] = contact.normal_stiffness;
   (*record)[prefix + "ks_N_per_m"] = contact.shear_stiffness;
   (*record)[prefix + "friction"] = contact.friction;
-  if (with_rolling) (*record)[prefix + "rolling_friction"] = contact.rolling_friction;
-  if (with_hertz) {
+  if (contact.rolling_friction != law.rolling_friction) {
+    (*record)[prefix + "rolling_friction"] = contact.rolling_friction;
+  }
+  if (contact.shear_modulus != law.shear_modulus) {
     (*record)[prefix + "shear_modulus_Pa"] = contact.shear_modulus;
+  }
+  if (contact.poisson_ratio != law.poisson_ratio) {
     (*record)[prefix + "poisson_ratio"] = contact.poisson_ratio;
   }
 }
@@ -1549,17 +1555,13 @@ kernel::LinearContactParams ReadContact(const std::string& prefix, const json& r
 
 }  // namespace
 
-json PreparationRecord(const PackingPreparation& p) {
+json PreparationRecord(const PackingPreparation& p, const kernel::LinearContactParams& law) {
   json record = {{"packing_seed", p.packing_seed},
                  {"searched", p.searched},
                  {"generation_friction", p.preparation.friction},
                  {"porosity_consolidated", p.preparation.porosity}};
-  // A linear job's records stay as they were.
-  const bool rolling =
-      p.contact.rolling_friction > 0.0 || p.preparation.contact.rolling_friction > 0.0;
-  const bool hertz = p.contact.hertz();
-  WriteContact("run_", p.contact, rolling, hertz, &record);
-  WriteContact("", p.preparation.contact, rolling, hertz, &record);
+  WriteContact("run_", p.contact, law, &record);
+  WriteContact("", p.preparation.contact, law, &record);
   return record;
 }
 

@@ -618,5 +618,48 @@ TEST_CASE("the reconsolidation reach measures each law's own parameters",
   CHECK(WithinReconsolidationReach(hertz, stiffer));
 }
 
+TEST_CASE("a preparation's journal record reads back to the same contacts",
+          "[calibrate][calibration]") {
+  // The job's law has rolling friction 0.2; a candidate at rolling friction 0 (a calibrated
+  // lower bound) must not read back as the law's 0.2, nor a Hertz candidate's G as the law's.
+  kernel::LinearContactParams law;
+  law.rolling_friction = 0.2;
+  PackingPreparation p;
+  p.packing_seed = 3;
+  p.searched = false;
+  p.contact = law;
+  p.contact.rolling_friction = 0.0;
+  p.contact.normal_stiffness = 7e4;
+  p.preparation.contact = p.contact;  // its own search: the same contacts
+  p.preparation.friction = 0.31;
+  p.preparation.porosity = 0.4012;
+  const PackingPreparation back = PreparationFromRecord(PreparationRecord(p, law), law);
+  CHECK(back.packing_seed == 3);
+  CHECK_FALSE(back.searched);
+  CHECK(kernel::SamePreparationContacts(back.contact, p.contact));
+  CHECK(back.contact.rolling_friction == 0.0);
+  CHECK(kernel::SamePreparationContacts(back.preparation.contact, p.preparation.contact));
+  CHECK(back.preparation.contact.rolling_friction == 0.0);
+  CHECK(back.preparation.friction == 0.31);
+  CHECK(back.preparation.porosity == 0.4012);
+
+  kernel::LinearContactParams hertz;
+  hertz.model = kernel::ContactModelKind::kHertz;
+  PackingPreparation h;
+  h.contact = hertz;
+  h.contact.shear_modulus = 2.5e8;
+  h.contact.poisson_ratio = 0.25;
+  h.preparation.contact = hertz;
+  const PackingPreparation hb = PreparationFromRecord(PreparationRecord(h, hertz), hertz);
+  CHECK(kernel::SamePreparationContacts(hb.contact, h.contact));
+  CHECK(kernel::SamePreparationContacts(hb.preparation.contact, h.preparation.contact));
+
+  // A linear job's records hold kn, ks and friction only, as before the other laws.
+  const json linear = PreparationRecord(PackingPreparation{}, kernel::LinearContactParams{});
+  CHECK(linear.size() == 10);
+  CHECK(linear.count("run_rolling_friction") == 0);
+  CHECK(linear.count("shear_modulus_Pa") == 0);
+}
+
 }  // namespace
 }  // namespace triaxcal::calibrate
