@@ -1073,12 +1073,18 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
 // The real-valued curve columns that interpolation and the mean over packings carry (the bond
 // counts are integers: averaged apart and rounded).
 using CurveColumn = double kernel::CurvePoint::*;
-constexpr CurveColumn kAveragedColumns[] = {
-    &kernel::CurvePoint::axial_stress,         &kernel::CurvePoint::radial_stress,
-    &kernel::CurvePoint::deviator,             &kernel::CurvePoint::mean_effective,
-    &kernel::CurvePoint::volumetric_strain,    &kernel::CurvePoint::excess_pore_pressure,
-    &kernel::CurvePoint::coordination_number,  &kernel::CurvePoint::porosity,
-    &kernel::CurvePoint::inertial_number,      &kernel::CurvePoint::force_ratio};
+constexpr CurveColumn kAveragedColumns[] = {&kernel::CurvePoint::axial_stress,
+                                            &kernel::CurvePoint::radial_stress,
+                                            &kernel::CurvePoint::deviator,
+                                            &kernel::CurvePoint::mean_effective,
+                                            &kernel::CurvePoint::volumetric_strain,
+                                            &kernel::CurvePoint::excess_pore_pressure,
+                                            &kernel::CurvePoint::coordination_number,
+                                            &kernel::CurvePoint::porosity,
+                                            &kernel::CurvePoint::inertial_number,
+                                            &kernel::CurvePoint::force_ratio,
+                                            &kernel::CurvePoint::bond_max_tension,
+                                            &kernel::CurvePoint::bond_max_shear};
 
 // Linear interpolation of the curve's rows at axial strain e (within its range), every column.
 kernel::CurvePoint CurveAt(const std::vector<kernel::CurvePoint>& curve, double e) {

@@ -299,7 +299,8 @@ std::string CurveCsv(const std::vector<kernel::CurvePoint>& curve) {
   std::string out =
       "step,axial_strain_pct,deviator_kPa,axial_stress_kPa,radial_stress_kPa,mean_effective_kPa,"
       "volumetric_strain_pct,excess_pore_pressure_kPa,coordination_number,porosity,bonds_intact,"
-      "bonds_broken_tensile,bonds_broken_shear,inertial_number,unbalanced_force_ratio\n";
+      "bonds_broken_tensile,bonds_broken_shear,inertial_number,unbalanced_force_ratio,"
+      "bond_max_tension_N,bond_max_shear_N\n";
   for (const kernel::CurvePoint& c : curve) {
     const std::string cells[] = {std::to_string(c.step),
                                  Cell(ToPercent(c.axial_strain)),
@@ -315,7 +316,9 @@ std::string CurveCsv(const std::vector<kernel::CurvePoint>& curve) {
                                  std::to_string(c.bonds_broken_tensile),
                                  std::to_string(c.bonds_broken_shear),
                                  Cell(c.inertial_number),
-                                 Cell(c.force_ratio)};
+                                 Cell(c.force_ratio),
+                                 Cell(c.bond_max_tension),
+                                 Cell(c.bond_max_shear)};
     bool first = true;
     for (const std::string& cell : cells) {
       if (!first) out += ',';

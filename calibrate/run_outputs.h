@@ -14,7 +14,8 @@
 //   step, axial_strain_pct, deviator_kPa, axial_stress_kPa, radial_stress_kPa,
 //   mean_effective_kPa, volumetric_strain_pct, excess_pore_pressure_kPa, coordination_number,
 //   porosity, bonds_intact, bonds_broken_tensile, bonds_broken_shear, inertial_number,
-//   unbalanced_force_ratio
+//   unbalanced_force_ratio, bond_max_tension_N, bond_max_shear_N (the largest tension and shear
+//   force on an intact bond then, 0 without bonds)
 // Strains are from the start of shearing and compression positive; stresses effective.
 //
 // summary.json ("format": kRunSummaryFormat): the run's status and counts, and the curve metrics

@@ -185,4 +185,21 @@ double UnbalancedForceRatio(const Engine& engine) {
   return sum / p.size() / contact;
 }
 
+BondLoads LargestBondLoads(const Engine& engine) {
+  const Particles& p = engine.particles();
+  const ContactList& c = engine.contacts();
+  BondLoads loads;
+  for (std::size_t k = 0; k < c.size(); ++k) {
+    if (!c.bonded[k]) continue;
+    ++loads.intact;
+    const Vec3 d = p.position[c.second[k]] - p.position[c.first[k]];
+    const Vec3 n = d / Norm(d);
+    const Vec3 force = c.force(k);  // on the first particle: a pull apart points along +n
+    const double tension = Dot(force, n);
+    loads.max_tension = std::max(loads.max_tension, tension);
+    loads.max_shear = std::max(loads.max_shear, Norm(force - n * tension));
+  }
+  return loads;
+}
+
 }  // namespace triaxcal::kernel

@@ -63,4 +63,14 @@ double UnbalancedForceRatio(const Engine& engine);
 // Mean magnitude of the active particle-particle contact forces, N.
 double MeanContactForce(const Engine& engine);
 
+// The intact contact bonds and the largest forces they carry now, N: tension (the pull apart, 0
+// when every bonded contact is compressed) and the shear force's magnitude, to set beside the
+// bond strengths (a bond breaks when either exceeds its strength, contact_bond.h).
+struct BondLoads {
+  long intact = 0;
+  double max_tension = 0.0;
+  double max_shear = 0.0;
+};
+BondLoads LargestBondLoads(const Engine& engine);
+
 }  // namespace triaxcal::kernel

@@ -263,10 +263,10 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
         options.drainage == Drainage::kUndrained ? sigma_r0 - c.radial_stress : 0.0;
     c.coordination_number = CoordinationInSphere(*engine, gauge.center(), sphere_radius).number;
     c.porosity = SamplePorosity(*engine);
-    long intact = 0;
-    const ContactList& list = engine->contacts();
-    for (std::size_t k = 0; k < list.size(); ++k) intact += list.bonded[k];
-    c.bonds_intact = intact;
+    const BondLoads bonds = LargestBondLoads(*engine);
+    c.bonds_intact = bonds.intact;
+    c.bond_max_tension = bonds.max_tension;
+    c.bond_max_shear = bonds.max_shear;
     c.bonds_broken_tensile = engine->bond_breaks().tensile;
     c.bonds_broken_shear = engine->bond_breaks().shear;
     c.inertial_number =

@@ -102,6 +102,8 @@ struct CurvePoint {
   long bonds_intact = 0;
   long bonds_broken_tensile = 0;
   long bonds_broken_shear = 0;
+  double bond_max_tension = 0.0;     // N, the largest pull on an intact bond (LargestBondLoads)
+  double bond_max_shear = 0.0;       // N, the largest shear force on an intact bond
   double inertial_number = 0.0;      // with the current mean effective stress
   double force_ratio = 0.0;          // unbalanced-force ratio
 };

@@ -97,10 +97,10 @@ TEST_CASE("curve.csv has the documented header and one row per curve point",
         "step,axial_strain_pct,deviator_kPa,axial_stress_kPa,radial_stress_kPa,"
         "mean_effective_kPa,volumetric_strain_pct,excess_pore_pressure_kPa,coordination_number,"
         "porosity,bonds_intact,bonds_broken_tensile,bonds_broken_shear,inertial_number,"
-        "unbalanced_force_ratio");
-  CHECK(lines[1] == "0,0,0,100,100,100,0,0,5,0.39,10,0,0,0.001,0.01");
+        "unbalanced_force_ratio,bond_max_tension_N,bond_max_shear_N");
+  CHECK(lines[1] == "0,0,0,100,100,100,0,0,5,0.39,10,0,0,0.001,0.01,0,0");
   // 2 % strain, q = 120 kPa, p' = (220 + 2 x 100) / 3 = 140 kPa, eps_v = 0.1 %.
-  CHECK(lines[6] == "500,2,120,220,100,140,0.1,0,4.8,0.39,5,5,0,0.0009,0.01");
+  CHECK(lines[6] == "500,2,120,220,100,140,0.1,0,4.8,0.39,5,5,0,0.0009,0.01,0,0");
 }
 
 TEST_CASE("curve metrics of the fixture have their hand-computed values",

@@ -53,3 +53,30 @@ TEST_CASE("porosity, coordination and contacts of a touching chain", "[kernel][m
   CHECK(MeanContactForce(engine) == Approx(6e4 * overlap).epsilon(1e-6));
   CHECK(UnbalancedForceRatio(engine) == Approx(0.4).epsilon(1e-6));
 }
+
+TEST_CASE("largest bond loads: the pull on a stretched bond, none from a compressed one",
+          "[kernel][measure][bond]") {
+  EngineOptions options;
+  options.reorder_particles = false;
+  options.threads = 1;
+  ContactModel model = Model(6e4, 4.5e4, 0.5);
+  model.bond.tensile = 5.0;
+  model.bond.shear = 5.0;
+  Engine engine(options, model);
+  // Three spheres in a row: the first pair overlaps by 1 um (compressed), the second is 3 um
+  // apart (bonded across the gap, so its spring pulls with kn x 3 um = 0.18 N).
+  const double r = 1e-3;
+  engine.AddParticle(Vec3(0, 0, 0), r, kDensity);
+  engine.AddParticle(Vec3(2 * r - 1e-6, 0, 0), r, kDensity);
+  engine.AddParticle(Vec3(4 * r + 2e-6, 0, 0), r, kDensity);
+  engine.SetTimeStep(1e-9);
+  engine.Step();
+  REQUIRE(engine.InstallBonds(5e-6) == 2);
+  CHECK(LargestBondLoads(engine).intact == 2);
+  engine.Step();
+  const BondLoads loads = LargestBondLoads(engine);
+  CHECK(loads.intact == 2);
+  CHECK(loads.max_tension == Approx(6e4 * 3e-6).epsilon(1e-4));
+  CHECK(loads.max_shear == Approx(0.0).margin(1e-12));  // the pairs are collinear
+  CHECK(loads.max_tension < model.bond.tensile);
+}
