@@ -101,6 +101,11 @@ if(TRIAXCAL_BUILD_TESTS)
   # ~30-50 s alone, over 120 s on 2 cores shared with a running calibration.
   add_test(NAME plot_scripts COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_plots.py)
   set_tests_properties(plot_scripts PROPERTIES TIMEOUT 600 LABELS scripts)
+  # The paper's reproduction report on a tiny batch simulated for the test (~25 s on one core).
+  add_test(NAME reproduce_paper_script
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_reproduce_paper.py
+                   $<TARGET_FILE:triaxcal>)
+  set_tests_properties(reproduce_paper_script PROPERTIES TIMEOUT 600 LABELS scripts)
   # The contact-force loop must be vectorized in both its variants (bonded, unbonded): a scalar
   # variant gives the same numbers 2.5 times slower, which no other test can see. Checked on the
   # machine code of optimised builds only (the sanitizers' instrumentation changes the code).
