@@ -24,7 +24,7 @@ AGREE, DISAGREE, PARTLY = "agree", "disagree", "partly"
 UNTESTABLE, MISSING = "not testable", "not in this batch"
 
 # The two dry densities the paper names, read as the matrix porosities nearest to their values
-# for a specific gravity of 2.70 (FACTS.md: 1.66 g/cm3 -> 0.385, 1.61 g/cm3 -> 0.404).
+# for a specific gravity of 2.70 (docs/paper_facts.md: 1.66 g/cm3 -> 0.385, 1.61 g/cm3 -> 0.404).
 DENSE_POROSITY, LOOSE_POROSITY = 0.38, 0.40
 DENSITY_NAMES = {DENSE_POROSITY: "1.66 g/cm3", LOOSE_POROSITY: "1.61 g/cm3"}
 

@@ -31,8 +31,8 @@ sys.path.insert(0, os.path.join(REPO, "scripts", "plot"))
 import paper_checks  # noqa: E402
 
 TRIAXCAL = None
-# One row per result the paper states (../FACTS.md's "Stated results", the laboratory's Fig. 3
-# statements and Table 2): the report must have each, whatever the batch holds.
+# One row per result the paper states (docs/paper_facts.md: "Stated results", the laboratory's
+# Fig. 3 statements and Table 2): the report must have each, whatever the batch holds.
 TOPICS = [
     "peak strength vs density", "peak strength vs pressure",
     "peak drop 0.32 -> 0.45 at 100 kPa", "peak drop 0.32 -> 0.45 at 200 kPa",
