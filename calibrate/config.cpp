@@ -389,7 +389,7 @@ void ParseContact(const Section& s, RunConfig* config) {
 
 void ParseWalls(const Section& s, RunConfig* config) {
   // Defaults: the particles' stiffnesses (PFC's walls take the balls'), frictionless walls
-  // (FACTS.md: "top and bottom ... friction 0"), free to roll, and no dashpots.
+  // (docs/paper_facts.md: "top and bottom ... friction 0"), free to roll, and no dashpots.
   kernel::LinearContactParams d = config->base.contact.linear;
   d.friction = 0.0;
   d.rolling_friction = 0.0;
@@ -430,7 +430,8 @@ void ParseConfining(const Section& s, RunConfig* config) {
   config->base.confining_stress = config->confining_stresses.front();
 }
 
-// The paper's snapshot strains (FACTS.md: velocity field and force chains at 0, 5, 10, 15 %).
+// The paper's snapshot strains (docs/paper_facts.md: velocity field and force chains at 0, 5, 10,
+// 15 %).
 const double kDefaultSnapshotStrainsPct[] = {0.0, 5.0, 10.0, 15.0};
 
 // test.snapshot_strains_pct and test.field_formats (calibrate/fields_output.h).
@@ -500,8 +501,8 @@ void ParseTest(const Section& s, RunConfig* config) {
   RequireInRange(s.KeyPath("axial_strain_end_pct"), end_pct, 1e-4, 50.0);
   o.axial_strain_end = PercentToFraction(end_pct);
 
-  // Quasi-static tests keep I <= ~1e-3 (FACTS.md, "Scale"); the kernel refuses I > 0.1, where a
-  // sample flows rather than deforms quasi-statically.
+  // Quasi-static tests keep I <= ~1e-3 (docs/paper_facts.md, "Scale"); the kernel refuses I > 0.1,
+  // where a sample flows rather than deforms quasi-statically.
   o.inertial_number = s.Number("inertial_number", d.inertial_number);
   RequireInRange(s.KeyPath("inertial_number"), o.inertial_number, 1e-7, 0.1);
   o.axial_strain_rate = 0.0;  // the kernel's "derive from inertial_number"

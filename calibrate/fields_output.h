@@ -1,6 +1,6 @@
-// Writers for the mesoscale field snapshots (kernel/measure/fields.h; FACTS.md: velocity field and
-// contact-force chains at 0, 5, 10, 15 % axial strain), as CSV for scripts/plot/ and as legacy
-// ASCII VTK polydata that ParaView opens. Like run_outputs, these writers convert SI to the
+// Writers for the mesoscale field snapshots (kernel/measure/fields.h; docs/paper_facts.md: velocity
+// field and contact-force chains at 0, 5, 10, 15 % axial strain), as CSV for scripts/plot/ and as
+// legacy ASCII VTK polydata that ParaView opens. Like run_outputs, these writers convert SI to the
 // output units (mm, mm/s, N); nothing else does.
 //
 // Layout, in a run's folder (<run>/fields/), one set per snapshot strain <s> (the requested

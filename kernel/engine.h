@@ -29,11 +29,11 @@
 namespace triaxcal::kernel {
 
 struct EngineOptions {
-  // Time step as a fraction of the critical estimate CriticalTimeStep() (FACTS.md, "Scale of
-  // one simulated test", with rotation), which counts one contact; 0.32 leaves room for the
-  // several a particle carries: on the paper-size sample (kn/ks 1.33) it is 0.47 of the
-  // contact network's stability limit, the step the earlier 0.2 of the rotation-blind
-  // estimate took (the guard refuses above 0.9 of it, kernel/measure/stability.h).
+  // Time step as a fraction of the critical estimate CriticalTimeStep() (docs/paper_facts.md,
+  // "Scale of one simulated test", with rotation), which counts one contact; 0.32 leaves room for
+  // the several a particle carries: on the paper-size sample (kn/ks 1.33) it is 0.47 of the contact
+  // network's stability limit, the step the earlier 0.2 of the rotation-blind estimate took (the
+  // guard refuses above 0.9 of it, kernel/measure/stability.h).
   double time_step_safety = 0.32;
   // Fixed time step, s; 0 = safety * critical. A value above critical is refused.
   double time_step = 0.0;

@@ -6,7 +6,7 @@
 // where the rolling friction is above 0. It serves particle-particle and particle-wall contacts
 // alike (one set of physics, several geometries: contact_geometry.h).
 //
-// Law (FACTS.md, "contact model"), forces on the first body:
+// Law (docs/paper_facts.md, "contact model"), forces on the first body:
 //   normal:  Fn = kn * overlap (compressive positive), plus a viscous dashpot -cn * vn with
 //            cn = 2 zeta_n sqrt(m* kn). Unbonded contacts carry no tension: they exist only while
 //            they touch.

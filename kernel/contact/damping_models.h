@@ -8,9 +8,9 @@
 
 namespace triaxcal::kernel {
 
-// Dashpots as fractions of critical damping (FACTS.md, "contact model"): c = 2 zeta sqrt(m* k)
-// for the normal spring (kn) and the shear spring (ks), m* the pair's effective mass. The shear
-// dashpot acts only while the contact does not slide (the caller's rule, contact_law.h).
+// Dashpots as fractions of critical damping (docs/paper_facts.md, "contact model"): c = 2 zeta
+// sqrt(m* k) for the normal spring (kn) and the shear spring (ks), m* the pair's effective mass.
+// The shear dashpot acts only while the contact does not slide (the caller's rule, contact_law.h).
 struct ViscousDamping {
   double normal_ratio = 0.0;  // zeta_n (-)
   double shear_ratio = 0.0;   // zeta_s (-)

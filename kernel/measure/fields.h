@@ -1,6 +1,6 @@
-// Mesoscale fields of one moment (FACTS.md: velocity field and contact-force chains at 0, 5, 10,
-// 15 % axial strain): every particle's state and every force-carrying contact, SI units, by
-// stable particle id.
+// Mesoscale fields of one moment (docs/paper_facts.md: velocity field and contact-force chains at
+// 0, 5, 10, 15 % axial strain): every particle's state and every force-carrying contact, SI units,
+// by stable particle id.
 #pragma once
 
 #include <cstdint>

@@ -22,8 +22,8 @@ long ActiveContactCount(const Engine& engine);
 // Mean particle-particle contacts per particle, 2 Nc / N.
 double ContactsPerParticle(const Engine& engine);
 
-// Coordination number in a sphere (eq. 2, FACTS.md): Cn = 2 Nc / Nb, with Nb the balls whose
-// centres lie inside and Nc the contacts whose contact points lie inside.
+// Coordination number in a sphere (eq. 2, docs/paper_facts.md): Cn = 2 Nc / Nb, with Nb the balls
+// whose centres lie inside and Nc the contacts whose contact points lie inside.
 struct Coordination {
   long balls = 0;
   long contacts = 0;

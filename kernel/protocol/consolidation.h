@@ -12,8 +12,8 @@
 
 namespace triaxcal::kernel {
 
-// The servo of eq. 1 (FACTS.md): dF = Kn_w Nc u_w dt solved for the wall velocity u_w that
-// removes a fraction `gain` of the stress error in one step.
+// The servo of eq. 1 (docs/paper_facts.md): dF = Kn_w Nc u_w dt solved for the wall velocity u_w
+// that removes a fraction `gain` of the stress error in one step.
 struct ServoOptions {
   // Fraction of the stress error removed per step (< 1 avoids overshoot); PFC uses ~0.5.
   double gain = 0.5;

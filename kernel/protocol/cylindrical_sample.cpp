@@ -108,7 +108,7 @@ SampleWalls AddSampleWalls(double radius, double bottom_z, double top_z,
   PlaneWall bottom;
   bottom.point = Vec3(0, 0, bottom_z);
   bottom.normal = Vec3(0, 0, 1);
-  bottom.half_size = 2.0 * radius;  // side 2 x diameter (FACTS.md)
+  bottom.half_size = 2.0 * radius;  // side 2 x diameter (docs/paper_facts.md)
   bottom.contact = wall_contact;
   bottom.name = "bottom";
   PlaneWall top = bottom;

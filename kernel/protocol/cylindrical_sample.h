@@ -1,8 +1,8 @@
 // A cylindrical specimen of spheres between two platens, built by radius expansion
-// (FACTS.md, "The PFC3D model"): the walls stand at the specimen's size, the number of spheres is
-// the one that fills the cylinder's volume to the target porosity, the spheres are placed small on
-// a jittered lattice and grown to their final radii while the engine cycles. Friction during
-// growth (`generation_friction`) sets how loose the packing may jam.
+// (docs/paper_facts.md, "The PFC3D model"): the walls stand at the specimen's size, the number of
+// spheres is the one that fills the cylinder's volume to the target porosity, the spheres are
+// placed small on a jittered lattice and grown to their final radii while the engine cycles.
+// Friction during growth (`generation_friction`) sets how loose the packing may jam.
 #pragma once
 
 #include <cstdint>
@@ -34,7 +34,7 @@ struct SampleOptions {
   // Sphere radii uniform in [radius_min, radius_max], m (paper: 0.85-1.41 mm).
   double radius_min = 0.85e-3;
   double radius_max = 1.41e-3;
-  // Particle density, kg/m^3 (assumed Gs = 2.70, FACTS.md).
+  // Particle density, kg/m^3 (assumed Gs = 2.70, docs/paper_facts.md).
   double particle_density = 2700.0;
   // Target porosity of the cylinder between the platens (-).
   double porosity = 0.40;
@@ -105,8 +105,8 @@ struct SampleReport {
 // the next sphere would overfill the solid volume (1 - porosity) * cylinder volume.
 std::vector<double> DrawSampleRadii(const SampleOptions& options);
 
-// Builds the sample in a new engine: platens (square, side 2 x diameter, FACTS.md) and a lateral
-// cylinder, each with the given wall contact parameters.
+// Builds the sample in a new engine: platens (square, side 2 x diameter, docs/paper_facts.md) and a
+// lateral cylinder, each with the given wall contact parameters.
 std::unique_ptr<Engine> BuildCylindricalSample(const SampleOptions& options,
                                                const EngineOptions& engine_options,
                                                const ContactModel& model,

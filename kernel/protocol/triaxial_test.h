@@ -1,4 +1,4 @@
-// The consolidated triaxial test on a cylindrical sample (FACTS.md, "The PFC3D model"):
+// The consolidated triaxial test on a cylindrical sample (docs/paper_facts.md, "The PFC3D model"):
 //   1. sample generation to a target porosity (kernel/protocol/cylindrical_sample.h);
 //   2. optional contact bonds at contacts within a gap;
 //   3. isotropic consolidation: all three walls servo-controlled to the confining stress (eq. 1);
@@ -58,7 +58,7 @@ struct TriaxialOptions {
   // Shearing ends at this axial strain (fraction; 0.15 = 15 %).
   double axial_strain_end = 0.15;
   // Shearing speed from the inertial number I = strain_rate * d_mean / sqrt(p / rho), with
-  // p the confining stress (FACTS.md, "Scale"). Used unless axial_strain_rate > 0.
+  // p the confining stress (docs/paper_facts.md, "Scale"). Used unless axial_strain_rate > 0.
   // 1.25e-4 is quasi-static: on the paper-size sample (n 0.396, 100 kPa, compaction) the peak
   // was 145.9 / 138.1 / 132.5 / 130.3 / 129.1 kPa at I = 1e-3 / 5e-4 / 2.5e-4 / 1.25e-4 /
   // 6.25e-5, so halving it from here moves the peak by 0.9 % (from 1e-3, the earlier default,
@@ -73,8 +73,8 @@ struct TriaxialOptions {
   double measurement_radius = 17e-3;
   // A curve row every this much axial strain (fraction).
   double output_interval = 0.001;
-  // Field snapshots at these axial strains (fractions, ascending; FACTS.md: 0, 5, 10, 15 %),
-  // handed to on_snapshot as they are reached. Empty: none.
+  // Field snapshots at these axial strains (fractions, ascending; docs/paper_facts.md: 0, 5, 10, 15
+  // %), handed to on_snapshot as they are reached. Empty: none.
   std::vector<double> snapshot_strains;
   std::function<void(const FieldSnapshot&)> on_snapshot;
   // Called once with the packing just before shearing starts (after consolidation and bonds;

@@ -1,7 +1,7 @@
-// The wall servo of eq. 1 (FACTS.md): a wall in contact with Nc particles of normal stiffness
-// Kn_w changes its force by dF = Kn_w Nc u_w dt when it moves at u_w for one step. Solving for
-// the u_w that removes a fraction `gain` of the stress error sigma - sigma_target over the wall
-// area A in one step:
+// The wall servo of eq. 1 (docs/paper_facts.md): a wall in contact with Nc particles of normal
+// stiffness Kn_w changes its force by dF = Kn_w Nc u_w dt when it moves at u_w for one step.
+// Solving for the u_w that removes a fraction `gain` of the stress error sigma - sigma_target over
+// the wall area A in one step:
 //     u_w = gain * (sigma - sigma_target) * A / (Kn_w Nc dt)       (positive = away from sample)
 // With gain < 1 the stress approaches its target geometrically without overshoot.
 //
