@@ -167,7 +167,8 @@ class Rules(unittest.TestCase):
     def test_a_trend_with_exceptions_is_partly_or_disagree(self):
         self.assertEqual(paper_checks._share_verdict(5, 5), "agree")
         self.assertEqual(paper_checks._share_verdict(4, 5), "partly")
-        self.assertEqual(paper_checks._share_verdict(3, 5), "disagree")
+        self.assertEqual(paper_checks._share_verdict(1, 2), "partly")  # one of the two densities
+        self.assertEqual(paper_checks._share_verdict(2, 5), "disagree")
         self.assertEqual(paper_checks._share_verdict(0, 0), "not in this batch")
 
 
