@@ -32,12 +32,7 @@ const char* const kDeviatorColumn = "deviator_kPa";
 const char* const kVolumetricStrainColumn = "volumetric_strain_pct";
 const char* const kExcessPorePressureColumn = "excess_pore_pressure_kPa";
 
-struct ColumnBinding {
-  const char* name;
-  std::vector<double> LabTest::*curve;
-};
-
-constexpr ColumnBinding kColumns[] = {
+const LabCurveColumn kColumns[] = {
     {kAxialStrainColumn, &LabTest::axial_strain_pct},
     {kDeviatorColumn, &LabTest::deviator_kPa},
     {kVolumetricStrainColumn, &LabTest::volumetric_strain_pct},
@@ -48,7 +43,7 @@ constexpr ColumnBinding kColumns[] = {
 
 // The curve of `name`, or nullptr for an unknown column.
 std::vector<double> LabTest::*CurveOfColumn(const std::string& name) {
-  for (const ColumnBinding& column : kColumns) {
+  for (const LabCurveColumn& column : kColumns) {
     if (name == column.name) return column.curve;
   }
   return nullptr;
@@ -62,7 +57,7 @@ std::string Join(const std::vector<std::string>& items) {
 
 std::string KnownColumnList() {
   std::vector<std::string> names;
-  for (const ColumnBinding& column : kColumns) names.push_back(column.name);
+  for (const LabCurveColumn& column : kColumns) names.push_back(column.name);
   return Join(names);
 }
 
@@ -159,8 +154,10 @@ json ParseJsonFile(const std::string& path, const std::string& text) {
 // Reads the keys of one JSON object, each error naming file, line and key.
 class JsonObjectReader {
  public:
+  // Every key must be one of `known_keys`; each of `required_keys` must be present.
   JsonObjectReader(std::string path, std::string text, const json& object,
-                   const std::vector<std::string>& known_keys)
+                   const std::vector<std::string>& known_keys,
+                   const std::vector<std::string>& required_keys)
       : path_(std::move(path)), text_(std::move(text)), object_(object) {
     if (!object_.is_object()) throw ConfigError(path_ + ": top level must be a JSON object");
     for (const auto& item : object_.items()) {
@@ -169,10 +166,12 @@ class JsonObjectReader {
              "unknown key '" + CutForMessage(item.key()) + "' (known: " + Join(known_keys) + ")");
       }
     }
-    for (const std::string& key : known_keys) {
+    for (const std::string& key : required_keys) {
       if (!object_.contains(key)) throw ConfigError(path_ + ": missing key '" + key + "'");
     }
   }
+
+  bool Has(const std::string& key) const { return object_.contains(key); }
 
   // "path:line" of the key, or "path" when the line cannot be found.
   std::string Where(const std::string& key) const {
@@ -255,7 +254,7 @@ class JsonObjectReader {
   const json& object_;
 };
 
-// The metadata keys, in the order of data/lab/README.md. All are required.
+// The metadata keys, in the order of data/lab/README.md.
 const std::vector<std::string>& MetadataKeys() {
   static const std::vector<std::string> keys = {"format",
                                                 "test_id",
@@ -284,17 +283,40 @@ const std::vector<std::string>& MetadataKeys() {
   return keys;
 }
 
-void ReadMetadata(const std::string& path, LabTest* test) {
-  const std::string text = ReadFile(path);
+// The keys a calibration cannot do without: which curve to fit (curve_file, test_id to name it)
+// and how to simulate the test (drainage, confining_kPa). A user's own test may give only these;
+// the rest take the defaults of data/lab/README.md.
+const std::vector<std::string>& CalibrationMinimumKeys() {
+  static const std::vector<std::string> keys = {"format", "test_id", "drainage", "curve_file",
+                                                "confining_kPa"};
+  return keys;
+}
+
+// Reads the metadata into `test`. `columns_given` tells ReadCurve whether "columns" was present
+// (when left out, it describes the CSV's own columns as not stated).
+void ReadMetadata(const std::string& path, const std::string& text, LabMetadataKeys keys,
+                  LabTest* test, bool* columns_given) {
   const json document = ParseJsonFile(path, text);
-  const JsonObjectReader reader(path, text, document, MetadataKeys());
+  const JsonObjectReader reader(
+      path, text, document, MetadataKeys(),
+      keys == LabMetadataKeys::kComplete ? MetadataKeys() : CalibrationMinimumKeys());
+  // A key left out takes `fallback`; one given must satisfy the same rule as in a complete file.
+  const auto text_or = [&reader](const std::string& key, const char* fallback) {
+    return reader.Has(key) ? reader.NonEmptyString(key) : std::string(fallback);
+  };
+  const auto nullable_number = [&reader](const std::string& key, bool positive) {
+    return reader.Has(key) ? reader.NullableNumber(key, positive) : std::nullopt;
+  };
+  const auto list_or_empty = [&reader](const std::string& key) {
+    return reader.Has(key) ? reader.StringList(key) : std::vector<std::string>{};
+  };
 
   reader.RequireEqual("format", kLabTestFormat);
   test->test_id = reader.NonEmptyString("test_id");
-  test->data_set = reader.NonEmptyString("data_set");
-  test->material = reader.NonEmptyString("material");
-  reader.RequireEqual("test_type", "triaxial_compression");
-  test->test_type = reader.String("test_type");
+  test->data_set = text_or("data_set", kPrivateDataSet);
+  test->material = text_or("material", kNotStated);
+  if (reader.Has("test_type")) reader.RequireEqual("test_type", "triaxial_compression");
+  test->test_type = "triaxial_compression";
   const std::string drainage = reader.String("drainage");
   if (drainage == "drained") {
     test->drainage = Drainage::kDrained;
@@ -304,23 +326,29 @@ void ReadMetadata(const std::string& path, LabTest* test) {
     reader.FailValue("drainage", "must be \"drained\" or \"undrained\"");
   }
   const std::string curve_file = reader.NonEmptyString("curve_file");
-  test->columns = reader.StringMap("columns");
+  *columns_given = reader.Has("columns");
+  if (*columns_given) test->columns = reader.StringMap("columns");
   test->confining_kPa = reader.Number("confining_kPa", /*positive=*/true);
-  test->mean_effective_initial_kPa = reader.Number("mean_effective_initial_kPa", true);
-  test->void_ratio_initial = reader.NullableNumber("void_ratio_initial", true);
-  test->dry_density_g_cm3 = reader.NullableNumber("dry_density_g_cm3", true);
-  test->relative_density_pct = reader.NullableNumber("relative_density_pct", false);
-  test->density_note = reader.NonEmptyString("density_note");
-  test->specific_gravity = reader.NullableNumber("specific_gravity", true);
-  test->specific_gravity_note = reader.NonEmptyString("specific_gravity_note");
-  test->specimen_preparation = reader.NullableString("specimen_preparation");
-  test->source = reader.NonEmptyString("source");
-  test->source_file = reader.NonEmptyString("source_file");
-  test->source_sha256 = reader.NonEmptyString("source_sha256");
-  test->licence = reader.NonEmptyString("licence");
-  test->attribution = reader.NonEmptyString("attribution");
-  test->notes = reader.StringList("notes");
-  test->conversion = reader.StringList("conversion");
+  // Left out: isotropic consolidation, p' = sigma3' at the start of shearing.
+  test->mean_effective_initial_kPa = reader.Has("mean_effective_initial_kPa")
+                                         ? reader.Number("mean_effective_initial_kPa", true)
+                                         : test->confining_kPa;
+  test->void_ratio_initial = nullable_number("void_ratio_initial", true);
+  test->dry_density_g_cm3 = nullable_number("dry_density_g_cm3", true);
+  test->relative_density_pct = nullable_number("relative_density_pct", false);
+  test->density_note = text_or("density_note", kNotStated);
+  test->specific_gravity = nullable_number("specific_gravity", true);
+  test->specific_gravity_note = text_or("specific_gravity_note", kNotStated);
+  test->specimen_preparation = reader.Has("specimen_preparation")
+                                   ? reader.NullableString("specimen_preparation")
+                                   : std::nullopt;
+  test->source = text_or("source", kPrivateNotStated);
+  test->source_file = text_or("source_file", kPrivateNotStated);
+  test->source_sha256 = text_or("source_sha256", kPrivateNotStated);
+  test->licence = text_or("licence", kPrivateNotStated);
+  test->attribution = text_or("attribution", kPrivateNotStated);
+  test->notes = list_or_empty("notes");
+  test->conversion = list_or_empty("conversion");
 
   test->metadata_path = path;
   const std::filesystem::path curve(curve_file);
@@ -357,9 +385,10 @@ double ParseCell(const std::string& cell, const std::string& column, const std::
   return value;
 }
 
-void ReadCurve(LabTest* test) {
+// Reads the curve text of test->curve_path. Without a "columns" key in the metadata
+// (`columns_given` false) the header's columns are taken as described "not stated".
+void ReadCurve(std::string text, bool columns_given, LabTest* test) {
   const std::string& path = test->curve_path;
-  std::string text = ReadFile(path);
   if (text.compare(0, 3, kUtf8ByteOrderMark) == 0) text.erase(0, 3);
   const std::vector<std::string> lines = SplitLines(text);
   if (lines.empty()) throw ConfigError(path + ": empty file, expected a header line");
@@ -383,6 +412,7 @@ void ReadCurve(LabTest* test) {
       throw ConfigError(header_where + ": column '" + name + "' appears twice");
     }
     curves.push_back(&(test->*member));
+    if (!columns_given) test->columns[name] = kNotStated;
   }
   std::vector<std::string> required = {kAxialStrainColumn, kDeviatorColumn};
   required.push_back(test->drainage == Drainage::kDrained ? kVolumetricStrainColumn
@@ -465,22 +495,38 @@ double InterpolateAt(const std::vector<double>& x, const std::vector<double>& y,
 
 }  // namespace
 
+const std::vector<LabCurveColumn>& LabCurveColumns() {
+  static const std::vector<LabCurveColumn> columns(std::begin(kColumns), std::end(kColumns));
+  return columns;
+}
+
 const char* DrainageName(Drainage drainage) {
   return drainage == Drainage::kDrained ? "drained" : "undrained";
 }
 
-LabTest LoadLabTest(const std::string& metadata_path) {
+LabTest LoadLabTest(const std::string& metadata_path, LabMetadataKeys keys) {
   LabTest test;
-  ReadMetadata(metadata_path, &test);
-  ReadCurve(&test);
+  bool columns_given = false;
+  ReadMetadata(metadata_path, ReadFile(metadata_path), keys, &test, &columns_given);
+  ReadCurve(ReadFile(test.curve_path), columns_given, &test);
+  return test;
+}
+
+LabTest ParseLabTest(const std::string& metadata_path, const std::string& metadata_text,
+                     const std::string& curve_text, LabMetadataKeys keys) {
+  LabTest test;
+  bool columns_given = false;
+  ReadMetadata(metadata_path, metadata_text, keys, &test, &columns_given);
+  ReadCurve(curve_text, columns_given, &test);
   return test;
 }
 
 std::vector<LabTest> LoadLabDataSet(const std::string& index_path) {
   const std::string text = ReadFile(index_path);
   const json document = ParseJsonFile(index_path, text);
-  const JsonObjectReader reader(index_path, text, document,
-                                {"format", "data_set", "description", "tests", "notes"});
+  const std::vector<std::string> index_keys = {"format", "data_set", "description", "tests",
+                                               "notes"};
+  const JsonObjectReader reader(index_path, text, document, index_keys, index_keys);
   reader.RequireEqual("format", kLabIndexFormat);
   const std::string data_set = reader.NonEmptyString("data_set");
   reader.NonEmptyString("description");
@@ -493,7 +539,9 @@ std::vector<LabTest> LoadLabDataSet(const std::string& index_path) {
   std::map<std::string, std::string> metadata_of_id;
   for (const std::string& entry : entries) {
     const std::filesystem::path entry_path(entry);
-    LabTest test = LoadLabTest(entry_path.is_absolute() ? entry : (folder / entry_path).string());
+    // A data set is published: its tests carry their provenance in full.
+    LabTest test = LoadLabTest(entry_path.is_absolute() ? entry : (folder / entry_path).string(),
+                               LabMetadataKeys::kComplete);
     if (test.data_set != data_set) {
       throw ConfigError(test.metadata_path + ": data_set = \"" + test.data_set + "\": must be \"" +
                         data_set + "\", the data_set of " + index_path);
@@ -526,7 +574,7 @@ LabTest InterpolateOnto(const LabTest& test, const std::vector<double>& axial_st
                "InterpolateOnto(" + test.test_id + "): axial strain");
   LabTest resampled = test;
   resampled.axial_strain_pct = axial_strain_grid_pct;
-  for (const ColumnBinding& column : kColumns) {
+  for (const LabCurveColumn& column : kColumns) {
     const std::vector<double>& values = test.*column.curve;
     if (column.curve == &LabTest::axial_strain_pct || values.empty()) continue;
     TRIAXCAL_CHECK(values.size() == strain.size());

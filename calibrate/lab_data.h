@@ -23,12 +23,35 @@ inline constexpr const char* kLabIndexFormat = "triaxcal-lab-index/1";
 
 enum class Drainage { kDrained, kUndrained };
 
+// Which metadata keys a test must give (data/lab/README.md, "Metadata file").
+enum class LabMetadataKeys {
+  // Only what a calibration reads: format, test_id, drainage, curve_file, confining_kPa. Every
+  // other key may be left out and then takes its default below. For a user's own (private)
+  // tests, whose provenance and licence may be unknown or not theirs to state.
+  kCalibrationMinimum,
+  // Every key: the tests of a published data set (an index.json, such as data/lab/fundao) carry
+  // their provenance, licence and conversion in full.
+  kComplete,
+};
+
+// Defaults of the keys a test may leave out (kCalibrationMinimum). "notes" and "conversion"
+// default to empty lists; the nullable numbers and specimen_preparation to null; test_type to
+// "triaxial_compression"; mean_effective_initial_kPa to confining_kPa (isotropic consolidation);
+// "columns" to each CSV column described as kNotStated.
+// data_set:
+inline constexpr const char* kPrivateDataSet = "private";
+// material, density_note, specific_gravity_note:
+inline constexpr const char* kNotStated = "not stated";
+// source, source_file, source_sha256, licence, attribution:
+inline constexpr const char* kPrivateNotStated = "private, not stated";
+
 // "drained" or "undrained", as in the metadata.
 const char* DrainageName(Drainage drainage);
 
 // One triaxial compression test: metadata and the curve, one vector entry per CSV row.
 struct LabTest {
-  // --- Metadata (<test_id>.json). Every key is required; nullable keys may be null. ---
+  // --- Metadata (<test_id>.json). Nullable keys may be null; which keys are required depends
+  // on LabMetadataKeys (a key left out holds its default). ---
   std::string test_id;    // "TX-01", "TMD1"
   std::string data_set;   // "fundao", "kfs": must match the index it is listed in
   std::string material;   // free text: soil, origin, index properties
@@ -49,7 +72,7 @@ struct LabTest {
   std::string specific_gravity_note;
   std::optional<std::string> specimen_preparation;  // "air pluviation", ...
   std::string source;         // where the raw data came from (repository, commit, path)
-  std::string source_file;    // raw file, relative to the shared lab-data folder
+  std::string source_file;    // raw file, relative to the data set's raw-data folder
   std::string source_sha256;  // of source_file
   std::string licence;
   std::string attribution;
@@ -71,10 +94,21 @@ struct LabTest {
   std::vector<double> void_ratio;                // optional; e
 };
 
+// A curve column of the format (data/lab/README.md, "Curve file") and the LabTest vector it fills.
+struct LabCurveColumn {
+  const char* name;  // "axial_strain_pct", ...
+  std::vector<double> LabTest::*curve;
+};
+
+// Every curve column, in the order of data/lab/README.md: axial_strain_pct, deviator_kPa,
+// volumetric_strain_pct, excess_pore_pressure_kPa, mean_effective_kPa, void_ratio.
+const std::vector<LabCurveColumn>& LabCurveColumns();
+
 // Reads <test>.json and the CSV it names, and validates both (data/lab/README.md):
-//  - JSON: valid syntax, no duplicate keys, every documented key present with its type, no
-//    unknown key, format == kLabTestFormat, drainage "drained" or "undrained", test_type
-//    "triaxial_compression", positive stresses, densities and Gs where given;
+//  - JSON: valid syntax, no duplicate keys, the keys `keys` requires present, every key given
+//    of its documented type, no unknown key, format == kLabTestFormat, drainage "drained" or
+//    "undrained", test_type "triaxial_compression", positive stresses, densities and Gs where
+//    given;
 //  - CSV: header of known column names (the unit is in the name), each at most once, equal to
 //    the metadata's "columns"; axial_strain_pct and deviator_kPa always; volumetric_strain_pct
 //    for a drained test; excess_pore_pressure_kPa for an undrained one; every row as many cells
@@ -83,10 +117,19 @@ struct LabTest {
 // LF or CRLF line endings and a UTF-8 byte-order mark are accepted; a blank line is not.
 // Throws ConfigError naming the file, the line where known, and the reason, e.g.
 //   "data/lab/kfs/TMD1.csv:17: axial_strain_pct decreases from 3.2 to 3.1".
-LabTest LoadLabTest(const std::string& metadata_path);
+LabTest LoadLabTest(const std::string& metadata_path,
+                    LabMetadataKeys keys = LabMetadataKeys::kCalibrationMinimum);
+
+// LoadLabTest on texts in memory: `metadata_text` read as if from `metadata_path`, `curve_text`
+// as the curve it names (its curve_path resolved the same way, used in messages). For a writer
+// to check what it would write by the loader's own rules before writing a byte.
+LabTest ParseLabTest(const std::string& metadata_path, const std::string& metadata_text,
+                     const std::string& curve_text,
+                     LabMetadataKeys keys = LabMetadataKeys::kCalibrationMinimum);
 
 // Reads index.json ({"format", "data_set", "description", "tests": [metadata files relative to
-// the index], "notes"}) and loads every test it lists, in order. Throws ConfigError for a bad
+// the index], "notes"}) and loads every test it lists, in order, each with every metadata key
+// required (LabMetadataKeys::kComplete). Throws ConfigError for a bad
 // index, a bad test, a test whose data_set differs from the index's, or a repeated test_id.
 std::vector<LabTest> LoadLabDataSet(const std::string& index_path);
 

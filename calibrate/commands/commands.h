@@ -38,6 +38,13 @@ int CalibrateInto(const std::string& command, const CalibrationJob& job,
 // (calibrate/commands/predict_command.cpp). Returns 0 when every test ran, 1 when one failed.
 int RunPredictCommand(const std::vector<std::string>& args);
 
+// `triaxcal import-lab <file.csv> --out <dir> --test-id ID --drainage drained|undrained
+// --confining-kPa P --map axial_strain_pct=<column> --map deviator_kPa=<column> ...`: a user's
+// own lab test converted to the triaxcal-lab-test/1 format (calibrate/lab_import.h,
+// calibrate/commands/import_lab_command.cpp). Returns 0 when written; bad input throws
+// ConfigError, nothing written.
+int RunImportLabCommand(const std::vector<std::string>& args);
+
 // `triaxcal batch <jobs.json> --out <dir> [--quiet]`: runs, sweeps and calibrations one after
 // another (calibrate/batch.h), resumable. Returns 0 when every job completed, 1 otherwise, 130
 // when stopped by Ctrl-C.

@@ -4,6 +4,7 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -216,8 +217,13 @@ TEST_CASE("bad lab files are rejected with file, line and reason", "[calibrate][
   CHECK_THROWS_WITH(load("duplicate_key.json"),
                     Contains("tests/data/lab/duplicate_key.json:15: key 'confining_kPa' appears "
                              "twice"));
-  CHECK_THROWS_WITH(load("missing_key.json"),
+  // A published data set's test must state its licence; a user's own may leave it out.
+  CHECK_THROWS_WITH(LoadLabTest(kFixtures + "missing_key.json", LabMetadataKeys::kComplete),
                     Contains("tests/data/lab/missing_key.json: missing key 'licence'"));
+  CHECK(load("missing_key.json").licence == kPrivateNotStated);
+  CHECK_THROWS_WITH(load("minimal_no_confining.json"),
+                    Contains("tests/data/lab/minimal_no_confining.json: missing key "
+                             "'confining_kPa'"));
   CHECK_THROWS_WITH(load("negative_confining.json"),
                     Contains("tests/data/lab/negative_confining.json:14: confining_kPa = -100.0: "
                              "must be > 0"));
@@ -225,6 +231,35 @@ TEST_CASE("bad lab files are rejected with file, line and reason", "[calibrate][
                     Contains("tests/data/lab/no_such_test.json: cannot read the lab file"));
   CHECK_THROWS_WITH(LoadLabDataSet(kFixtures + "duplicate_test_index.json"),
                     Contains("duplicate_test_index.json: test_id 'GOOD' appears twice"));
+}
+
+TEST_CASE("a test with only the keys a calibration needs loads with the stated defaults",
+          "[calibrate][lab_data]") {
+  const LabTest test = LoadLabTest(kFixtures + "minimal.json");
+  CHECK(test.test_id == "MINIMAL");
+  CHECK(test.drainage == Drainage::kDrained);
+  CHECK(test.confining_kPa == 100.0);
+  CHECK(test.mean_effective_initial_kPa == 100.0);  // isotropic consolidation
+  CHECK(test.data_set == kPrivateDataSet);
+  CHECK(test.material == kNotStated);
+  CHECK(test.test_type == "triaxial_compression");
+  CHECK_FALSE(test.void_ratio_initial.has_value());
+  CHECK_FALSE(test.specific_gravity.has_value());
+  CHECK(test.density_note == kNotStated);
+  for (const std::string* text :
+       {&test.source, &test.source_file, &test.source_sha256, &test.licence, &test.attribution}) {
+    CHECK(*text == kPrivateNotStated);
+  }
+  CHECK(test.notes.empty());
+  CHECK(test.conversion.empty());
+  // No "columns": the CSV's own columns, described as not stated.
+  CHECK(test.columns == std::map<std::string, std::string>{{"axial_strain_pct", kNotStated},
+                                                           {"deviator_kPa", kNotStated},
+                                                           {"volumetric_strain_pct", kNotStated}});
+  CHECK(test.deviator_kPa == std::vector<double>{0.0, 40.0, 100.0, 80.0});
+  // A published data set requires every key.
+  CHECK_THROWS_WITH(LoadLabTest(kFixtures + "minimal.json", LabMetadataKeys::kComplete),
+                    Catch::Contains("minimal.json: missing key 'data_set'"));
 }
 
 TEST_CASE("E50, peak and initial tangent of a hand-made curve", "[calibrate][lab_data]") {
