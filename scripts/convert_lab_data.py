@@ -1,9 +1,12 @@
 #!/usr/bin/env python3
 """Converts the read-only laboratory data into triaxcal's lab-test format (data/lab/README.md).
 
-    scripts/convert_lab_data.py [--source /work/shared/lab-data] [--output data/lab] [--check]
+    scripts/convert_lab_data.py --source <raw-data folder> [--output data/lab] [--check]
 
-Reads
+The raw-data folder is not in the repository: it holds the files as downloaded from the sources
+named in data/lab/fundao/README.md and data/lab/kfs/README.md (repository, commit, path of each),
+each set beside a PROVENANCE.md that records them. --source is required: there is no default
+location. Reads
   <source>/fundao-tailings/test_results.csv          13 triaxial tests of Fundao tailings
   <source>/kfs-karlsruhe-fine-sand/TMD-all/*.dat      25 drained triaxial tests of KFS
   <source>/kfs-karlsruhe-fine-sand/TMU-MT-AP-all/*.dat 12 undrained monotonic tests of KFS
@@ -39,7 +42,6 @@ from decimal import Decimal
 
 TEST_FORMAT = "triaxcal-lab-test/1"
 INDEX_FORMAT = "triaxcal-lab-index/1"
-DEFAULT_SOURCE = "/work/shared/lab-data"
 REPO_ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
@@ -749,8 +751,9 @@ def compare_trees(expected_root, actual_root):
 
 def main(argv):
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--source", default=DEFAULT_SOURCE,
-                        help="folder holding fundao-tailings/ and kfs-karlsruhe-fine-sand/")
+    parser.add_argument("--source", required=True,
+                        help="the raw-data folder: fundao-tailings/ and kfs-karlsruhe-fine-sand/, "
+                             "each with its PROVENANCE.md (required; no default location)")
     parser.add_argument("--output", default=os.path.join(REPO_ROOT, "data", "lab"),
                         help="folder that receives fundao/ and kfs/ (default: data/lab)")
     parser.add_argument("--check", action="store_true",
