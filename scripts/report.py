@@ -9,14 +9,17 @@ Detects what DIR holds and reports every part it finds:
                (Fig. 8), excess pore pressure (Fig. 3), Mohr-Coulomb (Fig. 7), coordination number
                (Fig. 10), and with fields/ snapshots the velocity slice (Fig. 11) and force chains
                (Fig. 12);
-  calibration  history.csv and/or conditions.csv (`triaxcal calibrate`): best evaluation,
-               per-condition table, convergence and lab-vs-fit figures;
-  sweep        table.csv and/or sensitivity.csv (`triaxcal sweep`): sensitivity table, tornado or
-               Morris figure, response scatter, the table of points.
+  calibration  history.csv, conditions.csv and/or calibration.json (`triaxcal calibrate`, `triaxcal
+               predict`): best evaluation, per-condition table, convergence and lab-vs-fit
+               figures, the identifiability sensitivities (its sensitivity.csv);
+  sweep        table.csv, or a sweep's sensitivity.csv (`triaxcal sweep`): sensitivity table,
+               tornado or Morris figure, response scatter, the table of points. A calibration's
+               sensitivity.csv (identifiability, rows per output) is not a sweep's.
 --lab overlays laboratory tests (data/lab/<set>/<test_id>.json) on the run figures.
 
-The PNG files are written beside the HTML page as <page name>_<figure>.png and referenced by
-relative paths; the page has no other external reference (styles are inline). A figure that cannot
+The page is one self-contained file: every figure is embedded as a PNG data URI and the styles are
+inline, so it can be mailed or archived alone; nothing else is written beside it (the plot scripts
+write the same figures as PNG files when they are wanted separately). A figure that cannot
 be drawn is listed on the page under "Problems" and on stderr; the page is still written. Exit
 code 2 when DIR is missing or holds nothing to report.
 
@@ -25,11 +28,13 @@ of scripts/plot/*.py, called directly.
 """
 
 import argparse
+import base64
 import html
 import json
 import math
 import os
 import sys
+import tempfile
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "plot"))
 
@@ -93,17 +98,20 @@ class Page:
         self.add('<p class="note">%s</p>' % esc(text))
 
     def figure(self, name, caption, make):
-        """make(out_png) draws the figure; failures are recorded, not raised."""
-        png = os.path.join(self.folder, "%s_%s.png" % (self.stem, name))
-        try:
-            make(png)
-        except common.InputError as e:
-            self.problem("%s: %s" % (caption, e))
-            return
-        relative = os.path.basename(png)
-        self.figures.append(png)
-        self.add('<figure><img src="%s" alt="%s"><figcaption>%s</figcaption></figure>'
-                 % (esc(relative), esc(caption), esc(caption)))
+        """make(out_png) draws the figure, embedded in the page; failures are recorded."""
+        with tempfile.TemporaryDirectory(prefix="triaxcal_report_") as scratch:
+            png = os.path.join(scratch, "%s.png" % name)
+            try:
+                make(png)
+            except common.InputError as e:
+                self.problem("%s: %s" % (caption, e))
+                return
+            with open(png, "rb") as f:
+                data = base64.b64encode(f.read()).decode("ascii")
+        self.figures.append(name)
+        self.add('<figure id="figure-%s"><img src="data:image/png;base64,%s" alt="%s">'
+                 '<figcaption>%s</figcaption></figure>'
+                 % (esc(name), data, esc(caption), esc(caption)))
 
     def problem(self, text):
         self.problems.append(text)
@@ -200,13 +208,22 @@ def details(summary_text, inner):
 # What a folder holds
 
 
+CALIBRATION_FILES = ("history.csv", "conditions.csv", "calibration.json")
+
+
 def detect(folder):
+    def has(name):
+        return os.path.isfile(os.path.join(folder, name))
+
     kinds = []
     if common.is_run_dir(folder):
         kinds.append("run")
-    if any(os.path.isfile(os.path.join(folder, f)) for f in ("history.csv", "conditions.csv")):
+    calibration_dir = any(has(f) for f in CALIBRATION_FILES)
+    if calibration_dir:
         kinds.append("calibration")
-    if any(os.path.isfile(os.path.join(folder, f)) for f in ("table.csv", "sensitivity.csv")):
+    # A calibration writes a sensitivity.csv too (identifiability: one row per output), which
+    # the sweep section would misread; only table.csv or a sweep folder's file make a sweep.
+    if has("table.csv") or (has("sensitivity.csv") and not calibration_dir):
         kinds.append("sweep")
     return kinds
 
@@ -308,10 +325,53 @@ def _labs_with(lab_paths, column):
     return [p for p in lab_paths if common.load_lab_test(p).curve.has(column)]
 
 
+def report_identifiability(page, folder):
+    """The calibration's sensitivity.csv (calibrate/identifiability.h): each output's normalised
+    sensitivity to each free parameter at the best point."""
+    path = os.path.join(folder, "sensitivity.csv")
+    if not os.path.isfile(path):
+        return
+    table = common.read_table(path, required=("output",))
+    page.heading(3, "Identifiability: normalised sensitivities at the best point")
+    page.add(details("sensitivity.csv (%d outputs x %d parameters)"
+                     % (len(table), len(table.columns) - 1), csv_table_html(table)))
+
+
+def report_calibration_summary(page, folder):
+    """calibration.json: status and the best parameters with their uncertainty and flags."""
+    path = os.path.join(folder, "calibration.json")
+    if not os.path.isfile(path):
+        return
+    try:
+        with open(path, encoding="utf-8") as f:
+            summary = json.load(f)
+    except (OSError, ValueError) as e:
+        page.problem("%s: %s" % (path, e))
+        return
+    page.heading(3, "Result (calibration.json)")
+    page.add(table_html(["quantity", "value"], [
+        [k, summary.get(k, "")] for k in ("status", "complete", "message", "best_evaluation",
+                                          "best_objective", "wall_time_s") if k in summary],
+        bad=lambda i, k, v: v is False))
+    parameters = summary.get("parameters")
+    if isinstance(parameters, dict) and parameters:
+        keys = ["value", "lower", "upper", "standard_error", "relative_standard_error",
+                "scatter_standard_error", "identifiable", "flags"]
+        rows = [[name] + [p.get(k, "") if isinstance(p, dict) else "" for k in keys]
+                for name, p in parameters.items()]
+        page.add(table_html(["parameter"] + keys, rows,
+                            bad=lambda i, k, v: keys[k - 1] == "identifiable" and v is False
+                            if k > 0 else False))
+
+
 def report_calibration(page, folder):
     page.heading(2, "Calibration")
+    report_calibration_summary(page, folder)
     history_path = os.path.join(folder, "history.csv")
-    if os.path.isfile(history_path):
+    if not os.path.isfile(history_path) and os.path.isfile(os.path.join(folder,
+                                                                        "calibration.json")):
+        page.note("No history.csv (the evaluation-by-evaluation table): no convergence figure.")
+    elif os.path.isfile(history_path):
         history = calibration.load_history(folder)
         objective = history.column("objective")
         failed = int((~np.isfinite(objective)).sum())
@@ -333,7 +393,10 @@ def report_calibration(page, folder):
             conditions = calibration.load_conditions(folder)
         except common.InputError as e:
             page.problem(str(e))
-            return
+            conditions = None
+    else:
+        conditions = None
+    if conditions is not None:
         page.heading(3, "Conditions")
         rows = []
         for c in conditions:
@@ -349,6 +412,7 @@ def report_calibration(page, folder):
             .splitlines()))
         page.figure("calibration_fit", "Laboratory curves and fitted DEM curves per condition",
                     lambda png: calibration.plot(folder, png, "fit"))
+    report_identifiability(page, folder)
 
 
 def report_sweep(page, folder):
@@ -421,8 +485,8 @@ def main(argv):
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("dir", metavar="DIR",
                         help="output folder of triaxcal run, calibrate or sweep")
-    parser.add_argument("--out", help="HTML page to write (default: DIR/report.html); the PNGs "
-                                      "go beside it")
+    parser.add_argument("--out", help="HTML page to write (default: DIR/report.html); its "
+                                      "figures are embedded")
     parser.add_argument("--lab", nargs="+", default=[], metavar="METADATA_JSON",
                         help="laboratory tests to overlay on the run figures")
     args = parser.parse_args(argv)

@@ -17,13 +17,15 @@ least two peaks) the script fits sigma1 on sigma3 by least squares itself and sa
 --envelope total (default, the paper's axes): sigma3 = the confining pressure, sigma1 = sigma3 +
 q_peak (for undrained runs a total-stress envelope); --envelope effective: sigma3' = the effective
 radial stress at the peak (radial_stress_at_peak_kPa), sigma1' = sigma3' + q_peak.
-Peaks of runs whose status is not "completed" are drawn hollow. Several RUN_DIRs (e.g. one per
+Peaks of runs whose status is not "completed" are drawn hollow. A run set with one confining
+pressure gets its peak and a note on the figure and on stderr that no line can be drawn. Several RUN_DIRs (e.g. one per
 porosity) get one marker and line style each; points are coloured by confining pressure as in the
 other figures. Writes <first RUN_DIR>/mohr_coulomb.png unless --out is given.
 """
 
 import argparse
 import math
+import sys
 
 import numpy as np
 from matplotlib.lines import Line2D
@@ -150,6 +152,13 @@ def plot(run_paths, out, y="sigma1", envelope="total"):
                               label=name + (" (%s)" % desc if desc else "")))
         x_max = max(x_max, float(sigma3.max()))
         fit, why_not = fit_of(run_set, envelope)
+        pressures = sorted(set(float(p) for p in confining))
+        if fit is None and len(pressures) < 2:
+            # One point fixes no line; without this the figure shows a lone marker unexplained.
+            why_not = "%sonly one confining pressure (%s kPa): a Mohr-Coulomb line needs peaks " \
+                      "at two or more" % ("" if len(run_sets) == 1 else run_set.name + ": ",
+                                          common.fmt_num(pressures[0]))
+            print("mohr_coulomb.py: note: %s" % why_not, file=sys.stderr)
         if fit is None and why_not is None and len(sigma3) >= 2:
             c, phi, r2 = fit_here(sigma3[completed], sigma1[completed]) if completed.sum() >= 2 \
                 else fit_here(sigma3, sigma1)
@@ -193,7 +202,8 @@ def plot(run_paths, out, y="sigma1", envelope="total"):
     ax.legend(handles=handles, fontsize=7.5, loc="upper left", framealpha=0.85)
     if notes:
         ax.text(0.98, 0.03, "\n".join(notes), transform=ax.transAxes, ha="right", va="bottom",
-                fontsize=7, color="#a04000")
+                fontsize=8, color="#a04000")
+
     fig.tight_layout()
     return common.save_figure(fig, out)
 

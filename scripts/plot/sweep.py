@@ -14,17 +14,22 @@ SWEEP_DIR is the output folder of `triaxcal sweep`:
                 largest |slope| on top (blue positive, red negative);
 --kind morris   one panel per response: Morris mu* against sigma, one labelled point per parameter;
 --kind scatter  every response against every parameter (rows: responses, columns: parameters),
-                points coloured by confining pressure when confining_kPa is a swept parameter.
+                points coloured by confining pressure when confining_kPa is a swept parameter;
+                a parameter the sweep moved on a log scale ("scale": "log" in resolved.json,
+                e.g. kn) gets a log axis; ticks are few and compact (6x10^4), so they do not
+                overlap in narrow panels.
 Without --kind: tornado when sensitivity.csv has OAT slopes, else morris. --responses limits the
 panels (default: all responses with a non-zero value; scatter: the first four that vary).
 Writes <SWEEP_DIR>/sweep_<kind>.png unless --out is given.
 """
 
 import argparse
+import json
 import math
 import os
 
 import numpy as np
+from matplotlib.ticker import FixedLocator, FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
 import common
 
@@ -51,6 +56,56 @@ def load_sensitivity(sweep_dir):
 
 def load_table(sweep_dir):
     return common.read_table(os.path.join(sweep_dir, "table.csv"))
+
+
+def column_of_key(key):
+    """The table column of a sweep job key (calibrate/sweep.cpp, kSweepableKeys):
+    contact.kn_N_per_m -> kn_N_per_m, walls.kn_N_per_m -> wall_kn_N_per_m."""
+    section, _, name = key.rpartition(".")
+    return ("wall_" + name) if section == "walls" else name
+
+
+def log_scaled_columns(sweep_dir):
+    """The table columns the sweep moved on a log scale, from its resolved.json (the sweep job
+    with defaults filled in: parameters[].scale). Empty when the file is absent."""
+    path = os.path.join(sweep_dir, "resolved.json")
+    if not os.path.isfile(path):
+        return set()
+    try:
+        with open(path, encoding="utf-8") as f:
+            parameters = json.load(f).get("parameters", [])
+    except (OSError, ValueError, AttributeError) as e:
+        raise common.InputError("%s: cannot read the sweep's parameters: %s" % (path, e))
+    return {column_of_key(p["key"]) for p in parameters
+            if isinstance(p, dict) and isinstance(p.get("key"), str) and p.get("scale") == "log"}
+
+
+def compact_number(value, _position=None):
+    """A tick label: 0.45, 120, 6x10^4 (mathtext) for |value| >= 1e4 or < 1e-3."""
+    if value == 0 or not math.isfinite(value):
+        return "0" if value == 0 else ""
+    exponent = int(math.floor(math.log10(abs(value)) + 1e-9))
+    if -3 <= exponent < 4:
+        return "%g" % float("%.3g" % value)
+    mantissa = float("%.2g" % (value / 10.0 ** exponent))
+    if mantissa == 1:
+        return r"$10^{%d}$" % exponent
+    return r"$%g\times10^{%d}$" % (mantissa, exponent)
+
+
+def style_parameter_axis(ax, values, log):
+    """At most four compact x ticks; a log axis (ticks at the swept values when few) if `log`."""
+    if log:
+        ax.set_xscale("log")
+        distinct = sorted(set(float(v) for v in values if math.isfinite(v) and v > 0))
+        if 0 < len(distinct) <= 4:
+            ax.xaxis.set_major_locator(FixedLocator(distinct))
+        else:
+            ax.xaxis.set_major_locator(LogLocator(numticks=4))
+        ax.xaxis.set_minor_formatter(NullFormatter())
+    else:
+        ax.xaxis.set_major_locator(MaxNLocator(nbins=4, steps=[1, 2, 2.5, 5, 10]))
+    ax.xaxis.set_major_formatter(FuncFormatter(compact_number))
 
 
 def split_columns(table, sensitivity=None):
@@ -201,16 +256,19 @@ def plot_scatter(sweep_dir, out, responses=()):
         colours = [common.pressure_colour(p) for p in table.column("confining_kPa")]
     else:
         colours = "#1f77b4"
+    log_columns = log_scaled_columns(sweep_dir)
     for i, response in enumerate(chosen):
         y = table.column(response)
         for j, param in enumerate(params):
             ax = axes[i][j]
-            ax.scatter(table.column(param), y, c=colours, s=18, edgecolors="black",
-                       linewidths=0.4)
+            x = table.column(param)
+            ax.scatter(x, y, c=colours, s=18, edgecolors="black", linewidths=0.4)
+            style_parameter_axis(ax, x, param in log_columns)
             ax.grid(True, color="0.9", linewidth=0.6)
             ax.tick_params(labelsize=7)
             if i == nrows - 1:
-                ax.set_xlabel(common.axis_label(param), fontsize=8)
+                ax.set_xlabel(common.axis_label(param) + (", log scale" if param in log_columns
+                                                          else ""), fontsize=8)
             if j == 0:
                 ax.set_ylabel(common.axis_label(response), fontsize=8)
     fig.suptitle("Sweep responses against parameters (%d points)%s" % (

@@ -6,8 +6,8 @@
 Runs every script headless (a subprocess without a display) on the synthetic fixtures in
 tests/data/runs/ and checks that it writes a non-empty PNG; the variants (other inputs, options,
 errors) call each script's main() in-process, which is the same code without the interpreter
-start-up, to keep the suite fast; that report.py writes an HTML page whose images exist
-beside it; that a missing or wrong input gives a one-line error and exit code 2 (no traceback); that
+start-up, to keep the suite fast; that report.py writes one self-contained HTML page (its
+figures embedded, nothing written beside it) and reports each kind of folder as what it is; that a missing or wrong input gives a one-line error and exit code 2 (no traceback); that
 lab overlays are labelled as lab data and simulated curves never are; and that the committed
 fixtures equal a fresh run of tests/scripts/make_fixtures.py. Nothing is written into the source
 tree: outputs go to a temporary folder (bytecode writing is off).
@@ -15,6 +15,7 @@ tree: outputs go to a temporary folder (bytecode writing is off).
 unittest from the standard library; needs Debian's python3-matplotlib (run with /usr/bin/python3).
 """
 
+import base64
 import contextlib
 import filecmp
 import html.parser
@@ -176,6 +177,17 @@ class PlotTestCase(unittest.TestCase):
             if tag in ("link", "script") and (attrs.get("href") or attrs.get("src")):
                 self.external.append(attrs.get("href") or attrs.get("src"))
 
+    def assert_embedded_png(self, src):
+        """An <img src> that is a PNG data URI of a drawn figure."""
+        prefix = "data:image/png;base64,"
+        self.assertTrue(src.startswith(prefix), "not an embedded PNG: %s" % src[:60])
+        data = base64.b64decode(src[len(prefix):], validate=True)
+        self.assertEqual(data[:8], PNG_SIGNATURE)
+        self.assertGreater(len(data), MIN_PNG_BYTES)
+        width, height = struct.unpack(">II", data[16:24])
+        self.assertGreaterEqual(width, 600)
+        self.assertGreaterEqual(height, 400)
+
     def check_report(self, folder, expected_images, *texts, extra=()):
         out = self.out("page/report.html")
         result = self.call("report", folder, "--out", out, *extra)
@@ -186,10 +198,11 @@ class PlotTestCase(unittest.TestCase):
         parser = self.Images()
         parser.feed(page)
         self.assertEqual(parser.external, [], "the page must be self-contained")
-        self.assertEqual(len(parser.images), expected_images, parser.images)
+        self.assertEqual(len(parser.images), expected_images, [i[:40] for i in parser.images])
         for src in parser.images:
-            self.assertEqual(os.path.dirname(src), "", "PNG beside the page: %s" % src)
-            self.assert_png(os.path.join(os.path.dirname(out), src))
+            self.assert_embedded_png(src)
+        self.assertEqual(os.listdir(os.path.dirname(out)), ["report.html"],
+                         "nothing but the page is written")
         for text in texts:
             self.assertIn(text, page)
         return page
@@ -222,9 +235,8 @@ class CommandLineTest(PlotTestCase):
             with self.subTest(script=name):
                 self.assert_ok(result)
                 if name == "report":
-                    self.assertTrue(os.path.isfile(args[-1]))
-                    self.assert_png(os.path.join(os.path.dirname(args[-1]),
-                                                 "report_deviator.png"))
+                    with open(args[-1], encoding="utf-8") as f:
+                        self.assertIn('src="data:image/png;base64,', f.read())
                 else:
                     self.assert_png(args[-1])
                     self.assertEqual(result.stdout.strip(), args[-1])
@@ -500,7 +512,128 @@ class ReportTest(PlotTestCase):
         shutil.copytree(SWEEP_OAT, copy)
         self.assert_ok(self.call("report", copy))
         self.assertTrue(os.path.isfile(os.path.join(copy, "report.html")))
-        self.assert_png(os.path.join(copy, "report_sweep_tornado.png"))
+        self.assertEqual(sorted(os.listdir(copy)), ["report.html", "sensitivity.csv",
+                                                    "table.csv"])
+
+    def test_calibration_with_identifiability_is_not_a_sweep(self):
+        # A real calibration folder also holds calibration.json and the identifiability
+        # sensitivity.csv (one row per output); the sweep section must not read it.
+        folder = copy_calibration(self.out("calibration"))
+        with open(os.path.join(folder, "sensitivity.csv"), "w") as f:
+            f.write("output,friction,kn_N_per_m\n"
+                    "fundao_TX-18:peak_kPa,0.29,-0.0074\nfundao_TX-18:modulus_MPa,0.91,9.7\n")
+        with open(os.path.join(folder, "calibration.json"), "w") as f:
+            f.write('{"status": "converged", "complete": true, "best_objective": 0.0123,'
+                    ' "parameters": {"friction": {"value": 0.47, "lower": 0.3, "upper": 1.5,'
+                    ' "identifiable": false, "flags": ["uncertain"]}}}\n')
+        page = self.check_report(folder, 2, "Identifiability", "fundao_TX-18:modulus_MPa",
+                                 "Result (calibration.json)", "uncertain")
+        self.assertNotIn("Sensitivity sweep", page)
+        self.assertIn("(calibration)</title>", page)
+
+
+def copy_calibration(folder):
+    """The calibration fixture copied to `folder`, its repository-relative lab paths made
+    absolute so that the copy outside the tree still finds them."""
+    shutil.copytree(CALIBRATION, folder)
+    conditions = os.path.join(folder, "conditions.csv")
+    with open(conditions) as f:
+        text = f.read()
+    with open(conditions, "w") as f:
+        f.write(text.replace("data/lab/", os.path.join(REPO, "data", "lab") + os.sep))
+    return folder
+
+
+class FigureContentTest(PlotTestCase):
+    """What a figure says, read from the matplotlib figure before it is saved."""
+
+    def figure_of(self, plot, *args):
+        import common
+
+        figures = []
+        original = common.save_figure
+
+        def keep(fig, out, **kwargs):
+            fig.canvas.draw()  # lays out the tick labels, so their extents are final
+            figures.append(fig)
+            return original(fig, out, **kwargs)
+
+        common.save_figure = keep
+        stderr = io.StringIO()
+        try:
+            with contextlib.redirect_stderr(stderr):
+                plot(*args)
+        finally:
+            common.save_figure = original
+        self.assertEqual(len(figures), 1)
+        return figures[0], stderr.getvalue()
+
+    def assert_tick_labels_apart(self, ax):
+        renderer = ax.figure.canvas.get_renderer()
+        boxes = [t.get_window_extent(renderer) for t in ax.get_xticklabels()
+                 if t.get_visible() and t.get_text()]
+        boxes.sort(key=lambda b: b.x0)
+        for left, right in zip(boxes, boxes[1:]):
+            self.assertLess(left.x1, right.x0, "x tick labels overlap")
+
+    def test_mohr_coulomb_on_one_pressure_says_why_there_is_no_line(self):
+        import mohr_coulomb
+
+        fig, stderr = self.figure_of(mohr_coulomb.plot, [UNDRAINED], self.out("mc.png"))
+        why = "only one confining pressure (100 kPa): a Mohr-Coulomb line needs peaks at two " \
+              "or more"
+        self.assertIn(why, [t.get_text() for ax in fig.axes for t in ax.texts])
+        self.assertIn(why, stderr)
+        self.assertEqual(len(fig.axes[0].lines), 1, "one peak marker and no line")
+        # With several pressures: a line and no such note.
+        fig, stderr = self.figure_of(mohr_coulomb.plot, [DRAINED], self.out("mc3.png"))
+        self.assertEqual(stderr, "")
+        self.assertFalse(any("only one" in t.get_text() for ax in fig.axes for t in ax.texts))
+
+    def assert_ticks_readable(self, ax):
+        """At most 5 x tick labels, apart from each other, and no offset text ("1e6" under
+        the axis, which runs into the next panel)."""
+        labels = [t for t in ax.get_xticklabels() if t.get_visible() and t.get_text()]
+        self.assertLessEqual(len(labels), 5, [t.get_text() for t in labels])
+        self.assertEqual(ax.xaxis.get_offset_text().get_text(), "", ax.get_xlabel())
+        self.assert_tick_labels_apart(ax)
+
+    def test_sweep_scatter_uses_the_sweep_scale_and_keeps_ticks_apart(self):
+        import sweep
+
+        # The committed fixture (no resolved.json): linear axes.
+        fig, _ = self.figure_of(sweep.plot, SWEEP_OAT, self.out("linear.png"), "scatter")
+        bottom = [ax for ax in fig.axes if ax.get_xlabel()]
+        self.assertEqual([ax.get_xscale() for ax in bottom], ["linear"] * 3)
+        for ax in bottom:
+            self.assert_ticks_readable(ax)
+        # Four parameters, kn over two and a half decades (synthetic numbers), moved on a log
+        # scale as resolved.json records it.
+        folder = self.out("log_sweep")
+        os.makedirs(folder)
+        with open(os.path.join(folder, "table.csv"), "w") as f:
+            f.write("point,friction,kn_N_per_m,kn_over_ks,porosity,peak_deviator_kPa,E50_MPa,"
+                    "status,message\n")
+            for k, row in enumerate([(0.5, 60000, 1.5, 0.4, 210, 10.5), (0.4, 60000, 1.5, 0.4,
+                                     185, 9.2), (0.5, 3000, 1.5, 0.4, 200, 7.1),
+                                     (0.5, 1000000, 1.5, 0.4, 221, 14.0),
+                                     (0.5, 60000, 2.0, 0.42, 204, 9.9)]):
+                f.write("%d,%s,completed,\n" % (k, ",".join(str(v) for v in row)))
+        for log in (False, True):
+            with open(os.path.join(folder, "resolved.json"), "w") as f:
+                f.write('{"parameters": [{"key": "contact.kn_N_per_m", "scale": "%s"}]}\n'
+                        % ("log" if log else "linear"))
+            fig, _ = self.figure_of(sweep.plot, folder, self.out("log%s.png" % log), "scatter")
+            bottom = {ax.get_xlabel(): ax for ax in fig.axes if ax.get_xlabel()}
+            kn = "kn (N/m), log scale" if log else "kn (N/m)"
+            self.assertEqual({label: ax.get_xscale() for label, ax in bottom.items()},
+                             {"friction (-)": "linear", kn: "log" if log else "linear",
+                              "kn over ks (-)": "linear", "porosity (-)": "linear"})
+            for ax in bottom.values():
+                self.assert_ticks_readable(ax)
+        self.assertEqual(sweep.column_of_key("walls.kn_N_per_m"), "wall_kn_N_per_m")
+        self.assertEqual(sweep.compact_number(60000.0), r"$6\times10^{4}$")
+        self.assertEqual(sweep.compact_number(0.45), "0.45")
 
 
 class InputErrorTest(PlotTestCase):
