@@ -11,7 +11,6 @@
 // progress keeps its curve so far, status "stopped").
 #include <unistd.h>
 
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <optional>
@@ -23,6 +22,7 @@
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
+#include "calibrate/commands/run_progress.h"
 #include "calibrate/config.h"
 #include "calibrate/fields_output.h"
 #include "calibrate/packing_output.h"
@@ -36,106 +36,6 @@ namespace {
 constexpr int kExitCompleted = 0;
 constexpr int kExitRunFailed = 1;
 // A stop request exits InterruptGuard::ExitCode(): 128 + the signal.
-
-using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-std::string Duration(double seconds) {
-  char text[32];
-  if (seconds < 0.0 || !(seconds < 1e7)) return "--";
-  const long s = static_cast<long>(seconds + 0.5);
-  if (s >= 3600) {
-    std::snprintf(text, sizeof text, "%ldh%02ldm", s / 3600, (s / 60) % 60);
-  } else if (s >= 60) {
-    std::snprintf(text, sizeof text, "%ldm%02lds", s / 60, s % 60);
-  } else {
-    std::snprintf(text, sizeof text, "%lds", s);
-  }
-  return text;
-}
-
-// The progress line on stderr, rewritten in place with \r, at most a few times a second. Silent
-// unless enabled (stderr is a terminal and --quiet was not given).
-class ProgressLine {
- public:
-  ProgressLine(bool enabled, std::size_t runs) : enabled_(enabled), runs_(runs) {}
-
-  void StartRun(std::size_t index, double confining_kPa) {
-    index_ = index;
-    confining_kPa_ = confining_kPa;
-    run_start_ = Clock::now();
-    shear_start_.reset();
-    Show(Prefix() + "generating the sample");
-  }
-
-  void Update(const kernel::TriaxialProgress& p) {
-    if (!enabled_) return;
-    // The shear stage's rate is measured from its first report (time and fraction done).
-    if (p.stage == "shearing" && !shear_start_) {
-      shear_start_ = Clock::now();
-      shear_start_fraction_ = p.fraction_done;
-    }
-    if (SecondsSince(last_shown_) < kRefreshSeconds) return;
-    char text[160];
-    if (p.stage == "shearing") {
-      // ETA: that rate for the rest of this run; each later run as long as this one.
-      const double f = p.fraction_done;
-      const double df = f - shear_start_fraction_;
-      double eta = -1.0;
-      if (df > 0.005) {
-        const double shear_left = SecondsSince(*shear_start_) * (1.0 - f) / df;
-        const double run_total = SecondsSince(run_start_) + shear_left;
-        eta = shear_left + static_cast<double>(runs_ - index_ - 1) * run_total;
-      }
-      std::snprintf(text, sizeof text, "shearing  %.2f / %.4g %%  q %.1f kPa  ETA %s",
-                    100.0 * p.axial_strain, 100.0 * p.target_strain, p.deviator / 1000.0,
-                    Duration(eta).c_str());
-    } else {
-      std::snprintf(text, sizeof text, "%s  step %ld  ETA --", p.stage.c_str(), p.step);
-    }
-    Show(Prefix() + text);
-  }
-
-  // Clears the line so that what follows starts at column 0.
-  void Clear() {
-    if (!enabled_ || width_ == 0) return;
-    std::fprintf(stderr, "\r%*s\r", static_cast<int>(width_), "");
-    std::fflush(stderr);
-    width_ = 0;
-  }
-
- private:
-  static constexpr double kRefreshSeconds = 0.2;
-
-  std::string Prefix() const {
-    char text[64];
-    std::snprintf(text, sizeof text, "[%zu/%zu %g kPa] ", index_ + 1, runs_, confining_kPa_);
-    return text;
-  }
-
-  void Show(const std::string& line) {
-    if (!enabled_) return;
-    // Pad with spaces over the previous, longer line.
-    const int pad = width_ > line.size() ? static_cast<int>(width_ - line.size()) : 0;
-    std::fprintf(stderr, "\r%s%*s", line.c_str(), pad, "");
-    std::fflush(stderr);
-    width_ = line.size();
-    last_shown_ = Clock::now();
-  }
-
-  bool enabled_;
-  std::size_t runs_;
-  std::size_t index_ = 0;
-  double confining_kPa_ = 0.0;
-  std::size_t width_ = 0;
-  Clock::time_point run_start_;
-  std::optional<Clock::time_point> shear_start_;
-  double shear_start_fraction_ = 0.0;
-  Clock::time_point last_shown_;
-};
 
 // Refuses an --out that is a file or a non-empty directory (outputs of two runs must not mix),
 // before anything is written.
@@ -254,7 +154,10 @@ int RunRunCommand(const std::vector<std::string>& args) {
                                                  options[i].snapshot_strains, config.field_formats);
   }
   const kernel::Drainage drainage = config.base.drainage;
-  ProgressLine progress(!quiet && ::isatty(::fileno(stderr)), runs);
+  RunProgress progress(quiet                        ? RunProgress::Mode::kSilent
+                       : ::isatty(::fileno(stderr)) ? RunProgress::Mode::kTerminal
+                                                    : RunProgress::Mode::kLog,
+                       runs);
   InterruptGuard interrupt;
   std::vector<PeakRow> rows;
   std::vector<kernel::TriaxialResult> results;
@@ -283,7 +186,7 @@ int RunRunCommand(const std::vector<std::string>& args) {
       }
       throw ConfigError(job_path + ": " + kernel_error.what());
     }
-    progress.Clear();
+    progress.EndRun();
     if (InterruptGuard::StopRequested() && result.status != kernel::TriaxialStatus::kCompleted) {
       // The kernel may report a stop outside shearing as another status (the consolidation loop
       // returns "did not converge" when the observer says stop); the command knows better.

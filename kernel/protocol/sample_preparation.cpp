@@ -246,7 +246,9 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       compaction_start = std::make_shared<const Packing>(std::move(made.packing));
     }
   }
+  int attempts_started = 0;
   auto attempt = [&](double mu) {
+    if (start.on_attempt) start.on_attempt(++attempts_started, mu);
     Trial t = MakeWithFriction(sample, engine_options, contact, wall, confining_stress, servo, mu,
                                compaction_start.get(), keep_going);
     out.total_steps += t.steps;

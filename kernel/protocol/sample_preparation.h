@@ -95,6 +95,9 @@ struct PreparationStart {
   // takes the model's shift from it instead of porosity_shift. The same contacts start from
   // its very friction, and so make its very packing again.
   std::optional<EarlierPreparation> earlier;
+  // Told the number (1, 2, ...) and the preparation friction of each attempt of the density
+  // search as it starts; may be empty. Only for progress reports: nothing prepared depends on it.
+  std::function<void(int attempt, double friction)> on_attempt;
 };
 
 // The normal stiffness, N/m, the porosity model reads for `contact`: its secant at the force

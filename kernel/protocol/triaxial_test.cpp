@@ -74,11 +74,15 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   double shear_start_time_s = -1.0;  // set when shearing starts
   const double sigma_c = options.confining_stress;
 
+  int preparation_attempt = 0;
+  double preparation_friction = 0.0;
   auto progress = [&](const char* stage, long step, double strain, double deviator,
                       double fraction) {
     if (!observer) return true;
     TriaxialProgress p;
     p.stage = stage;
+    p.preparation_attempt = preparation_attempt;
+    p.preparation_friction = preparation_friction;
     p.step = step;
     p.axial_strain = strain;
     p.target_strain = options.axial_strain_end;
@@ -107,9 +111,17 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   std::shared_ptr<const Packing> packing = options.packing;
   if (!packing) {
     long prepared_steps = 0;
+    PreparationStart start = options.preparation_start;
+    start.on_attempt = [&](int attempt, double friction) {
+      preparation_attempt = attempt;
+      preparation_friction = friction;
+      if (options.preparation_start.on_attempt) {
+        options.preparation_start.on_attempt(attempt, friction);
+      }
+    };
     const PreparedSample prepared =
         PrepareSample(options.sample, options.engine, options.contact.linear, options.wall_contact,
-                      sigma_c, options.servo, options.preparation_start,
+                      sigma_c, options.servo, start,
                       [&]() { return progress("preparation", ++prepared_steps, 0.0, 0.0, 0.0); });
     result.preparation_attempts = prepared.attempts;
     result.generation_steps = prepared.total_steps;

@@ -128,6 +128,10 @@ struct TriaxialProgress {
   double target_strain = 0.0;
   double deviator = 0.0;    // Pa
   double fraction_done = 0.0;  // of the whole test, for an ETA
+  // Stage "preparation": the density search's attempt under way (1, 2, ...) and its
+  // preparation friction; 0 before the first (the compaction's shared start).
+  int preparation_attempt = 0;
+  double preparation_friction = 0.0;
 };
 
 struct TriaxialResult {

@@ -115,16 +115,26 @@ TEST_CASE("triaxcal run: a tiny two-pressure job writes every output and no temp
   const Outcome o = RunTriaxcal(dir, "run " + job + " --out " + out.string());
   INFO(o.err);
   REQUIRE(o.exit_code == 0);
-  // Not a terminal: no progress line. The tiny sample's 4 mm sphere reaches into the wall
+  // Not a terminal: plain progress lines (at least the first report of each run,
+  // calibrate/commands/run_progress.h), no \r. The tiny sample's 4 mm sphere reaches into the wall
   // layer, which each run says once, and nothing else is written to stderr.
+  CHECK(o.err.find('\r') == std::string::npos);
   std::istringstream err_lines(o.err);
   int warnings = 0;
+  bool first_reported = false, second_reported = false;
   for (std::string line; std::getline(err_lines, line);) {
+    if (line.rfind("triaxcal run: [", 0) == 0) {
+      first_reported |= line.find("] [1/2 100 kPa] preparing the sample (") != std::string::npos;
+      second_reported |= line.find("] [2/2 200 kPa] preparing the sample (") != std::string::npos;
+      continue;
+    }
     CHECK_THAT(line, Catch::StartsWith("triaxcal run: warning (") &&
                          Catch::Contains("the measurement sphere (radius 4 mm) comes within"));
     ++warnings;
   }
   CHECK(warnings == 2);
+  CHECK(first_reported);
+  CHECK(second_reported);
   CHECK_THAT(o.out, Catch::Contains("Mohr-Coulomb of the peaks"));
   for (const char* file : {"resolved.json", "peaks.csv", "mohr_coulomb.json",
                            "confining_100kPa/curve.csv", "confining_100kPa/summary.json",
