@@ -1,6 +1,7 @@
 #include "calibrate/lab_import.h"
 
 #include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <filesystem>
@@ -8,6 +9,7 @@
 #include <utility>
 
 #include "calibrate/input_file.h"
+#include "calibrate/sha256.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -353,9 +355,8 @@ LabTest ImportLabTest(const LabImportSpec& spec, const std::string& source_text,
   if (!spec.specimen_preparation.empty()) test.specimen_preparation = spec.specimen_preparation;
   test.source = OrDefault(spec.source, kPrivateNotStated);
   test.source_file = source_name;
-  // A checksum would need a hash the project does not carry; the file name and the conversion
-  // notes below say which file and which columns the curve came from.
-  test.source_sha256 = "not computed by triaxcal import-lab";
+  // Of the bytes read, so that the raw file a curve came from can be told from another.
+  test.source_sha256 = Sha256Hex(source_text);
   test.licence = OrDefault(spec.licence, kPrivateNotStated);
   test.attribution = OrDefault(spec.attribution, kPrivateNotStated);
   for (const std::string& note : spec.notes) test.notes.push_back(note);

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "calibrate/lab_data.h"
+#include "calibrate/sha256.h"
 #include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {
@@ -79,6 +80,7 @@ TEST_CASE("triaxcal import-lab: a CSV in MPa and fractions loads in kPa and perc
   CHECK(test.licence == kPrivateNotStated);
   CHECK(test.source == kPrivateNotStated);
   CHECK(test.source_file == "export.csv");
+  CHECK(test.source_sha256 == Sha256Hex(kDrainedMpaFractionCsv));
   CHECK(test.columns.at("deviator_kPa") ==
         "column 'q (MPa)' of export.csv (MPa), MPa x 1000 = kPa");
   CHECK_NOTHROW(LoadLabTest(out + "/CID-100.json", LabMetadataKeys::kComplete));
@@ -264,6 +266,17 @@ TEST_CASE("triaxcal import-lab: a calibration job fits an imported test",
   REQUIRE(o.exit_code == 0);
   CHECK_THAT(ReadText(out + "/conditions.csv"), Catch::Contains("private_CID-100"));
   CHECK(fs::exists(fs::path(out) / "fit" / "private_CID-100" / "curve.csv"));
+}
+
+TEST_CASE("SHA-256 of the import's source file matches the standard's test vectors",
+          "[calibrate][import_lab]") {
+  CHECK(Sha256Hex("") == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  CHECK(Sha256Hex("abc") == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  // Two blocks: the padding spills into a second one.
+  CHECK(Sha256Hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq") ==
+        "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  CHECK(Sha256Hex(std::string(1000000, 'a')) ==
+        "cdc76e5c9914fb9281a1c7e284d73e67f1809a48a497200e046d39ccc7112cd0");
 }
 
 }  // namespace
