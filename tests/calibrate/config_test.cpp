@@ -406,7 +406,8 @@ TEST_CASE("job files: invalid JSON, repeated keys and missing files are errors w
 
 TEST_CASE("every shipped job file parses", "[calibrate][config]") {
   int files = 0, batch_runs = 0;
-  for (const char* folder : {"/experiments", "/experiments/paper", "/experiments/paper/reproduce"}) {
+  for (const char* folder :
+       {"/experiments", "/experiments/paper", "/experiments/paper/reproduce"}) {
     for (const auto& entry : std::filesystem::directory_iterator(kSourceDir + folder)) {
       if (entry.path().extension() != ".json") continue;
       INFO(entry.path().string());
@@ -416,7 +417,8 @@ TEST_CASE("every shipped job file parses", "[calibrate][config]") {
         // A batch (experiments/paper/reproduce.json): its run jobs must exist and parse.
         for (const nlohmann::json& job : doc["jobs"]) {
           if (job["kind"] != "run") continue;
-          const std::filesystem::path run = entry.path().parent_path() / job["job"].get<std::string>();
+          const std::filesystem::path run =
+              entry.path().parent_path() / job["job"].get<std::string>();
           INFO(run.string());
           CHECK_NOTHROW(LoadRunConfig(run.string()));
           ++batch_runs;
