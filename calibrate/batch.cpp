@@ -46,7 +46,10 @@ constexpr int kExitTerminated = 143;   // 128 + SIGTERM
 constexpr int kExitHangUp = 129;       // 128 + SIGHUP
 
 bool ValidName(const std::string& name) {
-  if (name.empty() || name[0] == '.' || name == "batch_summary.csv") return false;
+  if (name.empty() || name[0] == '.' || name == "batch_summary.csv" ||
+      name.size() > kMaxNameLength) {
+    return false;
+  }
   for (const char c : name) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
                     c == '.' || c == '_' || c == '-';
@@ -239,11 +242,14 @@ const char* BatchJobKindName(BatchJobKind kind) {
 std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& list_dir) {
   const ConfigSection top(&document, "", kTopKeys);
   const json* jobs = top.Find("jobs");
-  if (jobs == nullptr || !jobs->is_array() || jobs->empty()) {
+  // The names are compared pairwise for repeats; 10,000 jobs are years of runs.
+  constexpr std::size_t kMaxBatchJobs = 10000;
+  if (jobs == nullptr || !jobs->is_array() || jobs->empty() || jobs->size() > kMaxBatchJobs) {
     throw ConfigError(
         "jobs" +
         (jobs == nullptr ? std::string(": required") : " = " + CutForMessage(jobs->dump())) +
-        ": must be a non-empty list of {\"kind\", \"job\"} objects");
+        ": must be a list of 1 to " + std::to_string(kMaxBatchJobs) +
+        " {\"kind\", \"job\"} objects");
   }
   std::vector<BatchJob> out;
   for (std::size_t i = 0; i < jobs->size(); ++i) {
@@ -274,8 +280,8 @@ std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& li
     job.name = s.String("name", fs::path(path).stem().string());
     if (!ValidName(job.name)) {
       ConfigSection::FailValue(s.KeyPath("name"), job.name,
-                               "must be a folder name of letters, digits, '.', '_' and '-' not "
-                               "starting with '.'" +
+                               "must be a folder name of 1 to " + std::to_string(kMaxNameLength) +
+                                   " letters, digits, '.', '_' and '-' not starting with '.'" +
                                    std::string(s.Has("name") ? ""
                                                              : " (give one: the job file's "
                                                                "stem is not)"));

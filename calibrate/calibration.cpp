@@ -946,6 +946,12 @@ CalibrationResult Calibration::Run() {
     for (const ConditionSpec& c : job_.conditions) {
       result.reference_tests.push_back(c.lab);
       result.reference_metadata_paths.push_back(c.lab_metadata_path);
+      // A unit the magnitudes suggest (LabUnitWarnings): said when the run starts and kept in
+      // calibration.json's notes, where the fit's result is read.
+      for (const std::string& warning : c.lab.warnings) {
+        Log("warning: condition '" + c.name + "': " + warning);
+        result.notes.push_back("lab data of condition '" + c.name + "': " + warning);
+      }
     }
   }
   for (std::size_t c = 0; c < job_.conditions.size(); ++c) {

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "calibrate/input_file.h"
+#include "calibrate/objective.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -93,7 +94,7 @@ std::string ReadText(const std::string& path, const std::string& what) {
 }
 
 bool ValidName(const std::string& name) {
-  if (name.empty() || name == "." || name == "..") return false;
+  if (name.empty() || name == "." || name == ".." || name.size() > kMaxNameLength) return false;
   for (const char c : name) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
                     c == '_' || c == '-' || c == '.';
@@ -111,8 +112,8 @@ std::string RequireName(const ConfigSection& s, const std::string& key,
   const std::string name = value == nullptr ? default_name : value->get<std::string>();
   if (!ValidName(name)) {
     ConfigSection::FailValue(s.KeyPath(key), json(name),
-                             "must be a non-empty name of letters, digits, '_', '-' and '.' (it "
-                             "names an output folder)");
+                             "must be a name of 1 to " + std::to_string(kMaxNameLength) +
+                                 " letters, digits, '_', '-' and '.' (it names an output folder)");
   }
   return name;
 }
@@ -293,9 +294,10 @@ void ParseIdentifiability(const ConfigSection& s, const std::vector<std::uint64_
       if (!is_taken(seed)) o->scatter_seeds.push_back(seed);
     }
   } else {
-    if (!seeds->is_array()) {
+    if (!seeds->is_array() || seeds->size() > kMaxPackingSeeds) {
       ConfigSection::FailValue(s.KeyPath("scatter_seeds"), *seeds,
-                               "must be a list of packing seeds ([] = no scatter estimate)");
+                               "must be a list of at most " + std::to_string(kMaxPackingSeeds) +
+                                   " packing seeds ([] = no scatter estimate)");
     }
     for (std::size_t i = 0; i < seeds->size(); ++i) {
       const std::string key = s.KeyPath("scatter_seeds") + "[" + std::to_string(i) + "]";
@@ -530,9 +532,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     job.densities.push_back({"default", specs.size()});
     specs.push_back(spec);
   } else {
-    if (!densities->is_array() || densities->empty()) {
+    if (!densities->is_array() || densities->empty() || densities->size() > kMaxRunsInAList) {
       ConfigSection::FailValue("densities", *densities,
-                               "must be a non-empty list of {\"name\", \"porosity\"}");
+                               "must be a list of 1 to " + std::to_string(kMaxRunsInAList) +
+                                   " {\"name\", \"porosity\"}");
     }
     for (std::size_t i = 0; i < densities->size(); ++i) {
       const std::string key = "densities[" + std::to_string(i) + "]";
@@ -578,8 +581,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   job.reference = synthetic != nullptr ? ReferenceKind::kSynthetic : ReferenceKind::kLab;
   const json* conditions = top.Find("conditions");
   if (conditions == nullptr) throw ConfigError("conditions: required (a non-empty list)");
-  if (!conditions->is_array() || conditions->empty()) {
-    ConfigSection::FailValue("conditions", *conditions, "must be a non-empty list of conditions");
+  if (!conditions->is_array() || conditions->empty() || conditions->size() > kMaxRunsInAList) {
+    ConfigSection::FailValue("conditions", *conditions,
+                             "must be a list of 1 to " + std::to_string(kMaxRunsInAList) +
+                                 " conditions (each one run per evaluation)");
   }
   json resolved_conditions = json::array();
   std::set<std::string> names;
@@ -627,7 +632,7 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     } else {
       if (!c.Has("confining_kPa")) throw ConfigError(c.KeyPath("confining_kPa") + ": required");
       const double kpa = c.Number("confining_kPa", 0.0);
-      RequirePositive(c.KeyPath("confining_kPa"), kpa);
+      RequireWithin(c.KeyPath("confining_kPa"), kpa, kConfiningRangeKPa);
       condition.confining_stress = kpa * 1000.0;
       condition.drainage = ParseDrainage(c, "drainage");
       char text[64];
@@ -667,6 +672,12 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
           throw ConfigError(c.KeyPath(variable) + ": required by the density_map");
         }
         condition.density_variable = c.Number(variable, 0.0);
+        // The ranges density_map.reference takes.
+        if (variable == kVoidRatio) {
+          RequireInRange(c.KeyPath(variable), condition.density_variable, 0.05, 5.0);
+        } else {
+          RequireInRange(c.KeyPath(variable), condition.density_variable, -50.0, 150.0);
+        }
         resolved_condition[variable] = condition.density_variable;
       }
       condition.density = 0;
@@ -857,6 +868,19 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     } catch (const ConfigError& error) {
       throw ConfigError("conditions[" + std::to_string(i) + "] (" + job.conditions[i].name +
                         "): the kernel rejects its options: " + error.what());
+    }
+  }
+
+  // A lab condition's reference curve, peak and modulus, made now as the calibration will make
+  // them, so that a lab curve the objective cannot use (no positive peak, too short for the
+  // modulus) is refused before anything is written.
+  for (std::size_t i = 0; i < job.conditions.size() && job.reference == ReferenceKind::kLab; ++i) {
+    const ConditionSpec& condition = job.conditions[i];
+    try {
+      MakeReferenceCurve(condition.lab, condition.axial_strain_end * 100.0, job.objective,
+                         condition.name);
+    } catch (const ConfigError& error) {
+      throw ConfigError("conditions[" + std::to_string(i) + "].lab_metadata: " + error.what());
     }
   }
 

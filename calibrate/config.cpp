@@ -213,9 +213,11 @@ void ParsePackingSource(const Section& s, RunConfig* config) {
       if (!w.Has(key)) throw ConfigError(w.KeyPath(key) + ": required in " + w.path());
     }
     const double radius_mm = w.Number("lateral_radius_mm", 0.0);
-    RequirePositive(w.KeyPath("lateral_radius_mm"), radius_mm);
+    RequireWithin(w.KeyPath("lateral_radius_mm"), radius_mm, kLengthRangeMm);
     const double bottom_mm = w.Number("bottom_z_mm", 0.0);
     const double top_mm = w.Number("top_z_mm", 0.0);
+    RequireInRange(w.KeyPath("bottom_z_mm"), bottom_mm, -kLengthRangeMm.hi, kLengthRangeMm.hi);
+    RequireInRange(w.KeyPath("top_z_mm"), top_mm, -kLengthRangeMm.hi, kLengthRangeMm.hi);
     if (!(top_mm > bottom_mm)) {
       Fail(w.KeyPath("top_z_mm"), top_mm,
            "must be > " + w.KeyPath("bottom_z_mm") + " = " + FormatValue(bottom_mm));
@@ -240,9 +242,9 @@ void ParseSample(const Section& s, RunConfig* config) {
   const double height_mm = s.Number("height_mm", MetresToMillimetres(d.height));
   const double radius_min_mm = s.Number("radius_min_mm", MetresToMillimetres(d.radius_min));
   const double radius_max_mm = s.Number("radius_max_mm", MetresToMillimetres(d.radius_max));
-  RequirePositive(s.KeyPath("diameter_mm"), diameter_mm);
-  RequirePositive(s.KeyPath("height_mm"), height_mm);
-  RequirePositive(s.KeyPath("radius_min_mm"), radius_min_mm);
+  RequireWithin(s.KeyPath("diameter_mm"), diameter_mm, kLengthRangeMm);
+  RequireWithin(s.KeyPath("height_mm"), height_mm, kLengthRangeMm);
+  RequireWithin(s.KeyPath("radius_min_mm"), radius_min_mm, kLengthRangeMm);
   if (!(radius_max_mm >= radius_min_mm)) {
     Fail(s.KeyPath("radius_max_mm"), radius_max_mm,
          "must be >= " + s.KeyPath("radius_min_mm") + " = " + FormatValue(radius_min_mm));
@@ -258,7 +260,7 @@ void ParseSample(const Section& s, RunConfig* config) {
   o.radius_max = MillimetresToMetres(radius_max_mm);
 
   o.particle_density = s.Number("particle_density_kg_m3", d.particle_density);
-  RequirePositive(s.KeyPath("particle_density_kg_m3"), o.particle_density);
+  RequireWithin(s.KeyPath("particle_density_kg_m3"), o.particle_density, kParticleDensityRangeKgM3);
   o.porosity = s.Number("porosity", d.porosity);
   RequireInRange(s.KeyPath("porosity"), o.porosity, 0.2, 0.9);
   o.porosity_tolerance = s.Number("porosity_tolerance", d.porosity_tolerance);
@@ -311,7 +313,7 @@ void ParseSample(const Section& s, RunConfig* config) {
     if (!friction->is_number()) FailValue(s.KeyPath(friction_key), *friction, friction_rule);
     o.auto_generation_friction = false;
     o.generation_friction = Section::NumberOf(s.KeyPath(friction_key), *friction);
-    RequireNonNegative(s.KeyPath(friction_key), o.generation_friction);
+    RequireWithin(s.KeyPath(friction_key), o.generation_friction, kFrictionRange);
   }
   o.cloud_porosity = s.Number("cloud_porosity", d.cloud_porosity);
   RequireInRange(s.KeyPath("cloud_porosity"), o.cloud_porosity, std::max(0.62, o.porosity), 0.95);
@@ -328,26 +330,27 @@ void ParseSample(const Section& s, RunConfig* config) {
 void ParseLinear(const Section& s, const kernel::LinearContactParams& d,
                  kernel::LinearContactParams* p) {
   p->normal_stiffness = s.Number("kn_N_per_m", d.normal_stiffness);
-  RequirePositive(s.KeyPath("kn_N_per_m"), p->normal_stiffness);
+  RequireWithin(s.KeyPath("kn_N_per_m"), p->normal_stiffness, kNormalStiffnessRangeNPerM);
   const double ratio =
       s.Number("kn_over_ks", StiffnessRatio(d.normal_stiffness, d.shear_stiffness));
-  RequirePositive(s.KeyPath("kn_over_ks"), ratio);
+  RequireWithin(s.KeyPath("kn_over_ks"), ratio, kStiffnessRatioRange);
   p->shear_stiffness = p->normal_stiffness / ratio;
   p->friction = s.Number("friction", d.friction);
-  RequireNonNegative(s.KeyPath("friction"), p->friction);
+  RequireWithin(s.KeyPath("friction"), p->friction, kFrictionRange);
   p->normal_damping_ratio = s.Number("normal_damping_ratio", d.normal_damping_ratio);
   RequireInHalfOpenRange(s.KeyPath("normal_damping_ratio"), p->normal_damping_ratio, 0.0, 1.0);
   p->shear_damping_ratio = s.Number("shear_damping_ratio", d.shear_damping_ratio);
   RequireInHalfOpenRange(s.KeyPath("shear_damping_ratio"), p->shear_damping_ratio, 0.0, 1.0);
   p->rolling_friction = s.Number("rolling_friction", d.rolling_friction);
-  RequireNonNegative(s.KeyPath("rolling_friction"), p->rolling_friction);
+  RequireWithin(s.KeyPath("rolling_friction"), p->rolling_friction, kFrictionRange);
   p->rolling_stiffness_factor = s.Number("rolling_stiffness_factor", d.rolling_stiffness_factor);
-  RequirePositive(s.KeyPath("rolling_stiffness_factor"), p->rolling_stiffness_factor);
+  RequireWithin(s.KeyPath("rolling_stiffness_factor"), p->rolling_stiffness_factor,
+                kRollingStiffnessFactorRange);
   // Hertz-Mindlin's moduli (PFC's hertz: G and nu of the grains), read whatever the model, so
   // that a job switches law by one key.
   p->model = d.model;
   const double g_mpa = s.Number("shear_modulus_MPa", PascalsToMegapascals(d.shear_modulus));
-  RequirePositive(s.KeyPath("shear_modulus_MPa"), g_mpa);
+  RequireWithin(s.KeyPath("shear_modulus_MPa"), g_mpa, kShearModulusRangeMPa);
   p->shear_modulus = MegapascalsToPascals(g_mpa);
   p->poisson_ratio = s.Number("poisson_ratio", d.poisson_ratio);
   RequireInHalfOpenRange(s.KeyPath("poisson_ratio"), p->poisson_ratio, 0.0, 0.5);
@@ -371,9 +374,9 @@ void ParseContact(const Section& s, RunConfig* config) {
   RequireInHalfOpenRange(s.KeyPath("local_damping"), o.engine.local_damping, 0.0, 1.0);
 
   o.contact.bond.tensile = s.Number("bond_tensile_N", d.contact.bond.tensile);
-  RequireNonNegative(s.KeyPath("bond_tensile_N"), o.contact.bond.tensile);
+  RequireWithin(s.KeyPath("bond_tensile_N"), o.contact.bond.tensile, kBondStrengthRangeN);
   o.contact.bond.shear = s.Number("bond_shear_N", o.contact.bond.tensile);
-  RequireNonNegative(s.KeyPath("bond_shear_N"), o.contact.bond.shear);
+  RequireWithin(s.KeyPath("bond_shear_N"), o.contact.bond.shear, kBondStrengthRangeN);
   // Strength 0 means "no bonds"; one strength 0 and the other not would be a bond that breaks at
   // the first touch in one mode, which no job means.
   if ((o.contact.bond.tensile > 0.0) != (o.contact.bond.shear > 0.0)) {
@@ -383,7 +386,14 @@ void ParseContact(const Section& s, RunConfig* config) {
              " (both strengths 0 = no bonds)");
   }
   const double gap_mm = s.Number("bond_gap_mm", MetresToMillimetres(d.bond_gap));
-  RequireNonNegative(s.KeyPath("bond_gap_mm"), gap_mm);
+  // Bonds join spheres closer than the gap: a gap beyond the largest sphere would bond spheres
+  // with others between them, and the bonding search would list every pair of a large sample.
+  const double radius_max_mm = MetresToMillimetres(o.sample.radius_max);
+  if (!(gap_mm >= 0.0 && gap_mm <= radius_max_mm)) {
+    Fail(s.KeyPath("bond_gap_mm"), gap_mm,
+         "must be in [0, " + s.SiblingKeyPath("sample.radius_max_mm") + " = " +
+             FormatValue(radius_max_mm) + "]");
+  }
   o.bond_gap = MillimetresToMetres(gap_mm);
 }
 
@@ -407,7 +417,11 @@ void ParseConfining(const Section& s, RunConfig* config) {
     kpa.push_back(PascalsToKilopascals(kernel::TriaxialOptions().confining_stress));
     names.push_back(name);
   } else if (value->is_array()) {
-    if (value->empty()) FailValue(name, *value, "must be a number or a non-empty list of numbers");
+    if (value->empty() || value->size() > kMaxRunsInAList) {
+      FailValue(name, *value,
+                "must be a number or a list of 1 to " + std::to_string(kMaxRunsInAList) +
+                    " numbers (one run each)");
+    }
     for (std::size_t i = 0; i < value->size(); ++i) {
       names.push_back(name + "[" + std::to_string(i) + "]");
       kpa.push_back(Section::NumberOf(names.back(), (*value)[i]));
@@ -421,7 +435,7 @@ void ParseConfining(const Section& s, RunConfig* config) {
   }
   config->confining_stresses.clear();
   for (std::size_t i = 0; i < kpa.size(); ++i) {
-    RequirePositive(names[i], kpa[i]);
+    RequireWithin(names[i], kpa[i], kConfiningRangeKPa);
     for (std::size_t j = 0; j < i; ++j) {
       if (kpa[j] == kpa[i]) Fail(names[i], kpa[i], "repeats " + names[j]);
     }
@@ -443,8 +457,10 @@ void ParseSnapshots(const Section& s, double end_pct, RunConfig* config) {
       if (p <= end_pct) pct.push_back(p);
     }
   } else {
-    if (!value->is_array()) {
-      FailValue(name, *value, "must be a list of axial strains in % ([] = no snapshots)");
+    if (!value->is_array() || value->size() > kMaxSnapshots) {
+      FailValue(name, *value,
+                "must be a list of at most " + std::to_string(kMaxSnapshots) +
+                    " axial strains in % ([] = no snapshots)");
     }
     for (std::size_t i = 0; i < value->size(); ++i) {
       const std::string key = name + "[" + std::to_string(i) + "]";
@@ -511,7 +527,8 @@ void ParseTest(const Section& s, RunConfig* config) {
       FailValue(s.KeyPath("axial_strain_rate_per_s"), *rate,
                 "must be a number > 0, or null to use inertial_number");
     o.axial_strain_rate = Section::NumberOf(s.KeyPath("axial_strain_rate_per_s"), *rate);
-    RequirePositive(s.KeyPath("axial_strain_rate_per_s"), o.axial_strain_rate);
+    RequireInOpenClosedRange(s.KeyPath("axial_strain_rate_per_s"), o.axial_strain_rate, 0.0,
+                             kMaxAxialStrainRatePerS);
   }
 
   const double interval_pct = s.Number("output_interval_pct", FractionToPercent(d.output_interval));
@@ -522,7 +539,7 @@ void ParseTest(const Section& s, RunConfig* config) {
 
   const double radius_mm =
       s.Number("measurement_radius_mm", MetresToMillimetres(d.measurement_radius));
-  RequirePositive(s.KeyPath("measurement_radius_mm"), radius_mm);
+  RequireWithin(s.KeyPath("measurement_radius_mm"), radius_mm, kLengthRangeMm);
   // The measurement sphere sits at the sample's centre and must stay inside it.
   const double half_side_mm =
       0.5 * std::min(MetresToMillimetres(o.sample.diameter), MetresToMillimetres(o.sample.height));
@@ -574,7 +591,15 @@ void ParseEngine(const Section& s, RunConfig* config) {
                       " both choose the time step: set one of them");
   }
   const double skin_mm = s.Number("skin_mm", MetresToMillimetres(d.skin));
-  RequirePositive(s.KeyPath("skin_mm"), skin_mm);
+  // A skin beyond the largest sphere lists its neighbours' neighbours: the lists grow as
+  // (1 + skin / r)^3 (skin_mm 1e308 listed every pair and ran for ever) for no fewer rebuilds
+  // worth having.
+  const double radius_max_mm = MetresToMillimetres(config->base.sample.radius_max);
+  if (!(skin_mm >= kLengthRangeMm.lo && skin_mm <= radius_max_mm)) {
+    Fail(s.KeyPath("skin_mm"), skin_mm,
+         "must be in [" + FormatValue(kLengthRangeMm.lo) + ", " +
+             s.SiblingKeyPath("sample.radius_max_mm") + " = " + FormatValue(radius_max_mm) + "]");
+  }
   o.skin = MillimetresToMetres(skin_mm);
   o.reorder_particles = s.Bool("reorder_particles", d.reorder_particles);
 }

@@ -65,6 +65,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <utility>
@@ -82,6 +83,59 @@ namespace triaxcal::calibrate {
 // existed. Fingerprints and packing names leave the key out at this value, so those jobs'
 // journals and packing caches stay valid.
 inline constexpr double kPorosityToleranceOfOlderJobs = 0.003;
+
+// The physical and practical range of each kind of job value, in the unit of its key name, with
+// the kernel's SI value derived from it. Each range is far wider than any triaxial test of a
+// granular material, and narrow enough that everything derived from a value in SI (masses,
+// stiffnesses, forces, stresses, time steps) stays a finite double with room to spare: unbounded,
+// confining_kPa 1e308 ran "at inf kPa", kn_N_per_m 1e300 or kn_over_ks 1e308 ran for ever and
+// confining_kPa 1e30 ended in std::bad_alloc. Calibration parameters (parameter_space.cpp) and
+// sweep points take the same ranges, so no candidate or point can leave them.
+struct ValueRange {
+  double lo;
+  double hi;
+};
+// Sphere radii, sample sides, measurement radius, packing walls: 1 um (silt) to 10 m.
+inline constexpr ValueRange kLengthRangeMm = {1e-3, 1e4};
+// Solids are 1e3-2.2e4 kg/m^3; quasi-static DEM scales the density up by as much as 1e6 to
+// lengthen the time step (the inertial number's rate falls as the step grows: the step count
+// stays), so 1e10; below 1 kg/m^3 no solid exists.
+inline constexpr ValueRange kParticleDensityRangeKgM3 = {1.0, 1e10};
+// Contact normal stiffness: a 1 mm sphere at 1 kPa overlaps by its diameter at kn = 1 N/m;
+// 1e12 N/m is five times that of steel spheres of 1 m (E d = 2e11 N/m).
+inline constexpr ValueRange kNormalStiffnessRangeNPerM = {1.0, 1e12};
+// kn / ks: elastic spheres have 1-1.5 (Mindlin), DEM jobs use 1-4; 100 either way only guards
+// against a slip of the decimal point.
+inline constexpr ValueRange kStiffnessRatioRange = {1e-2, 1e2};
+// Sliding and rolling friction coefficients: no granular material exceeds ~2 (the range
+// calibrations have taken since they existed).
+inline constexpr ValueRange kFrictionRange = {0.0, 10.0};
+// k_r = factor ks R^2: PFC's rrlinear uses 1 (the default here); 1e3 either way is beyond use.
+inline constexpr ValueRange kRollingStiffnessFactorRange = {1e-3, 1e3};
+// Bond strengths: the paper's strongest bond is 5 kN; 1e12 N keeps any sum of them finite.
+inline constexpr ValueRange kBondStrengthRangeN = {0.0, 1e12};
+// Hertz-Mindlin's G of the grains: gels ~1 kPa (1e-3 MPa) to diamond ~5e5 MPa.
+inline constexpr ValueRange kShearModulusRangeMPa = {1e-3, 1e6};
+// Effective confining stress: 1 Pa to 1 GPa, beyond the 0.1 GPa of the stiffest soil cells
+// and where grains crush (a spherical DEM grain does not).
+inline constexpr ValueRange kConfiningRangeKPa = {1e-3, 1e6};
+// An axial strain rate faster than 1e4 /s is an impact, not a triaxial test; the slow end is set by
+// the shearing step count (kMaxShearSteps in config.cpp).
+inline constexpr double kMaxAxialStrainRatePerS = 1e4;
+// Lists of which every entry costs a run (confining stresses, conditions of a calibration) or
+// a file (snapshot strains) hold at most this many: more is a generated list gone wrong, and
+// their checks for repeats compare every pair.
+inline constexpr std::size_t kMaxRunsInAList = 100;
+inline constexpr std::size_t kMaxSnapshots = 1000;
+// A name that names an output folder or file (a batch job, a calibration condition, a density):
+// at most 100 characters, so "<name>.status.json.tmp" and its folder's files stay far below the
+// file systems' 255-byte name limit.
+inline constexpr std::size_t kMaxNameLength = 100;
+
+// Throws ConfigError "<key> = <value>: must be in [lo, hi]" outside `range`.
+inline void RequireWithin(const std::string& key, double value, ValueRange range) {
+  RequireInRange(key, value, range.lo, range.hi);
+}
 
 struct RunConfig {
   // Every option of one triaxial test, SI. base.confining_stress holds the first confining
@@ -232,6 +286,11 @@ class ConfigSection {
     if (!value.is_number()) FailValue(name, value, "must be a number");
     const double v = value.get<double>();
     if (!std::isfinite(v)) FailValue(name, value, "must be a finite number");
+    // A subnormal number (5e-324) is no measured or chosen value: it has lost its precision,
+    // and a unit conversion or a product with it rounds to 0 (a tiny length became 0 m).
+    if (v != 0.0 && std::fabs(v) < std::numeric_limits<double>::min()) {
+      FailValue(name, value, "must be 0 or of magnitude at least 2.2e-308 (not subnormal)");
+    }
     return v;
   }
 

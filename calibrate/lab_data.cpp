@@ -12,6 +12,7 @@
 #include <system_error>
 #include <utility>
 
+#include "calibrate/config.h"
 #include "calibrate/input_file.h"
 #include "kernel/core/error.h"
 
@@ -32,26 +33,39 @@ const char* const kDeviatorColumn = "deviator_kPa";
 const char* const kVolumetricStrainColumn = "volumetric_strain_pct";
 const char* const kExcessPorePressureColumn = "excess_pore_pressure_kPa";
 
+// The range a column's values may take: a strain beyond 100 % or a stress beyond 10 GPa is
+// not one (and 1e308 overflowed the interpolation and the moduli to inf).
+constexpr double kMaxStrainPct = 100.0;
+constexpr double kMaxStressKpa = 1e7;
+constexpr double kMaxVoidRatio = 10.0;
+
 struct ColumnBinding {
   const char* name;
   std::vector<double> LabTest::*curve;
+  double lo, hi;  // the values' range
 };
 
 constexpr ColumnBinding kColumns[] = {
-    {kAxialStrainColumn, &LabTest::axial_strain_pct},
-    {kDeviatorColumn, &LabTest::deviator_kPa},
-    {kVolumetricStrainColumn, &LabTest::volumetric_strain_pct},
-    {kExcessPorePressureColumn, &LabTest::excess_pore_pressure_kPa},
-    {"mean_effective_kPa", &LabTest::mean_effective_kPa},
-    {"void_ratio", &LabTest::void_ratio},
+    {kAxialStrainColumn, &LabTest::axial_strain_pct, -kMaxStrainPct, kMaxStrainPct},
+    {kDeviatorColumn, &LabTest::deviator_kPa, -kMaxStressKpa, kMaxStressKpa},
+    {kVolumetricStrainColumn, &LabTest::volumetric_strain_pct, -kMaxStrainPct, kMaxStrainPct},
+    {kExcessPorePressureColumn, &LabTest::excess_pore_pressure_kPa, -kMaxStressKpa, kMaxStressKpa},
+    {"mean_effective_kPa", &LabTest::mean_effective_kPa, -kMaxStressKpa, kMaxStressKpa},
+    {"void_ratio", &LabTest::void_ratio, 0.0, kMaxVoidRatio},
 };
+
+// The binding of column `name`, or nullptr for an unknown column.
+const ColumnBinding* FindColumn(const std::string& name) {
+  for (const ColumnBinding& column : kColumns) {
+    if (name == column.name) return &column;
+  }
+  return nullptr;
+}
 
 // The curve of `name`, or nullptr for an unknown column.
 std::vector<double> LabTest::*CurveOfColumn(const std::string& name) {
-  for (const ColumnBinding& column : kColumns) {
-    if (name == column.name) return column.curve;
-  }
-  return nullptr;
+  const ColumnBinding* column = FindColumn(name);
+  return column == nullptr ? nullptr : column->curve;
 }
 
 std::string Join(const std::vector<std::string>& items) {
@@ -220,6 +234,22 @@ class JsonObjectReader {
     return Number(key, positive);
   }
 
+  // A number in [lo, hi] (in (0, hi] for lo = 0 with `positive`).
+  double NumberIn(const std::string& key, double lo, double hi, bool positive = false) const {
+    const double number = Number(key, positive);
+    if (!(number >= lo && number <= hi)) {
+      FailValue(key, "must be in " + std::string(positive ? "(" : "[") + FormatValue(lo) + ", " +
+                         FormatValue(hi) + "]");
+    }
+    return number;
+  }
+
+  std::optional<double> NullableNumberIn(const std::string& key, double lo, double hi,
+                                         bool positive = false) const {
+    if (object_.at(key).is_null()) return std::nullopt;
+    return NumberIn(key, lo, hi, positive);
+  }
+
   std::vector<std::string> StringList(const std::string& key) const {
     const json& value = object_.at(key);
     if (!value.is_array()) FailValue(key, "must be an array of strings");
@@ -305,13 +335,17 @@ void ReadMetadata(const std::string& path, LabTest* test) {
   }
   const std::string curve_file = reader.NonEmptyString("curve_file");
   test->columns = reader.StringMap("columns");
-  test->confining_kPa = reader.Number("confining_kPa", /*positive=*/true);
-  test->mean_effective_initial_kPa = reader.Number("mean_effective_initial_kPa", true);
-  test->void_ratio_initial = reader.NullableNumber("void_ratio_initial", true);
-  test->dry_density_g_cm3 = reader.NullableNumber("dry_density_g_cm3", true);
-  test->relative_density_pct = reader.NullableNumber("relative_density_pct", false);
+  // The stresses a job takes (test.confining_kPa); densities of minerals and soils.
+  test->confining_kPa =
+      reader.NumberIn("confining_kPa", kConfiningRangeKPa.lo, kConfiningRangeKPa.hi);
+  test->mean_effective_initial_kPa =
+      reader.NumberIn("mean_effective_initial_kPa", kConfiningRangeKPa.lo, kConfiningRangeKPa.hi);
+  test->void_ratio_initial =
+      reader.NullableNumberIn("void_ratio_initial", 0.0, kMaxVoidRatio, /*positive=*/true);
+  test->dry_density_g_cm3 = reader.NullableNumberIn("dry_density_g_cm3", 0.0, 25.0, true);
+  test->relative_density_pct = reader.NullableNumberIn("relative_density_pct", -50.0, 150.0);
   test->density_note = reader.NonEmptyString("density_note");
-  test->specific_gravity = reader.NullableNumber("specific_gravity", true);
+  test->specific_gravity = reader.NullableNumberIn("specific_gravity", 0.0, 25.0, true);
   test->specific_gravity_note = reader.NonEmptyString("specific_gravity_note");
   test->specimen_preparation = reader.NullableString("specimen_preparation");
   test->source = reader.NonEmptyString("source");
@@ -337,23 +371,25 @@ void ReadMetadata(const std::string& path, LabTest* test) {
   }
 }
 
-// Parses one CSV cell as a complete, finite decimal number; `where` is "file:line".
-double ParseCell(const std::string& cell, const std::string& column, const std::string& where) {
+// Parses one CSV cell as a complete, finite decimal number in the column's range; `where` is
+// "file:line".
+double ParseCell(const std::string& cell, const ColumnBinding& binding, const std::string& where) {
+  const std::string column = binding.name;
   if (cell.empty()) throw ConfigError(where + ": " + column + " is empty");
   const char* begin = cell.data();
   const char* const end = cell.data() + cell.size();
   if (*begin == '+') ++begin;  // from_chars rejects a leading plus; the format allows it
   double value = 0.0;
   const auto [stop, error] = std::from_chars(begin, end, value);
+  const std::string quoted = where + ": " + column + " = '" + CutForMessage(cell) + "': ";
+  const std::string range = "[" + FormatValue(binding.lo) + ", " + FormatValue(binding.hi) + "]";
   if (error == std::errc::result_out_of_range) {
-    throw ConfigError(where + ": " + column + " = '" + cell + "': out of range");
+    throw ConfigError(quoted + "out of range of a double (must be in " + range + ")");
   }
-  if (error != std::errc() || stop != end) {
-    throw ConfigError(where + ": " + column + " = '" + cell + "': not a number");
-  }
-  if (!std::isfinite(value)) {
-    throw ConfigError(where + ": " + column + " = '" + cell + "': not a finite number");
-  }
+  if (error != std::errc() || stop != end) throw ConfigError(quoted + "not a number");
+  if (!std::isfinite(value)) throw ConfigError(quoted + "not a finite number");
+  if (!(value >= binding.lo && value <= binding.hi))
+    throw ConfigError(quoted + "must be in " + range);
   return value;
 }
 
@@ -368,21 +404,23 @@ void ReadCurve(LabTest* test) {
   // Header: known, unique column names (each carries its unit).
   const std::vector<std::string> header = SplitCells(lines[0]);
   std::vector<std::vector<double>*> curves;
+  std::vector<const ColumnBinding*> bindings;
   std::set<std::string> names;
   for (std::size_t c = 0; c < header.size(); ++c) {
     const std::string& name = header[c];
     if (name.empty()) {
       throw ConfigError(header_where + ": column " + std::to_string(c + 1) + " has no name");
     }
-    std::vector<double> LabTest::*const member = CurveOfColumn(name);
-    if (member == nullptr) {
+    const ColumnBinding* binding = FindColumn(name);
+    if (binding == nullptr) {
       throw ConfigError(header_where + ": unknown column '" + name +
                         "' (known: " + KnownColumnList() + ")");
     }
     if (!names.insert(name).second) {
       throw ConfigError(header_where + ": column '" + name + "' appears twice");
     }
-    curves.push_back(&(test->*member));
+    curves.push_back(&(test->*(binding->curve)));
+    bindings.push_back(binding);
   }
   std::vector<std::string> required = {kAxialStrainColumn, kDeviatorColumn};
   required.push_back(test->drainage == Drainage::kDrained ? kVolumetricStrainColumn
@@ -416,7 +454,7 @@ void ReadCurve(LabTest* test) {
                         std::to_string(header.size()));
     }
     for (std::size_t c = 0; c < cells.size(); ++c) {
-      curves[c]->push_back(ParseCell(cells[c], header[c], where));
+      curves[c]->push_back(ParseCell(cells[c], *bindings[c], where));
     }
     const std::vector<double>& strain = test->axial_strain_pct;
     if (strain.size() >= 2 && strain.back() < strain[strain.size() - 2]) {
@@ -473,7 +511,39 @@ LabTest LoadLabTest(const std::string& metadata_path) {
   LabTest test;
   ReadMetadata(metadata_path, &test);
   ReadCurve(&test);
+  test.warnings = LabUnitWarnings(test);
   return test;
+}
+
+std::vector<std::string> LabUnitWarnings(const LabTest& test) {
+  std::vector<std::string> warnings;
+  const std::string file = test.metadata_path;
+  if (test.confining_kPa < 2.0) {
+    warnings.push_back(file + ": confining_kPa = " + FormatValue(test.confining_kPa) +
+                       " is below 2 kPa: if it was written in MPa, multiply it by 1000");
+  } else if (!test.deviator_kPa.empty()) {
+    const double peak = *std::max_element(test.deviator_kPa.begin(), test.deviator_kPa.end());
+    const double ratio = peak / test.confining_kPa;
+    const std::string peak_text = test.curve_path + ": the peak deviator_kPa " + FormatValue(peak) +
+                                  " is " + FormatValue(ratio) +
+                                  " times confining_kPa = " + FormatValue(test.confining_kPa);
+    if (ratio < 0.02) {
+      warnings.push_back(peak_text +
+                         " (lab peaks are 0.3-14 times it): if the column holds MPa, multiply "
+                         "it by 1000");
+    } else if (ratio > 100.0) {
+      warnings.push_back(peak_text +
+                         " (lab peaks are 0.3-14 times it): if the column holds Pa, divide it by "
+                         "1000");
+    }
+  }
+  if (!test.axial_strain_pct.empty() && test.axial_strain_pct.back() < 1.0) {
+    warnings.push_back(test.curve_path + ": axial_strain_pct ends at " +
+                       FormatValue(test.axial_strain_pct.back()) +
+                       " % (lab tests run to 10-35 %): if the column holds fractions (0.2 for "
+                       "20 %), multiply it by 100");
+  }
+  return warnings;
 }
 
 std::vector<LabTest> LoadLabDataSet(const std::string& index_path) {

@@ -69,6 +69,10 @@ struct LabTest {
   std::vector<double> excess_pore_pressure_kPa;  // required if undrained; 0 at the start
   std::vector<double> mean_effective_kPa;        // optional; p'
   std::vector<double> void_ratio;                // optional; e
+
+  // Magnitudes that suggest another unit than the column's name (LabUnitWarnings), each naming
+  // the file and what to check. The test is still used; a calibration reports them as notes.
+  std::vector<std::string> warnings;
 };
 
 // Reads <test>.json and the CSV it names, and validates both (data/lab/README.md):
@@ -79,11 +83,23 @@ struct LabTest {
 //    the metadata's "columns"; axial_strain_pct and deviator_kPa always; volumetric_strain_pct
 //    for a drained test; excess_pore_pressure_kPa for an undrained one; every row as many cells
 //    as the header, no empty cell, each a complete finite number; at least 2 rows; axial strain
-//    non-decreasing (equal neighbours allowed: loggers record stress relaxing at one strain).
+//    non-decreasing (equal neighbours allowed: loggers record stress relaxing at one strain);
+//  - ranges: confining_kPa and mean_effective_initial_kPa in [1e-3, 1e6] (those a job takes,
+//    calibrate/config.h), void_ratio_initial in (0, 10], dry_density_g_cm3 and
+//    specific_gravity in (0, 25], relative_density_pct in [-50, 150]; strains in the curve in
+//    [-100, 100] %, stresses in [-1e7, 1e7] kPa, void ratios in [0, 10].
+// Magnitudes that suggest another unit are not errors but LabTest::warnings (LabUnitWarnings).
 // LF or CRLF line endings and a UTF-8 byte-order mark are accepted; a blank line is not.
 // Throws ConfigError naming the file, the line where known, and the reason, e.g.
 //   "data/lab/kfs/TMD1.csv:17: axial_strain_pct decreases from 3.2 to 3.1".
 LabTest LoadLabTest(const std::string& metadata_path);
+
+// Warnings for a test whose magnitudes suggest a unit other than its columns' (a lab file
+// converted by hand is where that happens): a confining stress below 2 kPa (MPa?); a peak
+// deviator below 0.02 times the confining stress (MPa in a kPa column: real peaks are 0.3-14
+// times it in data/lab/) or above 100 times it (Pa); a curve that ends below 1 % axial strain
+// (strain as a fraction: real tests run to 10-35 %). LoadLabTest stores them in test.warnings.
+std::vector<std::string> LabUnitWarnings(const LabTest& test);
 
 // Reads index.json ({"format", "data_set", "description", "tests": [metadata files relative to
 // the index], "notes"}) and loads every test it lists, in order. Throws ConfigError for a bad

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "calibrate/config.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -14,23 +15,25 @@ double Unscale(const ParameterSpec& p, double scaled) {
   return p.log_scale ? std::exp(scaled) : scaled;
 }
 
-// The physical range a parameter of this kind may take at all (the simulation's own limits).
+// The physical range a parameter of this kind may take at all: the range its job key has
+// (calibrate/config.h), so that no candidate is a job `triaxcal run` would refuse.
 void CheckPhysical(const ParameterSpec& p, const std::string& key, double value) {
   switch (p.kind) {
     case ParameterKind::kFriction:
-      // No granular material has mu above ~2; 10 only guards against a unit mistake.
-      RequireInRange(key, value, 0.0, 10.0);
+    case ParameterKind::kRollingFriction:
+      RequireWithin(key, value, kFrictionRange);
       break;
     case ParameterKind::kNormalStiffness:
+      RequireWithin(key, value, kNormalStiffnessRangeNPerM);
+      break;
     case ParameterKind::kStiffnessRatio:
-      RequirePositive(key, value);
+      RequireWithin(key, value, kStiffnessRatioRange);
       break;
     case ParameterKind::kBondTensile:
-    case ParameterKind::kRollingFriction:
-      RequireNonNegative(key, value);
+      RequireWithin(key, value, kBondStrengthRangeN);
       break;
     case ParameterKind::kShearModulus:
-      RequirePositive(key, value);
+      RequireWithin(key, value, kShearModulusRangeMPa);
       break;
     case ParameterKind::kPoissonRatio:
       // The range contact.poisson_ratio accepts (E* needs nu < 0.5).

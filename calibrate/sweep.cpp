@@ -83,6 +83,13 @@ const std::vector<std::string> kParameterKeys = {"key", "values", "min", "max", 
 const std::vector<std::string> kOutputKeys = {"point_files", "fields"};
 
 constexpr const char* kConfiningKey = "test.confining_kPa";
+
+// At most this many points in a sweep. Each is a DEM run: a quick job's point takes 10-60 s on 2
+// cores, so 10,000 points are days of work and paper-size ones months; the largest sweep in
+// experiments/sweeps/ has 27. Beyond it a design is a slip (5 parameters of 1,000 levels made a
+// grid of 1e15 points, built in memory before anything was written), and the plan holds every
+// point's parsed job.
+constexpr std::size_t kMaxSweepPoints = 10000;
 constexpr const char* kFingerprintFormat = "triaxcal-sweep/1";
 
 // "contact.friction" -> {"contact", "friction"}.
@@ -160,8 +167,9 @@ void ParseDesign(const ConfigSection& s, SweepJob* job) {
                "morris; grid and oat levels are per parameter");
   RejectUnused(s, "seed", d.kind, {DesignKind::kLatinHypercube, DesignKind::kMorris},
                "lhs and morris");
-  d.points = static_cast<int>(s.Integer("points", defaults.points, 2, 1000000));
-  d.trajectories = static_cast<int>(s.Integer("trajectories", defaults.trajectories, 2, 100000));
+  d.points = static_cast<int>(s.Integer("points", defaults.points, 2, kMaxSweepPoints));
+  d.trajectories =
+      static_cast<int>(s.Integer("trajectories", defaults.trajectories, 2, kMaxSweepPoints));
   d.levels = static_cast<int>(s.Integer("levels", defaults.levels, 2, 1000));
   if (d.levels % 2 != 0) {
     throw ConfigError(s.KeyPath("levels") + " = " + std::to_string(d.levels) +
@@ -239,9 +247,10 @@ void ParseParameter(const json& item, std::size_t index, SweepJob* job) {
     if (s.Has("values")) {
       if (s.Has("levels")) throw ConfigError(s.KeyPath("levels") + ": not used with values");
       const json& values = *s.Find("values");
-      if (!values.is_array() || values.empty()) {
-        ConfigSection::FailValue(s.KeyPath("values"), values,
-                                 "must be a non-empty list of numbers");
+      if (!values.is_array() || values.empty() || values.size() > kMaxSweepPoints) {
+        ConfigSection::FailValue(
+            s.KeyPath("values"), values,
+            "must be a list of 1 to " + std::to_string(kMaxSweepPoints) + " numbers");
       }
       for (std::size_t k = 0; k < values.size(); ++k) {
         const std::string name = s.KeyPath("values") + "[" + std::to_string(k) + "]";
@@ -264,7 +273,7 @@ void ParseParameter(const json& item, std::size_t index, SweepJob* job) {
         throw ConfigError(path + ": with min and max, design type " + kind_name +
                           " needs \"levels\" (the number of values)");
       }
-      const int levels = static_cast<int>(s.Integer("levels", 0, 2, 10000));
+      const int levels = static_cast<int>(s.Integer("levels", 0, 2, kMaxSweepPoints));
       d.values = EvenlySpacedValues(d, levels);
     }
   } else {
@@ -291,6 +300,44 @@ void ParseParameter(const json& item, std::size_t index, SweepJob* job) {
     }
   }
   job->parameters.push_back(p);
+}
+
+// Refuses a design of more than kMaxSweepPoints points, counted from the parsed job before any
+// point is made: oat one base point and one per moved value, grid the product of the value
+// counts, lhs its points, morris k + 1 per trajectory.
+void RequireDesignSize(const SweepJob& job) {
+  const DesignOptions& d = job.design;
+  double points = 0.0;  // a double: a grid's product may not fit any integer
+  std::string how;
+  switch (d.kind) {
+    case DesignKind::kOneAtATime:
+      points = 1.0;
+      for (const SweepParameter& p : job.parameters) points += p.design.values.size();
+      how = "1 base point and one per value";
+      break;
+    case DesignKind::kGrid:
+      points = 1.0;
+      for (const SweepParameter& p : job.parameters) {
+        points *= static_cast<double>(p.design.values.size());
+        how += (how.empty() ? "" : " x ") + std::to_string(p.design.values.size());
+      }
+      how += " values";
+      break;
+    case DesignKind::kLatinHypercube:
+      return;  // design.points is bounded where it is read
+    case DesignKind::kMorris:
+      points = static_cast<double>(d.trajectories) * (job.parameters.size() + 1.0);
+      how = std::to_string(d.trajectories) + " trajectories of " +
+            std::to_string(job.parameters.size() + 1) + " points";
+      break;
+  }
+  if (points > static_cast<double>(kMaxSweepPoints)) {
+    char count[32];
+    std::snprintf(count, sizeof count, "%.4g", points);
+    throw ConfigError(std::string("design.type = \"") + DesignKindName(d.kind) + "\": " + how +
+                      " make " + count + " points; a sweep has at most " +
+                      std::to_string(kMaxSweepPoints) + " (each point is a run)");
+  }
 }
 
 void ParseOutput(const ConfigSection& s, SweepJob* job) {
@@ -534,6 +581,7 @@ SweepJob ParseSweepJob(const json& document, const std::string& job_dir) {
   for (std::size_t i = 0; i < parameters->size(); ++i) {
     ParseParameter((*parameters)[i], i, &job);
   }
+  RequireDesignSize(job);
 
   const bool confining_swept =
       std::any_of(job.parameters.begin(), job.parameters.end(),

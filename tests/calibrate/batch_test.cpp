@@ -82,7 +82,7 @@ TEST_CASE("batch job lists: bad keys and values are rejected naming the key",
   CHECK(jobs[1].job_path == "/abs/b.json");
   CHECK(ErrorOf(R"({"job": []})") == "unknown key 'job' (allowed: jobs)");
   CHECK(ErrorOf(R"({"jobs": []})") ==
-        "jobs = []: must be a non-empty list of {\"kind\", \"job\"} objects");
+        "jobs = []: must be a list of 1 to 10000 {\"kind\", \"job\"} objects");
   CHECK(ErrorOf(R"({"jobs": [{"job": "a.json"}]})") ==
         "jobs[0].kind: required (\"run\", \"sweep\" or \"calibrate\")");
   CHECK(ErrorOf(R"({"jobs": [{"kind": "fit", "job": "a.json"}]})") ==
@@ -93,8 +93,9 @@ TEST_CASE("batch job lists: bad keys and values are rejected naming the key",
   CHECK(ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json"},
                              {"kind": "sweep", "job": "other/a.json"}]})") ==
         "jobs[1].name = \"a\": repeats the name of jobs[0] (give each job a distinct \"name\")");
-  CHECK_THAT(ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json", "name": "../up"}]})"),
-             Catch::StartsWith("jobs[0].name = \"../up\": must be a folder name of letters, "));
+  CHECK_THAT(
+      ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json", "name": "../up"}]})"),
+      Catch::StartsWith("jobs[0].name = \"../up\": must be a folder name of 1 to 100 letters, "));
   CHECK(ErrorOf(R"({"jobs": [{"kind": "run", "job": "a.json", "threads": 0}]})") ==
         "jobs[0].threads = 0: must be an integer in [1, 1024]");
 }

@@ -292,7 +292,7 @@ TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
 
   job = TwinJob();
   job["parameters"]["kn_N_per_m"]["lower"] = -1.0;
-  CHECK(ErrorOf(job) == "parameters.kn_N_per_m.lower = -1: must be > 0");
+  CHECK(ErrorOf(job) == "parameters.kn_N_per_m.lower = -1: must be in [1, 1e+12]");
 
   job = TwinJob();
   job["parameters"] = {{"friction", 0.5}};
@@ -341,7 +341,7 @@ TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
 
   job = TwinJob();
   job["conditions"][0]["name"] = "a/b";
-  CHECK(ErrorOf(job).find("conditions[0].name = \"a/b\": must be a non-empty name") == 0);
+  CHECK(ErrorOf(job).find("conditions[0].name = \"a/b\": must be a name of 1 to 100") == 0);
 
   job = TwinJob();
   job["conditions"][0]["drainage"] = "partly";
@@ -382,7 +382,7 @@ TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
 
   job = TwinJob();
   job["simulation"]["contact"] = {{"kn_over_ks", -1}};
-  CHECK(ErrorOf(job) == "simulation.contact.kn_over_ks = -1: must be > 0");
+  CHECK(ErrorOf(job) == "simulation.contact.kn_over_ks = -1: must be in [0.01, 100]");
 }
 
 TEST_CASE("every shipped calibration job parses", "[calibrate][calibration_config]") {

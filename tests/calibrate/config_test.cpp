@@ -206,7 +206,7 @@ TEST_CASE("generation_friction takes a number or \"auto\"", "[calibrate][config]
   CHECK(ErrorOf(R"({"sample": {"generation_friction": "fast"}})") ==
         "sample.generation_friction = \"fast\": must be a number >= 0 or \"auto\"");
   CHECK(ErrorOf(R"({"sample": {"generation_friction": -0.1}})") ==
-        "sample.generation_friction = -0.1: must be >= 0");
+        "sample.generation_friction = -0.1: must be in [0, 10]");
 }
 
 TEST_CASE("sample.method names the preparation, and each method its density control",
@@ -289,16 +289,17 @@ TEST_CASE("values out of range are rejected naming key, value and range", "[cali
   CHECK(ErrorOf(R"({"sample": {"porosity_tolerance": 0}})") ==
         "sample.porosity_tolerance = 0: must be in [1e-05, 0.05]");
   CHECK(ErrorOf(R"({"test": {"confining_kPa": [100, -5]}})") ==
-        "test.confining_kPa[1] = -5: must be > 0");
-  CHECK(ErrorOf(R"({"test": {"confining_kPa": 0}})") == "test.confining_kPa = 0: must be > 0");
+        "test.confining_kPa[1] = -5: must be in [0.001, 1000000]");
+  CHECK(ErrorOf(R"({"test": {"confining_kPa": 0}})") ==
+        "test.confining_kPa = 0: must be in [0.001, 1000000]");
   CHECK(ErrorOf(R"({"test": {"confining_kPa": []}})") ==
-        "test.confining_kPa = []: must be a number or a non-empty list of numbers");
+        "test.confining_kPa = []: must be a number or a list of 1 to 100 numbers (one run each)");
   CHECK(ErrorOf(R"({"test": {"confining_kPa": [100, 200, 100]}})") ==
         "test.confining_kPa[2] = 100: repeats test.confining_kPa[0]");
   CHECK(ErrorOf(R"({"test": {"drainage": "partly"}})") ==
         "test.drainage = \"partly\": must be \"drained\" or \"undrained\"");
   CHECK(ErrorOf(R"({"contact": {"kn_over_ks": -1.33}})") ==
-        "contact.kn_over_ks = -1.33: must be > 0");
+        "contact.kn_over_ks = -1.33: must be in [0.01, 100]");
   CHECK(ErrorOf(R"({"contact": {"local_damping": 1}})") ==
         "contact.local_damping = 1: must be in [0, 1)");
   CHECK(ErrorOf(R"({"sample": {"radius_min_mm": 1.5, "radius_max_mm": 1.41}})") ==
@@ -317,27 +318,28 @@ TEST_CASE("values out of range are rejected naming key, value and range", "[cali
   CHECK(ErrorOf(R"({"test": {"inertial_number": 0.5}})") ==
         "test.inertial_number = 0.5: must be in [1e-07, 0.1]");
   CHECK(ErrorOf(R"({"test": {"axial_strain_rate_per_s": 0}})") ==
-        "test.axial_strain_rate_per_s = 0: must be > 0");
+        "test.axial_strain_rate_per_s = 0: must be in (0, 10000]");
   CHECK(ErrorOf(R"({"servo": {"gain": 1.7}})") == "servo.gain = 1.7: must be in [1e-06, 1]");
   CHECK(ErrorOf(R"({"engine": {"threads": -1}})") ==
         "engine.threads = -1: must be an integer in [0, 1024]");
-  CHECK(ErrorOf(R"({"engine": {"skin_mm": 0}})") == "engine.skin_mm = 0: must be > 0");
+  CHECK(ErrorOf(R"({"engine": {"skin_mm": 0}})") ==
+        "engine.skin_mm = 0: must be in [0.001, sample.radius_max_mm = 1.41]");
   CHECK(ErrorOf(R"({"engine": {"time_step_limit_fraction": 0.95}})") ==
         "engine.time_step_limit_fraction = 0.95: must be in [0, 0.9]");
   CHECK(ErrorOf(R"({"engine": {"time_step_limit_fraction": 0.8, "time_step_s": 1e-7}})") ==
         "engine.time_step_limit_fraction = 0.8 and engine.time_step_s = 1e-07 both choose the "
         "time step: set one of them");
-  CHECK(ErrorOf(R"({"walls": {"friction": -0.1}})") == "walls.friction = -0.1: must be >= 0");
+  CHECK(ErrorOf(R"({"walls": {"friction": -0.1}})") == "walls.friction = -0.1: must be in [0, 10]");
   CHECK(ErrorOf(R"({"contact": {"rolling_friction": -0.2}})") ==
-        "contact.rolling_friction = -0.2: must be >= 0");
+        "contact.rolling_friction = -0.2: must be in [0, 10]");
   CHECK(ErrorOf(R"({"contact": {"rolling_stiffness_factor": 0}})") ==
-        "contact.rolling_stiffness_factor = 0: must be > 0");
+        "contact.rolling_stiffness_factor = 0: must be in [0.001, 1000]");
   CHECK(ErrorOf(R"({"walls": {"rolling_friction": -1}})") ==
-        "walls.rolling_friction = -1: must be >= 0");
+        "walls.rolling_friction = -1: must be in [0, 10]");
   CHECK(ErrorOf(R"({"contact": {"model": "mindlin"}})") ==
         "contact.model = \"mindlin\": must be \"linear\" or \"hertz\"");
   CHECK(ErrorOf(R"({"contact": {"model": "hertz", "shear_modulus_MPa": 0}})") ==
-        "contact.shear_modulus_MPa = 0: must be > 0");
+        "contact.shear_modulus_MPa = 0: must be in [0.001, 1000000]");
   CHECK(ErrorOf(R"({"contact": {"poisson_ratio": 0.5}})") ==
         "contact.poisson_ratio = 0.5: must be in [0, 0.5)");
 }

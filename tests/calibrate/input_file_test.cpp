@@ -184,34 +184,35 @@ TEST_CASE("lab metadata: 1e999 and a curve file that is a directory are named",
 
 TEST_CASE("a sample or a shear rate that cannot be run is refused before anything is allocated",
           "[calibrate][input_file]") {
-  // The estimate is (1 - n) d^2 h / 4 / (4/3 E[r^3]): 1e308 mm overflows to inf, refused too.
+  // The estimate is (1 - n) d^2 h / 4 / (4/3 E[r^3]); lengths are at most 1e4 mm (1e308 mm is
+  // refused by that range first).
   CHECK_THAT(ParseError(R"({"sample": {"diameter_mm": 1e308}})"),
-             Contains("sample.diameter_mm = 1e+308, sample.height_mm = 80: the sample would hold "
-                      "about inf spheres of radius 0.85 to 1.41 mm at porosity 0.4; must be at "
-                      "most 5000000 (a smaller sample or larger spheres)"));
-  CHECK_THAT(ParseError(R"({"sample": {"height_mm": 1e6}})"),
-             Contains("the sample would hold about 1.12e+08 spheres"));
-  // A 39.1 x 80 mm sample of 9,000 spheres passes; 550 times its volume does not.
-  CHECK(ParseError(R"({"sample": {"height_mm": 40000}})").empty());
-  CHECK_FALSE(ParseError(R"({"sample": {"height_mm": 50000}})").empty());
+             Contains("sample.diameter_mm = 1e+308: must be in [0.001, 10000]"));
+  CHECK_THAT(ParseError(R"({"sample": {"diameter_mm": 1000, "height_mm": 1000}})"),
+             Contains("sample.diameter_mm = 1000, sample.height_mm = 1000: the sample would hold "
+                      "about 7.35e+07 spheres of radius 0.85 to 1.41 mm at porosity 0.4; must be "
+                      "at most 5000000 (a smaller sample or larger spheres)"));
+  // A 39.1 x 80 mm sample of 9,000 spheres passes; 480 times its volume passes, 650 times not.
+  CHECK(ParseError(R"({"sample": {"diameter_mm": 200, "height_mm": 1500}})").empty());
+  CHECK_THAT(ParseError(R"({"sample": {"diameter_mm": 200, "height_mm": 2000}})"),
+             Contains("must be at most 5000000"));
   CHECK_THAT(
-      ParseError(R"({"test": {"axial_strain_rate_per_s": 5e-324}})"),
-      Contains("test.axial_strain_rate_per_s = 4.940656458e-324: shearing to 15 % would take "
-               "about inf steps of at most "));
-  CHECK_THAT(ParseError(R"({"test": {"axial_strain_rate_per_s": 5e-324}})"),
+      ParseError(R"({"test": {"axial_strain_rate_per_s": 1e-300}})"),
+      Contains("test.axial_strain_rate_per_s = 1e-300: shearing to 15 % would take about 1.39e+304 "
+               "steps of at most "));
+  CHECK_THAT(ParseError(R"({"test": {"axial_strain_rate_per_s": 1e-300}})"),
              Contains("must be at most 1e+10 (a faster rate)"));
-  // A rate from the inertial number at a vanishing confining stress.
-  CHECK_THAT(
-      ParseError(R"({"test": {"confining_kPa": 1e-300}})"),
-      Contains(
-          "test.inertial_number = 0.000125 (3.37e-152 /s at 1e-300 kPa): shearing to 15 % would "
-          "take about 4.14e+155 steps"));
+  // A rate from the inertial number at the lowest confining stress and inertial number.
+  CHECK_THAT(ParseError(R"({"test": {"confining_kPa": 0.001, "inertial_number": 1e-7}})"),
+             Contains("test.inertial_number = 1e-07 (8.52e-07 /s at 0.001 kPa): shearing to 15 % "
+                      "would take about 1.64e+10 steps"));
   // Under a calibration's "simulation" the keys carry the prefix.
   try {
-    ParseRunConfig(json::parse(R"({"sample": {"diameter_mm": 1e308}})"), "simulation");
+    ParseRunConfig(json::parse(R"({"sample": {"diameter_mm": 1000, "height_mm": 1000}})"),
+                   "simulation");
     FAIL("no error");
   } catch (const ConfigError& error) {
-    CHECK_THAT(error.what(), Catch::StartsWith("simulation.sample.diameter_mm = 1e+308"));
+    CHECK_THAT(error.what(), Catch::StartsWith("simulation.sample.diameter_mm = 1000"));
   }
 }
 

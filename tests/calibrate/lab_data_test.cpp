@@ -220,7 +220,7 @@ TEST_CASE("bad lab files are rejected with file, line and reason", "[calibrate][
                     Contains("tests/data/lab/missing_key.json: missing key 'licence'"));
   CHECK_THROWS_WITH(load("negative_confining.json"),
                     Contains("tests/data/lab/negative_confining.json:14: confining_kPa = -100.0: "
-                             "must be > 0"));
+                             "must be in [0.001, 1000000]"));
   CHECK_THROWS_WITH(load("no_such_test.json"),
                     Contains("tests/data/lab/no_such_test.json: cannot read the lab file"));
   CHECK_THROWS_WITH(LoadLabDataSet(kFixtures + "duplicate_test_index.json"),

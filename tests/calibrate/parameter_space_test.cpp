@@ -98,7 +98,7 @@ TEST_CASE("bad parameter specifications are rejected naming key, value and rule"
   CHECK(ErrorOf(Free("friction", ParameterKind::kFriction, 0.5, -0.1, 0.6)) ==
         "parameters.friction.lower = -0.1: must be in [0, 10]");
   CHECK(ErrorOf(Free("kn_N_per_m", ParameterKind::kNormalStiffness, 5e4, 0.0, 1e5)) ==
-        "parameters.kn_N_per_m.lower = 0: must be > 0");
+        "parameters.kn_N_per_m.lower = 0: must be in [1, 1e+12]");
   CHECK(ErrorOf(Free("friction", ParameterKind::kFriction, 0.5, 0.0, 1.0, true)) ==
         "parameters.friction.lower = 0: must be > 0 with parameters.friction.log = true");
   CHECK(ErrorOf(Free("bond_tensile_N", ParameterKind::kBondTensile, 1.0, 0.0, 10.0)) ==

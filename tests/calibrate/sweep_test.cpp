@@ -107,7 +107,7 @@ TEST_CASE("sweep files: bad sections, keys and values are rejected naming the ke
                   "min": 0.3, "max": 0.7}])") ==
         "design.levels = 3: must be even (Morris levels p; delta = p / (2 (p - 1)))");
   CHECK(ErrorOf(R"({"type": "lhs", "points": 1})", friction) ==
-        "design.points = 1: must be an integer in [2, 1000000]");
+        "design.points = 1: must be an integer in [2, 10000]");
   CHECK(ErrorOf(oat, "[]") == "parameters = []: must be a non-empty list of parameter objects");
   CHECK_THAT(ErrorOf(oat, R"([{"key": "contact.knn", "values": [1]}])"),
              Catch::StartsWith("parameters[0].key = \"contact.knn\": must be one of "
@@ -143,7 +143,7 @@ TEST_CASE("sweep files: bad sections, keys and values are rejected naming the ke
   CHECK(ErrorOf(R"({"type": "grid"})", R"([{"key": "sample.porosity", "values": [0.4, 0.95]}])") ==
         "point 1 (porosity = 0.95): base.sample.porosity = 0.95: must be in [0.2, 0.9]");
   CHECK(ErrorOf(R"({"type": "grid"})", R"([{"key": "contact.friction", "values": [-0.1, 0.3]}])") ==
-        "point 0 (friction = -0.1): base.contact.friction = -0.1: must be >= 0");
+        "point 0 (friction = -0.1): base.contact.friction = -0.1: must be in [0, 10]");
   const json no_output = json::parse(std::string("{\"base\": ") + kTinyBase +
                                      R"(, "design": {"type": "oat"}, "parameters": )" + friction +
                                      R"(, "output": {"point_files": false, "fields": true}})");
