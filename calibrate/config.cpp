@@ -573,6 +573,26 @@ void ParseServo(const Section& s, RunConfig* config) {
   RequireInRange(s.KeyPath("integral_fraction"), o.integral_fraction, 0.0, 0.5);
 }
 
+// A linear law's time step must be below sqrt(m / kn) of the lightest sphere on its stiffest
+// contact (a sphere or a wall): the kernel's critical step (1 / omega, rotation counted) never
+// exceeds it, so a longer step is refused here with the job's key name rather than later by the
+// kernel in SI names (engine.time_step = 1e308 s). A Hertz law's stiffness depends on the
+// overlap; the kernel checks its step.
+void RequireStableOnOneContact(const std::string& key, const RunConfig& config) {
+  const kernel::TriaxialOptions& o = config.base;
+  if (o.contact.linear.hertz() || !(o.engine.time_step > 0.0)) return;
+  const double r = o.sample.radius_min;
+  const double mass = o.sample.particle_density * 4.0 / 3.0 * kernel::kPi * r * r * r;
+  const double kn = std::max(o.contact.linear.normal_stiffness, o.wall_contact.normal_stiffness);
+  const double bound = std::sqrt(mass / kn);
+  if (!(o.engine.time_step <= bound)) {
+    Fail(key, o.engine.time_step,
+         "must be <= " + FormatValue(bound) +
+             " s, sqrt(m / kn) of the lightest sphere on its stiffest contact (0 = safety x "
+             "critical step)");
+  }
+}
+
 void ParseEngine(const Section& s, RunConfig* config) {
   kernel::EngineOptions& o = config->base.engine;
   const kernel::EngineOptions d;
@@ -581,6 +601,7 @@ void ParseEngine(const Section& s, RunConfig* config) {
   RequireInOpenClosedRange(s.KeyPath("time_step_safety"), o.time_step_safety, 0.0, 1.0);
   o.time_step = s.Number("time_step_s", d.time_step);
   RequireNonNegative(s.KeyPath("time_step_s"), o.time_step);
+  RequireStableOnOneContact(s.KeyPath("time_step_s"), *config);
   double& fraction = config->base.time_step_limit_fraction;
   fraction = s.Number("time_step_limit_fraction", 0.0);
   // Above the stability check's margin the first check would refuse the step it sets.

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <system_error>
@@ -225,6 +226,9 @@ class JsonObjectReader {
     if (!value.is_number()) FailValue(key, "must be a number");
     const double number = value.get<double>();
     if (!std::isfinite(number)) FailValue(key, "must be finite");
+    if (number != 0.0 && std::fabs(number) < std::numeric_limits<double>::min()) {
+      FailValue(key, "must be 0 or of magnitude at least 2.2e-308 (not subnormal)");
+    }
     if (positive && !(number > 0.0)) FailValue(key, "must be > 0");
     return number;
   }

@@ -22,6 +22,7 @@
 #include "calibrate/calibration_config.h"
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
+#include "calibrate/input_file.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
 
@@ -31,14 +32,13 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+// A JSON file of the calibration folder, read as every input is (calibrate/input_file.h: a
+// regular file within the size limit, so a FIFO in its place cannot block the command).
 json ReadJsonFile(const fs::path& path, const std::string& what) {
-  std::ifstream in(path);
-  if (!in) throw ConfigError("predict: " + path.string() + ": cannot read " + what);
-  std::stringstream text;
-  text << in.rdbuf();
+  const std::string text = ReadInputFile(path.string(), what);
   try {
-    return json::parse(text.str());
-  } catch (const json::exception& e) {
+    return ParseJobText(text);
+  } catch (const ConfigError& e) {
     throw ConfigError("predict: " + path.string() + ": not valid JSON (" + what + "): " + e.what());
   }
 }
@@ -59,8 +59,8 @@ json PredictionJob(const fs::path& calibration_dir, const std::vector<std::strin
                    const std::string& density) {
   const fs::path resolved_path = calibration_dir / "resolved.json";
   const fs::path summary_path = calibration_dir / "calibration.json";
-  json job = ReadJsonFile(resolved_path, "the calibration's resolved job");
-  const json summary = ReadJsonFile(summary_path, "the calibration's result");
+  json job = ReadJsonFile(resolved_path, "calibration's resolved job");
+  const json summary = ReadJsonFile(summary_path, "calibration's result");
   if (!summary.value("complete", false)) {
     throw ConfigError("predict: " + summary_path.string() +
                       ": the calibration did not finish (\"complete\": false): resume it first");

@@ -162,6 +162,23 @@ TEST_CASE("triaxcal: 1e999, a directory or a FIFO as input exits 2 naming the fi
   CHECK_FALSE(fs::exists(out));
 }
 
+TEST_CASE("triaxcal predict: a FIFO as the calibration's resolved job exits 2 naming it",
+          "[calibrate][input_file]") {
+  // Before: predict opened it with std::ifstream and blocked for ever.
+  TempDir dir("predict_fifo");
+  fs::create_directory(dir.path() / "calibration");
+  const std::string fifo = (dir.path() / "calibration" / "resolved.json").string();
+  REQUIRE(::mkfifo(fifo.c_str(), 0600) == 0);
+  const fs::path out = dir.path() / "out";
+  const testing::Outcome o =
+      RunTriaxcal(dir, "predict " + (dir.path() / "calibration").string() + " " + kSourceDir +
+                           "/tests/data/lab/good.json --out " + out.string());
+  CHECK(o.exit_code == 2);
+  CHECK_THAT(o.err, Contains(fifo + ": not a regular file (a FIFO); the calibration's resolved "
+                                    "job must be one"));
+  CHECK_FALSE(fs::exists(out));
+}
+
 TEST_CASE("lab metadata: 1e999 and a curve file that is a directory are named",
           "[calibrate][input_file][lab_data]") {
   TempDir dir("lab");

@@ -98,6 +98,9 @@ TEST_CASE("values that overflow in a unit conversion or never finish are refused
         "engine.skin_mm = 1e+308: must be in [0.001, sample.radius_max_mm = 1.41]");
   CHECK(RunJobError(R"({"contact": {"bond_gap_mm": 2}})") ==
         "contact.bond_gap_mm = 2: must be in [0, sample.radius_max_mm = 1.41]");
+  CHECK(RunJobError(R"({"engine": {"time_step_s": 1e308}})") ==
+        "engine.time_step_s = 1e+308: must be <= 1.075917447e-05 s, sqrt(m / kn) of the lightest "
+        "sphere on its stiffest contact (0 = safety x critical step)");
   CHECK(RunJobError(R"({"test": {"measurement_radius_mm": 1e-4}})") ==
         "test.measurement_radius_mm = 0.0001: must be in [0.001, 10000]");
   CHECK(RunJobError(R"({"sample": {"packing_file": "p.csv", "packing_format": "csv",
@@ -227,6 +230,9 @@ TEST_CASE("lab data: values outside their ranges are refused naming file, line a
       Contains("c308.json:") && Contains(": confining_kPa = 1e+308: must be in [0.001, 1000000]"));
   CHECK_THROWS_WITH(LoadLabTest(LabFixture(dir, "e0", {{"void_ratio_initial", 50}})),
                     Contains("void_ratio_initial = 50: must be in (0, 10]"));
+  CHECK_THROWS_WITH(LoadLabTest(LabFixture(dir, "tiny", {{"void_ratio_initial", 5e-324}})),
+                    Contains("void_ratio_initial = 5e-324: must be 0 or of magnitude at least "
+                             "2.2e-308 (not subnormal)"));
   CHECK_THROWS_WITH(
       LoadLabTest(LabFixture(dir, "q308", json::object(),
                              "axial_strain_pct,deviator_kPa,volumetric_strain_pct\n0,0,0\n"
