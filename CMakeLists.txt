@@ -106,6 +106,12 @@ if(TRIAXCAL_BUILD_TESTS)
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_reproduce_paper.py
                    $<TARGET_FILE:triaxcal>)
   set_tests_properties(reproduce_paper_script PROPERTIES TIMEOUT 600 LABELS scripts)
+  # A thousand generated bad job, sweep, calibration (with lab files) and batch files, each
+  # checked for exit 2, a message naming the key and nothing written (~10 s on 2 cores).
+  add_test(NAME fuzz_bad_inputs
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/fuzz_bad_inputs.py
+                   $<TARGET_FILE:triaxcal>)
+  set_tests_properties(fuzz_bad_inputs PROPERTIES TIMEOUT 300 LABELS scripts)
   # The contact-force loop must be vectorized in both its variants (bonded, unbonded): a scalar
   # variant gives the same numbers 2.5 times slower, which no other test can see. Checked on the
   # machine code of optimised builds only (the sanitizers' instrumentation changes the code).
