@@ -316,4 +316,37 @@ TEST_CASE(
   CHECK_FALSE(fs::exists(out));
 }
 
+TEST_CASE("triaxcal calibrate: a lab unit warning is logged and kept in calibration.json's notes",
+          "[calibrate][calibrate_command][bounds]") {
+  TempDir dir("lab_warning");
+  const std::string mpa = LabFixture(
+      dir, "mpa", json::object(),
+      "axial_strain_pct,deviator_kPa,volumetric_strain_pct\n0,0,0\n0.2,0.04,0.1\n1,0.1,0.2\n"
+      "2,0.08,0.3\n");
+  // One evaluation on ~140 spheres to 1 %: well under a second.
+  const json job = {
+      {"simulation",
+       {{"sample",
+         {{"diameter_mm", 10},
+          {"height_mm", 20},
+          {"porosity", 0.45},
+          {"generation_friction", 0.3}}},
+        {"test", {{"axial_strain_end_pct", 1}, {"measurement_radius_mm", 4}}}}},
+      {"conditions", {{{"lab_metadata", mpa}}}},
+      {"parameters", {{"friction", {{"initial", 0.5}, {"lower", 0.2}, {"upper", 0.9}}}}},
+      {"optimizer", {{"global_algorithm", nullptr}, {"max_evaluations", 1}}},
+      {"identifiability", {{"enabled", false}}}};
+  const std::string path = dir.Write("job.json", job.dump(2));
+  const fs::path out = dir.path() / "out";
+  const testing::Outcome o =
+      RunTriaxcal(dir, "calibrate " + path + " --out " + out.string() + " --threads 1");
+  REQUIRE(o.exit_code == 0);
+  const std::string warning = "mpa.csv: the peak deviator_kPa 0.1 is 0.001 times confining_kPa";
+  CHECK_THAT(o.err, Contains("warning: condition 'fixtures_GOOD': ") && Contains(warning));
+  const json summary = json::parse(ReadText(out / "calibration.json"));
+  REQUIRE(summary.at("notes").is_array());
+  CHECK_THAT(summary.at("notes")[0].get<std::string>(),
+             Catch::StartsWith("lab data of condition 'fixtures_GOOD': ") && Contains(warning));
+}
+
 }  // namespace triaxcal::calibrate
