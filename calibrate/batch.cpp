@@ -159,7 +159,8 @@ ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& 
   if (pid == 0) {
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (::getppid() != parent) ::_exit(kExitInterrupted);  // the batch died before prctl
-    const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    const int log =
+        ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW | O_CLOEXEC, 0644);
     const int null = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
     if (log < 0 || null < 0) ::_exit(kExitError);
     ::dup2(null, STDIN_FILENO);
@@ -194,6 +195,23 @@ ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& 
     exit.signal = WTERMSIG(status);
   }
   return exit;
+}
+
+// Appends `text` to a job's log, never through a symbolic link (one planted in the batch's
+// folder would have the log appended to a file elsewhere).
+void AppendToLog(const std::string& path, const std::string& text) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw std::system_error(errno, std::generic_category(), "batch: cannot append to " + path);
+  }
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
 }
 
 // The status file of a job that finished in a previous invocation, if it still applies.
@@ -319,6 +337,7 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
   if (fs::exists(out) && !fs::is_directory(out)) {
     throw ConfigError("batch --out " + out_dir + ": exists and is not a directory");
   }
+  if (fs::exists(out)) RefuseSymbolicLinksInside("batch", out_dir);
   fs::create_directories(out, error);
   if (error) throw ConfigError("batch --out " + out_dir + ": cannot create: " + error.message());
 
@@ -361,17 +380,16 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
     const std::size_t log_offset =
         fs::exists(log_path) ? static_cast<std::size_t>(fs::file_size(log_path)) : 0;
     {
-      std::ofstream header(log_path, std::ios::app);
-      header << "=== " << Now() << ": triaxcal " << BatchJobKindName(job.kind);
-      for (const std::string& a : args) header << " " << a;
-      header << "\n";
+      std::string header = "=== " + Now() + ": triaxcal " + BatchJobKindName(job.kind);
+      for (const std::string& a : args) header += " " + a;
+      AppendToLog(log_path, header + "\n");
     }
     log(label + ": started (log " + log_path + ")");
     const auto start = std::chrono::steady_clock::now();
     int killed_by = 0;
     if (found == options.commands.end() || !found->second) {
-      std::ofstream(log_path, std::ios::app)
-          << "triaxcal " << BatchJobKindName(job.kind) << ": this build has no such command\n";
+      AppendToLog(log_path, std::string("triaxcal ") + BatchJobKindName(job.kind) +
+                                ": this build has no such command\n");
       outcome.exit_code = kExitBadInput;
     } else {
       const ChildExit exit = RunInChild(found->second, args, BatchJobKindName(job.kind), log_path,
@@ -379,9 +397,9 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
       outcome.exit_code = exit.exit_code;
       killed_by = exit.signal;
       if (exit.signal != 0) {
-        std::ofstream(log_path, std::ios::app)
-            << "triaxcal batch: the job's process was killed by signal " << exit.signal << " ("
-            << strsignal(exit.signal) << ")\n";
+        AppendToLog(log_path, "triaxcal batch: the job's process was killed by signal " +
+                                  std::to_string(exit.signal) + " (" + strsignal(exit.signal) +
+                                  ")\n");
       }
     }
     outcome.wall_time_s =

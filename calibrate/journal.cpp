@@ -273,11 +273,22 @@ void SyncParentDirectory(const std::string& path) {
   ::close(fd);
 }
 
+// Opens the journal without following a symbolic link: a link in its place (planted in a folder
+// to be resumed) would have the evaluations appended to a file elsewhere. A link is bad input.
+int OpenNoFollow(const std::string& path, int flags) {
+  const int fd = ::open(path.c_str(), flags | O_NOFOLLOW, 0644);
+  if (fd >= 0) return fd;
+  if (errno == ELOOP) {
+    throw JournalError("journal '" + path +
+                       "' is a symbolic link; a journal is never read or written through one");
+  }
+  ThrowSystemError(path, "open");
+}
+
 }  // namespace
 
 JournalContents ReadJournal(const std::string& path) {
-  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  if (fd < 0) ThrowSystemError(path, "open");
+  const int fd = OpenNoFollow(path, O_RDONLY | O_CLOEXEC);
   std::string text;
   try {
     text = ReadAll(fd, path);
@@ -296,8 +307,7 @@ JournalContents ReadJournal(const std::string& path) {
 Journal Journal::Open(const std::string& path, const std::string& fingerprint) {
   Journal journal;
   journal.path_ = path;
-  journal.fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
-  if (journal.fd_ < 0) ThrowSystemError(path, "open");
+  journal.fd_ = OpenNoFollow(path, O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC);
   if (::flock(journal.fd_, LOCK_EX | LOCK_NB) != 0) {
     if (errno == EWOULDBLOCK) {
       throw JournalError("journal '" + path + "' is in use by another process");

@@ -698,6 +698,7 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
                         ": directory is not empty and holds no sweep journal (journal.jsonl): "
                         "choose a new one, or the folder of the sweep to resume");
     }
+    RefuseSymbolicLinksInside("sweep", out_dir);
   }
   fs::create_directories(out, error);
   if (error) throw ConfigError("sweep --out " + out_dir + ": cannot create: " + error.message());

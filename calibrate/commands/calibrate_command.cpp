@@ -31,6 +31,7 @@
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "calibrate/evaluation.h"
+#include "calibrate/input_file.h"
 #include "calibrate/journal.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
@@ -59,6 +60,7 @@ bool CheckOutputDirectory(const std::string& command, const std::string& out,
   }
   if (fs::is_empty(out, error)) return false;
   const fs::path journal = fs::path(out) / kJournalFile;
+  RefuseSymbolicLinksInside(command, out);
   if (!fs::exists(journal)) {
     throw ConfigError(command + " --out " + out + ": directory is not empty and holds no " +
                       kJournalFile +
@@ -72,6 +74,26 @@ bool CheckOutputDirectory(const std::string& command, const std::string& out,
                        "'): choose a new --out, or run the job that wrote it");
   }
   return true;
+}
+
+// A calibration continued in its folder (a larger budget, or after a stop) makes the result
+// there stale. It is marked so before the search starts: killed before it finishes, the
+// continued run used to leave the old calibration.json saying "complete": true beside a
+// journal and resolved.json that had moved on. The finished run writes a new one.
+void MarkResultSuperseded(const fs::path& out) {
+  const fs::path path = out / "calibration.json";
+  std::error_code error;
+  if (!fs::is_regular_file(fs::symlink_status(path, error))) return;
+  nlohmann::ordered_json result = nlohmann::ordered_json::parse(
+      ReadInputFile(path.string(), "calibration result"), nullptr, /*allow_exceptions=*/false);
+  if (!result.is_object() || !result.value("complete", false)) return;
+  result["complete"] = false;
+  result["superseded"] = true;
+  result["message"] = "superseded: the calibration is being continued in this folder (this was " +
+                      result.value("status", std::string("?")) + ": " +
+                      result.value("message", std::string()) + ")";
+  result["status"] = "superseded";
+  WriteFilesAtomically({{path.string(), result.dump(2) + "\n"}});
 }
 
 std::string Elapsed(std::chrono::steady_clock::time_point start) {
@@ -178,6 +200,7 @@ int CalibrateInto(const std::string& command, const CalibrationJob& job,
   std::error_code error;
   fs::create_directories(out, error);
   if (error) throw ConfigError(command + " --out " + out + ": cannot create: " + error.message());
+  if (resume) MarkResultSuperseded(out);
   WriteFilesAtomically({{(fs::path(out) / "resolved.json").string(), job.resolved.dump(2) + "\n"}});
 
   // 2. The split of the cores (see the file comment).

@@ -240,8 +240,15 @@ int RunRunCommand(const std::vector<std::string>& args) {
   std::filesystem::create_directories(out, error);
   if (error) throw ConfigError("run --out " + out + ": cannot create: " + error.message());
   const std::filesystem::path out_dir(out);
-  WriteFilesAtomically(
-      {{(out_dir / "resolved.json").string(), ResolvedJson(config).dump(2) + "\n"}});
+  // The claim of the folder: the empty check above and this file's creation are not one step,
+  // so two runs started together on one --out could both pass the check; only one creates
+  // resolved.json (before: one of them failed on a rename race with exit 1).
+  if (!WriteNewFileAtomically(
+          {(out_dir / "resolved.json").string(), ResolvedJson(config).dump(2) + "\n"})) {
+    throw ConfigError("run --out " + out +
+                      ": another run started in this directory (its resolved.json appeared "
+                      "while this one started); choose a new one");
+  }
 
   // 2. The runs; field snapshots go to <run folder>/fields/ as they are taken, the packing
   // just before shearing to <run folder>/packing/ (calibrate/packing_output.h).

@@ -201,4 +201,22 @@ TEST_CASE("triaxcal batch: a SIGTERM to the batch alone reaches its job, which s
   CHECK(summary["complete"] == false);
 }
 
+TEST_CASE("triaxcal batch: a resumed batch folder with a symbolic link inside exits 2",
+          "[calibrate][batch]") {
+  TempDir dir("batch_links");
+  dir.Write("tiny.json", kTinyRun);
+  const std::string list =
+      dir.Write("batch.json", R"({"jobs": [{"kind": "run", "job": "tiny.json", "name": "r1"}]})");
+  const fs::path out = dir.path() / "out";
+  fs::create_directory(out);
+  const std::string outside = dir.Write("outside.txt", "precious");
+  fs::create_symlink(outside, out / "r1.log");
+  const testing::Outcome o = testing::RunTriaxcal(dir, "batch " + list + " --out " + out.string());
+  // Before: the job's log was appended to outside.txt.
+  CHECK(o.exit_code == 2);
+  CHECK_THAT(o.err, Catch::Contains((out / "r1.log").string() + " is a symbolic link"));
+  CHECK(ReadText(outside) == "precious");
+  CHECK_FALSE(fs::exists(out / "r1"));
+}
+
 }  // namespace triaxcal::calibrate

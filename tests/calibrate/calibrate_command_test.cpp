@@ -293,5 +293,59 @@ TEST_CASE("triaxcal calibrate: packings prepared two at a time are those prepare
   CHECK(ReadText(together / "history.csv") == ReadText(apart / "history.csv"));
 }
 
+TEST_CASE("triaxcal calibrate: a continued calibration marks the old result superseded first",
+          "[calibrate][calibrate_command]") {
+  TempDir dir("superseded");
+  // One evaluation on ~140 spheres to 1 % (under a second), then the same job with a larger
+  // budget (the budget is not in the fingerprint: it continues the folder).
+  json job = {{"simulation",
+               {{"sample",
+                 {{"diameter_mm", 10},
+                  {"height_mm", 20},
+                  {"porosity", 0.45},
+                  {"generation_friction", 0.3}}},
+                {"test", {{"axial_strain_end_pct", 1}, {"measurement_radius_mm", 4}}}}},
+              {"conditions", {{{"lab_metadata", kSourceDir + "/tests/data/lab/good.json"}}}},
+              {"parameters", {{"friction", {{"initial", 0.5}, {"lower", 0.2}, {"upper", 0.9}}}}},
+              {"optimizer", {{"global_algorithm", nullptr}, {"max_evaluations", 1}}},
+              {"identifiability", {{"enabled", false}}}};
+  const std::string path = dir.Write("job.json", job.dump(2));
+  const fs::path out = dir.path() / "out";
+  REQUIRE(
+      RunTriaxcal(dir, "calibrate " + path + " --out " + out.string() + " --threads 1").exit_code ==
+      0);
+  REQUIRE(json::parse(ReadText(out / "calibration.json")).at("complete") == true);
+
+  job["optimizer"]["max_evaluations"] = 200;
+  dir.Write("job.json", job.dump(2));
+  const std::string err = (dir.path() / "continued.txt").string();
+  const pid_t child =
+      StartTriaxcal({"calibrate", path, "--out", out.string(), "--threads", "1"}, err);
+  // Killed as soon as it says it resumes (after the mark, before its first new evaluation ends).
+  while (ReadText(err).find("resuming: ") == std::string::npos) {
+    int status = 0;
+    REQUIRE(::waitpid(child, &status, WNOHANG) == 0);  // still running
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  ::kill(child, SIGKILL);
+  ::waitpid(child, nullptr, 0);
+  const json stale = json::parse(ReadText(out / "calibration.json"));
+  // Before: still "complete": true, beside a journal and resolved.json that had moved on.
+  CHECK(stale.at("complete") == false);
+  CHECK(stale.at("superseded") == true);
+  CHECK(stale.at("status") == "superseded");
+  CHECK_THAT(stale.at("message").get<std::string>(),
+             Catch::StartsWith("superseded: the calibration is being continued in this folder "
+                               "(this was max-evaluations-reached: "));
+
+  // Finished, the continued calibration writes its own result.
+  REQUIRE(
+      RunTriaxcal(dir, "calibrate " + path + " --out " + out.string() + " --threads 1").exit_code ==
+      0);
+  const json finished = json::parse(ReadText(out / "calibration.json"));
+  CHECK(finished.at("complete") == true);
+  CHECK_FALSE(finished.contains("superseded"));
+}
+
 }  // namespace
 }  // namespace triaxcal::calibrate

@@ -403,4 +403,24 @@ TEST_CASE("resume after a real SIGKILL gives the same answer", "[calibrate][jour
   CHECK(real_calls == static_cast<int>(journal.records().size()) - kKillAfter);
 }
 
+TEST_CASE("a journal that is a symbolic link is neither read nor appended to",
+          "[calibrate][journal]") {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("triaxcal_journal_link_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::filesystem::path elsewhere = dir / "elsewhere.jsonl";
+  { Journal::Open(elsewhere.string(), "fp"); }
+  const std::filesystem::path link = dir / "journal.jsonl";
+  std::filesystem::create_symlink(elsewhere, link);
+  const auto size = std::filesystem::file_size(elsewhere);
+  // Before: opened through the link, appending to elsewhere.jsonl.
+  CHECK_THROWS_AS(Journal::Open(link.string(), "fp"), JournalError);
+  CHECK_THROWS_WITH(ReadJournal(link.string()),
+                    Catch::Contains("is a symbolic link; a journal is never read or written "
+                                    "through one"));
+  CHECK(std::filesystem::file_size(elsewhere) == size);
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace triaxcal::calibrate

@@ -225,4 +225,29 @@ TEST_CASE("triaxcal run: a second signal kills at once", "[calibrate][run_comman
   CHECK((WTERMSIG(status) == SIGHUP || WTERMSIG(status) == SIGTERM));
 }
 
+TEST_CASE("triaxcal run: of runs started together on one --out exactly one runs",
+          "[calibrate][run_command]") {
+  TempDir dir("claim");
+  const std::string job = dir.Write("job.json", kTinyJob);
+  const std::string out = (dir.path() / "out").string();
+  // Before: the empty-folder check and the first write were two steps, and a few of 40 such
+  // starts failed with exit 1 on a rename race; now one claims the folder, the others exit 2.
+  std::vector<pid_t> children;
+  for (int i = 0; i < 8; ++i) {
+    children.push_back(StartTriaxcal({"run", job, "--out", out, "--quiet"}));
+  }
+  int completed = 0, refused = 0;
+  for (const pid_t child : children) {
+    int status = 0;
+    REQUIRE(::waitpid(child, &status, 0) == child);
+    REQUIRE(WIFEXITED(status));
+    completed += WEXITSTATUS(status) == 0 ? 1 : 0;
+    refused += WEXITSTATUS(status) == 2 ? 1 : 0;
+  }
+  CHECK(completed == 1);
+  CHECK(refused == 7);
+  CHECK(CountTemporaries(out) == 0);
+  CHECK(fs::exists(fs::path(out) / "confining_200kPa" / "summary.json"));
+}
+
 }  // namespace triaxcal::calibrate

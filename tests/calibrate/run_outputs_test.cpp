@@ -341,4 +341,59 @@ TEST_CASE("a write that fails midway leaves no file behind and keeps older files
   CHECK(entries == std::vector<std::string>{"a.csv", "blocker"});
 }
 
+TEST_CASE("outputs are never written through a symbolic link", "[calibrate][run_outputs]") {
+  TempDir dir("links");
+  const fs::path outside = dir.path() / "outside.txt";
+  std::ofstream(outside) << "precious";
+  const fs::path out = dir.path() / "out";
+  fs::create_directory(out);
+  // A link where the temporary goes, and one in place of the file itself (a resumed folder
+  // whose calibration.json.tmp or table.csv was made a link to a file elsewhere).
+  fs::create_symlink(outside, out / "calibration.json.tmp");
+  fs::create_symlink(outside, out / "table.csv");
+  WriteFilesAtomically(
+      {{(out / "calibration.json").string(), "{}\n"}, {(out / "table.csv").string(), "a,b\n"}});
+  // Before: the temporary was opened through the link, overwriting outside.txt.
+  CHECK(ReadText(outside) == "precious");
+  CHECK(ReadText(out / "calibration.json") == "{}\n");
+  CHECK_FALSE(fs::is_symlink(out / "table.csv"));
+  CHECK(ReadText(out / "table.csv") == "a,b\n");
+  CHECK_FALSE(fs::exists(fs::symlink_status(out / "calibration.json.tmp")));
+}
+
+TEST_CASE("WriteNewFileAtomically creates a file only where nothing is",
+          "[calibrate][run_outputs]") {
+  TempDir dir("claim");
+  const fs::path path = dir.path() / "resolved.json";
+  CHECK(WriteNewFileAtomically({path.string(), "first\n"}));
+  CHECK_FALSE(WriteNewFileAtomically({path.string(), "second\n"}));
+  CHECK(ReadText(path) == "first\n");
+  const fs::path link = dir.path() / "link.json";
+  fs::create_symlink(dir.path() / "nowhere", link);  // a dangling link counts as something
+  CHECK_FALSE(WriteNewFileAtomically({link.string(), "x"}));
+  CHECK_FALSE(fs::exists(dir.path() / "nowhere"));
+  std::vector<std::string> entries = dir.Entries();
+  std::sort(entries.begin(), entries.end());
+  CHECK(entries == std::vector<std::string>{"link.json", "resolved.json"});  // no temporary
+}
+
+TEST_CASE("a folder to be resumed with a symbolic link inside is refused naming the link",
+          "[calibrate][run_outputs]") {
+  TempDir dir("links_inside");
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out / "fit" / "a");
+  std::ofstream(out / "fit" / "a" / "curve.csv") << "x";
+  CHECK_NOTHROW(RefuseSymbolicLinksInside("calibrate", out.string()));
+  fs::create_directory(dir.path() / "elsewhere");
+  fs::create_symlink(dir.path() / "elsewhere", out / "fit" / "b");
+  CHECK_THROWS_WITH(RefuseSymbolicLinksInside("calibrate", out.string()),
+                    "calibrate --out " + out.string() + ": " + (out / "fit" / "b").string() +
+                        " is a symbolic link; outputs are never written through one (remove it, "
+                        "or choose a new --out)");
+  // --out itself may be a link.
+  fs::remove(out / "fit" / "b");
+  fs::create_symlink(out, dir.path() / "out_link");
+  CHECK_NOTHROW(RefuseSymbolicLinksInside("calibrate", (dir.path() / "out_link").string()));
+}
+
 }  // namespace triaxcal::calibrate
