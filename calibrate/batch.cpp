@@ -18,6 +18,7 @@
 #include <iterator>
 #include <system_error>
 
+#include "calibrate/checksum.h"
 #include "calibrate/config.h"
 #include "calibrate/input_file.h"
 #include "calibrate/run_outputs.h"
@@ -75,15 +76,7 @@ std::string ReadFile(const std::string& path, bool* ok) {
 std::string FileFingerprint(const std::string& path) {
   bool ok = false;
   const std::string text = ReadFile(path, &ok);
-  if (!ok) return "unreadable";
-  std::uint64_t hash = 14695981039346656037ull;
-  for (const unsigned char c : text) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  char out[20];
-  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(hash));
-  return out;
+  return ok ? Fnv1a64Hex(text) : "unreadable";
 }
 
 std::string StatusOfExit(int code) {

@@ -407,17 +407,6 @@ void RequireReadByTheLaw(const std::vector<ParameterSpec>& specs,
 
 }  // namespace
 
-std::string Fnv1a64Hex(const std::string& text) {
-  std::uint64_t hash = 14695981039346656037ull;
-  for (const unsigned char c : text) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  char out[20];
-  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(hash));
-  return out;
-}
-
 std::string SeedsDescription(const SyntheticReference& reference) {
   const std::vector<std::uint64_t>& seeds = reference.seeds;
   std::string out = seeds.size() == 1 ? "seed " : "seeds ";

@@ -82,6 +82,7 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/checksum.h"
 #include "calibrate/config.h"
 #include "calibrate/evaluation.h"
 #include "calibrate/identifiability.h"
@@ -204,9 +205,6 @@ CalibrationJob ParseCalibrationJob(const nlohmann::json& document, const std::st
 
 // Reads and parses a job file; messages start with "<path>: ".
 CalibrationJob LoadCalibrationJob(const std::string& path);
-
-// FNV-1a 64-bit hash of `text`, as 16 hex digits (fingerprints, packing file names).
-std::string Fnv1a64Hex(const std::string& text);
 
 // The DEM porosity of condition `condition` at `values` (CalibrationJob::parameters order): its
 // density's porosity parameter, or the density map at its lab density.

@@ -14,6 +14,8 @@
 #include <system_error>
 #include <utility>
 
+#include "calibrate/checksum.h"
+
 namespace triaxcal::calibrate {
 namespace {
 
@@ -79,6 +81,35 @@ std::string HeaderLine(const std::string& fingerprint) {
   return header.dump() + "\n";
 }
 
+// A record line ends with its checksum, the FNV-1a hash of the line's text without it:
+//   {...,"x_bits":[...],"checksum":"0123456789abcdef"}
+// so that a line changed after it was written (an edited digit, a damaged block) is told from
+// one the calibration wrote, which a parse alone cannot do. Lines written before the checksum
+// existed have none and are read as they always were.
+constexpr char kChecksumKey[] = ",\"checksum\":\"";
+constexpr std::size_t kChecksumDigits = 16;
+
+std::string WithChecksum(const std::string& object_text) {
+  TRIAXCAL_CHECK(!object_text.empty() && object_text.back() == '}');
+  return object_text.substr(0, object_text.size() - 1) + kChecksumKey + Fnv1a64Hex(object_text) +
+         "\"}";
+}
+
+// The line's checksum, or nullopt for a line without one; sets *matches to whether it is the
+// hash of the rest of the line.
+std::optional<std::string> LineChecksum(const std::string& text, bool* matches) {
+  const std::size_t suffix = std::strlen(kChecksumKey) + kChecksumDigits + 2;  // + "}
+  if (text.size() < suffix + 1) return std::nullopt;
+  const std::size_t start = text.size() - suffix;
+  if (text.compare(start, std::strlen(kChecksumKey), kChecksumKey) != 0 ||
+      text.compare(text.size() - 2, 2, "\"}") != 0) {
+    return std::nullopt;
+  }
+  const std::string checksum = text.substr(start + std::strlen(kChecksumKey), kChecksumDigits);
+  *matches = Fnv1a64Hex(text.substr(0, start) + "}") == checksum;
+  return checksum;
+}
+
 std::string RecordLine(const JournalRecord& record) {
   nlohmann::json line;
   line["index"] = record.index;
@@ -91,7 +122,7 @@ std::string RecordLine(const JournalRecord& record) {
   line["status"] = record.status;
   line["wall_time_s"] = record.wall_time_s;
   line["payload"] = record.payload;
-  return line.dump() + "\n";
+  return WithChecksum(line.dump()) + "\n";
 }
 
 // A line that failed to parse, with the reason; the caller decides whether it may be discarded.
@@ -130,6 +161,11 @@ std::string ParseHeader(const std::string& text, std::optional<LineError>* error
 JournalRecord ParseRecord(const std::string& text, int expected_index,
                           std::optional<LineError>* error) {
   JournalRecord record;
+  bool checksum_matches = false;
+  if (LineChecksum(text, &checksum_matches) && !checksum_matches) {
+    *error = LineError{"checksum mismatch: the line was changed after it was written"};
+    return record;
+  }
   nlohmann::json line = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/false);
   if (line.is_discarded() || !line.is_object()) {
     *error = LineError{"not a JSON object"};

@@ -19,6 +19,7 @@
 #include <system_error>
 #include <utility>
 
+#include "calibrate/checksum.h"
 #include "calibrate/fields_output.h"
 #include "calibrate/input_file.h"
 #include "calibrate/journal.h"
@@ -120,18 +121,6 @@ std::string TextCell(const std::string& text) {
 
 std::string ReadText(const std::string& path, const std::string& what) {
   return ReadInputFile(path, what);
-}
-
-// FNV-1a, 64 bits: a stable hash (std::hash is not specified across libraries).
-std::string Fnv1a64(const std::string& text) {
-  std::uint64_t hash = 14695981039346656037ull;
-  for (const unsigned char c : text) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  char out[20];
-  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(hash));
-  return out;
 }
 
 DesignKind ParseDesignKind(const ConfigSection& s) {
@@ -670,7 +659,7 @@ SweepPlan PlanSweep(const SweepJob& job) {
   if (tolerance != kPorosityToleranceOfOlderJobs) {
     text += "sample.porosity_tolerance " + json(tolerance).dump() + "\n";
   }
-  plan.fingerprint = std::string(kFingerprintFormat) + ":" + Fnv1a64(text);
+  plan.fingerprint = std::string(kFingerprintFormat) + ":" + Fnv1a64Hex(text);
   return plan;
 }
 

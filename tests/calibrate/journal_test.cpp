@@ -15,6 +15,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <regex>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -224,7 +225,16 @@ TEST_CASE("corruption before the last line is rejected naming file and line",
   SECTION("an edited bit pattern") {
     const std::size_t at = lines[3].find("\"x_bits\":[\"") + 11;
     lines[3][at] = 'X';
-    expected = "journal '" + path.str() + "' line 4: x_bits entry";
+    expected = "journal '" + path.str() +
+               "' line 4: checksum mismatch: the line was changed after it was written";
+  }
+  SECTION("an edited digit that still parses") {
+    // Before the checksum this line was replayed as if the calibration had written it.
+    const std::size_t at = lines[2].find("\"wall_time_s\":0.5");
+    REQUIRE(at != std::string::npos);
+    lines[2][at + 15] = '7';
+    expected = "journal '" + path.str() +
+               "' line 3: checksum mismatch: the line was changed after it was written";
   }
   std::string text;
   for (const std::string& line : lines) text += line + "\n";
@@ -401,6 +411,28 @@ TEST_CASE("resume after a real SIGKILL gives the same answer", "[calibrate][jour
   CHECK(Bits(summary.best_value) == Bits(reference.best_value));
   CHECK(resumed.replayed_evaluations() >= kKillAfter);
   CHECK(real_calls == static_cast<int>(journal.records().size()) - kKillAfter);
+}
+
+TEST_CASE("journal lines carry a checksum, and lines written without one are still read",
+          "[calibrate][journal]") {
+  TempJournalPath path;
+  WriteRecords(path.str(), 2);
+  std::vector<std::string> lines = Lines(ReadFile(path.str()));
+  REQUIRE(lines.size() == 3);
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    INFO(lines[i]);
+    CHECK(std::regex_search(lines[i], std::regex(",\"checksum\":\"[0-9a-f]{16}\"\\}$")));
+  }
+  // An older journal's lines: the same without the checksum.
+  std::string text = lines[0] + "\n";
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    text += lines[i].substr(0, lines[i].rfind(",\"checksum\"")) + "}\n";
+  }
+  WriteFile(path.str(), text);
+  const JournalContents contents = ReadJournal(path.str());
+  CHECK(contents.records.size() == 2);
+  CHECK(contents.discarded_lines == 0);
+  CHECK(contents.records[1].value == 0.1);
 }
 
 TEST_CASE("a journal that is a symbolic link is neither read nor appended to",
