@@ -299,7 +299,8 @@ TEST_CASE("the run job's snapshot keys: defaults up to the end strain, validated
         "test.snapshot_strains_pct[1] = 5: must be > test.snapshot_strains_pct[0] = 5 "
         "(ascending, no repeats)");
   CHECK(ConfigErrorOf(R"({"test": {"snapshot_strains_pct": 5}})") ==
-        "test.snapshot_strains_pct = 5: must be a list of axial strains in % ([] = no snapshots)");
+        "test.snapshot_strains_pct = 5: must be a list of at most 1000 axial strains in % ([] = "
+        "no snapshots)");
   CHECK(ConfigErrorOf(R"({"test": {"field_formats": ["csv", "vtp"]}})") ==
         "test.field_formats = [\"csv\",\"vtp\"]: must be a non-empty list of \"csv\" and \"vtk\", "
         "each at most once");

@@ -63,14 +63,21 @@ TEST_CASE("triaxcal run: a bad job file exits 2 with the message and writes noth
   const Case cases[] = {
       {R"({"sample": {"porosity": 0.95}})", "sample.porosity = 0.95: must be in [0.2, 0.9]"},
       {R"({"contact": {"knn": 1}})", "unknown key 'contact.knn' (allowed: friction, "},
-      {R"({"test": {"confining_kPa": [100, -5]}})", "test.confining_kPa[1] = -5: must be > 0"},
+      {R"({"test": {"confining_kPa": [100, -5]}})",
+       "test.confining_kPa[1] = -5: must be in [0.001, 1000000]"},
       {R"({"sample": {"generation_friction": "fast"}})",
        "sample.generation_friction = \"fast\": must be a number >= 0 or \"auto\""},
       {R"({"sample": {"seed": 1}, })", "invalid JSON"},
-      // Only the kernel can check the time step against the generated sample's critical step.
+      // A step above sqrt(m / kn) of the lightest sphere is refused with the job's key ...
       {R"({"sample": {"diameter_mm": 10, "height_mm": 20, "generation_friction": 0.3},
            "test": {"measurement_radius_mm": 4}, "engine": {"time_step_s": 1e-3}})",
-       "engine.time_step = 0.001 s: must be in (0, "},
+       "engine.time_step_s = 0.001: must be <= 1.075917447e-05 s, sqrt(m / kn) of the lightest "
+       "sphere"},
+      // ... and only the kernel can check a shorter one against the generated sample's critical
+      // step (1 / omega, rotation counted).
+      {R"({"sample": {"diameter_mm": 10, "height_mm": 20, "generation_friction": 0.3},
+           "test": {"measurement_radius_mm": 4}, "engine": {"time_step_s": 1e-5}})",
+       "engine.time_step = 1e-05 s: must be in (0, "},
   };
   for (const Case& c : cases) {
     INFO(c.job);
