@@ -347,5 +347,21 @@ TEST_CASE("triaxcal calibrate: a continued calibration marks the old result supe
   CHECK_FALSE(finished.contains("superseded"));
 }
 
+TEST_CASE("triaxcal calibrate: a folder to resume with a symbolic link inside exits 2",
+          "[calibrate][calibrate_command]") {
+  TempDir dir("calibrate_links");
+  const std::string job = dir.Write("twin.json", kTinyTwin);
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out);
+  const std::string outside = dir.Write("outside.jsonl", "precious");
+  fs::create_symlink(outside, out / "journal.jsonl");
+  const Outcome o = RunTriaxcal(dir, "calibrate " + job + " --out " + out.string());
+  // Before: the evaluations were appended to outside.jsonl.
+  CHECK(o.exit_code == 2);
+  CHECK_THAT(o.err, Catch::Contains((out / "journal.jsonl").string() + " is a symbolic link"));
+  CHECK(ReadText(outside) == "precious");
+  CHECK_FALSE(fs::exists(out / "resolved.json"));
+}
+
 }  // namespace
 }  // namespace triaxcal::calibrate

@@ -416,4 +416,24 @@ TEST_CASE("every shipped sweep file parses and plans", "[calibrate][sweep]") {
   CHECK(files >= 2);  // the paper's porosity study and a quick sweep
 }
 
+TEST_CASE("triaxcal sweep: a folder to resume with a symbolic link inside exits 2",
+          "[calibrate][sweep]") {
+  TempDir dir("sweep_links");
+  const std::string sweep = dir.Write(
+      "sweep.json",
+      TinySweep(R"({"type": "grid"})", R"([{"key": "contact.friction", "values": [0.3, 0.5]}])")
+          .dump());
+  const fs::path out = dir.path() / "out";
+  fs::create_directories(out);
+  dir.Write("out/journal.jsonl", "");
+  fs::create_directory(dir.path() / "elsewhere");
+  fs::create_symlink(dir.path() / "elsewhere", out / "points");
+  const fs::path log = dir.path() / "log.txt";
+  // Before: the points' outputs were written into elsewhere/.
+  CHECK(RunTriaxcalToLog("sweep " + sweep + " --out " + out.string(), log) == 2);
+  CHECK_THAT(ReadText(log), Catch::Contains((out / "points").string() + " is a symbolic link"));
+  CHECK(fs::is_empty(dir.path() / "elsewhere"));
+  CHECK(ReadText(out / "journal.jsonl").empty());
+}
+
 }  // namespace triaxcal::calibrate
