@@ -18,6 +18,7 @@
 #include <iterator>
 #include <system_error>
 
+#include "calibrate/checksum.h"
 #include "calibrate/config.h"
 #include "calibrate/input_file.h"
 #include "calibrate/run_outputs.h"
@@ -46,7 +47,10 @@ constexpr int kExitTerminated = 143;   // 128 + SIGTERM
 constexpr int kExitHangUp = 129;       // 128 + SIGHUP
 
 bool ValidName(const std::string& name) {
-  if (name.empty() || name[0] == '.' || name == "batch_summary.csv") return false;
+  if (name.empty() || name[0] == '.' || name == "batch_summary.csv" ||
+      name.size() > kMaxNameLength) {
+    return false;
+  }
   for (const char c : name) {
     const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
                     c == '.' || c == '_' || c == '-';
@@ -72,15 +76,7 @@ std::string ReadFile(const std::string& path, bool* ok) {
 std::string FileFingerprint(const std::string& path) {
   bool ok = false;
   const std::string text = ReadFile(path, &ok);
-  if (!ok) return "unreadable";
-  std::uint64_t hash = 14695981039346656037ull;
-  for (const unsigned char c : text) {
-    hash ^= c;
-    hash *= 1099511628211ull;
-  }
-  char out[20];
-  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(hash));
-  return out;
+  return ok ? Fnv1a64Hex(text) : "unreadable";
 }
 
 std::string StatusOfExit(int code) {
@@ -156,7 +152,8 @@ ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& 
   if (pid == 0) {
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
     if (::getppid() != parent) ::_exit(kExitInterrupted);  // the batch died before prctl
-    const int log = ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+    const int log =
+        ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW | O_CLOEXEC, 0644);
     const int null = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
     if (log < 0 || null < 0) ::_exit(kExitError);
     ::dup2(null, STDIN_FILENO);
@@ -191,6 +188,23 @@ ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& 
     exit.signal = WTERMSIG(status);
   }
   return exit;
+}
+
+// Appends `text` to a job's log, never through a symbolic link (one planted in the batch's
+// folder would have the log appended to a file elsewhere).
+void AppendToLog(const std::string& path, const std::string& text) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW | O_CLOEXEC, 0644);
+  if (fd < 0) {
+    throw std::system_error(errno, std::generic_category(), "batch: cannot append to " + path);
+  }
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
 }
 
 // The status file of a job that finished in a previous invocation, if it still applies.
@@ -239,11 +253,14 @@ const char* BatchJobKindName(BatchJobKind kind) {
 std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& list_dir) {
   const ConfigSection top(&document, "", kTopKeys);
   const json* jobs = top.Find("jobs");
-  if (jobs == nullptr || !jobs->is_array() || jobs->empty()) {
+  // The names are compared pairwise for repeats; 10,000 jobs are years of runs.
+  constexpr std::size_t kMaxBatchJobs = 10000;
+  if (jobs == nullptr || !jobs->is_array() || jobs->empty() || jobs->size() > kMaxBatchJobs) {
     throw ConfigError(
         "jobs" +
         (jobs == nullptr ? std::string(": required") : " = " + CutForMessage(jobs->dump())) +
-        ": must be a non-empty list of {\"kind\", \"job\"} objects");
+        ": must be a list of 1 to " + std::to_string(kMaxBatchJobs) +
+        " {\"kind\", \"job\"} objects");
   }
   std::vector<BatchJob> out;
   for (std::size_t i = 0; i < jobs->size(); ++i) {
@@ -274,8 +291,8 @@ std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& li
     job.name = s.String("name", fs::path(path).stem().string());
     if (!ValidName(job.name)) {
       ConfigSection::FailValue(s.KeyPath("name"), job.name,
-                               "must be a folder name of letters, digits, '.', '_' and '-' not "
-                               "starting with '.'" +
+                               "must be a folder name of 1 to " + std::to_string(kMaxNameLength) +
+                                   " letters, digits, '.', '_' and '-' not starting with '.'" +
                                    std::string(s.Has("name") ? ""
                                                              : " (give one: the job file's "
                                                                "stem is not)"));
@@ -313,6 +330,7 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
   if (fs::exists(out) && !fs::is_directory(out)) {
     throw ConfigError("batch --out " + out_dir + ": exists and is not a directory");
   }
+  if (fs::exists(out)) RefuseSymbolicLinksInside("batch", out_dir);
   fs::create_directories(out, error);
   if (error) throw ConfigError("batch --out " + out_dir + ": cannot create: " + error.message());
 
@@ -355,17 +373,16 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
     const std::size_t log_offset =
         fs::exists(log_path) ? static_cast<std::size_t>(fs::file_size(log_path)) : 0;
     {
-      std::ofstream header(log_path, std::ios::app);
-      header << "=== " << Now() << ": triaxcal " << BatchJobKindName(job.kind);
-      for (const std::string& a : args) header << " " << a;
-      header << "\n";
+      std::string header = "=== " + Now() + ": triaxcal " + BatchJobKindName(job.kind);
+      for (const std::string& a : args) header += " " + a;
+      AppendToLog(log_path, header + "\n");
     }
     log(label + ": started (log " + log_path + ")");
     const auto start = std::chrono::steady_clock::now();
     int killed_by = 0;
     if (found == options.commands.end() || !found->second) {
-      std::ofstream(log_path, std::ios::app)
-          << "triaxcal " << BatchJobKindName(job.kind) << ": this build has no such command\n";
+      AppendToLog(log_path, std::string("triaxcal ") + BatchJobKindName(job.kind) +
+                                ": this build has no such command\n");
       outcome.exit_code = kExitBadInput;
     } else {
       const ChildExit exit = RunInChild(found->second, args, BatchJobKindName(job.kind), log_path,
@@ -373,9 +390,9 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
       outcome.exit_code = exit.exit_code;
       killed_by = exit.signal;
       if (exit.signal != 0) {
-        std::ofstream(log_path, std::ios::app)
-            << "triaxcal batch: the job's process was killed by signal " << exit.signal << " ("
-            << strsignal(exit.signal) << ")\n";
+        AppendToLog(log_path, "triaxcal batch: the job's process was killed by signal " +
+                                  std::to_string(exit.signal) + " (" + strsignal(exit.signal) +
+                                  ")\n");
       }
     }
     outcome.wall_time_s =

@@ -7,11 +7,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <system_error>
 #include <utility>
 
+#include "calibrate/config.h"
 #include "calibrate/input_file.h"
 #include "kernel/core/error.h"
 
@@ -32,19 +34,32 @@ const char* const kDeviatorColumn = "deviator_kPa";
 const char* const kVolumetricStrainColumn = "volumetric_strain_pct";
 const char* const kExcessPorePressureColumn = "excess_pore_pressure_kPa";
 
-const LabCurveColumn kColumns[] = {
-    {kAxialStrainColumn, &LabTest::axial_strain_pct},
-    {kDeviatorColumn, &LabTest::deviator_kPa},
-    {kVolumetricStrainColumn, &LabTest::volumetric_strain_pct},
-    {kExcessPorePressureColumn, &LabTest::excess_pore_pressure_kPa},
-    {"mean_effective_kPa", &LabTest::mean_effective_kPa},
-    {"void_ratio", &LabTest::void_ratio},
+// The range a column's values may take: a strain beyond 100 % or a stress beyond 10 GPa is
+// not one (and 1e308 overflowed the interpolation and the moduli to inf).
+constexpr double kMaxStrainPct = 100.0;
+constexpr double kMaxStressKpa = 1e7;
+constexpr double kMaxVoidRatio = 10.0;
+
+struct ColumnBinding {
+  LabCurveColumn column;
+  double lo, hi;  // the values' range
 };
 
-// The curve of `name`, or nullptr for an unknown column.
-std::vector<double> LabTest::*CurveOfColumn(const std::string& name) {
-  for (const LabCurveColumn& column : kColumns) {
-    if (name == column.name) return column.curve;
+const ColumnBinding kColumns[] = {
+    {{kAxialStrainColumn, &LabTest::axial_strain_pct}, -kMaxStrainPct, kMaxStrainPct},
+    {{kDeviatorColumn, &LabTest::deviator_kPa}, -kMaxStressKpa, kMaxStressKpa},
+    {{kVolumetricStrainColumn, &LabTest::volumetric_strain_pct}, -kMaxStrainPct, kMaxStrainPct},
+    {{kExcessPorePressureColumn, &LabTest::excess_pore_pressure_kPa},
+     -kMaxStressKpa,
+     kMaxStressKpa},
+    {{"mean_effective_kPa", &LabTest::mean_effective_kPa}, -kMaxStressKpa, kMaxStressKpa},
+    {{"void_ratio", &LabTest::void_ratio}, 0.0, kMaxVoidRatio},
+};
+
+// The binding of column `name`, or nullptr for an unknown column.
+const ColumnBinding* FindColumn(const std::string& name) {
+  for (const ColumnBinding& binding : kColumns) {
+    if (name == binding.column.name) return &binding;
   }
   return nullptr;
 }
@@ -57,7 +72,7 @@ std::string Join(const std::vector<std::string>& items) {
 
 std::string KnownColumnList() {
   std::vector<std::string> names;
-  for (const LabCurveColumn& column : kColumns) names.push_back(column.name);
+  for (const ColumnBinding& binding : kColumns) names.push_back(binding.column.name);
   return Join(names);
 }
 
@@ -210,6 +225,9 @@ class JsonObjectReader {
     if (!value.is_number()) FailValue(key, "must be a number");
     const double number = value.get<double>();
     if (!std::isfinite(number)) FailValue(key, "must be finite");
+    if (number != 0.0 && std::fabs(number) < std::numeric_limits<double>::min()) {
+      FailValue(key, "must be 0 or of magnitude at least 2.2e-308 (not subnormal)");
+    }
     if (positive && !(number > 0.0)) FailValue(key, "must be > 0");
     return number;
   }
@@ -217,6 +235,22 @@ class JsonObjectReader {
   std::optional<double> NullableNumber(const std::string& key, bool positive) const {
     if (object_.at(key).is_null()) return std::nullopt;
     return Number(key, positive);
+  }
+
+  // A number in [lo, hi] (in (0, hi] for lo = 0 with `positive`).
+  double NumberIn(const std::string& key, double lo, double hi, bool positive = false) const {
+    const double number = Number(key, positive);
+    if (!(number >= lo && number <= hi)) {
+      FailValue(key, "must be in " + std::string(positive ? "(" : "[") + FormatValue(lo) + ", " +
+                         FormatValue(hi) + "]");
+    }
+    return number;
+  }
+
+  std::optional<double> NullableNumberIn(const std::string& key, double lo, double hi,
+                                         bool positive = false) const {
+    if (object_.at(key).is_null()) return std::nullopt;
+    return NumberIn(key, lo, hi, positive);
   }
 
   std::vector<std::string> StringList(const std::string& key) const {
@@ -304,8 +338,9 @@ void ReadMetadata(const std::string& path, const std::string& text, LabMetadataK
   const auto text_or = [&reader](const std::string& key, const char* fallback) {
     return reader.Has(key) ? reader.NonEmptyString(key) : std::string(fallback);
   };
-  const auto nullable_number = [&reader](const std::string& key, bool positive) {
-    return reader.Has(key) ? reader.NullableNumber(key, positive) : std::nullopt;
+  const auto nullable_number = [&reader](const std::string& key, double lo, double hi,
+                                         bool positive) {
+    return reader.Has(key) ? reader.NullableNumberIn(key, lo, hi, positive) : std::nullopt;
   };
   const auto list_or_empty = [&reader](const std::string& key) {
     return reader.Has(key) ? reader.StringList(key) : std::vector<std::string>{};
@@ -328,16 +363,20 @@ void ReadMetadata(const std::string& path, const std::string& text, LabMetadataK
   const std::string curve_file = reader.NonEmptyString("curve_file");
   *columns_given = reader.Has("columns");
   if (*columns_given) test->columns = reader.StringMap("columns");
-  test->confining_kPa = reader.Number("confining_kPa", /*positive=*/true);
+  // The stresses a job takes (test.confining_kPa); densities of minerals and soils.
+  test->confining_kPa =
+      reader.NumberIn("confining_kPa", kConfiningRangeKPa.lo, kConfiningRangeKPa.hi);
   // Left out: isotropic consolidation, p' = sigma3' at the start of shearing.
-  test->mean_effective_initial_kPa = reader.Has("mean_effective_initial_kPa")
-                                         ? reader.Number("mean_effective_initial_kPa", true)
-                                         : test->confining_kPa;
-  test->void_ratio_initial = nullable_number("void_ratio_initial", true);
-  test->dry_density_g_cm3 = nullable_number("dry_density_g_cm3", true);
-  test->relative_density_pct = nullable_number("relative_density_pct", false);
+  test->mean_effective_initial_kPa =
+      reader.Has("mean_effective_initial_kPa")
+          ? reader.NumberIn("mean_effective_initial_kPa", kConfiningRangeKPa.lo,
+                            kConfiningRangeKPa.hi)
+          : test->confining_kPa;
+  test->void_ratio_initial = nullable_number("void_ratio_initial", 0.0, kMaxVoidRatio, true);
+  test->dry_density_g_cm3 = nullable_number("dry_density_g_cm3", 0.0, 25.0, true);
+  test->relative_density_pct = nullable_number("relative_density_pct", -50.0, 150.0, false);
   test->density_note = text_or("density_note", kNotStated);
-  test->specific_gravity = nullable_number("specific_gravity", true);
+  test->specific_gravity = nullable_number("specific_gravity", 0.0, 25.0, true);
   test->specific_gravity_note = text_or("specific_gravity_note", kNotStated);
   test->specimen_preparation = reader.Has("specimen_preparation")
                                    ? reader.NullableString("specimen_preparation")
@@ -358,30 +397,32 @@ void ReadMetadata(const std::string& path, const std::string& text, LabMetadataK
 
   // That "columns" matches the CSV header is checked in ReadCurve; here only the names.
   for (const auto& item : test->columns) {
-    if (CurveOfColumn(item.first) == nullptr) {
+    if (FindColumn(item.first) == nullptr) {
       reader.Fail(item.first, "columns lists unknown column '" + item.first +
                                   "' (known: " + KnownColumnList() + ")");
     }
   }
 }
 
-// Parses one CSV cell as a complete, finite decimal number; `where` is "file:line".
-double ParseCell(const std::string& cell, const std::string& column, const std::string& where) {
+// Parses one CSV cell as a complete, finite decimal number in the column's range; `where` is
+// "file:line".
+double ParseCell(const std::string& cell, const ColumnBinding& binding, const std::string& where) {
+  const std::string column = binding.column.name;
   if (cell.empty()) throw ConfigError(where + ": " + column + " is empty");
   const char* begin = cell.data();
   const char* const end = cell.data() + cell.size();
   if (*begin == '+') ++begin;  // from_chars rejects a leading plus; the format allows it
   double value = 0.0;
   const auto [stop, error] = std::from_chars(begin, end, value);
+  const std::string quoted = where + ": " + column + " = '" + CutForMessage(cell) + "': ";
+  const std::string range = "[" + FormatValue(binding.lo) + ", " + FormatValue(binding.hi) + "]";
   if (error == std::errc::result_out_of_range) {
-    throw ConfigError(where + ": " + column + " = '" + cell + "': out of range");
+    throw ConfigError(quoted + "out of range of a double (must be in " + range + ")");
   }
-  if (error != std::errc() || stop != end) {
-    throw ConfigError(where + ": " + column + " = '" + cell + "': not a number");
-  }
-  if (!std::isfinite(value)) {
-    throw ConfigError(where + ": " + column + " = '" + cell + "': not a finite number");
-  }
+  if (error != std::errc() || stop != end) throw ConfigError(quoted + "not a number");
+  if (!std::isfinite(value)) throw ConfigError(quoted + "not a finite number");
+  if (!(value >= binding.lo && value <= binding.hi))
+    throw ConfigError(quoted + "must be in " + range);
   return value;
 }
 
@@ -397,21 +438,23 @@ void ReadCurve(std::string text, bool columns_given, LabTest* test) {
   // Header: known, unique column names (each carries its unit).
   const std::vector<std::string> header = SplitCells(lines[0]);
   std::vector<std::vector<double>*> curves;
+  std::vector<const ColumnBinding*> bindings;
   std::set<std::string> names;
   for (std::size_t c = 0; c < header.size(); ++c) {
     const std::string& name = header[c];
     if (name.empty()) {
       throw ConfigError(header_where + ": column " + std::to_string(c + 1) + " has no name");
     }
-    std::vector<double> LabTest::*const member = CurveOfColumn(name);
-    if (member == nullptr) {
+    const ColumnBinding* binding = FindColumn(name);
+    if (binding == nullptr) {
       throw ConfigError(header_where + ": unknown column '" + name +
                         "' (known: " + KnownColumnList() + ")");
     }
     if (!names.insert(name).second) {
       throw ConfigError(header_where + ": column '" + name + "' appears twice");
     }
-    curves.push_back(&(test->*member));
+    curves.push_back(&(test->*(binding->column.curve)));
+    bindings.push_back(binding);
     if (!columns_given) test->columns[name] = kNotStated;
   }
   std::vector<std::string> required = {kAxialStrainColumn, kDeviatorColumn};
@@ -446,7 +489,7 @@ void ReadCurve(std::string text, bool columns_given, LabTest* test) {
                         std::to_string(header.size()));
     }
     for (std::size_t c = 0; c < cells.size(); ++c) {
-      curves[c]->push_back(ParseCell(cells[c], header[c], where));
+      curves[c]->push_back(ParseCell(cells[c], *bindings[c], where));
     }
     const std::vector<double>& strain = test->axial_strain_pct;
     if (strain.size() >= 2 && strain.back() < strain[strain.size() - 2]) {
@@ -496,7 +539,11 @@ double InterpolateAt(const std::vector<double>& x, const std::vector<double>& y,
 }  // namespace
 
 const std::vector<LabCurveColumn>& LabCurveColumns() {
-  static const std::vector<LabCurveColumn> columns(std::begin(kColumns), std::end(kColumns));
+  static const std::vector<LabCurveColumn> columns = [] {
+    std::vector<LabCurveColumn> list;
+    for (const ColumnBinding& binding : kColumns) list.push_back(binding.column);
+    return list;
+  }();
   return columns;
 }
 
@@ -509,6 +556,7 @@ LabTest LoadLabTest(const std::string& metadata_path, LabMetadataKeys keys) {
   bool columns_given = false;
   ReadMetadata(metadata_path, ReadFile(metadata_path), keys, &test, &columns_given);
   ReadCurve(ReadFile(test.curve_path), columns_given, &test);
+  test.warnings = LabUnitWarnings(test);
   return test;
 }
 
@@ -518,7 +566,39 @@ LabTest ParseLabTest(const std::string& metadata_path, const std::string& metada
   bool columns_given = false;
   ReadMetadata(metadata_path, metadata_text, keys, &test, &columns_given);
   ReadCurve(curve_text, columns_given, &test);
+  test.warnings = LabUnitWarnings(test);
   return test;
+}
+
+std::vector<std::string> LabUnitWarnings(const LabTest& test) {
+  std::vector<std::string> warnings;
+  const std::string file = test.metadata_path;
+  if (test.confining_kPa < 2.0) {
+    warnings.push_back(file + ": confining_kPa = " + FormatValue(test.confining_kPa) +
+                       " is below 2 kPa: if it was written in MPa, multiply it by 1000");
+  } else if (!test.deviator_kPa.empty()) {
+    const double peak = *std::max_element(test.deviator_kPa.begin(), test.deviator_kPa.end());
+    const double ratio = peak / test.confining_kPa;
+    const std::string peak_text = test.curve_path + ": the peak deviator_kPa " + FormatValue(peak) +
+                                  " is " + FormatValue(ratio) +
+                                  " times confining_kPa = " + FormatValue(test.confining_kPa);
+    if (ratio < 0.02) {
+      warnings.push_back(peak_text +
+                         " (lab peaks are 0.3-14 times it): if the column holds MPa, multiply "
+                         "it by 1000");
+    } else if (ratio > 100.0) {
+      warnings.push_back(peak_text +
+                         " (lab peaks are 0.3-14 times it): if the column holds Pa, divide it by "
+                         "1000");
+    }
+  }
+  if (!test.axial_strain_pct.empty() && test.axial_strain_pct.back() < 1.0) {
+    warnings.push_back(test.curve_path + ": axial_strain_pct ends at " +
+                       FormatValue(test.axial_strain_pct.back()) +
+                       " % (lab tests run to 10-35 %): if the column holds fractions (0.2 for "
+                       "20 %), multiply it by 100");
+  }
+  return warnings;
 }
 
 std::vector<LabTest> LoadLabDataSet(const std::string& index_path) {
@@ -574,7 +654,8 @@ LabTest InterpolateOnto(const LabTest& test, const std::vector<double>& axial_st
                "InterpolateOnto(" + test.test_id + "): axial strain");
   LabTest resampled = test;
   resampled.axial_strain_pct = axial_strain_grid_pct;
-  for (const LabCurveColumn& column : kColumns) {
+  for (const ColumnBinding& binding : kColumns) {
+    const LabCurveColumn& column = binding.column;
     const std::vector<double>& values = test.*column.curve;
     if (column.curve == &LabTest::axial_strain_pct || values.empty()) continue;
     TRIAXCAL_CHECK(values.size() == strain.size());

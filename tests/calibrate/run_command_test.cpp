@@ -63,14 +63,21 @@ TEST_CASE("triaxcal run: a bad job file exits 2 with the message and writes noth
   const Case cases[] = {
       {R"({"sample": {"porosity": 0.95}})", "sample.porosity = 0.95: must be in [0.2, 0.9]"},
       {R"({"contact": {"knn": 1}})", "unknown key 'contact.knn' (allowed: friction, "},
-      {R"({"test": {"confining_kPa": [100, -5]}})", "test.confining_kPa[1] = -5: must be > 0"},
+      {R"({"test": {"confining_kPa": [100, -5]}})",
+       "test.confining_kPa[1] = -5: must be in [0.001, 1000000]"},
       {R"({"sample": {"generation_friction": "fast"}})",
        "sample.generation_friction = \"fast\": must be a number >= 0 or \"auto\""},
       {R"({"sample": {"seed": 1}, })", "invalid JSON"},
-      // Only the kernel can check the time step against the generated sample's critical step.
+      // A step above sqrt(m / kn) of the lightest sphere is refused with the job's key ...
       {R"({"sample": {"diameter_mm": 10, "height_mm": 20, "generation_friction": 0.3},
            "test": {"measurement_radius_mm": 4}, "engine": {"time_step_s": 1e-3}})",
-       "engine.time_step = 0.001 s: must be in (0, "},
+       "engine.time_step_s = 0.001: must be <= 1.075917447e-05 s, sqrt(m / kn) of the lightest "
+       "sphere"},
+      // ... and only the kernel can check a shorter one against the generated sample's critical
+      // step (1 / omega, rotation counted).
+      {R"({"sample": {"diameter_mm": 10, "height_mm": 20, "generation_friction": 0.3},
+           "test": {"measurement_radius_mm": 4}, "engine": {"time_step_s": 1e-5}})",
+       "engine.time_step = 1e-05 s: must be in (0, "},
   };
   for (const Case& c : cases) {
     INFO(c.job);
@@ -233,6 +240,31 @@ TEST_CASE("triaxcal run: a second signal kills at once", "[calibrate][run_comman
   waitpid(child, &status, 0);
   REQUIRE(WIFSIGNALED(status));
   CHECK((WTERMSIG(status) == SIGHUP || WTERMSIG(status) == SIGTERM));
+}
+
+TEST_CASE("triaxcal run: of runs started together on one --out exactly one runs",
+          "[calibrate][run_command]") {
+  TempDir dir("claim");
+  const std::string job = dir.Write("job.json", kTinyJob);
+  const std::string out = (dir.path() / "out").string();
+  // Before: the empty-folder check and the first write were two steps, and a few of 40 such
+  // starts failed with exit 1 on a rename race; now one claims the folder, the others exit 2.
+  std::vector<pid_t> children;
+  for (int i = 0; i < 8; ++i) {
+    children.push_back(StartTriaxcal({"run", job, "--out", out, "--quiet"}));
+  }
+  int completed = 0, refused = 0;
+  for (const pid_t child : children) {
+    int status = 0;
+    REQUIRE(::waitpid(child, &status, 0) == child);
+    REQUIRE(WIFEXITED(status));
+    completed += WEXITSTATUS(status) == 0 ? 1 : 0;
+    refused += WEXITSTATUS(status) == 2 ? 1 : 0;
+  }
+  CHECK(completed == 1);
+  CHECK(refused == 7);
+  CHECK(CountTemporaries(out) == 0);
+  CHECK(fs::exists(fs::path(out) / "confining_200kPa" / "summary.json"));
 }
 
 }  // namespace triaxcal::calibrate
