@@ -198,9 +198,12 @@ def check_peak_drops(s):
             "within %d %% of the paper's drop" % (100 * PEAK_DROP_TOLERANCE),
             "drained_n32, drained_n45 summary.json; fig07_peak_strength.png",
             "" if abs(off) <= 100 * PEAK_DROP_TOLERANCE else
-            "the nominal porosity is not the sample's: distribute's dense packings relax to "
-            "porosity ~0.35-0.37 whatever the nominal 0.32-0.36 (the consolidated porosities are "
-            "in the matrix table), and the paper does not say what its own samples reached"))
+            "the nominal porosity is not the sample's: at %s kPa nominal 0.32 consolidates at %s "
+            "and nominal 0.45 at %s, so the samples span %s in porosity, not 0.13 (below random "
+            "close packing distribute's overlapping spheres push apart, above it the cloud is "
+            "compacted); the paper does not say what porosities its own samples reached" % (
+                _n(p), _n(_consolidated(s[dense]), 3), _n(_consolidated(s[loose]), 3),
+                _n(_consolidated(s[loose]) - _consolidated(s[dense]), 2))))
     return rows
 
 
@@ -380,8 +383,9 @@ def check_coordination(s):
         "an end below that maximum, at every porosity",
         _evidence_runs("drained", "fig10_coordination.png"),
         "" if ok == len(at100) else
-        "where the rise is missing, the packing's contacts open from the first step: dense "
-        "distribute samples are prestressed and dilate at once"))
+        "%s; these numbers never rise 0.5 %% above their start: they hold, then fall" %
+        _exceptions(["n %s (start %s, maximum %s)" % (_n(n), _n(x.cn_start, 3), _n(x.cn_max, 3))
+                     for n, x in at100 if not (x.cn_max > x.cn_start * 1.005)])))
     # Denser -> higher throughout, at the two named densities and across the matrix.
     pairs_ok = pairs = 0
     named_text = "n/a"
@@ -569,7 +573,12 @@ def check_pore_pressure(u):
         "maximum > 0 at a strain > 0 and the end at least 10 % of it lower",
         _evidence_runs("undrained", "fig03_pore_pressure.png"),
         "" if ok == len(u) else
-        "the densest samples dilate from the first steps: their pore pressure only falls"))
+        "%s: these tend to contract throughout, so their pore pressure rises and stays within 10 "
+        "%% of its maximum to the end (a tendency to static liquefaction that no dilation "
+        "follows)" % _exceptions(["n %s %s kPa (maximum %s, end %s kPa)" % (
+            _n(k[0]), _n(k[1]), _n(x.u_max, 4), _n(x.u_final, 4)) for k, x in sorted(u.items())
+            if not (x.u_max > 0 and x.u_max_strain > 0
+                    and x.u_final < x.u_max - 0.1 * abs(x.u_max))])))
     # Denser -> larger peak and earlier negative values.
     peak_ok = peak_total = neg_ok = neg_total = 0
     parts = []
@@ -706,5 +715,8 @@ def check_bonds(bonded, unbonded):
         "", "bond5kN_* and the matching drained_/undrained_ runs",
         "the paper states no curve with and without the bond; a bond that never breaks still "
         "acts: bonded contacts do not slide, so it stiffens and strengthens the sample by the "
-        "amounts in this row, and a bond 100 times weaker would do the same (twin rows)"))
+        "amounts in this row, and a bond 100 times weaker would do the same (twin rows). Peaks "
+        "of several MPa at 100-300 kPa are not those of the paper's simulations, which it "
+        "compares with laboratory curves of a few hundred kPa (its Fig. 6): the printed bond "
+        "cannot have been active as printed"))
     return rows

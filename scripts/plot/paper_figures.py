@@ -140,17 +140,21 @@ def fig10_coordination(batch, out):
 
 
 def field_figures(batch, out_dir):
-    """Figs. 11 and 12 for the paper's two densities at 100 kPa, where the runs have fields."""
+    """Figs. 11 and 12 for the paper's two densities at 100 kPa, where the runs have fields.
+
+    Without the fields (a committed copy of the results leaves out their ~200 MB), figures drawn
+    earlier in `out_dir` are kept and listed."""
     written = []
     for n in sorted(paper_checks.DENSITY_NAMES):
         r = batch.one("drained", n, 100.0)
-        if r is None or not common.find_snapshots(r.fields_dir, "particles"):
-            continue
         tag = "n%02d" % round(100 * n)
-        written.append(velocity_field.plot(r.path, os.path.join(out_dir, "fig11_velocity_%s.png"
-                                                                % tag)))
-        written.append(force_chains.plot(r.path, os.path.join(out_dir,
-                                                              "fig12_force_chains_%s.png" % tag)))
+        velocity = os.path.join(out_dir, "fig11_velocity_%s.png" % tag)
+        chains = os.path.join(out_dir, "fig12_force_chains_%s.png" % tag)
+        if r is not None and common.find_snapshots(r.fields_dir, "particles"):
+            written.append(velocity_field.plot(r.path, velocity))
+            written.append(force_chains.plot(r.path, chains))
+        else:
+            written += [f for f in (velocity, chains) if os.path.isfile(f)]
     return written
 
 
