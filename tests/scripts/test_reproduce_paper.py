@@ -149,16 +149,27 @@ class TinyBatch(unittest.TestCase):
         self.assertNotIn("Traceback", done.stderr)
 
 
+class FakeRun:
+    def __init__(self, porosity_consolidated):
+        self.summary = {"porosity_consolidated": porosity_consolidated}
+
+    def metric(self, key):
+        return self.summary.get(key)
+
+
 class Shape:
-    def __init__(self, peak):
+    """The part of paper_checks.Shape the peak-drop rule reads: the peak and the run's summary."""
+
+    def __init__(self, peak, porosity_consolidated):
         self.peak = peak
+        self.run = FakeRun(porosity_consolidated)
 
 
 class Rules(unittest.TestCase):
     def test_peak_drop_within_a_quarter_of_the_paper_agrees(self):
         # The paper: 46.7 kPa at 100 kPa. 56 kPa is +20 % (agree), 60 kPa +28 % (disagree).
         for loose_peak, verdict in ((100.0 - 56.0, "agree"), (100.0 - 60.0, "disagree")):
-            s = {(0.32, 100.0): Shape(100.0), (0.45, 100.0): Shape(loose_peak)}
+            s = {(0.32, 100.0): Shape(100.0, 0.37), (0.45, 100.0): Shape(loose_peak, 0.43)}
             rows = {r.topic: r for r in paper_checks.check_peak_drops(s)}
             self.assertEqual(rows["peak drop 0.32 -> 0.45 at 100 kPa"].verdict, verdict)
             self.assertEqual(rows["peak drop 0.32 -> 0.45 at 200 kPa"].verdict,
