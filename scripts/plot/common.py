@@ -553,6 +553,16 @@ def axis_label(name):
     return "%s (%s)" % (text, unit)
 
 
+def line_r2(x, y, if_constant):
+    """R^2 of the least-squares straight line through (x, y); `if_constant` when y does not vary
+    (a constant is fitted exactly, but it says nothing of a trend: callers choose)."""
+    slope, intercept = np.polyfit(x, y, 1)
+    total = float(np.sum((y - np.mean(y)) ** 2))
+    if total <= 0:
+        return if_constant
+    return 1.0 - float(np.sum((y - (slope * x + intercept)) ** 2)) / total
+
+
 def fmt_num(value, digits=4):
     """A number for tables and legends: 4 significant digits, no trailing zeros."""
     if value is None:

@@ -161,10 +161,7 @@ def check_peak_linear_in_pressure(s):
         if len(pts) < 3:
             continue
         x, y = np.array(pts).T
-        slope, intercept = np.polyfit(x, y, 1)
-        resid = y - (slope * x + intercept)
-        tot = float(np.sum((y - y.mean()) ** 2))
-        r2s.append((n, 1.0 - float(np.sum(resid ** 2)) / tot if tot > 0 else 1.0))
+        r2s.append((n, common.line_r2(x, y, if_constant=1.0)))
     ok = sum(r2 >= LINEAR_R2 for _, r2 in r2s)
     return Row("peak strength vs pressure",
                "Peak strength rises nearly linearly with confining pressure (Fig. 7).",

@@ -54,10 +54,7 @@ def velocity_measures(particles, walls, platen_speed_mm_s):
     radius = particles.column("radius_mm")
     bottom, top = float(walls["bottom_z_mm"]), float(walls["top_z_mm"])
     height = top - bottom
-    slope, intercept = np.polyfit(z, vz, 1)
-    residual = vz - (slope * z + intercept)
-    total = float(np.sum((vz - np.mean(vz)) ** 2))
-    r2 = 1.0 - float(np.sum(residual ** 2)) / total if total > 0 else 0.0
+    r2 = common.line_r2(z, vz, if_constant=0.0)
     top_layer = z > top - 0.2 * height
     bottom_layer = z < bottom + 0.2 * height
     r = np.hypot(x, y)

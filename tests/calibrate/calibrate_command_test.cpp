@@ -296,19 +296,9 @@ TEST_CASE("triaxcal calibrate: packings prepared two at a time are those prepare
 TEST_CASE("triaxcal calibrate: a continued calibration marks the old result superseded first",
           "[calibrate][calibrate_command]") {
   TempDir dir("superseded");
-  // One evaluation on ~140 spheres to 1 % (under a second), then the same job with a larger
-  // budget (the budget is not in the fingerprint: it continues the folder).
-  json job = {{"simulation",
-               {{"sample",
-                 {{"diameter_mm", 10},
-                  {"height_mm", 20},
-                  {"porosity", 0.45},
-                  {"generation_friction", 0.3}}},
-                {"test", {{"axial_strain_end_pct", 1}, {"measurement_radius_mm", 4}}}}},
-              {"conditions", {{{"lab_metadata", kSourceDir + "/tests/data/lab/good.json"}}}},
-              {"parameters", {{"friction", {{"initial", 0.5}, {"lower", 0.2}, {"upper", 0.9}}}}},
-              {"optimizer", {{"global_algorithm", nullptr}, {"max_evaluations", 1}}},
-              {"identifiability", {{"enabled", false}}}};
+  // One evaluation, then the same job with a larger budget (the budget is not in the
+  // fingerprint: it continues the folder).
+  json job = testing::OneEvaluationCalibrationJob(kSourceDir + "/tests/data/lab/good.json");
   const std::string path = dir.Write("job.json", job.dump(2));
   const fs::path out = dir.path() / "out";
   REQUIRE(

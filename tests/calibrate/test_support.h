@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -78,6 +79,23 @@ class TempDir {
 
 // The exit status of a command run through std::system: its exit code, or -1 when it did not
 // exit normally (killed by a signal).
+// A calibration of friction alone against one lab test, one evaluation on ~140 spheres sheared
+// to 1 % (well under a second), no identifiability: for tests of what `calibrate` does around
+// the fit rather than of the fit.
+inline nlohmann::json OneEvaluationCalibrationJob(const std::string& lab_metadata) {
+  return {{"simulation",
+           {{"sample",
+             {{"diameter_mm", 10},
+              {"height_mm", 20},
+              {"porosity", 0.45},
+              {"generation_friction", 0.3}}},
+            {"test", {{"axial_strain_end_pct", 1}, {"measurement_radius_mm", 4}}}}},
+          {"conditions", {{{"lab_metadata", lab_metadata}}}},
+          {"parameters", {{"friction", {{"initial", 0.5}, {"lower", 0.2}, {"upper", 0.9}}}}},
+          {"optimizer", {{"global_algorithm", nullptr}, {"max_evaluations", 1}}},
+          {"identifiability", {{"enabled", false}}}};
+}
+
 inline int ExitCode(int system_status) {
   return WIFEXITED(system_status) ? WEXITSTATUS(system_status) : -1;
 }

@@ -323,19 +323,7 @@ TEST_CASE("triaxcal calibrate: a lab unit warning is logged and kept in calibrat
       dir, "mpa", json::object(),
       "axial_strain_pct,deviator_kPa,volumetric_strain_pct\n0,0,0\n0.2,0.04,0.1\n1,0.1,0.2\n"
       "2,0.08,0.3\n");
-  // One evaluation on ~140 spheres to 1 %: well under a second.
-  const json job = {
-      {"simulation",
-       {{"sample",
-         {{"diameter_mm", 10},
-          {"height_mm", 20},
-          {"porosity", 0.45},
-          {"generation_friction", 0.3}}},
-        {"test", {{"axial_strain_end_pct", 1}, {"measurement_radius_mm", 4}}}}},
-      {"conditions", {{{"lab_metadata", mpa}}}},
-      {"parameters", {{"friction", {{"initial", 0.5}, {"lower", 0.2}, {"upper", 0.9}}}}},
-      {"optimizer", {{"global_algorithm", nullptr}, {"max_evaluations", 1}}},
-      {"identifiability", {{"enabled", false}}}};
+  const json job = testing::OneEvaluationCalibrationJob(mpa);
   const std::string path = dir.Write("job.json", job.dump(2));
   const fs::path out = dir.path() / "out";
   const testing::Outcome o =
