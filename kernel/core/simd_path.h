@@ -19,4 +19,10 @@ constexpr SimdPath kFastestSimdPath = SimdPath::kAvx;
 constexpr SimdPath kFastestSimdPath = SimdPath::kPortable;
 #endif
 
+// The path this process's kernel loops take, as outputs record it ("avx2-fma" or "portable").
+// Today the build decides it; a binary that picks its path at run time answers here too.
+inline const char* SimdPathName() {
+  return kFastestSimdPath == SimdPath::kAvx ? "avx2-fma" : "portable";
+}
+
 }  // namespace triaxcal::kernel
