@@ -60,7 +60,7 @@ SUMMARY_KEYS = [
     "coordination_max", "coordination_final", "max_inertial_number", "wall_time_s",
     "particle_steps_per_s",
 ]
-GOOD_STATUS = ("completed", "ok")  # calibrate/run_outputs.h: completed, stopped, unstable, ...
+GOOD_STATUS = ("completed", "ok")  # calibrate/output/run_outputs.h: completed, stopped, unstable, ...
 
 STYLE = """
 body { font-family: sans-serif; margin: 2em auto; max-width: 72em; color: #222; padding: 0 1em; }
@@ -326,7 +326,7 @@ def _labs_with(lab_paths, column):
 
 
 def report_identifiability(page, folder):
-    """The calibration's sensitivity.csv (calibrate/identifiability.h): each output's normalised
+    """The calibration's sensitivity.csv (calibrate/fit/identifiability.h): each output's normalised
     sensitivity to each free parameter at the best point."""
     path = os.path.join(folder, "sensitivity.csv")
     if not os.path.isfile(path):

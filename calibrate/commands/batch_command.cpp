@@ -1,5 +1,5 @@
-// `triaxcal batch <jobs.json> --out <dir> [--quiet]`: the jobs of a list (calibrate/batch.h), each
-// dispatched to its command's entry point (commands.h) in a child process. Running the same
+// `triaxcal batch <jobs.json> --out <dir> [--quiet]`: the jobs of a list (calibrate/study/batch.h),
+// each dispatched to its command's entry point (commands.h) in a child process. Running the same
 // command again resumes: finished jobs are skipped.
 // Exit codes: 0 every job completed; 1 a job did not (see batch_summary.csv); 2 a bad job list
 // (ConfigError, from main); 130, 143 or 129 stopped by
@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/batch.h"
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
+#include "calibrate/study/batch.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {

@@ -1,6 +1,6 @@
 // `triaxcal calibrate <job.json> --out <dir> [--threads N] [--quiet]`: fit DEM micro-parameters to
-// lab (or synthetic twin) triaxial curves (calibrate/calibration.h), outputs as in
-// calibrate/calibration_outputs.h.
+// lab (or synthetic twin) triaxial curves (calibrate/fit/calibration.h), outputs as in
+// calibrate/fit/calibration_outputs.h.
 //
 // Resume: a <dir> that holds the journal of the same job is resumed (finished evaluations are
 // replayed, not recomputed); a <dir> with another job's journal, or non-empty without a journal,
@@ -24,16 +24,16 @@
 #include <system_error>
 #include <vector>
 
-#include "calibrate/calibration.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/calibration_outputs.h"
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "calibrate/evaluation.h"
-#include "calibrate/input_file.h"
-#include "calibrate/journal.h"
-#include "calibrate/run_outputs.h"
+#include "calibrate/fit/calibration.h"
+#include "calibrate/fit/calibration_config.h"
+#include "calibrate/fit/calibration_outputs.h"
+#include "calibrate/io/input_file.h"
+#include "calibrate/io/journal.h"
+#include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -46,7 +46,7 @@ constexpr int kExitAllFailed = 1;
 // A stop request (Ctrl-C, SIGTERM, SIGHUP: calibrate/commands/interrupt.h) exits
 // InterruptGuard::ExitCode(): no new evaluation starts and the running one is abandoned (it is
 // not journaled, so a resume recomputes it). A second signal kills at once; the journal is safe
-// either way (calibrate/journal.h).
+// either way (calibrate/io/journal.h).
 
 // Refuses an --out that cannot be this job's: a file, a non-empty folder without a journal, or
 // a journal of another job. Returns true when a journal of this job is there (resume).

@@ -3,8 +3,8 @@
 // own triaxial test in, as <dir>/<ID>.json + <dir>/<ID>.csv in the triaxcal-lab-test/1 format
 // (data/lab/README.md), which a calibration job names as {"lab_metadata": "<dir>/<ID>.json"}.
 //
-// The conversion is calibrate/lab_import.h; the writing calibrate/lab_writer.h. Order, so that
-// bad input writes nothing: parse the options, read and convert the whole file, check the
+// The conversion is calibrate/lab/lab_import.h; the writing calibrate/lab/lab_writer.h. Order, so
+// that bad input writes nothing: parse the options, read and convert the whole file, check the
 // texts by the loader's rules, and only then create <dir> and write the two files atomically.
 // Exit codes: 0 written; 2 bad input (ConfigError, from main), nothing written.
 #include <cstdio>
@@ -13,9 +13,9 @@
 
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
-#include "calibrate/input_file.h"
-#include "calibrate/lab_import.h"
-#include "calibrate/lab_writer.h"
+#include "calibrate/io/input_file.h"
+#include "calibrate/lab/lab_import.h"
+#include "calibrate/lab/lab_writer.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {

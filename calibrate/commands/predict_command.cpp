@@ -4,7 +4,7 @@
 //
 // The prediction is a calibration job with every parameter fixed at the calibration's best
 // value (calibration.json) and the given lab tests as its conditions, evaluated once by the same
-// code (calibrate/calibration.h): the same simulation settings, packing seeds (curves averaged
+// code (calibrate/fit/calibration.h): the same simulation settings, packing seeds (curves averaged
 // over them), density search and objective. Its DEM porosity per test: the calibrated density
 // map at the test's lab density, or, for a calibration with named densities, the porosity of
 // --density NAME (needed when it has several). Outputs: what `calibrate` writes (resolved.json
@@ -19,11 +19,11 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/calibration_config.h"
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
-#include "calibrate/input_file.h"
-#include "calibrate/run_outputs.h"
+#include "calibrate/fit/calibration_config.h"
+#include "calibrate/io/input_file.h"
+#include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -32,7 +32,7 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-// A JSON file of the calibration folder, read as every input is (calibrate/input_file.h: a
+// A JSON file of the calibration folder, read as every input is (calibrate/io/input_file.h: a
 // regular file within the size limit, so a FIFO in its place cannot block the command).
 json ReadJsonFile(const fs::path& path, const std::string& what) {
   const std::string text = ReadInputFile(path.string(), what);

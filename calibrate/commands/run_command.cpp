@@ -1,7 +1,7 @@
 // `triaxcal run <test.json> --out <dir> [--threads N] [--quiet]`: one consolidated triaxial test
-// per confining pressure of the job (calibrate/config.h), outputs as in calibrate/run_outputs.h,
-// field snapshots as in calibrate/fields_output.h, the consolidated packing as in
-// calibrate/packing_output.h.
+// per confining pressure of the job (calibrate/job/config.h), outputs as in
+// calibrate/output/run_outputs.h, field snapshots as in calibrate/output/fields_output.h, the
+// consolidated packing as in calibrate/output/packing_output.h.
 //
 // Order, so that bad input writes nothing: parse the arguments and the job, build and validate
 // every run's kernel options, check <dir> (absent or empty), and only then create <dir> and write
@@ -23,10 +23,10 @@
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "calibrate/commands/run_progress.h"
-#include "calibrate/config.h"
-#include "calibrate/fields_output.h"
-#include "calibrate/packing_output.h"
-#include "calibrate/run_outputs.h"
+#include "calibrate/job/config.h"
+#include "calibrate/output/fields_output.h"
+#include "calibrate/output/packing_output.h"
+#include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
 #include "kernel/protocol/triaxial_test.h"
 
@@ -151,7 +151,7 @@ int RunRunCommand(const std::vector<std::string>& args) {
   }
 
   // 2. The runs; field snapshots go to <run folder>/fields/ as they are taken, the packing
-  // just before shearing to <run folder>/packing/ (calibrate/packing_output.h).
+  // just before shearing to <run folder>/packing/ (calibrate/output/packing_output.h).
   for (std::size_t i = 0; i < runs; ++i) {
     const std::filesystem::path run_dir =
         series ? out_dir / ConfiningFolderName(config.confining_stresses[i]) : out_dir;

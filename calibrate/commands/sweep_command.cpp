@@ -1,5 +1,5 @@
 // `triaxcal sweep <sweep.json> --out <dir> [--workers N] [--threads N] [--quiet]`: the points of a
-// sweep job (calibrate/sweep.h) run through the evaluation layer, journaled, resumable.
+// sweep job (calibrate/study/sweep.h) run through the evaluation layer, journaled, resumable.
 //
 // Order, so that bad input writes nothing: parse the arguments, the job and every point's run job
 // (PlanSweep), then check <dir> (absent, empty, or a sweep of this job to resume). Running the
@@ -14,7 +14,7 @@
 #include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
-#include "calibrate/sweep.h"
+#include "calibrate/study/sweep.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {

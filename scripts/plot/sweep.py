@@ -59,7 +59,7 @@ def load_table(sweep_dir):
 
 
 def column_of_key(key):
-    """The table column of a sweep job key (calibrate/sweep.cpp, kSweepableKeys):
+    """The table column of a sweep job key (calibrate/study/sweep.cpp, kSweepableKeys):
     contact.kn_N_per_m -> kn_N_per_m, walls.kn_N_per_m -> wall_kn_N_per_m."""
     section, _, name = key.rpartition(".")
     return ("wall_" + name) if section == "walls" else name

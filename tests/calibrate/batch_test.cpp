@@ -1,7 +1,7 @@
 // Tests of calibrate/batch and `triaxcal batch`: bad job lists are rejected naming the key; a
 // batch goes on after a job that fails (bad input, a failed simulation), reports each job in
 // batch_summary.csv, and a second invocation skips the finished jobs and reruns the others.
-#include "calibrate/batch.h"
+#include "calibrate/study/batch.h"
 
 #include <signal.h>
 #include <sys/wait.h>

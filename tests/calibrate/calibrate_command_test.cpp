@@ -17,8 +17,8 @@
 #include <thread>
 #include <vector>
 
-#include "calibrate/calibration.h"
-#include "calibrate/journal.h"
+#include "calibrate/fit/calibration.h"
+#include "calibrate/io/journal.h"
 #include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {

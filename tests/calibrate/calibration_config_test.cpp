@@ -1,6 +1,6 @@
 // Tests of calibrate/calibration_config: the job-file schema of `triaxcal calibrate`, its
 // defaults and fingerprint, and every kind of bad job rejected with key, value and rule.
-#include "calibrate/calibration_config.h"
+#include "calibrate/fit/calibration_config.h"
 
 #include <catch2/catch.hpp>
 #include <filesystem>
@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/calibration.h"
+#include "calibrate/fit/calibration.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/job_fixtures.h"
 

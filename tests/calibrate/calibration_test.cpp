@@ -3,7 +3,7 @@
 // exercised by calibrate_command_test.cpp): a twin is recovered and the parameters the data cannot
 // see are flagged; a killed job (exception, SIGKILL, Ctrl-C) resumes to the same answer bit for
 // bit; failed simulations are journaled and penalised without ending the job.
-#include "calibrate/calibration.h"
+#include "calibrate/fit/calibration.h"
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/calibration_outputs.h"
+#include "calibrate/fit/calibration_outputs.h"
 
 namespace triaxcal::calibrate {
 namespace {

@@ -1,6 +1,6 @@
 // Tests of calibrate/config: defaults, the schema's example in SI, every kind of bad input rejected
 // with the job file's key names, and the resolved job reproducing the parsed options exactly.
-#include "calibrate/config.h"
+#include "calibrate/job/config.h"
 
 #include <unistd.h>
 

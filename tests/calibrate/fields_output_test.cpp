@@ -3,7 +3,7 @@
 // subset ParaView's reader needs: header, POINTS, VERTICES / LINES, POINT_DATA / CELL_DATA with
 // SCALARS and VECTORS) with counts and values consistent; a tiny triaxial test writes one set of
 // files per requested strain; the run job's snapshot keys are validated.
-#include "calibrate/fields_output.h"
+#include "calibrate/output/fields_output.h"
 
 #include <unistd.h>
 
@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/config.h"
+#include "calibrate/job/config.h"
 #include "kernel/core/error.h"
 #include "kernel/protocol/triaxial_test.h"
 

@@ -1,6 +1,6 @@
 // Tests of calibrate/identifiability: the Gauss-Newton covariance and correlations against hand
 // calculations, and each flag on a Jacobian built to trigger it.
-#include "calibrate/identifiability.h"
+#include "calibrate/fit/identifiability.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>

@@ -10,8 +10,8 @@
 #include <utility>
 #include <vector>
 
-#include "calibrate/lab_data.h"
-#include "calibrate/sha256.h"
+#include "calibrate/io/sha256.h"
+#include "calibrate/lab/lab_data.h"
 #include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {

@@ -2,7 +2,7 @@
 // /dev/zero or a file past the size limit given as an input exits 2 naming the path, at once; a
 // number beyond a double (1e999) exits 2 naming the file, line, column and key; a very long key
 // or value is quoted cut in the message, with its length.
-#include "calibrate/input_file.h"
+#include "calibrate/io/input_file.h"
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -13,9 +13,9 @@
 #include <fstream>
 #include <string>
 
-#include "calibrate/config.h"
-#include "calibrate/lab_data.h"
-#include "calibrate/sweep.h"
+#include "calibrate/job/config.h"
+#include "calibrate/lab/lab_data.h"
+#include "calibrate/study/sweep.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/test_support.h"
 

@@ -1,4 +1,4 @@
-#include "calibrate/journal.h"
+#include "calibrate/io/journal.h"
 
 #include <signal.h>
 #include <sys/types.h>
@@ -22,7 +22,7 @@
 #include <thread>
 #include <vector>
 
-#include "calibrate/optimizer.h"
+#include "calibrate/fit/optimizer.h"
 
 namespace triaxcal::calibrate {
 namespace {

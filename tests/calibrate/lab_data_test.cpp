@@ -1,6 +1,6 @@
 // Tests of calibrate/lab_data: the shipped data sets load with the right counts and values, bad
 // files are rejected with file:line messages, and the curve helpers give known answers.
-#include "calibrate/lab_data.h"
+#include "calibrate/lab/lab_data.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "calibrate/least_squares.h"
+#include "calibrate/fit/least_squares.h"
 
 #include <atomic>
 #include <catch2/catch.hpp>
@@ -6,7 +6,7 @@
 #include <optional>
 #include <vector>
 
-#include "calibrate/optimizer.h"
+#include "calibrate/fit/optimizer.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {

@@ -1,6 +1,6 @@
 // Tests of calibrate/objective: the strain grid, truncation, and each misfit term against a hand
 // calculation on curves with known answers.
-#include "calibrate/objective.h"
+#include "calibrate/fit/objective.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "calibrate/optimizer.h"
+#include "calibrate/fit/optimizer.h"
 
 #include <atomic>
 #include <catch2/catch.hpp>

@@ -1,12 +1,12 @@
-// Packings in and out of `triaxcal run` (sample.packing_file, calibrate/packing_output.h): the
-// job keys and their messages, the packing every run writes, the walls written with each field
+// Packings in and out of `triaxcal run` (sample.packing_file, calibrate/output/packing_output.h):
+// the job keys and their messages, the packing every run writes, the walls written with each field
 // snapshot, and a run that shears a packing read back from those files.
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "calibrate/config.h"
+#include "calibrate/job/config.h"
 #include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {

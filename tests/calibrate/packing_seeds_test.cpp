@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "calibrate/calibration.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/optimizer.h"
+#include "calibrate/fit/calibration.h"
+#include "calibrate/fit/calibration_config.h"
+#include "calibrate/fit/optimizer.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/job_fixtures.h"
 

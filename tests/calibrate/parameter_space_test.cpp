@@ -1,6 +1,6 @@
 // Tests of calibrate/parameter_space: the unit-box map (linear and log), bounds, and the rules a
 // parameter specification must follow.
-#include "calibrate/parameter_space.h"
+#include "calibrate/fit/parameter_space.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>

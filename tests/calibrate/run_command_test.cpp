@@ -17,7 +17,7 @@
 #include <tuple>
 #include <vector>
 
-#include "calibrate/config.h"
+#include "calibrate/job/config.h"
 #include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {

@@ -1,7 +1,7 @@
 // Tests of calibrate/run_outputs: a hand-made curve (a test fixture, not a simulation) gives the
 // expected CSV and summary metrics, the Mohr-Coulomb fit recovers c and phi from exact points,
 // and a write that fails midway leaves nothing behind.
-#include "calibrate/run_outputs.h"
+#include "calibrate/output/run_outputs.h"
 
 #include <algorithm>
 #include <catch2/catch.hpp>

@@ -2,7 +2,7 @@
 // OAT moves one parameter at a time from the base; the grid is the full factorial; the Latin
 // hypercube puts exactly one point in every stratum of every dimension; Morris trajectories move
 // one factor per step by +/- delta on the p-level grid; seeds reproduce designs.
-#include "calibrate/sweep_design.h"
+#include "calibrate/study/sweep_design.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>

@@ -1,7 +1,7 @@
 // Tests of calibrate/sweep_sensitivity on analytic responses: for a linear response the OAT slopes
 // and their normalised form are exact, Morris mu* = |b_i| (max_i - min_i) and sigma = 0; an
 // interaction gives sigma > 0; missing responses are left out; undefined normalisations are empty.
-#include "calibrate/sweep_sensitivity.h"
+#include "calibrate/study/sweep_sensitivity.h"
 
 #include <catch2/catch.hpp>
 #include <cmath>

@@ -2,7 +2,7 @@
 // name the key, the value and the rule; each point is the base job with its keys set; a tiny OAT
 // sweep writes its table and sensitivities, a point sheared on a shared packing equals a lone run
 // of that point, and a sweep resumed from a cut journal, or after SIGKILL, writes the same table.
-#include "calibrate/sweep.h"
+#include "calibrate/study/sweep.h"
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -19,8 +19,8 @@
 #include <tuple>
 #include <vector>
 
-#include "calibrate/journal.h"
-#include "calibrate/run_outputs.h"
+#include "calibrate/io/journal.h"
+#include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/test_support.h"
 

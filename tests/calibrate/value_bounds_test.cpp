@@ -1,4 +1,4 @@
-// Tests of the physical and practical bounds of job values (calibrate/config.h, ValueRange):
+// Tests of the physical and practical bounds of job values (calibrate/job/config.h, ValueRange):
 // values that overflowed in a unit conversion or ran for ever are refused naming the key, the
 // value and the range, in run, sweep and calibration jobs alike; sweep designs, seed lists and
 // names have a size; lab metadata and curves have ranges, and magnitudes that suggest another
@@ -8,11 +8,11 @@
 #include <filesystem>
 #include <string>
 
-#include "calibrate/batch.h"
-#include "calibrate/calibration_config.h"
-#include "calibrate/config.h"
-#include "calibrate/lab_data.h"
-#include "calibrate/sweep.h"
+#include "calibrate/fit/calibration_config.h"
+#include "calibrate/job/config.h"
+#include "calibrate/lab/lab_data.h"
+#include "calibrate/study/batch.h"
+#include "calibrate/study/sweep.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/job_fixtures.h"
 #include "tests/calibrate/test_support.h"
@@ -73,7 +73,7 @@ std::string LabFixture(const TempDir& dir, const std::string& name, const json& 
 TEST_CASE("values that overflow in a unit conversion or never finish are refused by key",
           "[calibrate][config][bounds]") {
   // Before the ranges: "run at inf kPa" (exit 1 after writing), std::bad_alloc, runs that never
-  // ended, and "a bug in calibrate/config.cpp" for tiny lengths.
+  // ended, and "a bug in calibrate/job/config.cpp" for tiny lengths.
   CHECK(RunJobError(R"({"test": {"confining_kPa": 1e308}})") ==
         "test.confining_kPa = 1e+308: must be in [0.001, 1000000]");
   CHECK(RunJobError(R"({"test": {"confining_kPa": [100, 1e30]}})") ==

@@ -33,7 +33,7 @@ LAB_JSON = os.path.join(REPO, "tests", "data", "lab", "good.json")
 LAB_CSV = os.path.join(REPO, "tests", "data", "lab", "good.csv")
 
 # Longest message a bad input may give: quoted keys and values are cut to 200 characters
-# (calibrate/input_file.h); the rest of a message is key names, a rule and paths.
+# (calibrate/io/input_file.h); the rest of a message is key names, a rule and paths.
 MAX_MESSAGE = 1500
 CASE_TIMEOUT_S = 20
 

@@ -194,7 +194,7 @@ def fit_json(sigma3, sigma1):
 
 
 def mohr_coulomb_json(peaks):
-    """mohr_coulomb.json as calibrate/run_outputs.h describes it (total and effective fits)."""
+    """mohr_coulomb.json as calibrate/output/run_outputs.h describes it (total and effective fits)."""
     out = {"format": "triaxcal-mohr-coulomb/1"}
     out.update(fit_json([r[0] for r in peaks], [r[4] for r in peaks]))
     out["definition"] = "sigma1 = N sigma3 + 2 c sqrt(N) (fixture)"
@@ -215,7 +215,7 @@ def make_drained_run(root):
         peaks.append([float(p), "completed", s["peak_deviator_kPa"], s["axial_strain_at_peak_pct"],
                       p + s["peak_deviator_kPa"], float(p), s["E50_MPa"],
                       s["residual_deviator_kPa"], s["peak_excess_pore_pressure_kPa"]])
-    # Columns as calibrate/run_outputs.h writes them (sigma1_at_peak_kPa = confining + q_peak).
+    # Columns as calibrate/output/run_outputs.h writes them (sigma1_at_peak_kPa = confining + q_peak).
     write_csv(os.path.join(folder, "peaks.csv"),
               ["confining_kPa", "status", "peak_deviator_kPa", "axial_strain_at_peak_pct",
                "sigma1_at_peak_kPa", "radial_stress_at_peak_kPa", "E50_MPa",
