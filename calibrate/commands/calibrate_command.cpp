@@ -31,6 +31,7 @@
 #include "calibrate/fit/calibration.h"
 #include "calibrate/fit/calibration_config.h"
 #include "calibrate/fit/calibration_outputs.h"
+#include "calibrate/fit/dem_simulator.h"
 #include "calibrate/io/input_file.h"
 #include "calibrate/io/journal.h"
 #include "calibrate/output/run_outputs.h"

@@ -17,14 +17,22 @@
 #include <utility>
 
 #include "calibrate/evaluation.h"
+#include "calibrate/fit/calibration_format.h"
+#include "calibrate/fit/dem_simulator.h"
+#include "calibrate/fit/packing_average.h"
+#include "calibrate/fit/synthetic_references.h"
+#include "calibrate/io/output_files.h"
 #include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
-#include "kernel/protocol/sample_preparation.h"
-#include "kernel/state/packing_io.h"
 
 namespace triaxcal::calibrate {
 namespace {
 
+using format::Clock;
+using format::CreateFolder;
+using format::Hex;
+using format::SecondsSince;
+using format::Short;
 namespace fs = std::filesystem;
 using nlohmann::json;
 using nlohmann::ordered_json;
@@ -42,16 +50,6 @@ constexpr double kTruthStandardErrors = 3.0;
 // (1e-3 by default) cannot tell it from the bound.
 constexpr double kOnBound = 1e-4;
 
-using Clock = std::chrono::steady_clock;
-
-double SecondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
-
-Drainage LabDrainage(kernel::Drainage drainage) {
-  return drainage == kernel::Drainage::kDrained ? Drainage::kDrained : Drainage::kUndrained;
-}
-
 // A number of a payload; JSON null (how nlohmann writes NaN) reads as NaN.
 double Number(const json& object, const char* key) {
   const auto it = object.find(key);
@@ -61,185 +59,10 @@ double Number(const json& object, const char* key) {
 
 json Finite(double value) { return std::isfinite(value) ? json(value) : json(); }
 
-std::string Hex(double value) {
-  std::uint64_t bits = 0;
-  std::memcpy(&bits, &value, sizeof bits);
-  char text[17];
-  std::snprintf(text, sizeof text, "%016" PRIx64, bits);
-  return text;
-}
-
 json HexVector(const std::vector<double>& x) {
   json out = json::array();
   for (double v : x) out.push_back(Hex(v));
   return out;
-}
-
-std::string Short(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", value);
-  return text;
-}
-
-std::string Cell12(double value) {
-  char text[40];
-  std::snprintf(text, sizeof text, "%.12g", value);
-  return text;
-}
-
-void CreateFolder(const fs::path& folder) {
-  std::error_code error;
-  fs::create_directories(folder, error);
-  if (error) throw std::runtime_error("cannot create " + folder.string() + ": " + error.message());
-}
-
-// --- Synthetic references, as lab-format files ------------------------------------------------
-
-// The lab-format metadata of a synthetic reference: every key the loader requires, each saying
-// loudly that this is not laboratory data.
-ordered_json SyntheticMetadata(const CalibrationJob& job, std::size_t c,
-                               const kernel::TriaxialResult& result) {
-  const ConditionSpec& condition = job.conditions[c];
-  const std::vector<double>& v = job.synthetic.values;
-  const std::string parameters =
-      "friction " + Short(v[0]) + ", kn " + Short(v[1]) + " N/m, kn/ks " + Short(v[2]) +
-      ", bond tensile " + Short(v[3]) + " N (shear " +
-      Short(v[3] * job.synthetic.bond_shear_over_tensile) + " N), porosity " +
-      Short(ConditionPorosity(job, c, v)) + ", packing " + SeedsDescription(job.synthetic);
-  const double p0 = result.curve.empty() ? condition.confining_stress / 1000.0
-                                         : result.curve.front().mean_effective / 1000.0;
-  return ordered_json{
-      {"format", kLabTestFormat},
-      {"test_id", "SYNTHETIC-" + condition.name},
-      {"data_set", "synthetic"},
-      {"material",
-       "SYNTHETIC reference curve simulated by triaxcal (twin experiment), not a "
-       "material and not laboratory data: " +
-           parameters},
-      {"test_type", "triaxial_compression"},
-      {"drainage", DrainageName(LabDrainage(condition.drainage))},
-      {"curve_file", "reference.csv"},
-      {"columns",
-       {{"axial_strain_pct", "simulated axial strain (synthetic)"},
-        {"deviator_kPa", "simulated deviator (synthetic)"},
-        {"volumetric_strain_pct", "simulated volumetric strain (synthetic)"},
-        {"excess_pore_pressure_kPa", "simulated excess pore pressure (synthetic; 0 drained)"},
-        {"mean_effective_kPa", "simulated mean effective stress (synthetic)"}}},
-      {"confining_kPa", condition.confining_stress / 1000.0},
-      {"mean_effective_initial_kPa", p0 > 0.0 ? p0 : condition.confining_stress / 1000.0},
-      {"void_ratio_initial", nullptr},
-      {"dry_density_g_cm3", nullptr},
-      {"relative_density_pct", nullptr},
-      {"density_note", "synthetic: DEM porosity " + Short(ConditionPorosity(job, c, v)) +
-                           " (consolidated " + Short(result.porosity_consolidated) + ")"},
-      {"specific_gravity", nullptr},
-      {"specific_gravity_note", "synthetic: particle density " +
-                                    Short(job.simulation.base.sample.particle_density) +
-                                    " kg/m3 in the simulation"},
-      {"specimen_preparation", nullptr},
-      {"source", "triaxcal calibrate, synthetic_reference of the job in ../../resolved.json"},
-      {"source_file", "reference/" + condition.name + "/curve.csv"},
-      {"source_sha256", "not applicable: synthetic"},
-      {"licence", "synthetic data made by triaxcal; no restriction"},
-      {"attribution", "SYNTHETIC (triaxcal twin experiment)"},
-      {"notes",
-       {"SYNTHETIC: made by triaxcal at the synthetic reference's parameters with "
-        "packing " +
-        SeedsDescription(job.synthetic) +
-        ", different from the calibration's; never mix with laboratory data."}},
-      {"conversion", {"curve.csv of the reference run, columns renamed to the lab format"}}};
-}
-
-std::string SyntheticCurveCsv(const std::vector<kernel::CurvePoint>& curve) {
-  std::string out =
-      "axial_strain_pct,deviator_kPa,volumetric_strain_pct,excess_pore_pressure_kPa,"
-      "mean_effective_kPa\n";
-  for (const kernel::CurvePoint& c : curve) {
-    out += Cell12(c.axial_strain * 100.0) + "," + Cell12(c.deviator / 1000.0) + "," +
-           Cell12(c.volumetric_strain * 100.0) + "," + Cell12(c.excess_pore_pressure / 1000.0) +
-           "," + Cell12(c.mean_effective / 1000.0) + "\n";
-  }
-  return out;
-}
-
-// One parameter set simulated on the packing of each seed and averaged (AverageOverPackings).
-// `stop_requested` (may be empty) is asked before each packing: when it says stop, or a run
-// stopped because it did, this throws CalibrationInterrupted.
-std::vector<SimulatedCondition> SimulateOverPackings(const ConditionSimulator& simulate,
-                                                     const CalibrationJob& job,
-                                                     const std::vector<double>& values,
-                                                     double bond_shear_over_tensile,
-                                                     const std::vector<std::uint64_t>& seeds,
-                                                     const std::function<bool()>& stop_requested) {
-  const auto stopping = [&] { return stop_requested && stop_requested(); };
-  std::vector<std::vector<SimulatedCondition>> per_packing;
-  for (const std::uint64_t seed : seeds) {
-    if (stopping()) throw CalibrationInterrupted();
-    per_packing.push_back(simulate(values, bond_shear_over_tensile, seed));
-    TRIAXCAL_CHECK(per_packing.back().size() == job.conditions.size());
-    for (const SimulatedCondition& sim : per_packing.back()) {
-      if (sim.result.status == kernel::TriaxialStatus::kStopped && stopping()) {
-        throw CalibrationInterrupted();
-      }
-    }
-  }
-  return AverageOverPackings(per_packing);
-}
-
-// Loads (simulating and writing first where missing) the synthetic reference of every condition.
-std::vector<LabTest> SyntheticReferences(const CalibrationJob& job,
-                                         const ConditionSimulator& simulate, const fs::path& out,
-                                         const std::function<void(const std::string&)>& log,
-                                         std::vector<std::string>* metadata_paths) {
-  const fs::path root = out / "reference";
-  bool missing = false;
-  for (const ConditionSpec& c : job.conditions) {
-    missing |= !fs::exists(root / c.name / "reference.json");
-  }
-  if (missing) {
-    if (log)
-      log("simulating the synthetic reference curves (packing " + SeedsDescription(job.synthetic) +
-          ")");
-    const std::vector<SimulatedCondition> runs =
-        SimulateOverPackings(simulate, job, job.synthetic.values,
-                             job.synthetic.bond_shear_over_tensile, job.synthetic.seeds, nullptr);
-    for (std::size_t c = 0; c < runs.size(); ++c) {
-      const kernel::TriaxialResult& r = runs[c].result;
-      // Runs stop only when asked to (Ctrl-C): nothing is written, the next start redoes it.
-      if (r.status == kernel::TriaxialStatus::kStopped) throw CalibrationInterrupted();
-      if (r.status != kernel::TriaxialStatus::kCompleted) {
-        throw std::runtime_error("synthetic reference of condition '" + job.conditions[c].name +
-                                 "' failed (" + kernel::TriaxialStatusName(r.status) +
-                                 "): " + r.message);
-      }
-    }
-    for (std::size_t c = 0; c < runs.size(); ++c) {
-      const ConditionSpec& condition = job.conditions[c];
-      const fs::path folder = root / condition.name;
-      if (fs::exists(folder / "reference.json")) continue;
-      CreateFolder(folder);
-      ordered_json summary =
-          SummaryJson(runs[c].result, condition.drainage, condition.confining_stress);
-      summary["synthetic"] = true;
-      summary["note"] =
-          "SYNTHETIC reference run of a twin experiment (triaxcal calibrate), not "
-          "laboratory data";
-      // reference.json last: its presence marks the folder complete.
-      WriteFilesAtomically(
-          {{(folder / "curve.csv").string(), CurveCsv(runs[c].result.curve)},
-           {(folder / "summary.json").string(), summary.dump(2) + "\n"},
-           {(folder / "reference.csv").string(), SyntheticCurveCsv(runs[c].result.curve)}});
-      WriteFilesAtomically({{(folder / "reference.json").string(),
-                             SyntheticMetadata(job, c, runs[c].result).dump(2) + "\n"}});
-    }
-  }
-  std::vector<LabTest> tests;
-  for (const ConditionSpec& c : job.conditions) {
-    const std::string path = (root / c.name / "reference.json").string();
-    tests.push_back(LoadLabTest(path));  // read back: a resumed job sees the same numbers
-    metadata_paths->push_back(path);
-  }
-  return tests;
 }
 
 // --- The calibration ----------------------------------------------------------------------------
@@ -295,6 +118,15 @@ class Calibration {
   // better_neighbour_continuations).
   void ContinueFromBetterNeighbours(CalibrationResult* result,
                                     const ResidualObjective& residual_objective);
+  // The steps of Run(), in order.
+  void LoadReferences(CalibrationResult* result);
+  void OpenJournal();
+  // The journaled objective, with each point's residuals read from its journal record.
+  ResidualObjective JournaledResiduals();
+  void Search(const ResidualObjective& residual_objective, CalibrationResult* result);
+  // A note where the best parameters' packings missed their porosity (a fixed preparation
+  // friction; with the density searched such a condition failed).
+  void NotePorosityDrift(CalibrationResult* result) const;
   void Identifiability(CalibrationResult* result);
   void ScoreTruth(CalibrationResult* result);
   std::string ParameterText(const std::vector<double>& values) const;
@@ -934,94 +766,11 @@ CalibrationResult Calibration::Run() {
   const Clock::time_point start = Clock::now();
   CalibrationResult result;
   CreateFolder(out_);
-
-  // 1. References.
-  if (job_.reference == ReferenceKind::kSynthetic) {
-    result.reference_tests =
-        SyntheticReferences(job_, simulate_, out_, options_.log, &result.reference_metadata_paths);
-  } else {
-    for (const ConditionSpec& c : job_.conditions) {
-      result.reference_tests.push_back(c.lab);
-      result.reference_metadata_paths.push_back(c.lab_metadata_path);
-      // A unit the magnitudes suggest (LabUnitWarnings): said when the run starts and kept in
-      // calibration.json's notes, where the fit's result is read.
-      for (const std::string& warning : c.lab.warnings) {
-        Log("warning: condition '" + c.name + "': " + warning);
-        result.notes.push_back("lab data of condition '" + c.name + "': " + warning);
-      }
-    }
-  }
-  for (std::size_t c = 0; c < job_.conditions.size(); ++c) {
-    references_.push_back(MakeReferenceCurve(result.reference_tests[c],
-                                             job_.conditions[c].axial_strain_end * 100.0,
-                                             job_.objective, job_.conditions[c].name));
-  }
-  result.references = references_;
-
-  // 2-4. The journaled search.
-  journal_ = Journal::Open((out_ / kJournalFile).string(), job_.fingerprint);
-  if (!journal_->records().empty()) {
-    Log("resuming: " + std::to_string(journal_->records().size()) +
-        " evaluations in the journal are replayed, not recomputed" +
-        (journal_->discarded_lines() > 0 ? " (a torn last line was discarded)" : ""));
-  }
-  if (options_.on_record) {
-    for (const JournalRecord& r : journal_->records()) options_.on_record(r.payload);
-  }
-  objective_.emplace([this](const std::vector<double>& u) { return Evaluate(u); }, &*journal_);
-  // The residuals come from the journal record (computed or replayed), so a resumed
-  // Levenberg-Marquardt search sees the same numbers as the killed one.
-  const ResidualObjective residual_objective = [this](const std::vector<double>& u) {
-    ResidualValue v;
-    v.value = objective_->Evaluate(u);
-    if (const JournalRecord* record = journal_->Find(u)) v.residuals = RecordResiduals(*record);
-    return v;
-  };
-  const std::size_t n = job_.parameters.dimension();
-  if (n == 0) {
-    // Every parameter fixed (a prediction): the one point, evaluated once.
-    result.optimizer.best_x.clear();
-    result.optimizer.best_value = residual_objective({}).value;
-    result.optimizer.evaluations = 1;
-    result.optimizer.status = OptimizerStatus::kConverged;
-    result.optimizer.message = "no free parameter: the fixed point evaluated once";
-  } else {
-    result.optimizer =
-        Minimize(residual_objective, job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
-                 std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
-  }
-  AdoptOptimizerBest(&result);
-  // A reached stop value is the user's "good enough": no continuation then.
-  if (result.best_record >= 0 && result.optimizer.status != OptimizerStatus::kStopped &&
-      result.optimizer.status != OptimizerStatus::kStopValueReached &&
-      job_.identifiability.enabled) {
-    ContinueFromBetterNeighbours(&result, residual_objective);
-  }
-  // With the density searched, a condition off its porosity failed; with a fixed preparation
-  // friction the porosity is whatever that friction gives, which the report says.
-  const kernel::SampleOptions& sample = job_.simulation.base.sample;
-  const JournalRecord* best = journal_->Find(result.best_point);
-  if (best != nullptr && !sample.auto_generation_friction) {
-    const json& conditions = best->payload["conditions"];
-    std::string drift;
-    for (std::size_t c = 0; c < conditions.size() && c < job_.conditions.size(); ++c) {
-      const double target = ConditionPorosity(job_, c, result.best_values);
-      const double reached = Number(conditions[c], "porosity_consolidated");
-      if (std::isfinite(reached) && std::fabs(reached - target) > sample.porosity_tolerance) {
-        drift += (drift.empty() ? "" : ", ") + job_.conditions[c].name + " " + Short(reached) +
-                 " (target " + Short(target) + ")";
-      }
-    }
-    if (!drift.empty()) {
-      result.notes.push_back(
-          "consolidated porosity more than simulation.sample.porosity_tolerance = " +
-          Short(sample.porosity_tolerance) + " from its target at the best parameters: " + drift +
-          "; the job fixes simulation.sample.generation_friction, so the packings are not made "
-          "to the target porosity (\"auto\" searches for it)");
-    }
-  }
-  const bool stopped = result.optimizer.status == OptimizerStatus::kStopped;
-  if (result.best_record >= 0 && !stopped) {
+  LoadReferences(&result);  // 1.
+  OpenJournal();            // 2-4: the journaled search.
+  Search(JournaledResiduals(), &result);
+  NotePorosityDrift(&result);
+  if (result.best_record >= 0 && result.optimizer.status != OptimizerStatus::kStopped) {
     Log("optimiser: " + result.optimizer.message);
     result.best_curves = BestCurves(result.best_point);
     // 5. Identifiability.
@@ -1040,624 +789,104 @@ CalibrationResult Calibration::Run() {
   return result;
 }
 
-// Folds one snapshot's contact forces into the bond activity of its test.
-void AddSnapshot(const kernel::FieldSnapshot& snapshot, BondActivity* a) {
-  for (const kernel::ContactField& c : snapshot.contacts) {
-    a->max_normal_force_N = std::max(a->max_normal_force_N, c.normal_force);
-    a->max_shear_force_N = std::max(a->max_shear_force_N, c.shear_force);
-    if (c.bonded) {
-      a->max_bond_tension_N = std::max(a->max_bond_tension_N, -c.normal_force);
-      a->max_bond_shear_N = std::max(a->max_bond_shear_N, c.shear_force);
-    }
-  }
-}
-
-std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions& o,
-                       std::size_t condition) {
-  // Everything the shared start reads (MakeCompactionStart, and the reference preparation at
-  // the approach contacts): the sample, engine, wall friction and servo settings of the
-  // resolved job, the porosity, confining stress and seed. The contact section does not enter:
-  // the start is made at the approach contacts, whatever the candidate's.
-  json key = job.resolved["simulation"];
-  key.erase("contact");
-  key.erase("test");
-  key["engine"].erase("threads");
-  // Read only after preparation (kernel::TriaxialOptions); absent from older jobs' keys.
-  key["engine"].erase("time_step_limit_fraction");
-  EraseKeysOlderJobsLacked(o.sample, &key["sample"]);
-  key["porosity_bits"] = Hex(o.sample.porosity);
-  key["confining_bits"] = Hex(o.confining_stress);
-  key["seed"] = o.sample.seed;
-  key["preparation"] = "candidate_contacts_from_shared_start";
-  return job.conditions[condition].name + "_seed" + std::to_string(o.sample.seed) + "_" +
-         Fnv1a64Hex(key.dump()) + ".packing";
-}
-
-// The real-valued curve columns that interpolation and the mean over packings carry (the bond
-// counts are integers: averaged apart and rounded).
-using CurveColumn = double kernel::CurvePoint::*;
-constexpr CurveColumn kAveragedColumns[] = {&kernel::CurvePoint::axial_stress,
-                                            &kernel::CurvePoint::radial_stress,
-                                            &kernel::CurvePoint::deviator,
-                                            &kernel::CurvePoint::mean_effective,
-                                            &kernel::CurvePoint::volumetric_strain,
-                                            &kernel::CurvePoint::excess_pore_pressure,
-                                            &kernel::CurvePoint::coordination_number,
-                                            &kernel::CurvePoint::porosity,
-                                            &kernel::CurvePoint::inertial_number,
-                                            &kernel::CurvePoint::force_ratio,
-                                            &kernel::CurvePoint::bond_max_tension,
-                                            &kernel::CurvePoint::bond_max_shear};
-
-// Linear interpolation of the curve's rows at axial strain e (within its range), every column.
-kernel::CurvePoint CurveAt(const std::vector<kernel::CurvePoint>& curve, double e) {
-  std::size_t hi = 1;
-  while (hi + 1 < curve.size() && curve[hi].axial_strain < e) ++hi;
-  const kernel::CurvePoint& a = curve[hi - 1];
-  const kernel::CurvePoint& b = curve[hi];
-  const double span = b.axial_strain - a.axial_strain;
-  const double t = span > 0.0 ? std::min(std::max((e - a.axial_strain) / span, 0.0), 1.0) : 0.0;
-  kernel::CurvePoint p = t < 0.5 ? a : b;
-  p.axial_strain = e;
-  for (const CurveColumn column : kAveragedColumns) {
-    p.*column = a.*column + t * (b.*column - a.*column);
-  }
-  return p;
-}
-
-}  // namespace
-
-std::vector<SimulatedCondition> AverageOverPackings(
-    const std::vector<std::vector<SimulatedCondition>>& per_packing) {
-  TRIAXCAL_CHECK(!per_packing.empty());
-  if (per_packing.size() == 1) return per_packing.front();
-  const std::size_t count = per_packing.front().size();
-  const double n = static_cast<double>(per_packing.size());
-  std::vector<SimulatedCondition> out(count);
-  for (std::size_t c = 0; c < count; ++c) {
-    // Every packing's, failed or not: what later candidates learn from.
-    std::vector<PackingPreparation> preparations;
-    for (const std::vector<SimulatedCondition>& packing : per_packing) {
-      TRIAXCAL_CHECK(packing.size() == count);
-      preparations.insert(preparations.end(), packing[c].preparations.begin(),
-                          packing[c].preparations.end());
-    }
-    const SimulatedCondition* failed = nullptr;
-    for (const std::vector<SimulatedCondition>& packing : per_packing) {
-      TRIAXCAL_CHECK(packing.size() == count);
-      const kernel::TriaxialResult& r = packing[c].result;
-      if (r.status != kernel::TriaxialStatus::kCompleted || r.curve.size() < 2) {
-        failed = &packing[c];
-        break;
+void Calibration::LoadReferences(CalibrationResult* result) {
+  if (job_.reference == ReferenceKind::kSynthetic) {
+    result->reference_tests =
+        SyntheticReferences(job_, simulate_, out_, options_.log, &result->reference_metadata_paths);
+  } else {
+    for (const ConditionSpec& c : job_.conditions) {
+      result->reference_tests.push_back(c.lab);
+      result->reference_metadata_paths.push_back(c.lab_metadata_path);
+      // A unit the magnitudes suggest (LabUnitWarnings): said when the run starts and kept in
+      // calibration.json's notes, where the fit's result is read.
+      for (const std::string& warning : c.lab.warnings) {
+        Log("warning: condition '" + c.name + "': " + warning);
+        result->notes.push_back("lab data of condition '" + c.name + "': " + warning);
       }
     }
-    if (failed != nullptr) {
-      out[c] = *failed;
-      out[c].preparations = preparations;
-      continue;
-    }
-    const SimulatedCondition& first = per_packing.front()[c];
-    SimulatedCondition& mean = out[c];
-    mean = first;
-    double end = std::numeric_limits<double>::infinity();
-    for (const std::vector<SimulatedCondition>& packing : per_packing) {
-      end = std::min(end, packing[c].result.curve.back().axial_strain);
-    }
-    // The mean row at strain e, given the first packing's row there.
-    auto mean_row = [&](kernel::CurvePoint sum, double e) {
-      double intact = static_cast<double>(sum.bonds_intact);
-      double tensile = static_cast<double>(sum.bonds_broken_tensile);
-      double shear = static_cast<double>(sum.bonds_broken_shear);
-      for (std::size_t k = 1; k < per_packing.size(); ++k) {
-        const kernel::CurvePoint p = CurveAt(per_packing[k][c].result.curve, e);
-        for (const CurveColumn column : kAveragedColumns) sum.*column += p.*column;
-        intact += static_cast<double>(p.bonds_intact);
-        tensile += static_cast<double>(p.bonds_broken_tensile);
-        shear += static_cast<double>(p.bonds_broken_shear);
-      }
-      for (const CurveColumn column : kAveragedColumns) sum.*column /= n;
-      // Bond counts on the curve: the mean sample's, rounded.
-      sum.bonds_intact = std::lround(intact / n);
-      sum.bonds_broken_tensile = std::lround(tensile / n);
-      sum.bonds_broken_shear = std::lround(shear / n);
-      return sum;
-    };
-    mean.result.curve.clear();
-    for (const kernel::CurvePoint& row : first.result.curve) {
-      if (row.axial_strain > end) {
-        // Every run stops at the first step at or past the end strain, so the curves end a
-        // hair apart (8.00001 % and 8.00004 %): the last mean row is at the shortest end, not
-        // dropped, or the mean would stop one output interval short of every run.
-        if (mean.result.curve.back().axial_strain < end) {
-          mean.result.curve.push_back(mean_row(CurveAt(first.result.curve, end), end));
-        }
-        break;
-      }
-      mean.result.curve.push_back(mean_row(row, row.axial_strain));
-    }
-    // Totals over the packings (the bond diagnosis counts every bond of every sample).
-    mean.bonds = first.bonds;
-    mean.result.porosity_consolidated = 0.0;
-    double particles = 0.0;
-    for (std::size_t k = 0; k < per_packing.size(); ++k) {
-      const SimulatedCondition& s = per_packing[k][c];
-      mean.result.porosity_consolidated += s.result.porosity_consolidated / n;
-      particles += static_cast<double>(s.result.particles) / n;
-      if (k == 0) continue;
-      if (s.result.time_step_over_limit > mean.result.time_step_over_limit) {  // nearest its limit
-        mean.result.time_step = s.result.time_step;
-        mean.result.time_step_limit = s.result.time_step_limit;
-        mean.result.time_step_over_limit = s.result.time_step_over_limit;
-      }
-      mean.bonds.bonds_installed += s.bonds.bonds_installed;
-      mean.bonds.broken_tensile += s.bonds.broken_tensile;
-      mean.bonds.broken_shear += s.bonds.broken_shear;
-      mean.bonds.max_bond_tension_N =
-          std::max(mean.bonds.max_bond_tension_N, s.bonds.max_bond_tension_N);
-      mean.bonds.max_bond_shear_N = std::max(mean.bonds.max_bond_shear_N, s.bonds.max_bond_shear_N);
-      mean.bonds.max_normal_force_N =
-          std::max(mean.bonds.max_normal_force_N, s.bonds.max_normal_force_N);
-      mean.bonds.max_shear_force_N =
-          std::max(mean.bonds.max_shear_force_N, s.bonds.max_shear_force_N);
-      mean.result.bonds_installed += s.result.bonds_installed;
-      mean.result.shear_steps += s.result.shear_steps;
-      mean.result.generation_steps += s.result.generation_steps;
-      mean.result.consolidation_steps += s.result.consolidation_steps;
-      mean.result.preparation_attempts.insert(mean.result.preparation_attempts.end(),
-                                              s.result.preparation_attempts.begin(),
-                                              s.result.preparation_attempts.end());
-      mean.result.wall_time_s += s.result.wall_time_s;
-      mean.result.preparation_wall_time_s += s.result.preparation_wall_time_s;
-      mean.result.consolidation_wall_time_s += s.result.consolidation_wall_time_s;
-      mean.result.shear_wall_time_s += s.result.shear_wall_time_s;
-    }
-    mean.result.particles = static_cast<decltype(mean.result.particles)>(std::lround(particles));
-    mean.preparations = preparations;
   }
-  return out;
+  for (std::size_t c = 0; c < job_.conditions.size(); ++c) {
+    references_.push_back(MakeReferenceCurve(result->reference_tests[c],
+                                             job_.conditions[c].axial_strain_end * 100.0,
+                                             job_.objective, job_.conditions[c].name));
+  }
+  result->references = references_;
 }
 
-DemSimulator::DemSimulator(const CalibrationJob& job, DemSimulatorOptions options)
-    : job_(&job), options_(std::move(options)) {}
-
-namespace {
-
-// The contacts a condition's reference packing is prepared with: the approach stiffness, and
-// the largest preparation friction as the consolidation friction, so that its porosity is the
-// preparation model's (kernel::PreparationPorosityModel) at its own friction.
-kernel::LinearContactParams ApproachContacts(const kernel::SampleOptions& sample) {
-  kernel::LinearContactParams c;
-  c.normal_stiffness = sample.approach_normal_stiffness;
-  c.shear_stiffness = sample.approach_normal_stiffness / sample.approach_stiffness_ratio;
-  c.friction = sample.max_generation_friction;
-  return c;
-}
-
-std::string StartPath(const std::string& reference_path) { return reference_path + ".start"; }
-// What the reference preparation learnt, kept beside the start: the model shift every
-// candidate's search begins with, and the attempts it came from.
-std::string ShiftPath(const std::string& reference_path) { return reference_path + ".shift.json"; }
-
-}  // namespace
-
-DemSimulator::StartOrFailure DemSimulator::PrepareStart(const std::string& name,
-                                                        const std::string& path,
-                                                        const kernel::TriaxialOptions& o,
-                                                        int threads, const Logger& log) const {
-  StartOrFailure entry;
-  kernel::EngineOptions engine = o.engine;
-  engine.threads = threads;
-  const Clock::time_point start = Clock::now();
-  const std::function<bool()> keep_going =
-      options_.keep_going ? options_.keep_going : std::function<bool()>();
-  long steps = 0;
-  if (o.sample.method == kernel::PreparationMethod::kCompaction) {
-    const kernel::PreparedSample made = kernel::MakeCompactionStart(
-        o.sample, engine, o.wall_contact, o.confining_stress, o.servo, keep_going);
-    entry.status = kernel::TriaxialStatusOf(made.status);
-    if (made.status != kernel::PreparationStatus::kReady) {
-      entry.message = "preparation: " + made.message;
-      return entry;
-    }
-    steps += made.total_steps;
-    entry.start.compaction_start = std::make_shared<const kernel::Packing>(made.packing);
+void Calibration::OpenJournal() {
+  journal_ = Journal::Open((out_ / kJournalFile).string(), job_.fingerprint);
+  if (!journal_->records().empty()) {
+    Log("resuming: " + std::to_string(journal_->records().size()) +
+        " evaluations in the journal are replayed, not recomputed" +
+        (journal_->discarded_lines() > 0 ? " (a torn last line was discarded)" : ""));
   }
-  const kernel::PreparedSample prepared =
-      kernel::PrepareSample(o.sample, engine, ApproachContacts(o.sample), o.wall_contact,
-                            o.confining_stress, o.servo, entry.start, keep_going);
-  steps += prepared.total_steps;
-  // Only the shift is wanted: an attempt that missed the target (or a target these contacts
-  // cannot reach, where a candidate's may) measures it as well as one that met it.
-  if (prepared.attempts.empty()) {
-    entry.status = kernel::TriaxialStatusOf(prepared.status);
-    if (entry.status == kernel::TriaxialStatus::kCompleted) {
-      entry.status = kernel::TriaxialStatus::kUnreachablePorosity;
-    }
-    entry.message = "preparation: " + prepared.message;
-    return entry;
-  }
-  const kernel::PreparationAttempt* closest = &prepared.attempts.front();
-  json attempts = json::array();
-  for (const kernel::PreparationAttempt& a : prepared.attempts) {
-    if (std::fabs(a.porosity - o.sample.porosity) <
-        std::fabs(closest->porosity - o.sample.porosity))
-      closest = &a;
-    attempts.push_back({{"friction", a.friction}, {"porosity_consolidated", a.porosity}});
-  }
-  const double mean_diameter = o.sample.radius_min + o.sample.radius_max;
-  entry.start.porosity_shift =
-      closest->porosity -
-      kernel::PreparationPorosityModel(o.sample.method, closest->friction, o.confining_stress,
-                                       o.sample.approach_normal_stiffness, mean_diameter);
-  // The start first: a shift file on disk says both are there.
-  if (entry.start.compaction_start) {
-    kernel::SavePacking(StartPath(path), *entry.start.compaction_start);
-  }
-  WriteFilesAtomically(
-      {{ShiftPath(path),
-        json{{"porosity_shift", entry.start.porosity_shift},
-             {"approach_kn_N_per_m", o.sample.approach_normal_stiffness},
-             {"attempts", attempts},
-             {"status",
-              prepared.status == kernel::PreparationStatus::kReady ? "ready" : prepared.message}}
-                .dump(1) +
-            "\n"}});
-  entry.status = kernel::TriaxialStatus::kCompleted;
-  if (log) {
-    const std::size_t spheres = entry.start.compaction_start
-                                    ? entry.start.compaction_start->radii.size()
-                                    : prepared.packing.radii.size();
-    log("start " + name + ": " + std::to_string(spheres) +
-        " spheres; at the approach contacts preparation friction " + Short(closest->friction) +
-        " gave porosity " + Short(closest->porosity) + " (target " + Short(o.sample.porosity) +
-        "), model shift " + Short(entry.start.porosity_shift) + "; " + std::to_string(steps) +
-        " steps, " + Short(SecondsSince(start)) + " s");
-  }
-  return entry;
-}
-
-void DemSimulator::PrepareMissingStarts(const std::vector<kernel::TriaxialOptions>& conditions) {
-  std::vector<std::string> names, paths;
-  std::vector<const kernel::TriaxialOptions*> options;
-  for (std::size_t c = 0; c < conditions.size(); ++c) {
-    const std::string name = PackingKey(*job_, conditions[c], c);
-    const fs::path path = fs::path(options_.packing_folder) / name;
-    // Conditions differing only in drainage share a start: prepare it once.
-    if (starts_.count(name) != 0 || fs::exists(ShiftPath(path.string())) ||
-        std::find(names.begin(), names.end(), name) != names.end()) {
-      continue;
-    }
-    names.push_back(name);
-    paths.push_back(path.string());
-    options.push_back(&conditions[c]);
-  }
-  if (names.empty()) return;
-  CreateFolder(options_.packing_folder);
-  // The cores a candidate's batch would use, shared among the preparations at hand.
-  const BatchSplit batch = ResolveBatchSplit(options_.batch, job_->conditions.size());
-  const int workers = std::min<int>(batch.workers, static_cast<int>(names.size()));
-  const int threads = std::max(1, batch.workers * batch.threads_per_run / workers);
-  std::mutex log_lock;
-  Logger log;
-  if (options_.log) {
-    log = [&](const std::string& line) {
-      std::lock_guard<std::mutex> guard(log_lock);
-      options_.log(line);
-    };
-  }
-  std::vector<StartOrFailure> prepared(names.size());
-  ForEachConcurrently(names.size(), workers, [&](std::size_t k) {
-    prepared[k] = PrepareStart(names[k], paths[k], *options[k], threads, log);
-  });
-  for (std::size_t k = 0; k < names.size(); ++k) {
-    // A stop is not a property of the start: it is prepared again on resume.
-    if (prepared[k].status != kernel::TriaxialStatus::kStopped) starts_[names[k]] = prepared[k];
+  if (options_.on_record) {
+    for (const JournalRecord& r : journal_->records()) options_.on_record(r.payload);
   }
 }
 
-DemSimulator::StartOrFailure DemSimulator::StartFor(std::size_t condition,
-                                                    const kernel::TriaxialOptions& o) {
-  const std::string name = PackingKey(*job_, o, condition);
-  const auto found = starts_.find(name);
-  if (found != starts_.end()) return found->second;
-  StartOrFailure entry;
-  const fs::path path = fs::path(options_.packing_folder) / name;
-  if (!fs::exists(ShiftPath(path.string()))) {
-    // Not prepared: the preparation was stopped.
-    entry.status = kernel::TriaxialStatus::kStopped;
-    entry.message = "preparation: stopped";
-    return entry;
-  }
-  // Always the files' copies, so a fresh and a resumed job shear the very same bits.
-  if (o.sample.method == kernel::PreparationMethod::kCompaction) {
-    entry.start.compaction_start =
-        std::make_shared<const kernel::Packing>(kernel::LoadPacking(StartPath(path.string())));
-  }
-  std::ifstream shift_in(ShiftPath(path.string()));
-  entry.start.porosity_shift = json::parse(shift_in).at("porosity_shift").get<double>();
-  starts_[name] = entry;
-  return entry;
-}
-
-std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<double>& values,
-                                                         double bond_shear_over_tensile,
-                                                         std::uint64_t seed) {
-  const CalibrationJob& job = *job_;
-  const std::size_t count = job.conditions.size();
-  std::vector<SimulatedCondition> out(count);
-  std::vector<kernel::TriaxialOptions> conditions;
-  for (std::size_t c = 0; c < count; ++c) {
-    conditions.push_back(ConditionOptions(job, c, values, bond_shear_over_tensile, seed));
-  }
-  PrepareMissingStarts(conditions);
-  std::vector<kernel::TriaxialOptions> runs;
-  std::vector<std::size_t> run_condition;
-  // Per run: the searched packing it starts from (null: it searches its own).
-  std::vector<std::optional<SearchedPacking>> parents;
-  long reprepared_steps = 0;
-  for (std::size_t c = 0; c < count; ++c) {
-    kernel::TriaxialOptions o = conditions[c];
-    const StartOrFailure start = StartFor(c, o);
-    if (start.status != kernel::TriaxialStatus::kCompleted) {
-      out[c].result.status = start.status;
-      out[c].result.message = start.message;
-      continue;
-    }
-    // Without a near searched packing the run searches its own with this candidate's contacts
-    // from the shared start, beginning where the nearest earlier search ended; with one, it
-    // consolidates that packing with this candidate's contacts. Either way it refuses a
-    // consolidated porosity outside the tolerance (kernel::RunTriaxialTest).
-    o.preparation_start = start.start;
-    if (const PackingPreparation* s = NearestLearnt(c, seed, o.contact.linear, true)) {
-      o.preparation_start.earlier = s->preparation;
-    }
-    std::optional<SearchedPacking> parent;
-    const PackingPreparation* nearest = NearestLearnt(c, seed, o.contact.linear, false);
-    if (o.sample.auto_generation_friction && nearest != nullptr &&
-        WithinReconsolidationReach(nearest->preparation.contact, o.contact.linear)) {
-      parent = SearchedPackingOf(c, seed, o, nearest->preparation, &reprepared_steps);
-      o.packing = parent->packing;
-    }
-    for (int k = 0; k < kForceSamples; ++k) {
-      o.snapshot_strains.push_back(o.axial_strain_end * k / (kForceSamples - 1));
-    }
-    BondActivity* activity = &out[c].bonds;  // out is never resized below
-    o.on_snapshot = [activity](const kernel::FieldSnapshot& s) { AddSnapshot(s, activity); };
-    runs.push_back(std::move(o));
-    run_condition.push_back(c);
-    parents.push_back(parent);
-  }
-  // Longest first, as long as the previous candidate's runs took: the next candidate's are
-  // about as long, and a batch of unequal runs started in condition order left a core idle.
-  // Each searched packing is kept (slot k of `searched`) for the candidates that follow.
-  std::vector<std::shared_ptr<const kernel::Packing>> searched(runs.size());
-  auto run_batch = [&](const std::vector<std::size_t>& which) {
-    std::vector<kernel::TriaxialOptions> batch;
-    std::vector<double> expected_seconds;
-    for (const std::size_t k : which) {
-      batch.push_back(runs[k]);
-      std::shared_ptr<const kernel::Packing>* slot = &searched[k];
-      batch.back().on_prepared = [slot](const kernel::Packing& p) {
-        *slot = std::make_shared<const kernel::Packing>(p);
-      };
-      const std::size_t c = run_condition[k];
-      expected_seconds.push_back(c < last_run_seconds_.size() ? last_run_seconds_[c] : 0.0);
-    }
-    return RunTriaxialBatch(batch, options_.batch, nullptr, options_.keep_going,
-                            LongestFirst(expected_seconds));
-  };
-  std::vector<std::size_t> all(runs.size());
-  for (std::size_t k = 0; k < runs.size(); ++k) all[k] = k;
-  std::vector<kernel::TriaxialResult> results = run_batch(all);
-  // A packing consolidated with contacts other than its own settles to another porosity (softer
-  // contacts, less friction: denser). Out of tolerance, the run searches its own packing after
-  // all; the consolidation it tried counts in its preparation's cost.
-  std::vector<std::size_t> again;
-  for (std::size_t k = 0; k < runs.size(); ++k) {
-    if (parents[k] && results[k].status == kernel::TriaxialStatus::kUnreachablePorosity) {
-      again.push_back(k);
-      runs[k].packing = nullptr;
-    }
-  }
-  if (!again.empty()) {
-    const std::vector<kernel::TriaxialResult> searched_again = run_batch(again);
-    for (std::size_t i = 0; i < again.size(); ++i) {
-      const kernel::TriaxialResult& tried = results[again[i]];
-      kernel::TriaxialResult r = searched_again[i];
-      r.generation_steps += tried.consolidation_steps;
-      r.preparation_wall_time_s += tried.wall_time_s;
-      r.wall_time_s += tried.wall_time_s;
-      results[again[i]] = std::move(r);
-      parents[again[i]].reset();
-    }
-  }
-  last_run_seconds_.resize(count, 0.0);
-  for (std::size_t k = 0; k < results.size(); ++k) {
-    const std::size_t c = run_condition[k];
-    kernel::TriaxialResult& r = results[k];
-    if (k == 0) r.generation_steps += reprepared_steps;  // the cost of remaking kept packings
-    last_run_seconds_[c] = r.wall_time_s;
-    SimulatedCondition& sim = out[c];
-    sim.bonds.condition = job.conditions[c].name;
-    sim.bonds.bonds_installed = r.bonds_installed;
-    const bool held =
-        r.porosity_tolerance > 0.0 &&
-        std::fabs(r.porosity_consolidated - r.porosity_target) <= r.porosity_tolerance;
-    const kernel::LinearContactParams& contact = runs[k].contact.linear;
-    if (parents[k] && held) {
-      sim.preparations.push_back({seed, contact, parents[k]->preparation, /*searched=*/false});
-    } else if (held && searched[k]) {
-      const kernel::EarlierPreparation e{contact, r.generation_friction, r.porosity_consolidated};
-      sim.preparations.push_back({seed, contact, e, /*searched=*/true});
-      KeepSearchedPacking(c, seed, e, searched[k]);
-    }
-    if (!r.curve.empty()) {
-      sim.bonds.broken_tensile = r.curve.back().bonds_broken_tensile;
-      sim.bonds.broken_shear = r.curve.back().bonds_broken_shear;
-    }
-    sim.result = std::move(r);
-  }
-  return out;
-}
-
-namespace {
-
-// How far apart two contact parameters lie for the choice of an earlier packing: |ln(a / b)|,
-// with values below 1e-3 taken as 1e-3 (a friction of 0 is as near 0.001 as it matters).
-double ContactLogDistance(double a, double b) {
-  return std::fabs(std::log(std::max(a, 1e-3) / std::max(b, 1e-3)));
-}
-
-// Per contact parameter a calibration varies, |ln ratio| between two contact sets: the normal
-// and shear stiffness coefficients (kn and ks; Hertz-Mindlin's 4/3 E* and 8 G*), the sliding
-// and the rolling friction.
-std::array<double, 4> ContactLogDistances(const kernel::LinearContactParams& a,
-                                          const kernel::LinearContactParams& b) {
-  const kernel::StiffnessCoefficients ka = a.Coefficients(), kb = b.Coefficients();
-  return {ContactLogDistance(ka.normal, kb.normal), ContactLogDistance(ka.shear, kb.shear),
-          ContactLogDistance(a.friction, b.friction),
-          ContactLogDistance(a.rolling_friction, b.rolling_friction)};
-}
-
-}  // namespace
-
-bool WithinReconsolidationReach(const kernel::LinearContactParams& searched,
-                                const kernel::LinearContactParams& candidate) {
-  for (const double d : ContactLogDistances(searched, candidate)) {
-    if (d > kReconsolidationReach) return false;
-  }
-  return true;
-}
-
-namespace {
-
-// One contact set's keys of a preparation record, each name after `prefix`: kn, ks and
-// friction, and each of the law's other parameters that differs from `law`'s (what ReadContact
-// takes for a key left out).
-void WriteContact(const std::string& prefix, const kernel::LinearContactParams& contact,
-                  const kernel::LinearContactParams& law, json* record) {
-  (*record)[prefix + "kn_N_per_m"] = contact.normal_stiffness;
-  (*record)[prefix + "ks_N_per_m"] = contact.shear_stiffness;
-  (*record)[prefix + "friction"] = contact.friction;
-  if (contact.rolling_friction != law.rolling_friction) {
-    (*record)[prefix + "rolling_friction"] = contact.rolling_friction;
-  }
-  if (contact.shear_modulus != law.shear_modulus) {
-    (*record)[prefix + "shear_modulus_Pa"] = contact.shear_modulus;
-  }
-  if (contact.poisson_ratio != law.poisson_ratio) {
-    (*record)[prefix + "poisson_ratio"] = contact.poisson_ratio;
-  }
-}
-
-kernel::LinearContactParams ReadContact(const std::string& prefix, const json& record,
-                                        const kernel::LinearContactParams& law) {
-  kernel::LinearContactParams contact = law;
-  contact.normal_stiffness = record.at(prefix + "kn_N_per_m").get<double>();
-  contact.shear_stiffness = record.at(prefix + "ks_N_per_m").get<double>();
-  contact.friction = record.at(prefix + "friction").get<double>();
-  contact.rolling_friction = record.value(prefix + "rolling_friction", law.rolling_friction);
-  contact.shear_modulus = record.value(prefix + "shear_modulus_Pa", law.shear_modulus);
-  contact.poisson_ratio = record.value(prefix + "poisson_ratio", law.poisson_ratio);
-  return contact;
-}
-
-}  // namespace
-
-json PreparationRecord(const PackingPreparation& p, const kernel::LinearContactParams& law) {
-  json record = {{"packing_seed", p.packing_seed},
-                 {"searched", p.searched},
-                 {"generation_friction", p.preparation.friction},
-                 {"porosity_consolidated", p.preparation.porosity}};
-  WriteContact("run_", p.contact, law, &record);
-  WriteContact("", p.preparation.contact, law, &record);
-  return record;
-}
-
-PackingPreparation PreparationFromRecord(const json& record,
-                                         const kernel::LinearContactParams& law) {
-  PackingPreparation p;
-  p.packing_seed = record.at("packing_seed").get<std::uint64_t>();
-  p.searched = record.at("searched").get<bool>();
-  p.contact = ReadContact("run_", record, law);
-  p.preparation.contact = ReadContact("", record, law);
-  p.preparation.friction = record.at("generation_friction").get<double>();
-  p.preparation.porosity = record.at("porosity_consolidated").get<double>();
-  return p;
-}
-
-void DemSimulator::KeepSearchedPacking(std::size_t condition, std::uint64_t seed,
-                                       const kernel::EarlierPreparation& preparation,
-                                       std::shared_ptr<const kernel::Packing> packing) {
-  std::deque<SearchedPacking>& kept = searched_packings_[{condition, seed}];
-  kept.push_back({preparation, std::move(packing)});
-  if (kept.size() > kKeptSearchedPackings) kept.pop_front();
-}
-
-const DemSimulator::SearchedPacking& DemSimulator::SearchedPackingOf(
-    std::size_t condition, std::uint64_t seed, const kernel::TriaxialOptions& o,
-    const kernel::EarlierPreparation& preparation, long* steps) {
-  std::deque<SearchedPacking>& kept = searched_packings_[{condition, seed}];
-  for (const SearchedPacking& k : kept) {
-    if (kernel::SamePreparationContacts(k.preparation.contact, preparation.contact) &&
-        k.preparation.friction == preparation.friction) {
-      return k;
-    }
-  }
-  // Not kept (a resumed job, or pushed out): made again, bit for bit, from the shared start
-  // with the contacts and the friction its search ended with.
-  kernel::SampleOptions sample = o.sample;
-  sample.auto_generation_friction = false;
-  sample.generation_friction = preparation.friction;
-  kernel::PreparationStart start = o.preparation_start;
-  start.earlier.reset();
-  const kernel::PreparedSample made = kernel::PrepareSample(
-      sample, o.engine, preparation.contact, o.wall_contact, o.confining_stress, o.servo, start,
-      options_.keep_going ? options_.keep_going : std::function<bool()>());
-  *steps += made.total_steps;
-  KeepSearchedPacking(condition, seed, preparation,
-                      std::make_shared<const kernel::Packing>(made.packing));
-  return kept.back();
-}
-
-void DemSimulator::Learn(const json& payload) {
-  const json conditions = payload.value("conditions", json::array());
-  for (const json& condition : conditions) {
-    const std::string name = condition.value("name", "");
-    std::size_t c = 0;
-    while (c < job_->conditions.size() && job_->conditions[c].name != name) ++c;
-    if (c == job_->conditions.size()) continue;
-    for (const json& k : condition.value("preparations", json::array())) {
-      const PackingPreparation p = PreparationFromRecord(k, job_->simulation.base.contact.linear);
-      learnt_[{c, p.packing_seed}].push_back(p);
-    }
-  }
-}
-
-const PackingPreparation* DemSimulator::NearestLearnt(std::size_t condition, std::uint64_t seed,
-                                                      const kernel::LinearContactParams& contact,
-                                                      bool searched_only) const {
-  const auto found = learnt_.find({condition, seed});
-  if (found == learnt_.end()) return nullptr;
-  const PackingPreparation* nearest = nullptr;
-  double nearest_distance = INFINITY;
-  for (const PackingPreparation& p : found->second) {
-    if (searched_only && !p.searched) continue;
-    double distance = 0.0;
-    for (const double d : ContactLogDistances(p.contact, contact)) distance += d * d;
-    if (distance <= nearest_distance) {  // the latest of equals
-      nearest_distance = distance;
-      nearest = &p;
-    }
-  }
-  return nearest;
-}
-
-ConditionSimulator AsConditionSimulator(DemSimulator* simulator) {
-  return [simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
-    return (*simulator)(values, ratio, seed);
+ResidualObjective Calibration::JournaledResiduals() {
+  objective_.emplace([this](const std::vector<double>& u) { return Evaluate(u); }, &*journal_);
+  // The residuals come from the journal record (computed or replayed), so a resumed
+  // Levenberg-Marquardt search sees the same numbers as the killed one.
+  return [this](const std::vector<double>& u) {
+    ResidualValue v;
+    v.value = objective_->Evaluate(u);
+    if (const JournalRecord* record = journal_->Find(u)) v.residuals = RecordResiduals(*record);
+    return v;
   };
 }
+
+void Calibration::Search(const ResidualObjective& residual_objective, CalibrationResult* result) {
+  const std::size_t n = job_.parameters.dimension();
+  if (n == 0) {
+    // Every parameter fixed (a prediction): the one point, evaluated once.
+    result->optimizer.best_x.clear();
+    result->optimizer.best_value = residual_objective({}).value;
+    result->optimizer.evaluations = 1;
+    result->optimizer.status = OptimizerStatus::kConverged;
+    result->optimizer.message = "no free parameter: the fixed point evaluated once";
+  } else {
+    result->optimizer =
+        Minimize(residual_objective, job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
+                 std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
+  }
+  AdoptOptimizerBest(result);
+  // A reached stop value is the user's "good enough": no continuation then.
+  if (result->best_record >= 0 && result->optimizer.status != OptimizerStatus::kStopped &&
+      result->optimizer.status != OptimizerStatus::kStopValueReached &&
+      job_.identifiability.enabled) {
+    ContinueFromBetterNeighbours(result, residual_objective);
+  }
+}
+
+void Calibration::NotePorosityDrift(CalibrationResult* result) const {
+  // With the density searched, a condition off its porosity failed; with a fixed preparation
+  // friction the porosity is whatever that friction gives, which the report says.
+  const kernel::SampleOptions& sample = job_.simulation.base.sample;
+  const JournalRecord* best = journal_->Find(result->best_point);
+  if (best != nullptr && !sample.auto_generation_friction) {
+    const json& conditions = best->payload["conditions"];
+    std::string drift;
+    for (std::size_t c = 0; c < conditions.size() && c < job_.conditions.size(); ++c) {
+      const double target = ConditionPorosity(job_, c, result->best_values);
+      const double reached = Number(conditions[c], "porosity_consolidated");
+      if (std::isfinite(reached) && std::fabs(reached - target) > sample.porosity_tolerance) {
+        drift += (drift.empty() ? "" : ", ") + job_.conditions[c].name + " " + Short(reached) +
+                 " (target " + Short(target) + ")";
+      }
+    }
+    if (!drift.empty()) {
+      result->notes.push_back(
+          "consolidated porosity more than simulation.sample.porosity_tolerance = " +
+          Short(sample.porosity_tolerance) + " from its target at the best parameters: " + drift +
+          "; the job fixes simulation.sample.generation_friction, so the packings are not made "
+          "to the target porosity (\"auto\" searches for it)");
+    }
+  }
+}
+
+}  // namespace
 
 int EvaluationBudget(const CalibrationJob& job) {
   const OptimizerOptions& o = job.optimizer;

@@ -182,7 +182,7 @@ struct CalibrationJob {
   ObjectiveOptions objective;
   // objective.packing_seeds: every candidate is simulated with the packings of each of these
   // seeds and its curves averaged per condition before they are compared (calibrate/
-  // calibration.h AverageOverPackings); default {simulation.sample.seed}. More seeds cut the
+  // calibrate/fit/packing_average.h); default {simulation.sample.seed}. More seeds cut the
   // calibration side's sample-to-sample scatter by sqrt(count), at count times the cost.
   std::vector<std::uint64_t> packing_seeds;
   OptimizerOptions optimizer;

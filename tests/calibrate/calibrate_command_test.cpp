@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "calibrate/fit/calibration.h"
+#include "calibrate/fit/dem_simulator.h"
 #include "calibrate/io/journal.h"
 #include "tests/calibrate/test_support.h"
 

@@ -21,6 +21,8 @@
 #include <vector>
 
 #include "calibrate/fit/calibration_outputs.h"
+#include "calibrate/fit/dem_simulator.h"
+#include "calibrate/fit/packing_average.h"
 
 namespace triaxcal::calibrate {
 namespace {

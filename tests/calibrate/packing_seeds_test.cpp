@@ -12,7 +12,9 @@
 
 #include "calibrate/fit/calibration.h"
 #include "calibrate/fit/calibration_config.h"
+#include "calibrate/fit/dem_simulator.h"
 #include "calibrate/fit/optimizer.h"
+#include "calibrate/fit/packing_average.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/job_fixtures.h"
 
