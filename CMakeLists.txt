@@ -106,6 +106,10 @@ if(TRIAXCAL_BUILD_TESTS)
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_reproduce_paper.py
                    $<TARGET_FILE:triaxcal>)
   set_tests_properties(reproduce_paper_script PROPERTIES TIMEOUT 600 LABELS scripts)
+  # What the spheres cannot do, on hand-made fit and prediction folders with known answers (~2 s).
+  add_test(NAME model_limits_script
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_model_limits.py)
+  set_tests_properties(model_limits_script PROPERTIES TIMEOUT 120 LABELS scripts)
   # A thousand generated bad job, sweep, calibration (with lab files) and batch files, each
   # checked for exit 2, a message naming the key and nothing written (~10 s on 2 cores).
   add_test(NAME fuzz_bad_inputs
