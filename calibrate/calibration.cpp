@@ -298,6 +298,8 @@ class Calibration {
   void Identifiability(CalibrationResult* result);
   void ScoreTruth(CalibrationResult* result);
   std::string ParameterText(const std::vector<double>& values) const;
+  // The first progress line's account of the evaluation budget (SplitEvaluationBudget).
+  std::string SearchBudgetText() const;
 
   const CalibrationJob& job_;
   const ConditionSimulator& simulate_;
@@ -315,8 +317,29 @@ class Calibration {
 std::string Calibration::ParameterText(const std::vector<double>& values) const {
   std::string text;
   for (std::size_t j : job_.parameters.free()) {
-    text +=
-        (text.empty() ? "" : " ") + job_.parameters.parameters()[j].name + "=" + Short(values[j]);
+    text += (text.empty() ? "" : " ") + job_.parameters.parameters()[j].name + "=" +
+            ProgressValue(values[j]);
+  }
+  return text;
+}
+
+std::string Calibration::SearchBudgetText() const {
+  const EvaluationBudgetParts budget = SplitEvaluationBudget(job_);
+  if (job_.parameters.dimension() == 0) return "evaluation budget: 1 (every parameter fixed)";
+  const OptimizerOptions& o = job_.optimizer;
+  std::string sources;
+  if (o.global_algorithm) {
+    sources = "optimizer.global_max_evaluations " + std::to_string(o.global_max_evaluations);
+  }
+  if (o.local_algorithm) {
+    sources += (sources.empty() ? "" : " + ") + std::string("optimizer.max_evaluations ") +
+               std::to_string(o.max_evaluations);
+  }
+  std::string text =
+      "evaluation budget: the search's " + std::to_string(budget.search) + " (" + sources + ")";
+  if (budget.Added() > 0) {
+    text += "; after it the method may add up to " + std::to_string(budget.Added()) + ": " +
+            AddedEvaluationsText(budget);
   }
   return text;
 }
@@ -508,27 +531,24 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   const double best_so_far = BestJournaledValue(/*with_differences=*/true);
   const double best =
       failures.empty() && candidate ? std::min(best_so_far, outcome.value) : best_so_far;
-  // Progress: this evaluation against the job's budget, and the time the rest of the budget
-  // would take at the mean so far (an upper bound: the optimiser usually stops sooner).
+  // Progress: this evaluation, the search's budget and, said apart, what the method may add
+  // after it ("budget 24; at most 104 in all" read as a contradiction of max_evaluations 24),
+  // and the time the rest would take at the mean so far (an upper bound: the optimiser usually
+  // stops sooner). SearchBudgetText, logged before the search, spells out the parts.
   const double seconds = SecondsSince(start);
   computed_seconds_ += seconds;
-  const int budget = EvaluationBudget(job_);
-  const int left = std::max(0, budget - (index + 1));
-  // The optimiser's own budget beside the job's: "of at most 147" alone read as the search's
-  // budget where max_evaluations said 40 (the rest are the identifiability runs and the
-  // continuations that may follow).
-  const OptimizerOptions& opt = job_.optimizer;
-  const int search_budget = (opt.local_algorithm ? opt.max_evaluations : 0) +
-                            (opt.global_algorithm ? opt.global_max_evaluations : 0);
-  const std::string where =
-      phase_ == kPhaseOptimisation ? phase_ + ", budget " + std::to_string(search_budget) : phase_;
-  Log("evaluation " + std::to_string(index) + " (" + where + "; at most " + std::to_string(budget) +
-      " in all): " +
+  const EvaluationBudgetParts budget = SplitEvaluationBudget(job_);
+  const int left = std::max(0, budget.Total() - (index + 1));
+  std::string where = phase_ + "; search budget " + std::to_string(budget.search);
+  if (budget.Added() > 0) where += ", up to " + std::to_string(budget.Added()) + " more after it";
+  char elapsed[32];
+  std::snprintf(elapsed, sizeof elapsed, "%.1f s", seconds);
+  Log("evaluation " + std::to_string(index) + " (" + where + "): " +
       (failures.empty() ? "objective " + Short(outcome.value)
                         : "FAILED, penalty " + Short(outcome.value) + " (" +
                               failures[0].get<std::string>() + ")") +
       ", best " + (std::isfinite(best) ? Short(best) : std::string("-")) + "  " +
-      ParameterText(values) + "  [" + Short(seconds) + " s; at most " +
+      ParameterText(values) + "  [" + elapsed + "; at most " +
       DurationText(left * computed_seconds_ / computed_) + " left]");
   // Journaled next (JournaledObjective), so told now: what a resume is told of this record.
   if (options_.on_record) options_.on_record(outcome.payload);
@@ -652,7 +672,7 @@ void Calibration::ContinueFromBetterNeighbours(CalibrationResult* result,
     if (better == nullptr) return;
     const std::string name =
         job_.parameters.parameters()[job_.parameters.free()[better->parameter]].name;
-    const std::string from = name + " = " + Short(better->theta);
+    const std::string from = name + " = " + ProgressValue(better->theta);
     Log("continuation " + std::to_string(round) + ": the finite-difference point " + from +
         " has objective " + Short(better_value) + ", below the optimum's " +
         Short(result->best_objective) + ": the local search goes on from it");
@@ -971,6 +991,7 @@ CalibrationResult Calibration::Run() {
   if (options_.on_record) {
     for (const JournalRecord& r : journal_->records()) options_.on_record(r.payload);
   }
+  Log(SearchBudgetText());
   objective_.emplace([this](const std::vector<double>& u) { return Evaluate(u); }, &*journal_);
   // The residuals come from the journal record (computed or replayed), so a resumed
   // Levenberg-Marquardt search sees the same numbers as the killed one.
@@ -1310,11 +1331,14 @@ DemSimulator::StartOrFailure DemSimulator::PrepareStart(const std::string& name,
     const std::size_t spheres = entry.start.compaction_start
                                     ? entry.start.compaction_start->radii.size()
                                     : prepared.packing.radii.size();
+    char seconds[32];
+    std::snprintf(seconds, sizeof seconds, "%.1f s", SecondsSince(start));
     log("start " + name + ": " + std::to_string(spheres) +
-        " spheres; at the approach contacts preparation friction " + Short(closest->friction) +
-        " gave porosity " + Short(closest->porosity) + " (target " + Short(o.sample.porosity) +
-        "), model shift " + Short(entry.start.porosity_shift) + "; " + std::to_string(steps) +
-        " steps, " + Short(SecondsSince(start)) + " s");
+        " spheres; at the approach contacts preparation friction " +
+        ProgressValue(closest->friction) + " gave porosity " + ProgressValue(closest->porosity) +
+        " (target " + ProgressValue(o.sample.porosity) + "), model shift " +
+        ProgressValue(entry.start.porosity_shift) + "; " + std::to_string(steps) + " steps, " +
+        seconds);
   }
   return entry;
 }
@@ -1662,21 +1686,66 @@ ConditionSimulator AsConditionSimulator(DemSimulator* simulator) {
   };
 }
 
-int EvaluationBudget(const CalibrationJob& job) {
+EvaluationBudgetParts SplitEvaluationBudget(const CalibrationJob& job) {
   const OptimizerOptions& o = job.optimizer;
-  int budget = (o.global_algorithm ? o.global_max_evaluations : 0) +
-               (o.local_algorithm ? o.max_evaluations : 0);
+  EvaluationBudgetParts parts;
+  if (job.parameters.dimension() == 0) {  // a prediction: the fixed point, evaluated once
+    parts.search = 1;
+    return parts;
+  }
+  parts.search = (o.global_algorithm ? o.global_max_evaluations : 0) +
+                 (o.local_algorithm ? o.max_evaluations : 0);
   if (job.identifiability.enabled) {
-    const int differences = 2 * static_cast<int>(job.parameters.free().size());
-    budget += differences + static_cast<int>(job.identifiability.scatter_seeds.size());
-    // Each continuation: a local phase, then the differences at its optimum.
+    parts.finite_differences = 2 * static_cast<int>(job.parameters.free().size());
+    parts.scatter = static_cast<int>(job.identifiability.scatter_seeds.size());
+    // A global-only search has no local phase to continue.
     if (o.local_algorithm) {
-      budget +=
-          job.identifiability.better_neighbour_continuations * (o.max_evaluations + differences);
+      parts.continuations = job.identifiability.better_neighbour_continuations;
+      parts.per_continuation = o.max_evaluations + parts.finite_differences;
     }
   }
-  if (job.reference == ReferenceKind::kSynthetic && job.synthetic.score_truth) ++budget;
-  return budget;
+  if (job.reference == ReferenceKind::kSynthetic && job.synthetic.score_truth) parts.truth = 1;
+  return parts;
+}
+
+int EvaluationBudget(const CalibrationJob& job) { return SplitEvaluationBudget(job).Total(); }
+
+std::string AddedEvaluationsText(const EvaluationBudgetParts& parts) {
+  std::string text;
+  auto add = [&text](int count, const std::string& what) {
+    if (count > 0) text += (text.empty() ? "" : ", ") + std::to_string(count) + " " + what;
+  };
+  add(parts.finite_differences, "finite-difference points");  // 2 per free parameter
+  add(parts.scatter, parts.scatter == 1 ? "scatter packing" : "scatter packings");
+  if (parts.continuations > 0) {
+    text += std::string(text.empty() ? "" : ", ") + "up to " + std::to_string(parts.continuations) +
+            (parts.continuations == 1 ? " continuation" : " continuations") + " of up to " +
+            std::to_string(parts.per_continuation) + " evaluations" +
+            (parts.continuations == 1 ? "" : " each") +
+            " (a local search and its finite differences)";
+  }
+  add(parts.truth, "run of the true parameters");
+  return text;
+}
+
+std::string ProgressValue(double value) {
+  char text[32];
+  const double magnitude = std::fabs(value);
+  if (value == 0.0 || !std::isfinite(value)) {
+    std::snprintf(text, sizeof text, "%g", value);
+  } else if (magnitude < 1e-3 || magnitude >= 1e7) {
+    std::snprintf(text, sizeof text, "%.3e", value);
+  } else {
+    // Digits after the point for 4 significant ones; above 1000 the value rounded to them.
+    const int exponent = static_cast<int>(std::floor(std::log10(magnitude)));
+    if (exponent >= 3) {
+      const double unit = std::pow(10.0, exponent - 3);
+      std::snprintf(text, sizeof text, "%.0f", std::round(value / unit) * unit);
+    } else {
+      std::snprintf(text, sizeof text, "%.*f", 3 - exponent, value);
+    }
+  }
+  return text;
 }
 
 std::string DurationText(double seconds) {

@@ -281,12 +281,39 @@ struct CalibrationResult {
 // Journal file name inside out_dir.
 inline constexpr const char* kJournalFile = "journal.jsonl";
 
-// The most evaluations the job can spend, the journal's included: the global phase's budget, the
-// local phase's (restarts share it), and with identifiability two finite differences per free
-// parameter and one run per scatter seed, and for every continuation from a better
-// finite-difference point another local phase and its differences, and one for a twin's
-// truth. The optimiser may stop sooner; never later.
+// The evaluations a job may spend, in the parts its progress lines name: the search's budget,
+// which the job's optimizer section asks for (global_max_evaluations of the global phase,
+// max_evaluations of the local one, whose restarts share it), and the evaluations the method
+// adds after the search: with identifiability two finite differences per free parameter and
+// one run per scatter seed, and for every continuation from a better finite-difference point
+// another local phase and its differences; and one for a twin's truth. The optimiser may stop
+// sooner; never later.
+struct EvaluationBudgetParts {
+  int search = 0;
+  int finite_differences = 0;  // of the first identifiability pass
+  int scatter = 0;
+  int continuations = 0;     // how many may follow
+  int per_continuation = 0;  // each: a local phase and its finite differences
+  int truth = 0;
+  int Added() const {
+    return finite_differences + scatter + continuations * per_continuation + truth;
+  }
+  int Total() const { return search + Added(); }
+};
+EvaluationBudgetParts SplitEvaluationBudget(const CalibrationJob& job);
+
+// The most evaluations the job can spend, the journal's included: SplitEvaluationBudget's total.
 int EvaluationBudget(const CalibrationJob& job);
+
+// What the method may add to the search's budget, for the first progress line: "4
+// finite-difference points, 3 scatter packings, up to 2 continuations of up to 28 evaluations
+// each (a local search and its finite differences), 1 run of the true parameters" ("" when
+// nothing).
+std::string AddedEvaluationsText(const EvaluationBudgetParts& parts);
+
+// A parameter value for a progress line: 4 significant digits, without an exponent between
+// 0.001 and 10^7 ("0.5123", "20000", "1.235e+08").
+std::string ProgressValue(double value);
 
 // A duration for a progress line: "40 s", "12 min", "3.4 h".
 std::string DurationText(double seconds);

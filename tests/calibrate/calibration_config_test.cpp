@@ -410,8 +410,8 @@ TEST_CASE("every shipped calibration job parses", "[calibrate][calibration_confi
   CHECK(twin.synthetic.values[3] == 5000.0);
 }
 
-// The progress line's "at most N in all": every evaluation the job can spend, so the remaining-time
-// estimate is an upper bound.
+// Every evaluation the job can spend, so the progress line's remaining-time estimate is an upper
+// bound.
 TEST_CASE("the evaluation budget counts both optimiser phases and the identifiability runs",
           "[calibrate][calibration_config]") {
   json document = TwinJob();  // friction and kn free
@@ -435,10 +435,55 @@ TEST_CASE("the evaluation budget counts both optimiser phases and the identifiab
   CHECK(EvaluationBudget(ParseCalibrationJob(document, kSourceDir)) == 150);
 }
 
-TEST_CASE("durations on progress lines", "[calibrate][calibration_config]") {
+// The progress lines name the search's budget (what the optimizer section asks for) apart from
+// what the method adds after it: a 24-evaluation search with identifiability once read "at most
+// 104 in all", as if the job's max_evaluations were not kept.
+TEST_CASE("the evaluation budget splits into the search's and what the method adds",
+          "[calibrate][calibration_config]") {
+  json document = TwinJob();  // friction and kn free; a twin, its truth scored
+  document["optimizer"] = {{"local_algorithm", "bobyqa"}, {"max_evaluations", 24}};
+  document["identifiability"] = {{"scatter_seeds", {2, 3, 4}},
+                                 {"better_neighbour_continuations", 2}};
+  EvaluationBudgetParts parts = SplitEvaluationBudget(ParseCalibrationJob(document, kSourceDir));
+  CHECK(parts.search == 24);
+  CHECK(parts.finite_differences == 4);
+  CHECK(parts.scatter == 3);
+  CHECK(parts.continuations == 2);
+  CHECK(parts.per_continuation == 24 + 4);
+  CHECK(parts.truth == 1);
+  CHECK(parts.Added() == 4 + 3 + 2 * 28 + 1);
+  CHECK(parts.Total() == EvaluationBudget(ParseCalibrationJob(document, kSourceDir)));
+  CHECK(AddedEvaluationsText(parts) ==
+        "4 finite-difference points, 3 scatter packings, up to 2 continuations of up to 28 "
+        "evaluations each (a local search and its finite differences), 1 run of the true "
+        "parameters");
+  document["identifiability"] = {{"scatter_seeds", {2}}, {"better_neighbour_continuations", 1}};
+  parts = SplitEvaluationBudget(ParseCalibrationJob(document, kSourceDir));
+  CHECK(AddedEvaluationsText(parts) ==
+        "4 finite-difference points, 1 scatter packing, up to 1 continuation of up to 28 "
+        "evaluations (a local search and its finite differences), 1 run of the true parameters");
+  // Nothing added: the search's budget is the whole.
+  document["identifiability"] = {{"enabled", false}};
+  document["synthetic_reference"]["score_truth"] = false;
+  parts = SplitEvaluationBudget(ParseCalibrationJob(document, kSourceDir));
+  CHECK(parts.Added() == 0);
+  CHECK(parts.Total() == 24);
+  CHECK(AddedEvaluationsText(parts).empty());
+}
+
+TEST_CASE("durations and parameter values on progress lines", "[calibrate][calibration_config]") {
   CHECK(DurationText(40.4) == "40 s");
   CHECK(DurationText(720.0) == "12 min");
   CHECK(DurationText(3.4 * 3600.0) == "3.4 h");
+  // Parameters to 4 significant digits, without an exponent where one is not needed.
+  CHECK(ProgressValue(0.512345) == "0.5123");
+  CHECK(ProgressValue(0.05087) == "0.05087");
+  CHECK(ProgressValue(1.5) == "1.500");
+  CHECK(ProgressValue(20000.0) == "20000");
+  CHECK(ProgressValue(123456.7) == "123500");
+  CHECK(ProgressValue(-2.25e-4) == "-2.250e-04");
+  CHECK(ProgressValue(1.2346e8) == "1.235e+08");
+  CHECK(ProgressValue(0.0) == "0");
 }
 
 TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older jobs' one",
