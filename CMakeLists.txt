@@ -70,6 +70,12 @@ list(FILTER TRIAXCAL_CALIBRATE_SOURCES EXCLUDE REGEX ".*/calibrate/main\\.cpp$")
 add_library(triaxcal_calibrate STATIC ${TRIAXCAL_CALIBRATE_SOURCES})
 target_link_libraries(triaxcal_calibrate PUBLIC triaxcal_kernel nlohmann_json::nlohmann_json
                                          PRIVATE NLopt::nlopt)
+# The build's version, compiler, type and tuning, which `triaxcal --version` prints and the
+# outputs record (calibrate/build_info.h). A generated header read by build_info.cpp alone, so a
+# new version recompiles one file rather than the library.
+configure_file(${PROJECT_SOURCE_DIR}/calibrate/build_config.h.in
+               ${PROJECT_BINARY_DIR}/generated/calibrate/build_config.h @ONLY)
+target_include_directories(triaxcal_calibrate PRIVATE ${PROJECT_BINARY_DIR}/generated)
 
 add_executable(triaxcal calibrate/main.cpp)
 target_link_libraries(triaxcal PRIVATE triaxcal_calibrate)

@@ -18,6 +18,7 @@
 #include <iterator>
 #include <system_error>
 
+#include "calibrate/build_info.h"
 #include "calibrate/checksum.h"
 #include "calibrate/config.h"
 #include "calibrate/input_file.h"
@@ -404,6 +405,7 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
     if (outcome.status != "completed") outcome.message = FailureMessage(log_path, log_offset);
     if (outcome.status == "stopped") stopped = true;
     const json status = {{"format", kStatusFormat},
+                         {kBuildInfoKey, BuildInfoJson()},
                          {"name", job.name},
                          {"kind", BatchJobKindName(job.kind)},
                          {"job", job.job_path},

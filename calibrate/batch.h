@@ -14,8 +14,9 @@
 // Output directory:
 //   <name>/              the job's --out (exactly what `triaxcal <kind> <job> --out <name>` writes)
 //   <name>.log           the job's stdout and stderr, one block per attempt
-//   <name>.status.json   written when the job's process ends: status, exit code, wall time, the
-//                        job file's fingerprint
+//   <name>.status.json   written when the job's process ends: the build ("triaxcal":
+//                        calibrate/build_info.h), status, exit code, wall time, the job file's
+//                        fingerprint
 //   batch_summary.csv    index, name, kind, job, status, exit_code, wall_time_s,
 //                        from_previous_batch, out_dir, message (one row per job, list order)
 // Job status: completed (exit 0); runs_failed (exit 1: it finished, but a simulation failed

@@ -7,6 +7,7 @@
 #include <limits>
 #include <system_error>
 
+#include "calibrate/build_info.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
 
@@ -388,6 +389,7 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                       {"message", phase.message}});
   }
   ordered_json out = {{"format", kCalibrationSummaryFormat},
+                      {kBuildInfoKey, BuildInfoJson()},
                       {"complete", complete},
                       {"status", OptimizerStatusName(result.optimizer.status)},
                       {"message", result.optimizer.message},

@@ -8,7 +8,8 @@
 //                        the same curve as a lab-format test (reference.json + reference.csv),
 //                        all labelled SYNTHETIC
 //   best_fit.json        the best point's curves, kept as they are computed
-//   calibration.json     status, evaluations, wall time (of this invocation, and of every
+//   calibration.json     the build that wrote it ("triaxcal": calibrate/build_info.h), status,
+//                        evaluations, wall time (of this invocation, and of every
 //                        journaled evaluation over all resumes), the best parameters with their
 //                        uncertainty and flags; for twins the true values and the recovery error
 //   history.csv          evaluation, objective, best_objective, one column per free parameter,

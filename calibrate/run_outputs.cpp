@@ -12,6 +12,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "calibrate/build_info.h"
 #include "kernel/core/error.h"
 #include "kernel/measure/stability.h"
 
@@ -71,6 +72,9 @@ std::optional<double> MaxOf(const std::vector<kernel::CurvePoint>& curve, Get ge
 // The definitions summary.json carries, so the file documents itself.
 ordered_json SummaryDefinitions() {
   return ordered_json{
+      {kBuildInfoKey,
+       "the build that wrote the file: version, compiler, build_type, march_native (built with "
+       "-march=native), sanitizers, simd_path (the kernel loops' path)"},
       {"axial_strain", "from the start of shearing, (H0 - H) / H0, %; compression positive"},
       {"peak_deviator_kPa",
        "largest deviator q = sigma_a' - sigma_r' of the curve (first row "
@@ -347,6 +351,7 @@ ordered_json SummaryJson(const kernel::TriaxialResult& result, kernel::Drainage 
                                            : ordered_json();
   return ordered_json{
       {"format", kRunSummaryFormat},
+      {kBuildInfoKey, BuildInfoJson()},
       {"status", kernel::TriaxialStatusName(result.status)},
       {"complete", complete},
       {"message", result.message},

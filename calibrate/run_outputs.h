@@ -18,8 +18,9 @@
 //   force on an intact bond then, 0 without bonds)
 // Strains are from the start of shearing and compression positive; stresses effective.
 //
-// summary.json ("format": kRunSummaryFormat): the run's status and counts, and the curve metrics
-// of CurveMetrics below, each defined in the file's own "definitions" object. A metric that
+// summary.json ("format": kRunSummaryFormat): the build that wrote it ("triaxcal", an object:
+// calibrate/build_info.h), the run's status and counts, and the curve metrics of CurveMetrics
+// below, each defined in the file's own "definitions" object. A metric that
 // cannot be computed (a curve too short, no positive peak) is null, with the reason in "notes".
 // "status" is kernel::TriaxialStatusName's (completed, stopped, unreachable_porosity,
 // servo_did_not_converge, unstable); "complete" is true only for completed. A run stopped by

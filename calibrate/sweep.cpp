@@ -19,6 +19,7 @@
 #include <system_error>
 #include <utility>
 
+#include "calibrate/build_info.h"
 #include "calibrate/checksum.h"
 #include "calibrate/fields_output.h"
 #include "calibrate/input_file.h"
@@ -869,6 +870,7 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
   ordered_json counts = ordered_json::object();
   for (const auto& [status, count] : status_counts) counts[status] = count;
   const ordered_json summary = {{"format", kSweepSummaryFormat},
+                                {kBuildInfoKey, BuildInfoJson()},
                                 {"design", DesignKindName(plan.design.kind)},
                                 {"complete", outcome.complete},
                                 {"stopped", outcome.stopped},

@@ -37,7 +37,8 @@
 //   table.csv            point, <parameter columns>, <kSweepResponses>, status, message
 //                        (one row per design point; responses empty unless status completed)
 //   sensitivity.csv      oat and morris designs: calibrate/sweep_sensitivity.h
-//   sweep_summary.json   counts, completeness, timing, notes
+//   sweep_summary.json   the build ("triaxcal": calibrate/build_info.h), counts, completeness,
+//                        timing, notes
 // table.csv and sensitivity.csv are made from the journal alone, so a resumed sweep writes the
 // same bytes as an uninterrupted one.
 #pragma once

@@ -117,9 +117,10 @@ class Page:
         self.problems.append(text)
         print("report.py: warning: %s" % text, file=sys.stderr)
 
-    def write(self, title, source_dir):
+    def write(self, title, source_dir, build=None):
         body = ["<h1>%s</h1>" % esc(title),
-                '<p class="note">Source folder: <code>%s</code></p>' % esc(source_dir)]
+                '<p class="note">Source folder: <code>%s</code></p>' % esc(source_dir),
+                '<p class="note">Written by: %s</p>' % esc(build_line(build))]
         if self.problems:
             body.append('<div class="problems"><b>Problems</b><ul>%s</ul></div>' % "".join(
                 "<li>%s</li>" % esc(p) for p in self.problems))
@@ -209,6 +210,40 @@ def details(summary_text, inner):
 
 
 CALIBRATION_FILES = ("history.csv", "conditions.csv", "calibration.json")
+
+
+# The files whose "triaxcal" object records the build that wrote them (calibrate/build_info.h),
+# in the order the report looks for one.
+BUILD_FILES = ("calibration.json", "sweep_summary.json", "summary.json")
+BUILD_KEY = "triaxcal"
+
+
+def find_build(folder):
+    """The build object of the folder's first result file that records one, else None."""
+    candidates = [os.path.join(folder, name) for name in BUILD_FILES]
+    candidates += [os.path.join(folder, sub, "summary.json") for sub in sorted(os.listdir(folder))
+                   if os.path.isdir(os.path.join(folder, sub))]
+    for path in candidates:
+        try:
+            with open(path, encoding="utf-8") as f:
+                build = json.load(f).get(BUILD_KEY)
+        except (OSError, ValueError, AttributeError):
+            continue
+        if isinstance(build, dict):
+            return build
+    return None
+
+
+def build_line(build):
+    """'triaxcal 0.1.0 (GNU 12.2.0, Release, -march=native, SIMD path avx2-fma)', as --version."""
+    if not build:
+        return "a triaxcal that did not record its build (outputs written before it did)"
+    parts = [str(build.get("compiler", "?")), str(build.get("build_type") or "no build type"),
+             "-march=native" if build.get("march_native") else "portable (no -march=native)"]
+    if build.get("sanitizers"):
+        parts.append("sanitizers")
+    parts.append("SIMD path %s" % build.get("simd_path", "?"))
+    return "triaxcal %s (%s)" % (build.get("version", "?"), ", ".join(parts))
 
 
 def detect(folder):
@@ -477,7 +512,8 @@ def make_report(folder, out=None, lab_paths=()):
         except common.InputError as e:
             page.problem(str(e))
     name = os.path.basename(os.path.normpath(os.path.abspath(folder)))
-    return page.write("triaxcal report: %s (%s)" % (name, ", ".join(kinds)), folder)
+    return page.write("triaxcal report: %s (%s)" % (name, ", ".join(kinds)), folder,
+                      find_build(folder))
 
 
 def main(argv):

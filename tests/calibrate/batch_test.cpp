@@ -15,6 +15,7 @@
 #include <thread>
 #include <vector>
 
+#include "calibrate/build_info.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/test_support.h"
 
@@ -136,6 +137,9 @@ TEST_CASE("triaxcal batch: a failed job is reported and the rest go on, a rerun 
   for (const auto& row : rows) CHECK(row[7] == "false");
   CHECK(fs::is_regular_file(out / "tiny" / "summary.json"));
   CHECK(fs::is_regular_file(out / "sweep" / "table.csv"));
+  // Each job's status records the build; a second batch reads it back (below) all the same.
+  CHECK(json::parse(ReadText(out / "tiny.status.json"))[kBuildInfoKey] ==
+        json::parse(BuildInfoJson().dump()));
   CHECK_THAT(ReadText(out / "first_missing.log"), Catch::Contains("cannot read the job file"));
 
   // The missing job appears; the second invocation runs it and the other unfinished one, and

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/build_info.h"
 #include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {
@@ -154,7 +155,8 @@ TEST_CASE("metrics of short or empty curves are missing, with a note", "[calibra
 TEST_CASE("summary.json has every documented key and the fixture's values",
           "[calibrate][run_outputs]") {
   const nlohmann::ordered_json s = SummaryJson(FixtureResult(), kernel::Drainage::kDrained, 100e3);
-  for (const char* key : {"status",
+  for (const char* key : {kBuildInfoKey,
+                          "status",
                           "particles",
                           "porosity_generated",
                           "porosity_consolidated",
@@ -186,6 +188,8 @@ TEST_CASE("summary.json has every documented key and the fixture's values",
     CHECK(s.contains(key));
   }
   CHECK(s["format"] == kRunSummaryFormat);
+  CHECK(s[kBuildInfoKey] == BuildInfoJson());
+  CHECK(s["definitions"].contains(kBuildInfoKey));
   CHECK(s["status"] == "completed");
   CHECK(s["complete"] == true);
   CHECK(s["drainage"] == "drained");

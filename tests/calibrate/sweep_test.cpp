@@ -19,6 +19,7 @@
 #include <tuple>
 #include <vector>
 
+#include "calibrate/build_info.h"
 #include "calibrate/journal.h"
 #include "calibrate/run_outputs.h"
 #include "kernel/core/error.h"
@@ -253,6 +254,7 @@ TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lon
   const json summary = json::parse(ReadText(out / "sweep_summary.json"));
   CHECK(summary["shared_packings"] == 1);
   CHECK(summary["complete"] == true);
+  CHECK(summary[kBuildInfoKey] == json::parse(BuildInfoJson().dump()));
 
   // Point 3 was sheared on the shared packing, point 4 on its own: a lone run of either's
   // resolved job is identical.

@@ -21,6 +21,7 @@ import filecmp
 import html.parser
 import importlib.util
 import io
+import json
 import os
 import shutil
 import struct
@@ -530,6 +531,20 @@ class ReportTest(PlotTestCase):
                                  "Result (calibration.json)", "uncertain")
         self.assertNotIn("Sensitivity sweep", page)
         self.assertIn("(calibration)</title>", page)
+
+    def test_report_names_the_build_that_wrote_the_outputs(self):
+        # calibration.json's "triaxcal" object (calibrate/build_info.h), near the top of the page
+        # as `triaxcal --version` words it; outputs without one are said to lack it.
+        folder = copy_calibration(self.out("calibration"))
+        build = {"version": "9.8.7", "compiler": "GNU 12.2.0", "build_type": "Release",
+                 "march_native": False, "sanitizers": False, "simd_path": "portable"}
+        with open(os.path.join(folder, "calibration.json"), "w") as f:
+            json.dump({"triaxcal": build, "status": "converged", "complete": True}, f)
+        page = self.check_report(folder, 2, "Written by: triaxcal 9.8.7 (GNU 12.2.0, Release, "
+                                 "portable (no -march=native), SIMD path portable)")
+        self.assertLess(page.index("Written by:"), page.index("<h2>"))
+        page = self.check_report(CALIBRATION, 2)
+        self.assertIn("Written by: a triaxcal that did not record its build", page)
 
 
 def copy_calibration(folder):
