@@ -49,6 +49,7 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(NLopt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 CONFIG REQUIRED)  # the command line (libcli11-dev, header-only)
 
 # The DEM kernel: knows nothing of calibration, JSON or NLopt --------------------
 file(GLOB_RECURSE TRIAXCAL_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/kernel/*.cpp)
@@ -69,7 +70,7 @@ file(GLOB_RECURSE TRIAXCAL_CALIBRATE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_
 list(FILTER TRIAXCAL_CALIBRATE_SOURCES EXCLUDE REGEX ".*/calibrate/main\\.cpp$")
 add_library(triaxcal_calibrate STATIC ${TRIAXCAL_CALIBRATE_SOURCES})
 target_link_libraries(triaxcal_calibrate PUBLIC triaxcal_kernel nlohmann_json::nlohmann_json
-                                         PRIVATE NLopt::nlopt)
+                                         CLI11::CLI11 PRIVATE NLopt::nlopt)
 # The build's version, compiler, type and tuning, which `triaxcal --version` prints and the
 # outputs record (calibrate/build_info.h). A generated header read by build_info.cpp alone, so a
 # new version recompiles one file rather than the library.
@@ -79,8 +80,6 @@ target_include_directories(triaxcal_calibrate PRIVATE ${PROJECT_BINARY_DIR}/gene
 
 add_executable(triaxcal calibrate/main.cpp)
 target_link_libraries(triaxcal PRIVATE triaxcal_calibrate)
-# `triaxcal --version` prints the project's version.
-target_compile_definitions(triaxcal PRIVATE TRIAXCAL_VERSION="${PROJECT_VERSION}")
 
 # Tests ---------------------------------------------------------------------------
 if(TRIAXCAL_BUILD_TESTS)

@@ -8,8 +8,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-packages=(build-essential cmake libeigen3-dev libnlopt-cxx-dev nlohmann-json3-dev catch2
-          libomp-dev python3 python3-matplotlib)
+packages=(build-essential cmake libeigen3-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
+          catch2 libomp-dev python3 python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -5,11 +5,11 @@
 // (ConfigError, from main); 130, 143 or 129 stopped by
 // Ctrl-C, SIGTERM or SIGHUP (calibrate/commands/interrupt.h).
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "calibrate/batch.h"
-#include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "kernel/core/error.h"
@@ -22,25 +22,7 @@ constexpr int kExitCompleted = 0;
 constexpr int kExitJobFailed = 1;
 // A stop request exits InterruptGuard::ExitCode(): 128 + the signal.
 
-}  // namespace
-
-int RunBatchCommand(const std::vector<std::string>& args) {
-  std::string list_path, out;
-  bool quiet = false;
-  ArgumentReader reader("batch", args);
-  while (reader.More()) {
-    std::string positional;
-    if (reader.OutThreadsQuiet(&out, nullptr, &quiet)) continue;
-    if (list_path.empty() && reader.Positional(&positional)) {
-      list_path = positional;
-    } else {
-      reader.Unknown();
-    }
-  }
-  if (list_path.empty()) {
-    throw ConfigError("batch: needs a job list: triaxcal batch <jobs.json> --out <dir> [--quiet]");
-  }
-  if (out.empty()) throw ConfigError("batch: --out <dir> is required");
+int Run(const std::string& list_path, const std::string& out, bool quiet) {
   const std::vector<BatchJob> jobs = LoadBatchJobs(list_path);
 
   InterruptGuard interrupt;
@@ -79,6 +61,27 @@ int RunBatchCommand(const std::vector<std::string>& args) {
     return InterruptGuard::ExitCode();
   }
   return all_completed ? kExitCompleted : kExitJobFailed;
+}
+
+}  // namespace
+
+CommandAction DeclareBatchCommand(CLI::App* app) {
+  struct Arguments {
+    std::string list_path, out;
+    bool quiet = false;
+  };
+  auto arguments = std::make_shared<Arguments>();
+  DescribeCommand(app, "runs, sweeps and calibrations unattended (resumable)",
+                  "triaxcal batch experiments/sweeps/batch_quick.json --out out/batch_quick");
+  app->add_option("job-list", arguments->list_path,
+                  "a batch list (experiments/README.md, \"Batches\")")
+      ->required()
+      ->type_name("FILE");
+  AddOutOption(app, &arguments->out,
+               "output folder: one subfolder per job, batch_summary.csv (this\n"
+               "batch's: it resumes, skipping finished jobs)");
+  AddQuietFlag(app, &arguments->quiet, "no progress lines");
+  return [arguments] { return Run(arguments->list_path, arguments->out, arguments->quiet); };
 }
 
 }  // namespace triaxcal::calibrate

@@ -1,11 +1,13 @@
 // `triaxcal bench [--threads N] [--steps N] [--seed N] [--bonds] [--model linear|hertz]
-//                 [--rolling-friction X] [--reference-loop] [--json]`
+//                 [--rolling-friction X] [--reference-loop] [--json]`: the kernel timed on the
+// paper-size sample (kernel/bench/kernel_bench.h), or the plain reference loop
+// (kernel/bench/reference_loop.h).
 #include <cstdio>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "kernel/bench/kernel_bench.h"
 #include "kernel/bench/reference_loop.h"
@@ -47,42 +49,27 @@ int PrintReferenceLoop(const kernel::KernelBenchOptions& options, bool json) {
   return 0;
 }
 
-}  // namespace
-
-int RunBenchCommand(const std::vector<std::string>& args) {
+struct BenchArguments {
   kernel::KernelBenchOptions options;
+  std::string model = "linear";
+  bool bonds = false;
   bool json = false;
   bool reference_loop = false;
-  ArgumentReader reader("bench", args);
-  while (reader.More()) {
-    if (reader.Flag("--json")) {
-      json = true;
-    } else if (reader.Option("--threads")) {
-      options.threads = static_cast<int>(reader.Integer(1, 1024));
-    } else if (reader.Option("--steps")) {
-      options.steps = reader.Integer(1, 1000000000);
-    } else if (reader.Flag("--bonds")) {
-      options.bond_strength = 5e3;  // Table 2's printed strength: the bonded law, no breaks
-    } else if (reader.Option("--model")) {
-      const std::string model = reader.Text();
-      if (model != "linear" && model != "hertz") {
-        throw ConfigError("--model " + model + ": must be linear or hertz");
-      }
-      options.model =
-          model == "hertz" ? kernel::ContactModelKind::kHertz : kernel::ContactModelKind::kLinear;
-    } else if (reader.Option("--rolling-friction")) {
-      options.rolling_friction = reader.Number();
-      if (!(options.rolling_friction >= 0.0)) {
-        throw ConfigError("--rolling-friction " + FormatValue(options.rolling_friction) +
-                          ": must be >= 0");
-      }
-    } else if (reader.Flag("--reference-loop")) {
-      reference_loop = true;
-    } else if (reader.Option("--seed")) {
-      options.sample.seed = static_cast<std::uint64_t>(reader.Integer(0, 1000000000));
-    } else {
-      reader.Unknown();
-    }
+};
+
+int Bench(const BenchArguments& arguments) {
+  kernel::KernelBenchOptions options = arguments.options;
+  const bool json = arguments.json;
+  const bool reference_loop = arguments.reference_loop;
+  if (arguments.bonds) options.bond_strength = 5e3;  // Table 2's printed strength: no breaks
+  if (arguments.model != "linear" && arguments.model != "hertz") {
+    throw ConfigError("--model " + arguments.model + ": must be linear or hertz");
+  }
+  options.model = arguments.model == "hertz" ? kernel::ContactModelKind::kHertz
+                                             : kernel::ContactModelKind::kLinear;
+  if (!(options.rolling_friction >= 0.0)) {
+    throw ConfigError("--rolling-friction " + FormatValue(options.rolling_friction) +
+                      ": must be >= 0");
   }
   if (reference_loop &&
       (options.threads != 1 || options.bond_strength > 0.0 ||
@@ -144,6 +131,38 @@ int RunBenchCommand(const std::vector<std::string>& args) {
                 share(t.other_s));
   }
   return 0;
+}
+
+}  // namespace
+
+CommandAction DeclareBenchCommand(CLI::App* app) {
+  auto arguments = std::make_shared<BenchArguments>();
+  kernel::KernelBenchOptions& options = arguments->options;
+  DescribeCommand(app, "time the DEM kernel on the paper-size sample",
+                  "triaxcal bench --threads 2 --steps 2000 --model hertz");
+  app->add_option("--threads", options.threads, "threads, 1 to 1024 (default 1)")
+      ->type_name("N")
+      ->check(IntegerIn(1, 1024));
+  app->add_option("--steps", options.steps,
+                  "steps timed, 1 to 1000000000 (default " + std::to_string(options.steps) + ")")
+      ->type_name("N")
+      ->check(IntegerIn(1, 1000000000));
+  app->add_option("--seed", options.sample.seed,
+                  "the packing's seed, 0 to 1000000000 (default " +
+                      std::to_string(options.sample.seed) + ")")
+      ->type_name("N")
+      ->check(IntegerIn(0, 1000000000));
+  app->add_flag("--bonds", arguments->bonds, "contact bonds on every contact (5 kN, unbroken)");
+  app->add_option("--model", arguments->model,
+                  "contact law: linear (default) or hertz (Hertz-Mindlin)")
+      ->type_name("M");
+  app->add_option("--rolling-friction", options.rolling_friction,
+                  "rolling resistance mu_r, >= 0 (default 0)")
+      ->type_name("X");
+  app->add_flag("--reference-loop", arguments->reference_loop,
+                "the plain scalar reference loop instead of the kernel");
+  app->add_flag("--json", arguments->json, "one JSON object instead of the table");
+  return [arguments] { return Bench(*arguments); };
 }
 
 }  // namespace triaxcal::calibrate

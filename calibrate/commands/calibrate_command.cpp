@@ -20,6 +20,7 @@
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <system_error>
 #include <vector>
@@ -27,7 +28,6 @@
 #include "calibrate/calibration.h"
 #include "calibrate/calibration_config.h"
 #include "calibrate/calibration_outputs.h"
-#include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "calibrate/evaluation.h"
@@ -168,34 +168,39 @@ void PrintReport(const CalibrationJob& job, const CalibrationResult& result,
 
 }  // namespace
 
-int RunCalibrateCommand(const std::vector<std::string>& args) {
-  std::string job_path, out;
-  int threads = 0;
-  bool quiet = false;
-  ArgumentReader reader("calibrate", args);
-  while (reader.More()) {
-    std::string positional;
-    if (reader.OutThreadsQuiet(&out, &threads, &quiet)) continue;
-    if (job_path.empty() && reader.Positional(&positional)) {
-      job_path = positional;
-    } else {
-      reader.Unknown();
-    }
-  }
-  if (job_path.empty()) {
-    throw ConfigError(
-        "calibrate: needs a job file: triaxcal calibrate <job.json> --out <dir> [--threads N] "
-        "[--quiet]");
-  }
-  if (out.empty()) throw ConfigError("calibrate: --out <dir> is required");
+CommandAction DeclareCalibrateCommand(CLI::App* app) {
+  struct Arguments {
+    std::string job_path, out;
+    int threads = 0;  // 0: all cores
+    bool quiet = false;
+  };
+  auto arguments = std::make_shared<Arguments>();
+  DescribeCommand(app, "fit DEM micro-parameters to lab (or synthetic twin) curves (resumable)",
+                  "triaxcal calibrate experiments/fundao/fundao_quick.json --out out/fundao_quick");
+  app->add_option("job-file", arguments->job_path,
+                  "a calibration job (experiments/README.md, \"Calibration\")")
+      ->required()
+      ->type_name("FILE");
+  AddOutOption(app, &arguments->out,
+               "output folder: new, empty, or this job's (it resumes from\n"
+               "journal.jsonl)");
+  AddThreadsOption(app, &arguments->threads, "cores to use, 1 to 1024 (default: all)");
+  AddQuietFlag(app, &arguments->quiet, "no progress lines");
+  return [arguments] {
+    // Everything that can be refused, refused before anything is written.
+    const CalibrationJob job = LoadCalibrationJob(arguments->job_path);
+    return CalibrateInto("calibrate", job, arguments->job_path, arguments->out, arguments->threads,
+                         arguments->quiet);
+  };
+}
 
-  // 1. Everything that can be refused, refused before anything is written.
-  const CalibrationJob job = LoadCalibrationJob(job_path);
-  return CalibrateInto("calibrate", job, job_path, out, threads, quiet);
+int RunCalibrateCommand(const std::vector<std::string>& args) {
+  return RunCommandLine("calibrate", DeclareCalibrateCommand, args);
 }
 
 int CalibrateInto(const std::string& command, const CalibrationJob& job,
                   const std::string& job_label, const std::string& out, int threads, bool quiet) {
+  // 1. The output folder: new, empty or this job's (a resume), refused before anything is written.
   const bool resume = CheckOutputDirectory(command, out, job);
   std::error_code error;
   fs::create_directories(out, error);

@@ -14,13 +14,13 @@
 // 130/143/129 stopped (run the same command again to resume).
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "calibrate/calibration_config.h"
-#include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/input_file.h"
 #include "calibrate/run_outputs.h"
@@ -108,42 +108,24 @@ json PredictionJob(const fs::path& calibration_dir, const std::vector<std::strin
   return job;
 }
 
-}  // namespace
-
-int RunPredictCommand(const std::vector<std::string>& args) {
+struct PredictArguments {
   std::string calibration_dir, out, density;
   std::vector<std::string> lab_files;
-  int threads = 0;
+  int threads = 0;  // 0: all cores
   bool quiet = false;
-  ArgumentReader reader("predict", args);
-  while (reader.More()) {
-    std::string positional;
-    if (reader.OutThreadsQuiet(&out, &threads, &quiet)) continue;
-    if (reader.Option("--density")) {
-      density = reader.Text();
-    } else if (reader.Positional(&positional)) {
-      if (calibration_dir.empty()) {
-        calibration_dir = positional;
-      } else {
-        lab_files.push_back(positional);
-      }
-    } else {
-      reader.Unknown();
-    }
-  }
-  if (calibration_dir.empty() || lab_files.empty()) {
-    throw ConfigError(
-        "predict: needs a calibration folder and lab tests: triaxcal predict <calibration-dir> "
-        "<lab test .json>... --out <dir> [--density NAME] [--threads N] [--quiet]");
-  }
-  if (out.empty()) throw ConfigError("predict: --out <dir> is required");
+};
+
+int Predict(const PredictArguments& arguments) {
+  const std::string& calibration_dir = arguments.calibration_dir;
+  const std::string& out = arguments.out;
+  const std::vector<std::string>& lab_files = arguments.lab_files;
   if (fs::weakly_canonical(out) == fs::weakly_canonical(calibration_dir)) {
     throw ConfigError("predict --out " + out + ": is the calibration's own folder");
   }
 
   // Everything refused before anything is written: the calibration's files, and each lab test
   // (loaded and checked by the job parser, which names the file).
-  const json document = PredictionJob(calibration_dir, lab_files, density);
+  const json document = PredictionJob(calibration_dir, lab_files, arguments.density);
   CalibrationJob job;
   try {
     job = ParseCalibrationJob(document, calibration_dir, /*evaluate_only=*/true);
@@ -152,7 +134,7 @@ int RunPredictCommand(const std::vector<std::string>& args) {
   }
   const int code = CalibrateInto(
       "predict", job, calibration_dir + " on " + std::to_string(lab_files.size()) + " lab tests",
-      out, threads, quiet);
+      out, arguments.threads, arguments.quiet);
   const fs::path table = fs::path(out) / "fit_table.csv";
   if (fs::exists(table)) {
     std::ifstream in(table);
@@ -161,6 +143,32 @@ int RunPredictCommand(const std::vector<std::string>& args) {
     WriteFilesAtomically({{(fs::path(out) / "prediction_table.csv").string(), text.str()}});
   }
   return code;
+}
+
+}  // namespace
+
+CommandAction DeclarePredictCommand(CLI::App* app) {
+  auto arguments = std::make_shared<PredictArguments>();
+  DescribeCommand(app, "run a finished calibration's parameters on other lab tests, scored",
+                  "triaxcal predict out/kfs_fit data/lab/kfs/TMD2.json data/lab/kfs/TMD4.json "
+                  "--out out/kfs_predict");
+  app->add_option("calibration-dir", arguments->calibration_dir,
+                  "the --out folder of a finished `triaxcal calibrate`")
+      ->required()
+      ->type_name("DIR");
+  app->add_option("lab-files", arguments->lab_files, "lab test metadata files (data/lab/...)")
+      ->required()
+      ->type_name("FILE");
+  AddOutOption(app, &arguments->out,
+               "output folder: prediction_table.csv, fit/<test>/, ... (new, empty,\n"
+               "or this prediction's: it resumes)");
+  app->add_option("--density", arguments->density,
+                  "the calibrated density whose porosity the tests take (needed when\n"
+                  "the calibration has several densities and no density map)")
+      ->type_name("NAME");
+  AddThreadsOption(app, &arguments->threads, "cores to use, 1 to 1024 (default: all)");
+  AddQuietFlag(app, &arguments->quiet, "no progress lines");
+  return [arguments] { return Predict(*arguments); };
 }
 
 }  // namespace triaxcal::calibrate

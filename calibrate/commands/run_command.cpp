@@ -3,7 +3,7 @@
 // field snapshots as in calibrate/fields_output.h, the consolidated packing as in
 // calibrate/packing_output.h.
 //
-// Order, so that bad input writes nothing: parse the arguments and the job, build and validate
+// Order, so that bad input writes nothing: parse the command line and the job, build and validate
 // every run's kernel options, check <dir> (absent or empty), and only then create <dir> and write
 // resolved.json. Exit codes: 0 all runs completed; 1 a run failed physically (its status and
 // message on stderr; the other pressures still run); 2 bad input (ConfigError, from main);
@@ -13,13 +13,13 @@
 
 #include <cstdio>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
 #include <system_error>
 #include <vector>
 
-#include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "calibrate/commands/run_progress.h"
@@ -91,28 +91,17 @@ void PrintTable(const std::vector<PeakRow>& rows,
   std::printf("outputs in %s\n", out.c_str());
 }
 
-}  // namespace
-
-int RunRunCommand(const std::vector<std::string>& args) {
+struct RunArguments {
   std::string job_path, out;
-  int threads = -1;
+  int threads = -1;  // -1: the job's engine.threads
   bool quiet = false;
-  ArgumentReader reader("run", args);
-  while (reader.More()) {
-    std::string positional;
-    if (reader.OutThreadsQuiet(&out, &threads, &quiet)) continue;
-    if (job_path.empty() && reader.Positional(&positional)) {
-      job_path = positional;
-    } else {
-      reader.Unknown();
-    }
-  }
-  if (job_path.empty()) {
-    throw ConfigError(
-        "run: needs a job file: triaxcal run <test.json> --out <dir> "
-        "[--threads N] [--quiet]");
-  }
-  if (out.empty()) throw ConfigError("run: --out <dir> is required");
+};
+
+int Run(const RunArguments& arguments) {
+  const std::string& job_path = arguments.job_path;
+  const std::string& out = arguments.out;
+  const int threads = arguments.threads;
+  const bool quiet = arguments.quiet;
 
   // 1. Everything that can be refused, refused before anything is written.
   RunConfig config = LoadRunConfig(job_path);
@@ -233,6 +222,31 @@ int RunRunCommand(const std::vector<std::string>& args) {
     return InterruptGuard::ExitCode();
   }
   return failures.empty() ? kExitCompleted : kExitRunFailed;
+}
+
+}  // namespace
+
+CommandAction DeclareRunCommand(CLI::App* app) {
+  auto arguments = std::make_shared<RunArguments>();
+  DescribeCommand(app, "run the triaxial tests of a job file",
+                  "triaxcal run experiments/quick.json --out out/quick --threads 2");
+  app->add_option("job-file", arguments->job_path,
+                  "a run job (experiments/README.md, \"Schema\"); one test per\n"
+                  "confining pressure")
+      ->required()
+      ->type_name("FILE");
+  AddOutOption(app, &arguments->out,
+               "output folder, new or empty: curve.csv, summary.json, fields/ (one\n"
+               "subfolder per pressure when there are several)");
+  AddThreadsOption(app, &arguments->threads,
+                   "threads per run, 1 to 1024 (default: the job's engine.threads,\n"
+                   "0 there = all cores)");
+  AddQuietFlag(app, &arguments->quiet, "no progress line");
+  return [arguments] { return Run(*arguments); };
+}
+
+int RunRunCommand(const std::vector<std::string>& args) {
+  return RunCommandLine("run", DeclareRunCommand, args);
 }
 
 }  // namespace triaxcal::calibrate

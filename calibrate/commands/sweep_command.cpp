@@ -1,17 +1,17 @@
 // `triaxcal sweep <sweep.json> --out <dir> [--workers N] [--threads N] [--quiet]`: the points of a
 // sweep job (calibrate/sweep.h) run through the evaluation layer, journaled, resumable.
 //
-// Order, so that bad input writes nothing: parse the arguments, the job and every point's run job
-// (PlanSweep), then check <dir> (absent, empty, or a sweep of this job to resume). Running the
+// Order, so that bad input writes nothing: parse the command line, the job and every point's run
+// job (PlanSweep), then check <dir> (absent, empty, or a sweep of this job to resume). Running the
 // same command again after a kill or Ctrl-C resumes: journaled points are not rerun.
 // Exit codes: 0 every point completed; 1 a point failed physically (its status and message are in
 // table.csv; the others still ran); 2 bad input (ConfigError, from main); 130, 143 or 129 stopped
 // by Ctrl-C, SIGTERM or SIGHUP (calibrate/commands/interrupt.h).
 #include <cstdio>
+#include <memory>
 #include <string>
 #include <vector>
 
-#include "calibrate/commands/arguments.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "calibrate/sweep.h"
@@ -24,29 +24,16 @@ constexpr int kExitCompleted = 0;
 constexpr int kExitPointFailed = 1;
 // A stop request exits InterruptGuard::ExitCode(): 128 + the signal.
 
-constexpr const char* kUsage =
-    "triaxcal sweep <sweep.json> --out <dir> [--workers N] [--threads N] [--quiet]";
-
-}  // namespace
-
-int RunSweepCommand(const std::vector<std::string>& args) {
+struct SweepArguments {
   std::string job_path, out;
   BatchOptions batch;
   bool quiet = false;
-  ArgumentReader reader("sweep", args);
-  while (reader.More()) {
-    std::string positional;
-    if (reader.OutThreadsQuiet(&out, &batch.threads_per_run, &quiet)) continue;
-    if (reader.Option("--workers")) {
-      batch.workers = static_cast<int>(reader.Integer(1, 1024));
-    } else if (job_path.empty() && reader.Positional(&positional)) {
-      job_path = positional;
-    } else {
-      reader.Unknown();
-    }
-  }
-  if (job_path.empty()) throw ConfigError(std::string("sweep: needs a sweep file: ") + kUsage);
-  if (out.empty()) throw ConfigError("sweep: --out <dir> is required");
+};
+
+int Run(const SweepArguments& arguments) {
+  const std::string& job_path = arguments.job_path;
+  const std::string& out = arguments.out;
+  const bool quiet = arguments.quiet;
 
   const SweepJob job = LoadSweepJob(job_path);
   try {
@@ -57,7 +44,7 @@ int RunSweepCommand(const std::vector<std::string>& args) {
 
   InterruptGuard interrupt;
   SweepRunOptions options;
-  options.batch = batch;
+  options.batch = arguments.batch;
   options.keep_going = [] { return !InterruptGuard::StopRequested(); };
   if (!quiet) {
     options.log = [](const std::string& line) {
@@ -89,6 +76,33 @@ int RunSweepCommand(const std::vector<std::string>& args) {
     return kExitPointFailed;
   }
   return kExitCompleted;
+}
+
+}  // namespace
+
+CommandAction DeclareSweepCommand(CLI::App* app) {
+  auto arguments = std::make_shared<SweepArguments>();
+  DescribeCommand(app, "sensitivity sweep over micro-parameters, porosity, pressure (resumable)",
+                  "triaxcal sweep experiments/sweeps/quick_oat.json --out out/quick_oat");
+  app->add_option("sweep-file", arguments->job_path,
+                  "a sweep job (experiments/README.md, \"Sweeps\")")
+      ->required()
+      ->type_name("FILE");
+  AddOutOption(app, &arguments->out,
+               "output folder: new, empty, or this sweep's (it resumes from its\n"
+               "journal)");
+  app->add_option("--workers", arguments->batch.workers,
+                  "points run at once, 1 to 1024 (default: from the cores)")
+      ->type_name("N")
+      ->check(IntegerIn(1, 1024));
+  AddThreadsOption(app, &arguments->batch.threads_per_run,
+                   "threads per point, 1 to 1024 (default: from the cores)");
+  AddQuietFlag(app, &arguments->quiet, "no progress lines");
+  return [arguments] { return Run(*arguments); };
+}
+
+int RunSweepCommand(const std::vector<std::string>& args) {
+  return RunCommandLine("sweep", DeclareSweepCommand, args);
 }
 
 }  // namespace triaxcal::calibrate

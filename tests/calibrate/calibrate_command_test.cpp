@@ -91,13 +91,13 @@ TEST_CASE("triaxcal calibrate: bad jobs and arguments exit 2 and write nothing",
 
   o = RunTriaxcal(dir, "calibrate " + dir.Write("good.json", kTinyTwin));
   CHECK(o.exit_code == 2);
-  CHECK(o.err == "triaxcal calibrate: calibrate: --out <dir> is required\n");
+  CHECK(o.err ==
+        "triaxcal calibrate: --out is required (triaxcal calibrate --help: the options)\n");
 
   o = RunTriaxcal(
       dir, "calibrate " + (dir.path() / "good.json").string() + " --out " + out + " --threads 0");
   CHECK(o.exit_code == 2);
-  CHECK(o.err.find("calibrate --threads = 0: must be an integer in [1, 1024]") !=
-        std::string::npos);
+  CHECK(o.err.find("triaxcal calibrate: --threads: must be an integer in [1, 1024], not '0'") == 0);
 
   // A folder with other files and no journal is not this job's.
   fs::create_directories(out);

@@ -239,7 +239,8 @@ TEST_CASE("triaxcal import-lab: bad input exits 2, names what is wrong and write
 
   o = RunTriaxcal(dir, "import-lab --help");
   CHECK(o.exit_code == 0);
-  CHECK(o.out.rfind("usage: triaxcal import-lab <file.csv> --out <dir> --test-id ID", 0) == 0);
+  CHECK_THAT(o.out, Catch::Contains("Usage: triaxcal import-lab [OPTIONS] csv-file"));
+  CHECK_THAT(o.out, Catch::Contains("  --map C=NAME"));
 }
 
 // A 1-evaluation calibration on an imported test: the job names the file as it names a shipped

@@ -120,7 +120,7 @@ TEST_CASE("triaxcal predict runs a calibration's parameters on lab tests it did 
   CHECK_THAT(o.err, Catch::Contains("none/resolved.json: cannot read"));
   o = RunTriaxcal(dir, "predict " + calibration + " --out " + bad_out);
   CHECK(o.exit_code == 2);
-  CHECK_THAT(o.err, Catch::Contains("predict: needs a calibration folder and lab tests"));
+  CHECK_THAT(o.err, Catch::Contains("triaxcal predict: lab-files is required"));
   CHECK_FALSE(fs::exists(bad_out));
 }
 

@@ -96,7 +96,8 @@ TEST_CASE("triaxcal run: bad arguments and a used --out exit 2 and write nothing
   const std::string job = dir.Write("job.json", kTinyJob);
   const std::string out = (dir.path() / "out").string();
   CHECK(RunTriaxcal(dir, "run " + job).exit_code == 2);
-  CHECK_THAT(RunTriaxcal(dir, "run --out " + out).err, Catch::Contains("needs a job file"));
+  CHECK_THAT(RunTriaxcal(dir, "run --out " + out).err,
+             Catch::Contains("run: job-file is required"));
   CHECK(RunTriaxcal(dir, "run " + job + " --out " + out + " --fast").exit_code == 2);
   CHECK(RunTriaxcal(dir, "run " + job + " --out " + out + " --threads 0").exit_code == 2);
   const Outcome missing =
