@@ -7,6 +7,7 @@
 #include <limits>
 #include <system_error>
 
+#include "calibrate/output/build_info.h"
 #include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
 
@@ -389,6 +390,7 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                       {"message", phase.message}});
   }
   ordered_json out = {{"format", kCalibrationSummaryFormat},
+                      {kBuildInfoKey, BuildInfoJson()},
                       {"complete", complete},
                       {"status", OptimizerStatusName(result.optimizer.status)},
                       {"message", result.optimizer.message},

@@ -21,6 +21,7 @@
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/input_file.h"
 #include "calibrate/job/config.h"
+#include "calibrate/output/build_info.h"
 #include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
 
@@ -404,6 +405,7 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
     if (outcome.status != "completed") outcome.message = FailureMessage(log_path, log_offset);
     if (outcome.status == "stopped") stopped = true;
     const json status = {{"format", kStatusFormat},
+                         {kBuildInfoKey, BuildInfoJson()},
                          {"name", job.name},
                          {"kind", BatchJobKindName(job.kind)},
                          {"job", job.job_path},

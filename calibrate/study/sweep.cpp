@@ -22,6 +22,7 @@
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/input_file.h"
 #include "calibrate/io/journal.h"
+#include "calibrate/output/build_info.h"
 #include "calibrate/output/fields_output.h"
 #include "calibrate/output/run_outputs.h"
 #include "calibrate/study/sweep_sensitivity.h"
@@ -870,6 +871,7 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
   ordered_json counts = ordered_json::object();
   for (const auto& [status, count] : status_counts) counts[status] = count;
   const ordered_json summary = {{"format", kSweepSummaryFormat},
+                                {kBuildInfoKey, BuildInfoJson()},
                                 {"design", DesignKindName(plan.design.kind)},
                                 {"complete", outcome.complete},
                                 {"stopped", outcome.stopped},

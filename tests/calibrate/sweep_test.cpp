@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "calibrate/io/journal.h"
+#include "calibrate/output/build_info.h"
 #include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/test_support.h"
@@ -253,6 +254,7 @@ TEST_CASE("a tiny OAT sweep: table, sensitivities, shared packing equal to a lon
   const json summary = json::parse(ReadText(out / "sweep_summary.json"));
   CHECK(summary["shared_packings"] == 1);
   CHECK(summary["complete"] == true);
+  CHECK(summary[kBuildInfoKey] == json::parse(BuildInfoJson().dump()));
 
   // Point 3 was sheared on the shared packing, point 4 on its own: a lone run of either's
   // resolved job is identical.
