@@ -25,7 +25,7 @@ namespace {
 
 using nlohmann::json;
 
-// --- Unit conversions: the only ones on the input side (STYLE.md). ---------------------------
+// --- Unit conversions: the only ones on the input side. ---------------------------------------
 // Each is a single correctly rounded operation, hence monotonic, so ShortestPreimage() can find a
 // config value that converts back to a given SI value exactly.
 double MillimetresToMetres(double mm) { return mm / 1000.0; }

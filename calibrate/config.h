@@ -1,6 +1,6 @@
 // Job files of `triaxcal run`: JSON with the unit in every key name, turned into the kernel's SI
 // options. This is the only place where input units are converted (mm -> m, kPa -> Pa,
-// % -> fraction; STYLE.md "Units are converted in one place").
+// % -> fraction): units are converted in one place on each side, here and in run_outputs.
 //
 // Schema (every key optional; the default is given after the key; units in the names):
 //   "sample":  diameter_mm 39.1, height_mm 80, radius_min_mm 0.85, radius_max_mm 1.41,

@@ -5,8 +5,8 @@
 // specified in data/lab/README.md; this header repeats the rules the code enforces.
 //
 // Units: LabTest keeps the units of the files, which carry them in their names (kPa, %, g/cm^3),
-// like every config key (STYLE.md). Nothing here converts to SI; a protocol that needs Pa gets it
-// through calibrate/config.
+// like every config key. Nothing here converts to SI; a protocol that needs Pa gets it through
+// calibrate/config.
 #pragma once
 
 #include <cstddef>

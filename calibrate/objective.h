@@ -17,7 +17,8 @@
 // InitialTangentModulusMPa (one definition for lab and simulation).
 //
 // A simulation that failed (or whose curve cannot give a metric) makes the whole candidate's
-// objective `failure_penalty`; the reason is kept (STYLE.md, "Error handling", channel 2).
+// objective `failure_penalty`; the reason is kept (an outcome, not an exception:
+// kernel/core/error.h).
 #pragma once
 
 #include <limits>

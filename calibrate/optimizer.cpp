@@ -1,4 +1,5 @@
-// The only translation unit that includes NLopt (STYLE.md, "Do / don't" 10).
+// The only translation unit that includes NLopt, so that a change of optimisation library stays
+// in this file.
 #include "calibrate/optimizer.h"
 
 #include <algorithm>

@@ -1,7 +1,6 @@
 // Derivative-free bounded minimisation for calibration: a thin wrapper over NLopt (and over the
 // least-squares method of least_squares.h) that the rest of triaxcal reads through
-// OptimizerOptions and OptimizerSummary (STYLE.md, "Do / don't" 10). NLopt itself is included
-// only by optimizer.cpp.
+// OptimizerOptions and OptimizerSummary. NLopt itself is included only by optimizer.cpp.
 #pragma once
 
 #include <atomic>
@@ -158,7 +157,7 @@ struct OptimizerSummary {
 // - Each phase's budget is a hard limit on objective calls (NLopt's CRS2 overshoots by one).
 // - The objective must return a finite value; a non-finite one stops the run with a
 //   std::domain_error naming x. Physics failures should be turned into a finite penalty by the
-//   objective (STYLE.md, "Error handling").
+//   objective (kernel/core/error.h: physics failures are outcomes).
 // - An exception thrown by the objective stops NLopt and is re-thrown here unchanged (same type,
 //   same message). Evaluations made before it are lost to the summary (a journal keeps them).
 // - `stop_requested`, if given, is read before each evaluation; once true, no more evaluations

@@ -21,7 +21,7 @@ namespace {
 using nlohmann::json;
 using nlohmann::ordered_json;
 
-// --- Output unit conversions (the writers' side of STYLE.md's "two places"). -----------------
+// --- Output unit conversions (the writers' side; config.cpp is the readers'). -----------------
 double ToKilopascals(double pa) { return pa / 1000.0; }
 double ToPercent(double fraction) { return fraction * 100.0; }
 

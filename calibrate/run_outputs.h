@@ -1,6 +1,7 @@
 // What `triaxcal run` writes: the curve and summary of each triaxial test, and with several
 // confining pressures the peaks and their Mohr-Coulomb fit (the paper's Figure 7). The writers are
-// the second and last place where units are converted (SI -> kPa, MPa, %; STYLE.md).
+// the second and last place where units are converted (SI -> kPa, MPa, %; calibrate/config is
+// the first).
 //
 // Layout of an output directory:
 //   one confining pressure:   <dir>/curve.csv, <dir>/summary.json

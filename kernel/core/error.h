@@ -1,5 +1,5 @@
-// The kernel's two error channels for bad input and broken invariants (STYLE.md, "Error
-// handling"). Physics failures at run time are outcomes (a status in a result), not exceptions.
+// The kernel's two error channels for bad input and broken invariants. Physics failures at run
+// time are outcomes (a status in a result), not exceptions.
 #pragma once
 
 #include <cstdio>

@@ -20,7 +20,7 @@ using nlohmann::json;
 
 const std::string kSourceDir = TRIAXCAL_SOURCE_DIR;
 
-// The job of issue 3, verbatim.
+// A complete job as a user writes it, every section present, verbatim.
 const char* const kIssueExample = R"({
   "sample":  { "diameter_mm": 39.1, "height_mm": 80, "radius_min_mm": 0.85, "radius_max_mm": 1.41,
                "particle_density_kg_m3": 2700, "porosity": 0.40, "seed": 1 },
