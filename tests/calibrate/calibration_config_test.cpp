@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -385,17 +386,9 @@ TEST_CASE("bad calibration jobs are rejected naming key, value and rule",
   CHECK(ErrorOf(job) == "simulation.contact.kn_over_ks = -1: must be in [0.01, 100]");
 }
 
-TEST_CASE("every shipped calibration job parses", "[calibrate][calibration_config]") {
-  int files = 0;
-  for (const char* folder : {"/experiments/table2", "/experiments/fundao", "/experiments/kfs"}) {
-    for (const auto& entry : std::filesystem::directory_iterator(kSourceDir + folder)) {
-      if (entry.path().extension() != ".json") continue;
-      INFO(entry.path().string());
-      CHECK_NOTHROW(LoadCalibrationJob(entry.path().string()));
-      ++files;
-    }
-  }
-  CHECK(files >= 6);
+// Every shipped job parses (shipped_jobs_test.cpp); these two say what they hold.
+TEST_CASE("the shipped Fundao and Table 2 twin jobs hold their conditions",
+          "[calibrate][calibration_config]") {
   const CalibrationJob fundao = LoadCalibrationJob(kSourceDir + "/experiments/fundao/fundao.json");
   int drained = 0, undrained = 0;
   for (const ConditionSpec& c : fundao.conditions) {
@@ -456,29 +449,35 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
   CHECK(ErrorOf(job) == "simulation.sample.porosity_tolerance = 0.1: must be in [1e-05, 0.05]");
 }
 
-// The committed calibration result folders were made with the radius-expansion samples of
-// before the homogeneous preparation (experiments/table2/results/README.md): their resolved jobs
-// must still parse, and must no longer resume, since a resumed journal would mix evaluations on
-// two different sample generators. The sample section's `method` (new with the generators) is
-// what moves their fingerprints; with it set to a value, every other key still fingerprints as
-// before (checked by hand: ParseCalibrationJob of each folder's job, minus the new keys).
-// The one committed result folder that today's code resumes (experiments/table2/results/).
-constexpr const char* kCurrentResultFolder = "twin_table2_density_held_final";
+// The committed calibration results keep their summaries (calibration.json, which records the
+// job's fingerprint, and resolved.json), not their journals (experiments/README.md, "Results").
+// Every such folder's resolved job must still parse, and the fingerprint says whether today's
+// code would make that run: it must match today's exactly for the folders experiments/README.md
+// calls current, and differ for the others, which earlier pipelines made. When a change moves
+// the fingerprint of a current folder, this fails: mark the folder as earlier in the README and
+// take it off this list.
+const std::set<std::string> kCurrentResultFolders = {"table2/results/twin_table2",
+                                                     "kfs/results/fit_50_400"};
 
-TEST_CASE("the committed result folders' jobs parse but no longer resume",
-          "[calibrate][calibration_config]") {
+TEST_CASE(
+    "the committed calibration results' jobs parse, and only the current ones fingerprint "
+    "as today's code",
+    "[calibrate][calibration_config]") {
   namespace fs = std::filesystem;
-  int folders = 0, job_files = 0;
-  for (const char* experiment : {"table2", "fundao"}) {
-    const fs::path results = fs::path(kSourceDir) / "experiments" / experiment / "results";
-    for (const fs::directory_entry& entry : fs::directory_iterator(results)) {
-      const fs::path journal = entry.path() / "journal.jsonl";
+  const fs::path experiments = fs::path(kSourceDir) / "experiments";
+  int folders = 0, current = 0;
+  for (const char* experiment : {"table2", "fundao", "kfs"}) {
+    for (const fs::directory_entry& entry :
+         fs::directory_iterator(experiments / experiment / "results")) {
+      const fs::path calibration = entry.path() / "calibration.json";
       const fs::path resolved = entry.path() / "resolved.json";
-      if (!fs::exists(journal) || !fs::exists(resolved)) continue;
-      INFO(entry.path().string());
-      std::ifstream journal_in(journal), resolved_in(resolved);
-      std::string header;
-      std::getline(journal_in, header);
+      if (!fs::exists(calibration) || !fs::exists(resolved)) continue;
+      // A prediction's resolved job fixes every parameter: `predict` reads it, not `calibrate`.
+      if (fs::exists(entry.path() / "prediction_table.csv")) continue;
+      const std::string name = fs::relative(entry.path(), experiments).generic_string();
+      INFO(name);
+      std::ifstream calibration_in(calibration), resolved_in(resolved);
+      const std::string fingerprint = json::parse(calibration_in).at("fingerprint");
       json job = json::parse(resolved_in);
       // The resolved job records each lab file's content hash; the parser computes it again.
       for (json& condition : job["conditions"]) condition.erase("lab_content_fnv1a64");
@@ -488,27 +487,19 @@ TEST_CASE("the committed result folders' jobs parse but no longer resume",
         sample["porosity_tolerance"] = kPorosityToleranceOfOlderJobs;
       }
       // Lab paths in a resolved job are relative to the job file's folder, two levels up.
-      const std::string folder = (entry.path().parent_path().parent_path()).string();
-      const std::string fingerprint = json::parse(header)["fingerprint"];
-      if (entry.path().filename() == kCurrentResultFolder) {
-        // Made by today's pipeline: it resumes. When a change moves the fingerprint, this fails:
-        // say in the folder's README that it is stale, and clear kCurrentResultFolder.
-        CHECK(fingerprint == ParseCalibrationJob(job, folder).fingerprint);
-        continue;
-      }
-      CHECK(fingerprint != ParseCalibrationJob(job, folder).fingerprint);
-      // ... and so does the job file of the same name, which would resume the folder.
-      const fs::path job_file = fs::path(folder) / (entry.path().filename().string() + ".json");
-      if (fs::exists(job_file)) {
-        std::ifstream job_in(job_file);
-        CHECK(fingerprint != ParseCalibrationJob(json::parse(job_in), folder).fingerprint);
-        ++job_files;
+      const std::string job_folder = entry.path().parent_path().parent_path().string();
+      const std::string today = ParseCalibrationJob(job, job_folder).fingerprint;
+      if (kCurrentResultFolders.count(name) != 0) {
+        CHECK(fingerprint == today);
+        ++current;
+      } else {
+        CHECK(fingerprint != today);
       }
       ++folders;
     }
   }
-  CHECK(folders >= 10);
-  CHECK(job_files >= 10);
+  CHECK(current == static_cast<int>(kCurrentResultFolders.size()));
+  CHECK(folders >= 4);  // the two twins, Fundão, KFS
 }
 
 }  // namespace

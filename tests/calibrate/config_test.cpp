@@ -406,36 +406,4 @@ TEST_CASE("job files: invalid JSON, repeated keys and missing files are errors w
   CHECK_THROWS_WITH(LoadRunConfig(path), Catch::StartsWith(path + ": cannot read the job file"));
 }
 
-TEST_CASE("every shipped job file parses", "[calibrate][config]") {
-  int files = 0, batch_runs = 0;
-  for (const char* folder :
-       {"/experiments", "/experiments/paper", "/experiments/paper/reproduce"}) {
-    for (const auto& entry : std::filesystem::directory_iterator(kSourceDir + folder)) {
-      if (entry.path().extension() != ".json") continue;
-      INFO(entry.path().string());
-      std::ifstream in(entry.path());
-      const nlohmann::json doc = nlohmann::json::parse(in);
-      if (doc.contains("jobs")) {
-        // A batch (experiments/paper/reproduce.json): its run jobs must exist and parse.
-        for (const nlohmann::json& job : doc["jobs"]) {
-          if (job["kind"] != "run") continue;
-          const std::filesystem::path run =
-              entry.path().parent_path() / job["job"].get<std::string>();
-          INFO(run.string());
-          CHECK_NOTHROW(LoadRunConfig(run.string()));
-          ++batch_runs;
-        }
-        continue;
-      }
-      const RunConfig config = LoadRunConfig(entry.path().string());
-      for (std::size_t i = 0; i < config.confining_stresses.size(); ++i) {
-        CHECK_NOTHROW(OptionsForConfining(config, i).Validate());
-      }
-      ++files;
-    }
-  }
-  CHECK(files >= 7);  // quick.json and the paper's matrix
-  CHECK(batch_runs >= 15);  // the reproduction batch's runs
-}
-
 }  // namespace triaxcal::calibrate

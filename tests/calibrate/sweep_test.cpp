@@ -403,19 +403,6 @@ TEST_CASE(
              Catch::Contains("resuming: " + std::to_string(records) + " of 6 points"));
 }
 
-TEST_CASE("every shipped sweep file parses and plans", "[calibrate][sweep]") {
-  int files = 0;
-  for (const auto& entry : fs::directory_iterator(kSourceDir + "/experiments/sweeps")) {
-    if (entry.path().extension() != ".json") continue;
-    const json document = json::parse(ReadText(entry.path()));
-    if (document.contains("jobs")) continue;  // a batch list
-    INFO(entry.path().string());
-    CHECK_NOTHROW(PlanSweep(LoadSweepJob(entry.path().string())));
-    ++files;
-  }
-  CHECK(files >= 2);  // the paper's porosity study and a quick sweep
-}
-
 TEST_CASE("triaxcal sweep: a folder to resume with a symbolic link inside exits 2",
           "[calibrate][sweep]") {
   TempDir dir("sweep_links");
