@@ -46,7 +46,7 @@
 //   "servo":   gain 0.5, tolerance_pct 0.5, force_ratio_tolerance 0.01,
 //              max_consolidation_steps 200000, max_speed_fraction 0.1,
 //              integral_fraction 0.02 (integral action of the wall servos)
-//   "engine":  threads 0 (= all cores), time_step_safety 0.2, time_step_s 0 (= safety x critical),
+//   "engine":  threads 0 (= all cores), time_step_safety 0.32, time_step_s 0 (= safety x critical),
 //              skin_mm 0.15, reorder_particles true
 // Defaults without a unit conversion are read from the kernel's options structs, so the two can
 // not drift apart; experiments/README.md documents the schema for users.

@@ -20,7 +20,7 @@ struct BatchOptions {
   int workers = 0;
   // OpenMP threads per run; 0 = cores / workers (at least 1). Several single-threaded runs use
   // two cores better than one two-threaded run when a batch has at least two runs (measured:
-  // see experiments/README.md), which is why that is the default split.
+  // docs/how_the_defaults_were_chosen.md, "Cores"), which is why that is the default split.
   int threads_per_run = 0;
 };
 

@@ -87,7 +87,8 @@ struct IdentifiabilityOptions {
   // after optimizer.stop_value was reached); 0 only reports the better point (flag
   // not_at_minimum). On the paper-size breaking-bond twin Levenberg-Marquardt stopped twice at
   // kn/ks 1.68 while the difference point at -5 % scored 5 % lower; one continuation took the
-  // objective from 0.00204 to 0.00160, below the truth's (experiments/README.md).
+  // objective from 0.00204 to 0.00160, below the truth's (experiments/table2/results/
+  // history.csv, rows twin_breaking_bonds_lm_limit08_avg2 and ..._continued).
   int better_neighbour_continuations = 2;
 
   // Throws ConfigError naming "identifiability.<field>", the value and the rule.

@@ -6,11 +6,11 @@
 // calibration knows every residual r_k (hundreds of curve points, peaks and moduli), and the
 // Gauss-Newton model F(x + d) ~ |r + J d|^2 built from n + 1 of them captures curved valleys that
 // BOBYQA walks step by step: on the Table 2 twin BOBYQA spent 55 evaluations walking the
-// friction-kn-kn/ks valley (experiments/README.md). This is the method of PEST (Doherty's
-// Gauss-Marquardt-Levenberg), the customary calibration tool for groundwater and geotechnical
-// models. Eigen's unsupported LevenbergMarquardt (MINPACK) has no bounds and no evaluation budget,
-// and picks its own difference steps, far below the scale of a DEM objective's roughness; this
-// one is ~150 lines over Eigen's dense solvers.
+// friction-kn-kn/ks valley (experiments/table2/results/history.csv). This is the method of PEST
+// (Doherty's Gauss-Marquardt-Levenberg), the customary calibration tool for groundwater and
+// geotechnical models. Eigen's unsupported LevenbergMarquardt (MINPACK) has no bounds and no
+// evaluation budget, and picks its own difference steps, far below the scale of a DEM
+// objective's roughness; this one is ~150 lines over Eigen's dense solvers.
 //
 // The Jacobian is by forward differences with a fixed step, a fraction of each parameter's box:
 // small steps would difference the run-to-run roughness of a DEM objective, not its trend.

@@ -90,8 +90,8 @@ struct OptimizerOptions {
   // when that is 0). Every restart spends the same max_evaluations budget (the local phase's
   // total). 0 = no restart. On a DEM objective BOBYQA's trust region shrinks to the scale of the
   // objective's roughness and stops short in long shallow valleys (friction-bond, kn-kn/ks): a
-  // restart rebuilds the model at the full step and walks on (experiments/README.md, "Diagnosis
-  // of the small twins").
+  // restart rebuilds the model at the full step and walks on (docs/how_the_defaults_were_chosen.md,
+  // "Optimiser").
   int local_restarts = 0;
   // Levenberg-Marquardt only: forward-difference step of its Jacobian, as a fraction of each
   // parameter's bound width, in (0, 0.5]. 0.02 moves kn by ~7 % on a log range of 10-300 kN/m and

@@ -48,10 +48,10 @@ struct SampleOptions {
   // Largest friction the search tries; with it the generator reaches its loosest packings.
   double max_generation_friction = 1.0;
   // The search accepts a consolidated porosity within this of the target (the sheared
-  // sample's check is 0.005). Tight, because the response follows the porosity: on the paper's sample at 0.404
-  // and 100 kPa the peak falls ~1.6 % per 0.001 of porosity, and over 8 packing seeds a
-  // tolerance of 0.003 left a porosity spread (SD) of 0.0010 and a peak spread of 1.5 %,
-  // 0.0005 left 0.0003 and 0.4 % for ~25 % more preparation (experiments/README.md).
+  // sample's check is 0.005). Tight, because the response follows the porosity: on the paper's
+  // sample at 0.404 and 100 kPa the peak falls ~1.6 % per 0.001 of porosity, and over 8 packing
+  // seeds a tolerance of 0.003 left a porosity spread (SD) of 0.0010 and a peak spread of 1.5 %,
+  // 0.0005 left 0.0003 and 0.4 % for ~25 % more preparation (docs/how_the_defaults_were_chosen.md).
   double porosity_tolerance = 0.0005;
   // The compaction's shared start (kernel/protocol/sample_preparation.h) is made with these
   // contacts, N/m, kn/ks and friction: fixed, so that it does not depend on the contacts a

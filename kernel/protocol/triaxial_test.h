@@ -62,7 +62,7 @@ struct TriaxialOptions {
   // 1.25e-4 is quasi-static: on the paper-size sample (n 0.396, 100 kPa, compaction) the peak
   // was 145.9 / 138.1 / 132.5 / 130.3 / 129.1 kPa at I = 1e-3 / 5e-4 / 2.5e-4 / 1.25e-4 /
   // 6.25e-5, so halving it from here moves the peak by 0.9 % (from 1e-3, the earlier default,
-  // by 5.4 %); E50 stays within 0.1 % (experiments/README.md, "The loading rate").
+  // by 5.4 %); E50 stays within 0.1 % (docs/how_the_defaults_were_chosen.md, "Loading rate").
   double inertial_number = 1.25e-4;
   // Explicit axial strain rate, 1/s; 0 = derive from inertial_number.
   double axial_strain_rate = 0.0;
