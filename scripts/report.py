@@ -464,8 +464,8 @@ def make_report(folder, out=None, lab_paths=()):
     if not kinds:
         raise common.InputError(
             "%s: nothing to report (no run output: curve.csv or confining_<P>kPa/curve.csv; no "
-            "calibration: history.csv, conditions.csv; no sweep: table.csv, sensitivity.csv)"
-            % folder)
+            "calibration: history.csv, conditions.csv; no sweep: table.csv, sensitivity.csv)%s"
+            % (folder, common.batch_hint(folder)))
     out = out or os.path.join(folder, "report.html")
     page = Page(out)
     sections = {"run": lambda: report_run(page, folder, lab_paths),

@@ -220,6 +220,17 @@ class RunSet:
         )
 
 
+def batch_hint(path):
+    """For an error about `path`: what to give instead when it is a `triaxcal batch` folder
+    (its batch_summary.csv), which holds one output folder per job, not an output itself."""
+    summary = os.path.join(path, "batch_summary.csv")
+    if not os.path.isfile(summary):
+        return ""
+    jobs = sorted(e for e in os.listdir(path) if os.path.isdir(os.path.join(path, e)))
+    example = " (e.g. %s)" % os.path.join(path, jobs[0]) if jobs else ""
+    return "; it is a triaxcal batch folder: give one of its job folders%s" % example
+
+
 def is_run_dir(path):
     if os.path.isfile(os.path.join(path, CURVE_FILE)):
         return True
@@ -287,8 +298,8 @@ def load_run_set(path):
             runs.append(_load_one_run(path, None, resolved))
     if not runs:
         raise InputError(
-            "%s: not a triaxcal run output (no %s and no confining_<P>kPa/%s)"
-            % (path, CURVE_FILE, CURVE_FILE)
+            "%s: not a triaxcal run output (no %s and no confining_<P>kPa/%s)%s"
+            % (path, CURVE_FILE, CURVE_FILE, batch_hint(path))
         )
     runs.sort(key=lambda r: r.confining_kPa)
     mohr = read_json_if_exists(os.path.join(top, "mohr_coulomb.json")) if single is None else None

@@ -103,6 +103,9 @@ class PaperBatch:
 def load_batch(path):
     """Loads every job folder under `path`; raises InputError when none is a run or calibration."""
     common.require_dir(path)
+    if common.is_run_dir(path):
+        raise common.InputError("%s: a triaxcal run output, not a batch: give the batch folder "
+                                "that holds one folder per job" % path)
     runs, calibrations, failed = [], {}, []
     for entry in sorted(os.listdir(path)):
         folder = os.path.join(path, entry)

@@ -4,7 +4,10 @@
     /usr/bin/python3 tests/scripts/test_plots.py [-v]
 
 Runs every script headless (a subprocess without a display) on the synthetic fixtures in
-tests/data/runs/ and checks that it writes a non-empty PNG; the variants (other inputs, options,
+tests/data/runs/ and checks that it writes a non-empty PNG; runs every plotting script of scripts/
+and scripts/plot/ on a folder of every kind (run, sweep, calibration from tests/data/runs/;
+prediction and batch, real outputs of tiny jobs, from tests/data/outputs/) and checks a figure
+from each kind it accepts and a one-line refusal with exit code 2 from the others; the variants (other inputs, options,
 errors) call each script's main() in-process, which is the same code without the interpreter
 start-up, to keep the suite fast; that report.py writes one self-contained HTML page (its
 figures embedded, nothing written beside it) and reports each kind of folder as what it is; that a missing or wrong input gives a one-line error and exit code 2 (no traceback); that
@@ -22,6 +25,7 @@ import html.parser
 import importlib.util
 import io
 import os
+import re
 import shutil
 import struct
 import subprocess
@@ -36,7 +40,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 PLOT = os.path.join(REPO, "scripts", "plot")
 REPORT = os.path.join(REPO, "scripts", "report.py")
+REPRODUCE = os.path.join(REPO, "scripts", "reproduce_paper.py")
 RUNS = os.path.join(REPO, "tests", "data", "runs")
+OUTPUTS = os.path.join(REPO, "tests", "data", "outputs")  # real outputs of tiny runs
 LAB = os.path.join(REPO, "data", "lab")
 
 DRAINED = os.path.join(RUNS, "run_drained_3p")
@@ -44,6 +50,8 @@ UNDRAINED = os.path.join(RUNS, "run_undrained_1p")
 SWEEP_OAT = os.path.join(RUNS, "sweep_oat")
 SWEEP_MORRIS = os.path.join(RUNS, "sweep_morris")
 CALIBRATION = os.path.join(RUNS, "calibration")
+PREDICT = os.path.join(OUTPUTS, "predict")
+BATCH = os.path.join(OUTPUTS, "batch")
 LAB_DRAINED = os.path.join(LAB, "fundao", "TX-18.json")  # real lab data, drained, 100 kPa
 LAB_UNDRAINED = os.path.join(LAB, "kfs", "TMU-MT1.json")  # real lab data, undrained, 104 kPa
 
@@ -62,19 +70,20 @@ def handles_of(legend):
 
 
 def script(name):
-    return REPORT if name == "report" else os.path.join(PLOT, name + ".py")
+    return {"report": REPORT, "reproduce_paper": REPRODUCE}.get(
+        name, os.path.join(PLOT, name + ".py"))
 
 
 def load_module(name):
-    """The script as a module (report.py by path; the plot scripts from scripts/plot/)."""
-    if name != "report":
+    """The script as a module (those in scripts/ by path; the plot scripts from scripts/plot/)."""
+    if name not in ("report", "reproduce_paper"):
         return importlib.import_module(name)
-    if "report" not in sys.modules:
-        spec = importlib.util.spec_from_file_location("report", REPORT)
+    if name not in sys.modules:
+        spec = importlib.util.spec_from_file_location(name, script(name))
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
-        sys.modules["report"] = module
-    return sys.modules["report"]
+        sys.modules[name] = module
+    return sys.modules[name]
 
 
 ENV = {}
@@ -252,6 +261,121 @@ class CommandLineTest(PlotTestCase):
         for name, result in results:
             with self.subTest(script=name):
                 self.assert_input_error(result, missing)
+
+
+# One folder of each kind of output a triaxcal command writes.
+FOLDER_KINDS = {"run": DRAINED, "sweep": SWEEP_OAT, "calibration": CALIBRATION,
+                "predict": PREDICT, "batch": BATCH}
+# The kinds each script draws from, as its docstring says; it must refuse every other kind.
+ACCEPTS = {
+    "deviator": {"run"}, "volumetric": {"run"}, "pore_pressure": {"run"},
+    "coordination": {"run"}, "mohr_coulomb": {"run"}, "velocity_field": {"run"},
+    "force_chains": {"run"}, "rate_study": {"run"}, "sweep": {"sweep"},
+    "contact_laws": {"sweep"}, "calibration": {"calibration", "predict"},
+    "report": {"run", "sweep", "calibration", "predict"}, "reproduce_paper": {"batch"},
+}
+# Command-line scripts that draw nothing: not part of the matrix.
+NOT_PLOTTING = {"convert_lab_data"}
+
+
+def command_scripts():
+    """The name of every script under scripts/ and scripts/plot/ that runs as a command."""
+    names = set()
+    for folder in (os.path.join(REPO, "scripts"), PLOT):
+        for entry in os.listdir(folder):
+            if entry.endswith(".py"):
+                with open(os.path.join(folder, entry), encoding="utf-8") as f:
+                    if "__main__" in f.read():
+                        names.add(entry[:-3])
+    return names - NOT_PLOTTING
+
+
+class FolderKindMatrixTest(PlotTestCase):
+    """Every plotting script on every kind of output folder, as a command: a figure from the
+    kinds it accepts, a one-line refusal with exit code 2 from the others."""
+
+    def contact_law_sweeps(self):
+        """The two sweeps contact_laws.py reads (a rolling-friction and a pressure sweep), with
+        synthetic numbers: the shared fixtures move other parameters."""
+        folders = {}
+        for name, columns, rows in (
+                ("rolling", ["rolling_friction", "peak_deviator_kPa"], [(0, 200.0), (0.3, 300.0)]),
+                ("pressure", ["confining_kPa", "E50_MPa"], [(100, 10.0), (300, 12.0)])):
+            folder = self.out(name)
+            os.makedirs(folder, exist_ok=True)
+            with open(os.path.join(folder, "table.csv"), "w") as f:
+                f.write(",".join(["point"] + columns + ["status", "message"]) + "\n")
+                for k, row in enumerate(rows):
+                    f.write(",".join([str(k)] + [str(v) for v in row] + ["completed", ""]) + "\n")
+            with open(os.path.join(folder, "base_resolved.json"), "w") as f:
+                f.write('{"test": {"confining_kPa": [100]}}\n')
+            folders[name] = folder
+        return folders
+
+    def arguments(self, name, kind, out):
+        folder = FOLDER_KINDS[kind]
+        if name == "rate_study":
+            # Two single-pressure runs that differ in their rate: the batch's two real runs.
+            runs = [os.path.join(BATCH, "rate_fast"), os.path.join(BATCH, "rate_slow")]
+            return (runs if kind == "run" else [folder, folder]) + ["--out", out]
+        if name == "contact_laws":
+            if kind == "sweep":
+                sweeps = self.contact_law_sweeps()
+                return ["--rolling", sweeps["rolling"], "--pressure", "linear=" + sweeps["pressure"],
+                        "--out", out]
+            return ["--rolling", folder, "--out", out]
+        return [folder, "--out", out]
+
+    def test_every_script_on_every_folder_kind(self):
+        self.assertEqual(set(ACCEPTS), command_scripts(), "a script missing from the matrix")
+        accepted, refused = [], []
+        for name in sorted(ACCEPTS):
+            for kind in FOLDER_KINDS:
+                out = {"report": self.out("%s_%s/report.html" % (name, kind)),
+                       "reproduce_paper": self.out("%s_%s" % (name, kind))}.get(
+                    name, self.out("%s_%s.png" % (name, kind)))
+                (accepted if kind in ACCEPTS[name] else refused).append((name, kind, out))
+        # The figures as commands, headless; the refusals in-process (the same main(), without
+        # an interpreter start-up each).
+        results = self.run_parallel([(name, self.arguments(name, kind, out))
+                                     for name, kind, out in accepted])
+        results += [(name, self.call(name, *self.arguments(name, kind, out)))
+                    for name, kind, out in refused]
+        for (name, kind, out), (_, result) in zip(accepted + refused, results):
+            with self.subTest(script=name, kind=kind):
+                if kind not in ACCEPTS[name]:
+                    self.assert_input_error(result)
+                    self.assertFalse(os.path.exists(out), "a refusal writes nothing")
+                    continue
+                self.assert_ok(result)
+                if name == "report":
+                    with open(out, encoding="utf-8") as f:
+                        page = f.read()
+                    srcs = re.findall(r'<img src="([^"]+)"', page)
+                    self.assertTrue(srcs, "a report without figures")
+                    for src in srcs:
+                        self.assert_embedded_png(src)
+                elif name == "reproduce_paper":
+                    self.assertTrue(os.path.isfile(os.path.join(out, "paper_comparison.md")))
+                    figures = sorted(os.listdir(os.path.join(out, "figures")))
+                    self.assertTrue(figures, "no figure from the batch")
+                    for figure in figures:
+                        self.assert_png(os.path.join(out, "figures", figure))
+                else:
+                    self.assert_png(out)
+
+    def test_a_batch_folder_is_named_as_such(self):
+        result = self.call("deviator", BATCH, "--out", self.out("x.png"))
+        self.assert_input_error(result, "a triaxcal batch folder",
+                                os.path.join(BATCH, "rate_fast"))
+        result = self.call("report", BATCH, "--out", self.out("page/report.html"))
+        self.assert_input_error(result, "a triaxcal batch folder")
+        result = self.run_script("reproduce_paper", DRAINED, "--out", self.out("reproduced"))
+        self.assert_input_error(result, "a triaxcal run output, not a batch")
+
+    def test_both_calibration_figures_of_a_real_prediction(self):
+        self.assert_plot("calibration", PREDICT, out_name="convergence.png")
+        self.assert_plot("calibration", PREDICT, "--kind", "fit", out_name="fit.png")
 
 
 class FixtureTest(PlotTestCase):
