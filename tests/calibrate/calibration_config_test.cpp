@@ -450,7 +450,7 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
 }
 
 // The committed calibration results keep their summaries (calibration.json, which records the
-// job's fingerprint, and resolved.json), not their journals (experiments/README.md, "Results").
+// job's fingerprint, and resolved.json), not their journals (experiments/README.md, "The jobs").
 // Every such folder's resolved job must still parse, and the fingerprint says whether today's
 // code would make that run: it must match today's exactly for the folders experiments/README.md
 // calls current, and differ for the others, which earlier pipelines made. When a change moves
