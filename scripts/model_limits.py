@@ -22,6 +22,8 @@ Per condition (a lab test):
 Model-form findings, each with the numbers that decide it (thresholds below):
   static liquefaction   undrained lab curve falls to < 50 % of its peak with ru > 0.7, the
                         simulation keeps > 80 % of its peak
+  not run               the model could not run the test (its status and reason: a density the
+                        preparation cannot reach, say)
   no softening          lab softens (q_end/peak < 0.9), the simulation does not (> 0.97)
   excess softening      the simulation softens (q_end/peak < 0.9), the lab does not (> 0.97)
   too little contraction  drained, the lab contracts more than the simulation by > 1 % volumetric
@@ -168,7 +170,13 @@ def load_rows(folder):
         row.update(measures)
         row["volumetric_error_at_10pct"] = (row["sim_volumetric_strain_at_10pct"]
                                             - row["ref_volumetric_strain_at_10pct"])
-        row["findings"] = condition_findings(row)
+        status = r.get("status", "completed")
+        if status != "completed":
+            # A test the model could not even run is a finding of its own: say why.
+            reason = (r.get("failure") or status).split(": ", 1)[-1].split(" (")[0]
+            row["findings"] = "not run (%s): %s" % (status, reason)
+        else:
+            row["findings"] = condition_findings(row)
         rows.append(row)
     return rows, curves_missing
 
@@ -181,7 +189,7 @@ def condition_findings(row):
         if ref_q < LIQUEFIED_Q_FRACTION and ru > LIQUEFIED_RU and sim_q > SIM_KEEPS_Q_FRACTION:
             found.append("static liquefaction: lab q_end/peak %.2f with ru %.2f, simulation "
                          "keeps %.2f" % (ref_q, ru, sim_q))
-    if ref_q < SOFTENS and sim_q > NO_SOFTENING:
+    if ref_q < SOFTENS and sim_q > NO_SOFTENING and not found:
         found.append("no softening: lab q_end/peak %.2f, simulation %.2f" % (ref_q, sim_q))
     if sim_q < SOFTENS and ref_q > NO_SOFTENING:
         found.append("excess softening: simulation q_end/peak %.2f, lab %.2f" % (sim_q, ref_q))

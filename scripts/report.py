@@ -212,7 +212,7 @@ def details(summary_text, inner):
 CALIBRATION_FILES = ("history.csv", "conditions.csv", "calibration.json")
 
 
-# The files whose "triaxcal" object records the build that wrote them (calibrate/build_info.h),
+# The files whose "triaxcal" object records the build that wrote them (calibrate/output/build_info.h),
 # in the order the report looks for one.
 BUILD_FILES = ("calibration.json", "sweep_summary.json", "summary.json")
 BUILD_KEY = "triaxcal"
@@ -499,8 +499,8 @@ def make_report(folder, out=None, lab_paths=()):
     if not kinds:
         raise common.InputError(
             "%s: nothing to report (no run output: curve.csv or confining_<P>kPa/curve.csv; no "
-            "calibration: history.csv, conditions.csv; no sweep: table.csv, sensitivity.csv)"
-            % folder)
+            "calibration: history.csv, conditions.csv; no sweep: table.csv, sensitivity.csv)%s"
+            % (folder, common.batch_hint(folder)))
     out = out or os.path.join(folder, "report.html")
     page = Page(out)
     sections = {"run": lambda: report_run(page, folder, lab_paths),

@@ -54,9 +54,12 @@ double Calibrated(const json& summary, const std::string& name, const fs::path& 
 }
 
 // The calibration's resolved job turned into the prediction's: every parameter fixed at its
-// calibrated value, the lab tests as conditions, no twin reference, no identifiability.
+// calibrated value, the lab tests as conditions, no twin reference, no identifiability. Lab
+// paths are written relative to the prediction's own folder `out` (which the job is then read
+// against), so that its resolved.json names no machine path and stays valid when the folder
+// moves with the lab files, as a calibration's conditions.csv does.
 json PredictionJob(const fs::path& calibration_dir, const std::vector<std::string>& lab_files,
-                   const std::string& density) {
+                   const std::string& density, const fs::path& out) {
   const fs::path resolved_path = calibration_dir / "resolved.json";
   const fs::path summary_path = calibration_dir / "calibration.json";
   json job = ReadJsonFile(resolved_path, "calibration's resolved job");
@@ -98,7 +101,9 @@ json PredictionJob(const fs::path& calibration_dir, const std::vector<std::strin
   }
   json conditions = json::array();
   for (const std::string& file : lab_files) {
-    json condition = {{"lab_metadata", fs::absolute(file).lexically_normal().string()}};
+    const fs::path relative = fs::absolute(file).lexically_normal().lexically_relative(
+        fs::absolute(out).lexically_normal());
+    json condition = {{"lab_metadata", relative.string()}};
     if (!density.empty()) condition["density"] = density;
     conditions.push_back(condition);
   }
@@ -125,10 +130,10 @@ int Predict(const PredictArguments& arguments) {
 
   // Everything refused before anything is written: the calibration's files, and each lab test
   // (loaded and checked by the job parser, which names the file).
-  const json document = PredictionJob(calibration_dir, lab_files, arguments.density);
+  const json document = PredictionJob(calibration_dir, lab_files, arguments.density, out);
   CalibrationJob job;
   try {
-    job = ParseCalibrationJob(document, calibration_dir, /*evaluate_only=*/true);
+    job = ParseCalibrationJob(document, out, /*evaluate_only=*/true);
   } catch (const ConfigError& error) {
     throw ConfigError(std::string("predict: ") + error.what());
   }

@@ -1,6 +1,6 @@
 // Job files of `triaxcal run`: JSON with the unit in every key name, turned into the kernel's SI
 // options. This is the only place where input units are converted (mm -> m, kPa -> Pa,
-// % -> fraction; STYLE.md "Units are converted in one place").
+// % -> fraction): units are converted in one place on each side, here and in run_outputs.
 //
 // Schema (every key optional; the default is given after the key; units in the names):
 //   "sample":  diameter_mm 39.1, height_mm 80, radius_min_mm 0.85, radius_max_mm 1.41,
@@ -47,7 +47,7 @@
 //   "servo":   gain 0.5, tolerance_pct 0.5, force_ratio_tolerance 0.01,
 //              max_consolidation_steps 200000, max_speed_fraction 0.1,
 //              integral_fraction 0.02 (integral action of the wall servos)
-//   "engine":  threads 0 (= all cores), time_step_safety 0.2, time_step_s 0 (= safety x critical),
+//   "engine":  threads 0 (= all cores), time_step_safety 0.32, time_step_s 0 (= safety x critical),
 //              skin_mm 0.15, reorder_particles true
 // Defaults without a unit conversion are read from the kernel's options structs, so the two can
 // not drift apart; experiments/README.md documents the schema for users.
