@@ -26,10 +26,11 @@ Model-form findings, each with the numbers that decide it (thresholds below):
                         preparation cannot reach, say)
   no softening          lab softens (q_end/peak < 0.9), the simulation does not (> 0.97)
   excess softening      the simulation softens (q_end/peak < 0.9), the lab does not (> 0.97)
-  too little contraction  drained, the lab contracts more than the simulation by > 1 % volumetric
-                        strain at 10 % axial (at high pressure: grain breakage and rearrangement
-                        that unbreakable spheres lack)
-  too dilatant          the simulation dilates more than the lab by > 1 %
+  too little contraction  drained, the lab contracts and the simulation's volumetric strain at
+                        10 % axial is > 1 % (of strain) below the lab's
+  too dilatant          the lab dilates and the simulation dilates > 1 % more
+  too contractive       the lab contracts and the simulation contracts > 1 % more
+  too little dilation   the lab dilates and the simulation is > 1 % more compressive
   pressure-dependent stiffness  per drainage, E50 = A sigma3^n exp(c e0) fitted to the lab's and
                         to the simulated moduli; the ratio E50(highest) / E50(lowest pressure)
                         that n implies, lab against simulation: more than 25 % apart
@@ -193,14 +194,16 @@ def condition_findings(row):
         found.append("no softening: lab q_end/peak %.2f, simulation %.2f" % (ref_q, sim_q))
     if sim_q < SOFTENS and ref_q > NO_SOFTENING:
         found.append("excess softening: simulation q_end/peak %.2f, lab %.2f" % (sim_q, ref_q))
+    # Compression positive: a negative gap is the simulation less contractive (more dilatant)
+    # than the lab, a positive one more contractive (less dilatant).
     gap = row["volumetric_error_at_10pct"]
+    lab_dilates = row["ref_volumetric_strain_at_10pct"] < 0
     if math.isfinite(gap) and gap < -VOLUMETRIC_GAP_PCT:
-        found.append("too little contraction: %.2f %% less volumetric strain than the lab at "
-                     "10 %% axial" % -gap)
+        found.append("%s: %.2f %% less volumetric strain than the lab at 10 %% axial" % (
+            "too dilatant" if lab_dilates else "too little contraction", -gap))
     if math.isfinite(gap) and gap > VOLUMETRIC_GAP_PCT:
-        found.append("too dilatant" if row["sim_volumetric_strain_at_10pct"] < 0
-                     else "too contractive")
-        found[-1] += ": %+.2f %% volumetric strain against the lab at 10 %% axial" % gap
+        found.append("%s: %.2f %% more volumetric strain than the lab at 10 %% axial" % (
+            "too little dilation" if lab_dilates else "too contractive", gap))
     return "; ".join(found)
 
 

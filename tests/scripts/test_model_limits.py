@@ -85,10 +85,15 @@ def main():
         # Fitted: drained tests with E50 = sigma3^0.5 (lab) and sigma3^0.25 (simulation) times a
         # void-ratio factor, so that n lab = 0.5 and n simulated = 0.25 exactly.
         fitted = []
-        for i, (sigma3, e0) in enumerate([(50, 0.9), (400, 0.85), (50, 0.75), (400, 0.7)]):
+        for i, (sigma3, e0) in enumerate([(50, 0.9), (400, 0.85), (50, 0.75), (400, 0.7),
+                                          (200, 0.72)]):
             factor = 2.0 ** (-e0)
-            curve = drained_curve(2.0, 0.5, 1.0, 1.0) if i == 0 else drained_curve(
-                -1.0, -1.2, 0.8, 0.99 if i == 1 else 0.8)
+            if i == 0:
+                curve = drained_curve(2.0, 0.5, 1.0, 1.0)  # the spheres contract too little
+            elif i == 4:
+                curve = drained_curve(-3.0, -0.5, 0.8, 0.8)  # the lab dilates, they barely do
+            else:
+                curve = drained_curve(-1.0, -1.2, 0.8, 0.99 if i == 1 else 0.8)
             fitted.append(("T%d" % i, "drained", sigma3, e0, factor * sigma3 ** 0.5,
                            factor * sigma3 ** 0.25, curve, DRAINED))
         fit_dir = make_folder(root, "fit", "fit_table.csv", fitted)
@@ -103,7 +108,7 @@ def main():
         check(done.returncode == 0, "exit 0 on a fit and a prediction folder: " + done.stderr)
         text = open(out).read()
         rows = list(csv.DictReader(open(os.path.splitext(out)[0] + ".csv")))
-        check(len(rows) == 5, "one row per lab test (5), got %d" % len(rows))
+        check(len(rows) == 6, "one row per lab test (6), got %d" % len(rows))
         by_name = {r["condition"]: r for r in rows}
         check(by_name["T0"]["source"].startswith("fitted")
               and by_name["U1"]["source"].startswith("predicted"),
@@ -113,6 +118,9 @@ def main():
               "volumetric strain at 10 %% axial and its error read from the curves")
         check("too little contraction: 1.50 %" in by_name["T0"]["findings"],
               "a 1.5 %% contraction gap is found: " + by_name["T0"]["findings"])
+        check("too little dilation: 2.50 %" in by_name["T4"]["findings"],
+              "a lab that dilates 3 %% against 0.5 %% is too little dilation: "
+              + by_name["T4"]["findings"])
         check(by_name["T2"]["findings"] == "" and by_name["T3"]["findings"] == "",
               "equal softening and a 0.2 %% volumetric gap give no finding")
         check("no softening: lab q_end/peak 0.80, simulation 0.99" in by_name["T1"]["findings"],
@@ -120,7 +128,7 @@ def main():
         check("static liquefaction" in by_name["U1"]["findings"],
               "a lab curve at 0.2 of its peak with ru 0.9 is static liquefaction: "
               + by_name["U1"]["findings"])
-        check("| drained | 4 | 50 / 400 | 0.5 | 0.25 | 2.83 | 1.68 | fails |" in text,
+        check("| drained | 5 | 50 / 400 | 0.5 | 0.25 | 2.83 | 1.68 | fails |" in text,
               "the stiffness exponents 0.5 and 0.25 are recovered, ratios 8^n")
         check("median |peak error| 10 %" in text, "the per-source medians are given")
         # Bad input: a folder that is neither, and a synthetic reference.
