@@ -25,6 +25,16 @@ inline std::string FormatValue(double value) {
   return out.str();
 }
 
+// Formats a measured or derived quantity for a message or warning: `significant` digits, what
+// the quantity means (a porosity to 1e-4, a clearance to 0.01 mm), not the 10 digits that echo a
+// user's input back exactly.
+inline std::string FormatMeasured(double value, int significant = 4) {
+  std::ostringstream out;
+  out.precision(significant);
+  out << value;
+  return out.str();
+}
+
 inline void RequirePositive(const std::string& key, double value) {
   if (!(value > 0.0)) throw ConfigError(key + " = " + FormatValue(value) + ": must be > 0");
 }

@@ -111,10 +111,11 @@ ConsolidationOutcome ConsolidateIsotropically(Engine* engine, double target,
   for (PlaneWall* wall : {&gauge.top(), &gauge.bottom()}) wall->velocity = Vec3();
   gauge.lateral().radial_velocity = 0.0;
   if (out.status == ConsolidationStatus::kNotConverged) {
-    out.message = "consolidation to " + FormatValue(target) + " Pa did not converge within " +
+    out.message = "consolidation to " + FormatMeasured(target) + " Pa did not converge within " +
                   std::to_string(out.steps) + " steps: platens " +
-                  FormatValue(gauge.top_stress()) + " / " + FormatValue(gauge.bottom_stress()) +
-                  " Pa, lateral " + FormatValue(gauge.radial_stress()) + " Pa";
+                  FormatMeasured(gauge.top_stress()) + " / " +
+                  FormatMeasured(gauge.bottom_stress()) + " Pa, lateral " +
+                  FormatMeasured(gauge.radial_stress()) + " Pa";
   }
   return out;
 }

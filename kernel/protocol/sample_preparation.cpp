@@ -327,14 +327,14 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
       out.message =
           "sample.porosity = " + FormatValue(target) + " is " + (too_dense ? "denser" : "looser") +
           " than the " + PreparationMethodName(sample.method) + " method reaches at " +
-          FormatValue(confining_stress * 1e-3) + " kPa with " +
-          (contact.hertz() ? "Hertz-Mindlin G " + FormatValue(contact.shear_modulus * 1e-6) +
-                                 " MPa, nu " + FormatValue(contact.poisson_ratio)
-                           : "kn " + FormatValue(contact.normal_stiffness) + " N/m") +
+          FormatMeasured(confining_stress * 1e-3) + " kPa with " +
+          (contact.hertz() ? "Hertz-Mindlin G " + FormatMeasured(contact.shear_modulus * 1e-6) +
+                                 " MPa, nu " + FormatMeasured(contact.poisson_ratio)
+                           : "kn " + FormatMeasured(contact.normal_stiffness) + " N/m") +
           ": reachable range [" +
-          (measured || too_dense ? FormatValue(densest) : std::string("?")) + ", " +
-          (measured || too_loose ? FormatValue(loosest) : std::string("?")) + "] (" + friction +
-          " 0 to " + FormatValue(mu_max) +
+          (measured || too_dense ? FormatMeasured(densest, 5) : std::string("?")) + ", " +
+          (measured || too_loose ? FormatMeasured(loosest, 5) : std::string("?")) + "] (" +
+          friction + " 0 to " + FormatMeasured(mu_max) +
           (capped_by_model ? ", the model's friction: a packing prepared with more collapses "
                              "when the model's friction takes over"
                            : "") +

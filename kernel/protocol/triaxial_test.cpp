@@ -198,7 +198,7 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
     return finish(TriaxialStatus::kUnreachablePorosity,
                   "sample.porosity = " + FormatValue(options.sample.porosity) +
                       ": consolidated with the model's contacts the prepared packing settles at " +
-                      FormatValue(result.porosity_consolidated) +
+                      FormatMeasured(result.porosity_consolidated, 5) +
                       ", outside sample.porosity_tolerance = " +
                       FormatValue(options.sample.porosity_tolerance));
   }
@@ -250,16 +250,16 @@ TriaxialResult RunTriaxialTest(const TriaxialOptions& options, const TriaxialObs
   constexpr double kWallLayerDiameters = 3.0;
   if (wall_clearance < kWallLayerDiameters * d_mean) {
     result.warnings.push_back(
-        "the measurement sphere (radius " + FormatValue(sphere_radius * 1e3) +
-        " mm) comes within " + FormatValue(wall_clearance * 1e3) + " mm (" +
-        FormatValue(wall_clearance / d_mean) +
+        "the measurement sphere (radius " + FormatMeasured(sphere_radius * 1e3, 3) +
+        " mm) comes within " + FormatMeasured(wall_clearance * 1e3, 3) + " mm (" +
+        FormatMeasured(wall_clearance / d_mean, 2) +
         " mean diameters) of a wall: its coordination number includes the wall layer; " +
         (inscribed > kWallLayerDiameters * d_mean
              ? "a radius of at most " +
-                   FormatValue((inscribed - kWallLayerDiameters * d_mean) * 1e3) + " mm keeps it " +
-                   FormatValue(kWallLayerDiameters) + " diameters clear"
+                   FormatMeasured((inscribed - kWallLayerDiameters * d_mean) * 1e3, 3) +
+                   " mm keeps it " + FormatMeasured(kWallLayerDiameters) + " diameters clear"
              : "the sample is too small for any sphere to stay " +
-                   FormatValue(kWallLayerDiameters) + " diameters clear"));
+                   FormatMeasured(kWallLayerDiameters) + " diameters clear"));
   }
 
   auto record = [&](long step) {
