@@ -11,6 +11,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(TRIAXCAL_BUILD_TESTS "Build the Catch2 test suite" ON)
+# Off, the binary runs on any x86-64 CPU and still takes the kernel's AVX2+FMA loops where the CPU
+# has them (chosen at run time: kernel/core/simd_path.h); on, the rest of the code is compiled for
+# this CPU too, and the binary may not run on another. Both give the same bits.
 option(TRIAXCAL_NATIVE "Tune for this machine's CPU (-march=native); off for portable binaries" OFF)
 option(TRIAXCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
@@ -92,7 +95,7 @@ if(TRIAXCAL_BUILD_TESTS)
   # (spinning) then lets a thread spin on a core that the thread it waits for needs: two 2-thread
   # kernel tests side by side on 2 cores took 259 s each in CI instead of 13-30 s (measured:
   # three such pairs 106 s spinning, 7.5 s with PASSIVE). Results do not depend on it.
-  # A test that cannot test anything on this build (the AVX comparisons on a portable build)
+  # A test that cannot test anything here (the AVX comparisons on a CPU without AVX2 and FMA)
   # prints TRIAXCAL_TEST_SKIPPED (tests/kernel/test_helpers.h) and ctest reports it skipped.
   catch_discover_tests(triaxcal_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE"
                        SKIP_REGULAR_EXPRESSION "TRIAXCAL_TEST_SKIPPED:")

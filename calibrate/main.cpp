@@ -12,6 +12,7 @@
 
 #include "calibrate/commands/commands.h"
 #include "kernel/core/error.h"
+#include "kernel/core/simd_path.h"
 
 namespace {
 
@@ -114,10 +115,14 @@ void PrintUsage(std::FILE* out) {
   std::fprintf(out, "usage: triaxcal <command> [options]   (triaxcal %s)\ncommands:\n",
                TRIAXCAL_VERSION);
   for (const Subcommand& c : kSubcommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
-  std::fprintf(out,
-               "  help       this text; `triaxcal help <command>` or `triaxcal <command> --help`:\n"
-               "             the command's options\n"
-               "  version    the version (also --version)\n");
+  std::fprintf(
+      out,
+      "  help       this text; `triaxcal help <command>` or `triaxcal <command> --help`:\n"
+      "             the command's options\n"
+      "  version    the version (also --version)\n"
+      "environment:\n"
+      "  TRIAXCAL_SIMD=portable  the kernel's portable loops instead of its AVX2+FMA ones\n"
+      "             (default auto: AVX2+FMA where the CPU has them; same results)\n");
 }
 
 const Subcommand* Find(const std::string& name) {
@@ -166,6 +171,8 @@ int main(int argc, char** argv) {
     return 0;
   }
   try {
+    // Reads TRIAXCAL_SIMD now, so that a bad value fails before any work, not inside a run.
+    triaxcal::kernel::FastestSimdPath();
     return c->run(args);
   } catch (const triaxcal::ConfigError& e) {
     std::fprintf(stderr, "triaxcal %s: %s\n", command.c_str(), e.what());

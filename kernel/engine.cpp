@@ -19,10 +19,6 @@
 #include "kernel/core/error.h"
 #include "kernel/state/leapfrog_update.h"
 
-#if defined(TRIAXCAL_HAVE_AVX_PATH)
-#include <immintrin.h>
-#endif
-
 namespace triaxcal::kernel {
 namespace {
 
@@ -339,7 +335,7 @@ void Engine::Rebuild() {
     grid_.ApplyOrder();
   }
   RebuildContactList(particles_, grid_, options_.skin, new_index_of_old, threads_, &contacts_,
-                     &contact_scratch_, kFastestSimdPath, ranges_);
+                     &contact_scratch_, simd_path_, ranges_);
 
   // Wall candidates: particles whose gap to the wall is below the skin. Others lose any history.
   // And the reference positions for the skin test. Each thread does the particles it moves
@@ -477,12 +473,14 @@ struct ContributionView {
 
 // f and t = the sum of particle i's contributions in their fixed order: the pairs where it is
 // first, then those where it is second, each in list order, component by component; the
-// records lie in that order (ContactList). The AVX version adds the same numbers in the same
-// order, four components to a register.
+// records lie in that order (ContactList). The vector versions add the same numbers in the same
+// order, four (AVX: a build for a CPU that has it) or two (SSE2: every x86-64) components to a
+// register. Written for the build's own instruction set, not dispatched (simd_path.h): SSE2's
+// three additions a record are about as fast as AVX's two, and inlined into the particle loop.
 inline void SumContributions(const ContributionView& v, long i, Vec3* f, Vec3* t) {
   const Contribution* begin = v.contribution + v.run_begin[i];
   const Contribution* end = v.contribution + v.run_begin[i + 1];
-#if defined(TRIAXCAL_HAVE_AVX_PATH)
+#if defined(__AVX__)
   __m256d fxyz_tx = _mm256_setzero_pd();
   __m128d ty_tz = _mm_setzero_pd();
   for (const Contribution* c = begin; c < end; ++c) {
@@ -491,6 +489,19 @@ inline void SumContributions(const ContributionView& v, long i, Vec3* f, Vec3* t
   }
   alignas(32) double sum[6];
   _mm256_store_pd(sum, fxyz_tx);
+  _mm_store_pd(sum + 4, ty_tz);
+  *f = Vec3(sum[0], sum[1], sum[2]);
+  *t = Vec3(sum[3], sum[4], sum[5]);
+#elif defined(__SSE2__)
+  __m128d fx_fy = _mm_setzero_pd(), fz_tx = _mm_setzero_pd(), ty_tz = _mm_setzero_pd();
+  for (const Contribution* c = begin; c < end; ++c) {
+    fx_fy = _mm_add_pd(fx_fy, _mm_loadu_pd(&c->fx));
+    fz_tx = _mm_add_pd(fz_tx, _mm_loadu_pd(&c->fz));
+    ty_tz = _mm_add_pd(ty_tz, _mm_loadu_pd(&c->ty));
+  }
+  alignas(16) double sum[6];
+  _mm_store_pd(sum, fx_fy);
+  _mm_store_pd(sum + 2, fz_tx);
   _mm_store_pd(sum + 4, ty_tz);
   *f = Vec3(sum[0], sum[1], sum[2]);
   *t = Vec3(sum[3], sum[4], sum[5]);
@@ -641,7 +652,8 @@ double Engine::MoveRange(const MotionPass& pass, long begin, long end, ThreadWal
       p.force[i] = f;
       p.torque[i] = t;
     }
-    max_d2 = std::max(max_d2, MoveParticleBlock(pass.arrays, pass.motion, first, count));
+    max_d2 =
+        std::max(max_d2, MoveParticleBlock(pass.arrays, pass.motion, first, count, simd_path_));
   }
   return max_d2;
 }
@@ -735,7 +747,7 @@ void Engine::ForcesAndMotion(double* forces_done) {
     // crossing pairs, each a row read and a record written in the other's range).
     const BondBreaks broke = UndampedPairForcesShare(
         particles_, law, bond, dt, any_bonded, &contacts_, rows, rows_current, thread, team,
-        PairSplit(thread, team), PairSplit(thread + 1, team));
+        PairSplit(thread, team), PairSplit(thread + 1, team), simd_path_);
     broke_tensile += broke.tensile;
     broke_shear += broke.shear;
     const double busy = omp_get_wtime() - busy_from;

@@ -18,6 +18,7 @@
 
 #include "kernel/contact/linear_contact.h"
 #include "kernel/contact/undamped_pair_kernel.h"
+#include "kernel/core/simd_path.h"
 #include "kernel/core/vec3.h"
 #include "kernel/neighbor/cell_grid.h"
 #include "kernel/neighbor/contact_list.h"
@@ -287,6 +288,9 @@ class Engine {
   bool rebuild_requested_ = true;
   bool list_valid_ = false;
   bool packed_current_ = false;  // packed_particles_ hold particles_'s state
+  // The kernel loops' implementation (simd_path.h), as the process decided it: every engine of a
+  // process takes the same one.
+  SimdPath simd_path_ = FastestSimdPath();
 
   double time_step_ = 0.0;
   double time_ = 0.0;

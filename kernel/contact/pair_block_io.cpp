@@ -4,6 +4,10 @@
 
 #include "kernel/core/avx_transpose.h"
 
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
+#include <immintrin.h>
+#endif
+
 namespace triaxcal::kernel {
 namespace {
 
@@ -53,7 +57,8 @@ void ScatterPortable(const BlockOutput& out, Contribution* __restrict records,
 
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
 // (GCC's own vectorization of PackPortable shuffles and spills: this is several times faster.)
-void PackAvx(const Particles& particles, long begin, long end, PackedParticle* packed) {
+TRIAXCAL_AVX_FUNCTION void PackAvx(const Particles& particles, long begin, long end,
+                                   PackedParticle* packed) {
   const Vec3* __restrict pos = particles.position.data();
   const Vec3* __restrict vel = particles.velocity.data();
   const Vec3* __restrict omega = particles.angular_velocity.data();
@@ -73,8 +78,10 @@ void PackAvx(const Particles& particles, long begin, long end, PackedParticle* p
 }
 
 // Four pairs at a time: rows loaded whole, transposed into one register per component.
-void GatherAvx(const PackedParticle* __restrict p, const std::int32_t* __restrict first,
-               const std::int32_t* __restrict second, BlockInput* __restrict in) {
+TRIAXCAL_AVX_FUNCTION void GatherAvx(const PackedParticle* __restrict p,
+                                     const std::int32_t* __restrict first,
+                                     const std::int32_t* __restrict second,
+                                     BlockInput* __restrict in) {
   for (int l0 = 0; l0 < kPairBlock; l0 += 4) {
     const PackedParticle* a[4] = {p + first[l0], p + first[l0 + 1], p + first[l0 + 2],
                                   p + first[l0 + 3]};
@@ -116,9 +123,9 @@ void GatherAvx(const PackedParticle* __restrict p, const std::int32_t* __restric
 }
 
 // Four pairs at a time: component registers transposed back into Contribution rows.
-void ScatterAvx(const BlockOutput& out, Contribution* __restrict records,
-                const std::int32_t* __restrict own_slot,
-                const std::int32_t* __restrict incoming_slot) {
+TRIAXCAL_AVX_FUNCTION void ScatterAvx(const BlockOutput& out, Contribution* __restrict records,
+                                      const std::int32_t* __restrict own_slot,
+                                      const std::int32_t* __restrict incoming_slot) {
   const __m256d sign = _mm256_set1_pd(-0.0);
   for (int l0 = 0; l0 < kPairBlock; l0 += 4) {
     const __m256d fx = _mm256_load_pd(out.fx + l0), fy = _mm256_load_pd(out.fy + l0),

@@ -41,11 +41,14 @@ inline ContactLoad PairLoad(const ContactGeometry& g, const ContactOutcome& o,
 // kHertz = false for the linear law: the stiffness scale is the constant 1, which folds away.
 // The pointers are this thread's own locals, which no store can alias.
 // `law` is built once by the caller (its coefficients' divisions stay out of the loops).
+// Inlined, with everything it calls here, into the two instruction sets' entry points below,
+// whose target the loops are vectorized for. (Flattening them: always_inline on this function
+// alone left the second and third loops scalar, "no vectype for stmt", on either target.)
 template <bool kBonds, bool kRolling, bool kHertz>
-BondBreaks UndampedPairForcesShare(const Particles& particles, const LinearContactLaw& law,
-                                   ContactList* list, PackedParticle* __restrict packed,
-                                   bool rows_current, SimdPath path, int thread, int team,
-                                   long first_block, long end_block) {
+inline BondBreaks PairForcesShare(const Particles& particles, const LinearContactLaw& law,
+                                  ContactList* list, PackedParticle* __restrict packed,
+                                  bool rows_current, SimdPath path, int thread, int team,
+                                  long first_block, long end_block) {
   const long n = static_cast<long>(particles.size());
   const std::int32_t* __restrict first = list->first.data();
   const std::int32_t* __restrict second = list->second.data();
@@ -171,6 +174,51 @@ BondBreaks UndampedPairForcesShare(const Particles& particles, const LinearConta
   return breaks;
 }
 
+// The pass compiled for the build's own instruction set (SSE2 in a portable x86-64 build, the
+// machine's in a -march=native one), with the portable pack, gather and scatter.
+template <bool kBonds, bool kRolling, bool kHertz>
+[[gnu::flatten]] BondBreaks PortablePairForces(const Particles& particles,
+                                               const LinearContactLaw& law, ContactList* list,
+                                               PackedParticle* packed, bool rows_current,
+                                               int thread, int team, long first_block,
+                                               long end_block) {
+  return PairForcesShare<kBonds, kRolling, kHertz>(particles, law, list, packed, rows_current,
+                                                   SimdPath::kPortable, thread, team, first_block,
+                                                   end_block);
+}
+
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
+// The same source compiled for AVX2 and FMA whatever the build's target (simd_path.h), with the
+// AVX pack, gather and scatter. -ffp-contract=off holds here too: FMA is available, not used.
+template <bool kBonds, bool kRolling, bool kHertz>
+[[gnu::flatten]] TRIAXCAL_AVX_FUNCTION BondBreaks
+AvxPairForces(const Particles& particles, const LinearContactLaw& law, ContactList* list,
+              PackedParticle* packed, bool rows_current, int thread, int team, long first_block,
+              long end_block) {
+  return PairForcesShare<kBonds, kRolling, kHertz>(particles, law, list, packed, rows_current,
+                                                   SimdPath::kAvx, thread, team, first_block,
+                                                   end_block);
+}
+#endif
+
+using Share = BondBreaks (*)(const Particles&, const LinearContactLaw&, ContactList*,
+                             PackedParticle*, bool, int, int, long, long);
+
+// Each path's eight instances: with and without bonds, with and without rolling friction, linear
+// or Hertz-Mindlin.
+constexpr Share kPortableShares[2][2][2] = {
+    {{PortablePairForces<false, false, false>, PortablePairForces<false, false, true>},
+     {PortablePairForces<false, true, false>, PortablePairForces<false, true, true>}},
+    {{PortablePairForces<true, false, false>, PortablePairForces<true, false, true>},
+     {PortablePairForces<true, true, false>, PortablePairForces<true, true, true>}}};
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
+constexpr Share kAvxShares[2][2][2] = {
+    {{AvxPairForces<false, false, false>, AvxPairForces<false, false, true>},
+     {AvxPairForces<false, true, false>, AvxPairForces<false, true, true>}},
+    {{AvxPairForces<true, false, false>, AvxPairForces<true, false, true>},
+     {AvxPairForces<true, true, false>, AvxPairForces<true, true, true>}}};
+#endif
+
 }  // namespace
 
 BondBreaks UndampedPairForcesShare(const Particles& particles, const LinearContactParams& params,
@@ -178,19 +226,12 @@ BondBreaks UndampedPairForcesShare(const Particles& particles, const LinearConta
                                    ContactList* list, PackedParticle* packed, bool rows_current,
                                    int thread, int team, long first_block, long end_block,
                                    SimdPath path) {
-  // The eight instances: with and without bonds, with and without rolling friction, linear or
-  // Hertz-Mindlin.
-  using Share = BondBreaks (*)(const Particles&, const LinearContactLaw&, ContactList*,
-                               PackedParticle*, bool, SimdPath, int, int, long, long);
-  static constexpr Share kShares[2][2][2] = {
-      {{UndampedPairForcesShare<false, false, false>, UndampedPairForcesShare<false, false, true>},
-       {UndampedPairForcesShare<false, true, false>, UndampedPairForcesShare<false, true, true>}},
-      {{UndampedPairForcesShare<true, false, false>, UndampedPairForcesShare<true, false, true>},
-       {UndampedPairForcesShare<true, true, false>, UndampedPairForcesShare<true, true, true>}}};
   const LinearContactLaw law(params, bond, dt);
-  const Share share = kShares[any_bonded][law.rolls()][law.hertz()];
-  return share(particles, law, list, packed, rows_current, path, thread, team, first_block,
-               end_block);
+  Share share = kPortableShares[any_bonded][law.rolls()][law.hertz()];
+#if defined(TRIAXCAL_HAVE_AVX_PATH)
+  if (path == SimdPath::kAvx) share = kAvxShares[any_bonded][law.rolls()][law.hertz()];
+#endif
+  return share(particles, law, list, packed, rows_current, thread, team, first_block, end_block);
 }
 
 long PairBlocks(const ContactList& list) {

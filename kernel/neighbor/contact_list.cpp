@@ -71,16 +71,19 @@ alignas(16) constexpr std::int32_t kPackedLanes[16][4] = {
     {0, 0, 0, 0}, {0, 0, 0, 0}, {1, 0, 0, 0}, {0, 1, 0, 0}, {2, 0, 0, 0}, {0, 2, 0, 0},
     {1, 2, 0, 0}, {0, 1, 2, 0}, {3, 0, 0, 0}, {0, 3, 0, 0}, {1, 3, 0, 0}, {0, 1, 3, 0},
     {2, 3, 0, 0}, {0, 2, 3, 0}, {1, 2, 3, 0}, {0, 1, 2, 3}};
+// For each 4-bit mask, its number of set bits (a table: __builtin_popcount needs POPCNT, which
+// the AVX path's target does not name, or becomes a library call).
+constexpr std::size_t kLanesSet[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
 
 // ScanRangePortable four candidates at a time, from the component arrays x, y, z, r (positions
 // and radii, padded with three entries past the last particle): the same test in the same
 // operations ((dx dx + dy dy) + dz dz < ((ri + rj) + skin)^2, dx = xj - xi), so the same pairs.
 // The last group of four is masked to the range. found needs 3 entries of room beyond the
 // scalar version's (whole 16-byte stores of four indices).
-std::size_t ScanRangeAvx(const double* __restrict x, const double* __restrict y,
-                         const double* __restrict z, const double* __restrict r, const Vec3& xi,
-                         double ri, double skin, std::int32_t from, std::int32_t to,
-                         std::int32_t* __restrict found, std::size_t count) {
+TRIAXCAL_AVX_FUNCTION std::size_t ScanRangeAvx(
+    const double* __restrict x, const double* __restrict y, const double* __restrict z,
+    const double* __restrict r, const Vec3& xi, double ri, double skin, std::int32_t from,
+    std::int32_t to, std::int32_t* __restrict found, std::size_t count) {
   const __m256d vx = _mm256_set1_pd(xi.x), vy = _mm256_set1_pd(xi.y), vz = _mm256_set1_pd(xi.z);
   const __m256d vr = _mm256_set1_pd(ri), vskin = _mm256_set1_pd(skin);
   for (std::int32_t j = from; j < to; j += 4) {
@@ -96,7 +99,7 @@ std::size_t ScanRangeAvx(const double* __restrict x, const double* __restrict y,
     const __m128i lanes = _mm_load_si128(reinterpret_cast<const __m128i*>(kPackedLanes[within]));
     _mm_storeu_si128(reinterpret_cast<__m128i*>(found + count),
                      _mm_add_epi32(_mm_set1_epi32(j), lanes));
-    count += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(within)));
+    count += kLanesSet[within];
   }
   return count;
 }

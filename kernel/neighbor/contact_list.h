@@ -159,7 +159,7 @@ struct ContactListScratch {
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,
                         ContactList* list, ContactListScratch* scratch,
-                        SimdPath path = kFastestSimdPath, const ParticleRanges& ranges = {});
+                        SimdPath path = FastestSimdPath(), const ParticleRanges& ranges = {});
 // The same with scratch of its own (for tests and one-off lists).
 void RebuildContactList(const Particles& particles, const CellGrid& grid, double skin,
                         const std::vector<std::int32_t>& new_index_of_old, int threads,

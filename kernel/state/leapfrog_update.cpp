@@ -69,13 +69,13 @@ double MoveScalar(const MotionArrays& a, const MotionParams& m, long first, long
 // value (d0, d1, d2, d3) is spread to match them as (d0 d0 d0 d1), (d1 d1 d2 d2), (d2 d3 d3 d3).
 struct Spread {
   __m256d lo, mid, hi;
-  explicit Spread(__m256d d)
+  TRIAXCAL_AVX_FUNCTION explicit Spread(__m256d d)
       : lo(_mm256_permute4x64_pd(d, 0x40)),
         mid(_mm256_permute4x64_pd(d, 0xA5)),
         hi(_mm256_permute4x64_pd(d, 0xFE)) {}
 };
 
-inline __m256d LocallyDamped(__m256d f, __m256d v, __m256d alpha) {
+TRIAXCAL_AVX_FUNCTION inline __m256d LocallyDamped(__m256d f, __m256d v, __m256d alpha) {
   const __m256d sign = _mm256_set1_pd(-0.0);
   // copysign(alpha |f|, v): alpha |f| has no sign bit, so OR in v's.
   const __m256d reduction =
@@ -87,7 +87,8 @@ inline __m256d LocallyDamped(__m256d f, __m256d v, __m256d alpha) {
 // Four particles' rows from their 3-vectors as three registers r0 = (a0 a1 a2 b0), r1 = (b1 b2 c0
 // c1), r2 = (c2 d0 d1 d2) (as the update holds them): (a0 a1 a2 .), (b0 b1 b2 .), ... with lane 3
 // set to `last` (a per-particle value, one per lane).
-inline void RowsOfFour(__m256d r0, __m256d r1, __m256d r2, __m256d last, __m256d* rows) {
+TRIAXCAL_AVX_FUNCTION inline void RowsOfFour(__m256d r0, __m256d r1, __m256d r2, __m256d last,
+                                             __m256d* rows) {
   const __m256d b = _mm256_permute4x64_pd(_mm256_permute2f128_pd(r0, r1, 0x21), 0xF9);
   const __m256d c = _mm256_permute2f128_pd(r1, r2, 0x21);
   const __m256d d = _mm256_permute4x64_pd(r2, 0xF9);
@@ -97,7 +98,7 @@ inline void RowsOfFour(__m256d r0, __m256d r1, __m256d r2, __m256d last, __m256d
   rows[3] = _mm256_blend_pd(d, _mm256_permute4x64_pd(last, 0xFF), 0b1000);
 }
 
-double MoveFour(const MotionArrays& a, const MotionParams& m, long first) {
+TRIAXCAL_AVX_FUNCTION double MoveFour(const MotionArrays& a, const MotionParams& m, long first) {
   const bool has_gravity = m.gravity.x != 0.0 || m.gravity.y != 0.0 || m.gravity.z != 0.0;
   const __m256d dt = _mm256_set1_pd(m.dt), alpha = _mm256_set1_pd(m.local_damping);
   const __m256d inv_mass = _mm256_loadu_pd(a.inv_mass + first);

@@ -53,6 +53,6 @@ inline double LocallyDamped(double f, double v, double alpha) {
 // rows if `a.rows` is set. Returns the largest squared displacement from the reference among
 // them, m^2.
 double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count,
-                         SimdPath path = kFastestSimdPath);
+                         SimdPath path = FastestSimdPath());
 
 }  // namespace triaxcal::kernel

@@ -319,8 +319,8 @@ bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
 // the portable loops move, so the pass gives the same bits on either path: no tolerance.
 TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
           "[kernel][contact]") {
-  if (kFastestSimdPath == SimdPath::kPortable) {
-    testing::SkipTest("built without the AVX path (needs -march=native on an AVX2 CPU)");
+  if (FastestSimdPath() == SimdPath::kPortable) {
+    testing::SkipTest("no AVX path here (a CPU without AVX2 and FMA, or TRIAXCAL_SIMD=portable)");
     return;
   }
   const BondStrength bond = SceneBond();
@@ -340,7 +340,7 @@ TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
         std::vector<PackedParticle> packed_fast, packed_portable;
         const BondBreaks breaks_fast =
             ComputeUndampedPairForces(fast.particles, law, bond, kDt, 2, with_bonds, &fast.list,
-                                      &packed_fast, false, kFastestSimdPath);
+                                      &packed_fast, false, FastestSimdPath());
         const BondBreaks breaks_portable =
             ComputeUndampedPairForces(portable.particles, law, bond, kDt, 2, with_bonds,
                                       &portable.list, &packed_portable, false, SimdPath::kPortable);

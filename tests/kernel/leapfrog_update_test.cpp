@@ -63,9 +63,9 @@ bool SameBits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 }  // namespace
 
 TEST_CASE("the particle update gives the same bits on the AVX and the portable path", "[kernel]") {
-  if (kFastestSimdPath == SimdPath::kPortable) {
+  if (FastestSimdPath() == SimdPath::kPortable) {
     // Both runs would take the portable path: a comparison of it with itself.
-    testing::SkipTest("built without the AVX path (needs -march=native on an AVX2 CPU)");
+    testing::SkipTest("no AVX path here (a CPU without AVX2 and FMA, or TRIAXCAL_SIMD=portable)");
     return;
   }
   const int n = 4 * 25 + 3;  // whole blocks and a partial one
@@ -79,7 +79,7 @@ TEST_CASE("the particle update gives the same bits on the AVX and the portable p
     const MotionArrays a = fast.arrays(), b = portable.arrays();
     for (long first = 0; first < n; first += kMoveBlock) {
       const long count = std::min<long>(kMoveBlock, n - first);
-      const double d2_fast = MoveParticleBlock(a, m, first, count, kFastestSimdPath);
+      const double d2_fast = MoveParticleBlock(a, m, first, count, FastestSimdPath());
       const double d2_portable = MoveParticleBlock(b, m, first, count, SimdPath::kPortable);
       CHECK(std::memcmp(&d2_fast, &d2_portable, sizeof(double)) == 0);
     }

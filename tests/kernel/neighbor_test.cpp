@@ -99,7 +99,7 @@ TEST_CASE("the vector candidate scan lists the pairs of the portable one, in the
     ContactList portable, vector;
     ContactListScratch s1, s2;
     RebuildContactList(particles, grid, kSkin, {}, threads, &portable, &s1, SimdPath::kPortable);
-    RebuildContactList(particles, grid, kSkin, {}, threads, &vector, &s2, kFastestSimdPath);
+    RebuildContactList(particles, grid, kSkin, {}, threads, &vector, &s2, FastestSimdPath());
     INFO("threads = " << threads);
     REQUIRE(portable.size() > 2000);
     CHECK(vector.size() == portable.size());
