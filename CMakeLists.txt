@@ -79,6 +79,22 @@ target_link_libraries(triaxcal PRIVATE triaxcal_calibrate)
 # `triaxcal --version` prints the project's version.
 target_compile_definitions(triaxcal PRIVATE TRIAXCAL_VERSION="${PROJECT_VERSION}")
 
+# Installation: `cmake --install build --prefix DIR` -----------------------------------
+# The command, the plotting and report scripts, the example jobs (job files only, not the
+# results committed beside them) and the data the jobs name by relative paths
+# (../../data/lab/..., so data/ sits beside experiments/ as in the source tree), and the README.
+include(GNUInstallDirs)
+install(TARGETS triaxcal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(TRIAXCAL_SHARE_DIR ${CMAKE_INSTALL_DATADIR}/triaxcal)
+install(FILES scripts/report.py scripts/reproduce_paper.py
+        DESTINATION ${TRIAXCAL_SHARE_DIR}/scripts)
+install(DIRECTORY scripts/plot/ DESTINATION ${TRIAXCAL_SHARE_DIR}/scripts/plot
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+install(DIRECTORY experiments/ DESTINATION ${TRIAXCAL_SHARE_DIR}/experiments
+        FILES_MATCHING PATTERN "*.json" PATTERN "results" EXCLUDE)
+install(DIRECTORY data/ DESTINATION ${TRIAXCAL_SHARE_DIR}/data)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
 # Tests ---------------------------------------------------------------------------
 if(TRIAXCAL_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)
