@@ -115,14 +115,13 @@ void PrintUsage(std::FILE* out) {
   std::fprintf(out, "usage: triaxcal <command> [options]   (triaxcal %s)\ncommands:\n",
                TRIAXCAL_VERSION);
   for (const Subcommand& c : kSubcommands) std::fprintf(out, "  %-10s %s\n", c.name, c.summary);
-  std::fprintf(
-      out,
-      "  help       this text; `triaxcal help <command>` or `triaxcal <command> --help`:\n"
-      "             the command's options\n"
-      "  version    the version (also --version)\n"
-      "environment:\n"
-      "  TRIAXCAL_SIMD=portable  the kernel's portable loops instead of its AVX2+FMA ones\n"
-      "             (default auto: AVX2+FMA where the CPU has them; same results)\n");
+  std::fprintf(out,
+               "  help       this text; `triaxcal help <command>` or `triaxcal <command> --help`:\n"
+               "             the command's options\n"
+               "  version    the version (also --version)\n"
+               "environment:\n"
+               "  TRIAXCAL_SIMD=portable|avx2-fma|avx512  the kernel's loops for that instruction\n"
+               "             set (default auto: the fastest this CPU has; the same results)\n");
 }
 
 const Subcommand* Find(const std::string& name) {

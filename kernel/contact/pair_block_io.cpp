@@ -160,7 +160,7 @@ TRIAXCAL_AVX_FUNCTION void ScatterAvx(const BlockOutput& out, Contribution* __re
 void PackParticles(const Particles& particles, long begin, long end, PackedParticle* packed,
                    SimdPath path) {
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-  if (path == SimdPath::kAvx) return PackAvx(particles, begin, end, packed);
+  if (UsesAvxIntrinsics(path)) return PackAvx(particles, begin, end, packed);
 #endif
   (void)path;
   PackPortable(particles, begin, end, packed);
@@ -169,7 +169,7 @@ void PackParticles(const Particles& particles, long begin, long end, PackedParti
 void GatherBlock(const PackedParticle* packed, const std::int32_t* first,
                  const std::int32_t* second, BlockInput* in, SimdPath path) {
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-  if (path == SimdPath::kAvx) return GatherAvx(packed, first, second, in);
+  if (UsesAvxIntrinsics(path)) return GatherAvx(packed, first, second, in);
 #endif
   (void)path;
   GatherPortable(packed, first, second, in);
@@ -178,7 +178,7 @@ void GatherBlock(const PackedParticle* packed, const std::int32_t* first,
 void ScatterBlock(const BlockOutput& out, Contribution* records, const std::int32_t* own_slot,
                   const std::int32_t* incoming_slot, SimdPath path) {
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-  if (path == SimdPath::kAvx) return ScatterAvx(out, records, own_slot, incoming_slot);
+  if (UsesAvxIntrinsics(path)) return ScatterAvx(out, records, own_slot, incoming_slot);
 #endif
   (void)path;
   ScatterPortable(out, records, own_slot, incoming_slot);

@@ -199,6 +199,19 @@ AvxPairForces(const Particles& particles, const LinearContactLaw& law, ContactLi
                                                    SimdPath::kAvx, thread, team, first_block,
                                                    end_block);
 }
+
+// The same again for AVX-512: eight pairs a vector. On the 2-core Zen 5 host a portable build's
+// `triaxcal bench` (1 thread, runs alternated) took 2.36e7 particle-steps/s with these and
+// 1.91e7 with AvxPairForces (the pass 59 % and 67 % of a step), the -march=native build 2.30e7.
+template <bool kBonds, bool kRolling, bool kHertz>
+[[gnu::flatten]] TRIAXCAL_AVX512_FUNCTION BondBreaks
+Avx512PairForces(const Particles& particles, const LinearContactLaw& law, ContactList* list,
+                 PackedParticle* packed, bool rows_current, int thread, int team, long first_block,
+                 long end_block) {
+  return PairForcesShare<kBonds, kRolling, kHertz>(particles, law, list, packed, rows_current,
+                                                   SimdPath::kAvx512, thread, team, first_block,
+                                                   end_block);
+}
 #endif
 
 using Share = BondBreaks (*)(const Particles&, const LinearContactLaw&, ContactList*,
@@ -217,6 +230,11 @@ constexpr Share kAvxShares[2][2][2] = {
      {AvxPairForces<false, true, false>, AvxPairForces<false, true, true>}},
     {{AvxPairForces<true, false, false>, AvxPairForces<true, false, true>},
      {AvxPairForces<true, true, false>, AvxPairForces<true, true, true>}}};
+constexpr Share kAvx512Shares[2][2][2] = {
+    {{Avx512PairForces<false, false, false>, Avx512PairForces<false, false, true>},
+     {Avx512PairForces<false, true, false>, Avx512PairForces<false, true, true>}},
+    {{Avx512PairForces<true, false, false>, Avx512PairForces<true, false, true>},
+     {Avx512PairForces<true, true, false>, Avx512PairForces<true, true, true>}}};
 #endif
 
 }  // namespace
@@ -230,6 +248,7 @@ BondBreaks UndampedPairForcesShare(const Particles& particles, const LinearConta
   Share share = kPortableShares[any_bonded][law.rolls()][law.hertz()];
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
   if (path == SimdPath::kAvx) share = kAvxShares[any_bonded][law.rolls()][law.hertz()];
+  if (path == SimdPath::kAvx512) share = kAvx512Shares[any_bonded][law.rolls()][law.hertz()];
 #endif
   return share(particles, law, list, packed, rows_current, thread, team, first_block, end_block);
 }

@@ -7,11 +7,16 @@
 
 namespace triaxcal::kernel {
 
-bool CpuRunsAvxPath() {
+bool CpuRuns(SimdPath path) {
+  if (path == SimdPath::kPortable) return true;
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-  // The checks include the operating system's support for the 256-bit registers (XGETBV).
+  // The checks include the operating system's support for the wide registers (XGETBV).
   __builtin_cpu_init();
-  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  const bool avx = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (path == SimdPath::kAvx) return avx;
+  return avx && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+         __builtin_cpu_supports("avx512cd") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512vl");
 #else
   return false;
 #endif
@@ -20,17 +25,20 @@ bool CpuRunsAvxPath() {
 SimdPath SimdPathFromSetting(const char* setting) {
   const std::string value = setting == nullptr ? "" : setting;
   if (value.empty() || value == "auto") {
-    return CpuRunsAvxPath() ? SimdPath::kAvx : SimdPath::kPortable;
-  }
-  if (value == "portable") return SimdPath::kPortable;
-  if (value == "avx2-fma") {
-    if (!CpuRunsAvxPath()) {
-      throw ConfigError(
-          "TRIAXCAL_SIMD = avx2-fma: this CPU or build has no AVX2 and FMA; use auto or portable");
+    for (const SimdPath path : {SimdPath::kAvx512, SimdPath::kAvx}) {
+      if (CpuRuns(path)) return path;
     }
-    return SimdPath::kAvx;
+    return SimdPath::kPortable;
   }
-  throw ConfigError("TRIAXCAL_SIMD = " + value + ": must be auto, portable or avx2-fma");
+  for (const SimdPath path : {SimdPath::kPortable, SimdPath::kAvx, SimdPath::kAvx512}) {
+    if (value != SimdPathName(path)) continue;
+    if (!CpuRuns(path)) {
+      throw ConfigError("TRIAXCAL_SIMD = " + value +
+                        ": this CPU or build cannot run it; use auto or portable");
+    }
+    return path;
+  }
+  throw ConfigError("TRIAXCAL_SIMD = " + value + ": must be auto, portable, avx2-fma or avx512");
 }
 
 SimdPath FastestSimdPath() {
@@ -38,7 +46,17 @@ SimdPath FastestSimdPath() {
   return path;
 }
 
-const char* SimdPathName(SimdPath path) { return path == SimdPath::kAvx ? "avx2-fma" : "portable"; }
+const char* SimdPathName(SimdPath path) {
+  switch (path) {
+    case SimdPath::kAvx:
+      return "avx2-fma";
+    case SimdPath::kAvx512:
+      return "avx512";
+    case SimdPath::kPortable:
+      break;
+  }
+  return "portable";
+}
 
 const char* SimdPathName() { return SimdPathName(FastestSimdPath()); }
 

@@ -149,7 +149,7 @@ void ScanCellOrdered(const Particles& p, const CellGrid& grid, double skin,
   const double* radius = p.radius.data();
   for (int r = 0; r < ranges; ++r) {
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-    if (path == SimdPath::kAvx) {
+    if (UsesAvxIntrinsics(path)) {
       count = ScanRangeAvx(components.x.data(), components.y.data(), components.z.data(),
                            components.r.data(), xi, ri, skin, from[r], to[r], found, count);
       continue;
@@ -297,7 +297,7 @@ void RebuildContactList(const Particles& particles, const CellGrid& grid, double
   std::int32_t* __restrict run_begin = list->run_begin.data();
   // Resizing keeps the old pairs' starts (read below) until the slots are assigned.
   list->own_begin.resize(std::max<std::size_t>(n + 1, list->own_begin.size()));
-  const bool component_arrays = cell_ordered && path == SimdPath::kAvx;
+  const bool component_arrays = cell_ordered && UsesAvxIntrinsics(path);
   if (component_arrays) {  // padded for the scan's last group of four (values never used)
     for (auto* v : {&scratch->x, &scratch->y, &scratch->z, &scratch->r}) {
       v->resize(n + 3);

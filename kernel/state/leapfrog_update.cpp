@@ -153,7 +153,7 @@ TRIAXCAL_AVX_FUNCTION double MoveFour(const MotionArrays& a, const MotionParams&
 double MoveParticleBlock(const MotionArrays& a, const MotionParams& m, long first, long count,
                          SimdPath path) {
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-  if (path == SimdPath::kAvx && count == kMoveBlock) return MoveFour(a, m, first);
+  if (UsesAvxIntrinsics(path) && count == kMoveBlock) return MoveFour(a, m, first);
 #endif
   (void)path;
   return MoveScalar(a, m, first, count);

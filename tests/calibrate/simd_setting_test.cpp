@@ -41,7 +41,8 @@ TEST_CASE("triaxcal: a bad TRIAXCAL_SIMD exits 2 naming it, before the command r
     // The job does not exist: the variable is read first.
     const Outcome o = RunTriaxcal(dir, "run no_such_job.json --out " + (dir.path() / "x").string());
     CHECK(o.exit_code == 2);
-    CHECK(o.err == "triaxcal run: TRIAXCAL_SIMD = sse9: must be auto, portable or avx2-fma\n");
+    CHECK(o.err ==
+          "triaxcal run: TRIAXCAL_SIMD = sse9: must be auto, portable, avx2-fma or avx512\n");
     CHECK_FALSE(std::filesystem::exists(dir.path() / "x"));
   }
   {

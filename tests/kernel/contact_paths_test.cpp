@@ -316,46 +316,52 @@ bool SameBits(const std::vector<T>& a, const std::vector<T>& b) {
 }  // namespace
 
 // The AVX gather and scatter (packed rows, in-register transposes) must move exactly the values
-// the portable loops move, so the pass gives the same bits on either path: no tolerance.
+// the portable loops move, and the loops compiled for AVX2 or AVX-512 must compute what the
+// build's own compile computes, so the pass gives the same bits on every path: no tolerance.
 TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
           "[kernel][contact]") {
-  if (FastestSimdPath() == SimdPath::kPortable) {
-    testing::SkipTest("no AVX path here (a CPU without AVX2 and FMA, or TRIAXCAL_SIMD=portable)");
+  std::vector<SimdPath> paths;
+  for (const SimdPath path : {SimdPath::kAvx, SimdPath::kAvx512}) {
+    if (CpuRuns(path)) paths.push_back(path);
+  }
+  if (paths.empty()) {
+    testing::SkipTest("no AVX path here (a CPU without AVX2 and FMA)");
     return;
   }
   const BondStrength bond = SceneBond();
-  for (const bool with_bonds : {false, true}) {
-    for (const double rolling_friction : {0.0, 0.3}) {
-      for (const bool hertz : {false, true}) {
-        INFO("bonds: " << with_bonds << ", rolling friction " << rolling_friction << ", hertz "
-                       << hertz);
-        LinearContactParams law = hertz ? HertzSceneLaw() : SceneLaw();
-        law.rolling_friction = rolling_friction;
-        Scene fast = JumbleScene(with_bonds);
-        Scene portable = JumbleScene(with_bonds);
-        if (rolling_friction > 0.0) {
-          AddRollingSprings(&fast);
-          AddRollingSprings(&portable);
+  for (const SimdPath path : paths) {
+    for (const bool with_bonds : {false, true}) {
+      for (const double rolling_friction : {0.0, 0.3}) {
+        for (const bool hertz : {false, true}) {
+          INFO(SimdPathName(path) << ", bonds: " << with_bonds << ", rolling friction "
+                                  << rolling_friction << ", hertz " << hertz);
+          LinearContactParams law = hertz ? HertzSceneLaw() : SceneLaw();
+          law.rolling_friction = rolling_friction;
+          Scene fast = JumbleScene(with_bonds);
+          Scene portable = JumbleScene(with_bonds);
+          if (rolling_friction > 0.0) {
+            AddRollingSprings(&fast);
+            AddRollingSprings(&portable);
+          }
+          std::vector<PackedParticle> packed_fast, packed_portable;
+          const BondBreaks breaks_fast = ComputeUndampedPairForces(
+              fast.particles, law, bond, kDt, 2, with_bonds, &fast.list, &packed_fast, false, path);
+          const BondBreaks breaks_portable = ComputeUndampedPairForces(
+              portable.particles, law, bond, kDt, 2, with_bonds, &portable.list, &packed_portable,
+              false, SimdPath::kPortable);
+          CHECK(breaks_fast.tensile == breaks_portable.tensile);
+          CHECK(breaks_fast.shear == breaks_portable.shear);
+          CHECK(SameBits(packed_fast, packed_portable));
+          CHECK(SameBits(fast.list.shear_x, portable.list.shear_x));
+          CHECK(SameBits(fast.list.shear_y, portable.list.shear_y));
+          CHECK(SameBits(fast.list.shear_z, portable.list.shear_z));
+          CHECK(SameBits(fast.list.rolling_x, portable.list.rolling_x));
+          CHECK(SameBits(fast.list.rolling_y, portable.list.rolling_y));
+          CHECK(SameBits(fast.list.rolling_z, portable.list.rolling_z));
+          CHECK(SameBits(fast.list.active, portable.list.active));
+          CHECK(SameBits(fast.list.bonded, portable.list.bonded));
+          CHECK(SameBits(fast.list.contribution, portable.list.contribution));
         }
-        std::vector<PackedParticle> packed_fast, packed_portable;
-        const BondBreaks breaks_fast =
-            ComputeUndampedPairForces(fast.particles, law, bond, kDt, 2, with_bonds, &fast.list,
-                                      &packed_fast, false, FastestSimdPath());
-        const BondBreaks breaks_portable =
-            ComputeUndampedPairForces(portable.particles, law, bond, kDt, 2, with_bonds,
-                                      &portable.list, &packed_portable, false, SimdPath::kPortable);
-        CHECK(breaks_fast.tensile == breaks_portable.tensile);
-        CHECK(breaks_fast.shear == breaks_portable.shear);
-        CHECK(SameBits(packed_fast, packed_portable));
-        CHECK(SameBits(fast.list.shear_x, portable.list.shear_x));
-        CHECK(SameBits(fast.list.shear_y, portable.list.shear_y));
-        CHECK(SameBits(fast.list.shear_z, portable.list.shear_z));
-        CHECK(SameBits(fast.list.rolling_x, portable.list.rolling_x));
-        CHECK(SameBits(fast.list.rolling_y, portable.list.rolling_y));
-        CHECK(SameBits(fast.list.rolling_z, portable.list.rolling_z));
-        CHECK(SameBits(fast.list.active, portable.list.active));
-        CHECK(SameBits(fast.list.bonded, portable.list.bonded));
-        CHECK(SameBits(fast.list.contribution, portable.list.contribution));
       }
     }
   }

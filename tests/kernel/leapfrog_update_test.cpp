@@ -63,9 +63,10 @@ bool SameBits(const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
 }  // namespace
 
 TEST_CASE("the particle update gives the same bits on the AVX and the portable path", "[kernel]") {
-  if (FastestSimdPath() == SimdPath::kPortable) {
-    // Both runs would take the portable path: a comparison of it with itself.
-    testing::SkipTest("no AVX path here (a CPU without AVX2 and FMA, or TRIAXCAL_SIMD=portable)");
+  if (!CpuRuns(SimdPath::kAvx)) {
+    // Both runs would take the portable path: a comparison of it with itself. (The AVX-512 path
+    // moves particles with the AVX path's code.)
+    testing::SkipTest("no AVX path here (a CPU without AVX2 and FMA)");
     return;
   }
   const int n = 4 * 25 + 3;  // whole blocks and a partial one
@@ -79,7 +80,7 @@ TEST_CASE("the particle update gives the same bits on the AVX and the portable p
     const MotionArrays a = fast.arrays(), b = portable.arrays();
     for (long first = 0; first < n; first += kMoveBlock) {
       const long count = std::min<long>(kMoveBlock, n - first);
-      const double d2_fast = MoveParticleBlock(a, m, first, count, FastestSimdPath());
+      const double d2_fast = MoveParticleBlock(a, m, first, count, SimdPath::kAvx);
       const double d2_portable = MoveParticleBlock(b, m, first, count, SimdPath::kPortable);
       CHECK(std::memcmp(&d2_fast, &d2_portable, sizeof(double)) == 0);
     }

@@ -76,6 +76,10 @@ TEST_CASE("the vector candidate scan lists the pairs of the portable one, in the
   // one the vector scan serves), plus a row of equal spheres spaced exactly 2 r + skin apart:
   // pairs right at the skin's edge, where a different rounding of the test would show. Both
   // scans evaluate the same expression in the same operations, so the lists must be equal.
+  if (!CpuRuns(SimdPath::kAvx)) {
+    testing::SkipTest("no vector scan here (a CPU without AVX2 and FMA)");
+    return;
+  }
   constexpr double kSkin = 0.2e-3, kRadius = 1e-3;
   Particles particles;
   Rng rng(11);
@@ -99,7 +103,7 @@ TEST_CASE("the vector candidate scan lists the pairs of the portable one, in the
     ContactList portable, vector;
     ContactListScratch s1, s2;
     RebuildContactList(particles, grid, kSkin, {}, threads, &portable, &s1, SimdPath::kPortable);
-    RebuildContactList(particles, grid, kSkin, {}, threads, &vector, &s2, FastestSimdPath());
+    RebuildContactList(particles, grid, kSkin, {}, threads, &vector, &s2, SimdPath::kAvx);
     INFO("threads = " << threads);
     REQUIRE(portable.size() > 2000);
     CHECK(vector.size() == portable.size());
