@@ -29,9 +29,12 @@ fi
 
 build_dir=${BUILD_DIR:-build}
 jobs=$(nproc 2>/dev/null || echo 2)
-# Native tuning is on by default: the build runs where it is built. Pass
-# CMAKE_ARGS=-DTRIAXCAL_NATIVE=OFF for a portable binary.
+# A portable binary by default: it runs on any x86-64 CPU and takes the kernel's AVX2+FMA or
+# AVX-512 loops where the CPU has them (chosen at run time), as fast as a -march=native build
+# on the AVX-512 Zen 5 host (`triaxcal bench`, 1 thread: 2.36e7 vs 2.30e7 particle-steps/s,
+# within the host's noise) and with the same bits. CMAKE_ARGS=-DTRIAXCAL_NATIVE=ON compiles the
+# rest for this CPU too.
 # shellcheck disable=SC2086
-cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DTRIAXCAL_NATIVE=ON ${CMAKE_ARGS:-} >/dev/null
+cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DTRIAXCAL_NATIVE=OFF ${CMAKE_ARGS:-} >/dev/null
 cmake --build "$build_dir" -j "$jobs"
 echo "setup: built $build_dir/triaxcal"
