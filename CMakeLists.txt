@@ -11,6 +11,9 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(TRIAXCAL_BUILD_TESTS "Build the Catch2 test suite" ON)
+# Off, the binary runs on any x86-64 CPU and still takes the kernel's AVX2+FMA loops where the CPU
+# has them (chosen at run time: kernel/core/simd_path.h); on, the rest of the code is compiled for
+# this CPU too, and the binary may not run on another. Both give the same bits.
 option(TRIAXCAL_NATIVE "Tune for this machine's CPU (-march=native); off for portable binaries" OFF)
 option(TRIAXCAL_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 
@@ -81,6 +84,22 @@ target_include_directories(triaxcal_calibrate PRIVATE ${PROJECT_BINARY_DIR}/gene
 add_executable(triaxcal calibrate/main.cpp)
 target_link_libraries(triaxcal PRIVATE triaxcal_calibrate)
 
+# Installation: `cmake --install build --prefix DIR` -----------------------------------
+# The command, the plotting and report scripts, the example jobs (job files only, not the
+# results committed beside them) and the data the jobs name by relative paths
+# (../../data/lab/..., so data/ sits beside experiments/ as in the source tree), and the README.
+include(GNUInstallDirs)
+install(TARGETS triaxcal RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+set(TRIAXCAL_SHARE_DIR ${CMAKE_INSTALL_DATADIR}/triaxcal)
+install(FILES scripts/report.py scripts/reproduce_paper.py
+        DESTINATION ${TRIAXCAL_SHARE_DIR}/scripts)
+install(DIRECTORY scripts/plot/ DESTINATION ${TRIAXCAL_SHARE_DIR}/scripts/plot
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+install(DIRECTORY experiments/ DESTINATION ${TRIAXCAL_SHARE_DIR}/experiments
+        FILES_MATCHING PATTERN "*.json" PATTERN "results" EXCLUDE)
+install(DIRECTORY data/ DESTINATION ${TRIAXCAL_SHARE_DIR}/data)
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
 # Tests ---------------------------------------------------------------------------
 if(TRIAXCAL_BUILD_TESTS)
   find_package(Catch2 2 REQUIRED)
@@ -97,7 +116,7 @@ if(TRIAXCAL_BUILD_TESTS)
   # (spinning) then lets a thread spin on a core that the thread it waits for needs: two 2-thread
   # kernel tests side by side on 2 cores took 259 s each in CI instead of 13-30 s (measured:
   # three such pairs 106 s spinning, 7.5 s with PASSIVE). Results do not depend on it.
-  # A test that cannot test anything on this build (the AVX comparisons on a portable build)
+  # A test that cannot test anything here (the AVX comparisons on a CPU without AVX2 and FMA)
   # prints TRIAXCAL_TEST_SKIPPED (tests/kernel/test_helpers.h) and ctest reports it skipped.
   catch_discover_tests(triaxcal_tests PROPERTIES ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE"
                        SKIP_REGULAR_EXPRESSION "TRIAXCAL_TEST_SKIPPED:")

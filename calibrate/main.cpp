@@ -13,6 +13,7 @@
 #include "calibrate/commands/commands.h"
 #include "calibrate/output/build_info.h"
 #include "kernel/core/error.h"
+#include "kernel/core/simd_path.h"
 
 namespace {
 
@@ -58,7 +59,9 @@ int main(int argc, char** argv) {
   app.footer(
       "`triaxcal help <command>` or `triaxcal <command> --help`: the command's options.\n"
       "exit codes: 0 done; 1 a run finished but failed; 2 bad input; 130, 143, 129 stopped by\n"
-      "Ctrl-C, SIGTERM, SIGHUP (the resumable commands continue when run again).");
+      "Ctrl-C, SIGTERM, SIGHUP (the resumable commands continue when run again).\n"
+      "environment: TRIAXCAL_SIMD=portable|avx2-fma|avx512 the kernel's loops for that\n"
+      "instruction set (default auto: the fastest this CPU has; the same results).");
   // One subcommand per call: an argument after it that names another one (a job folder called
   // "run") is then its argument, not a second command.
   app.require_subcommand(0, 1);
@@ -117,6 +120,8 @@ int main(int argc, char** argv) {
     if (!command->parsed()) continue;
     const std::string name = command->get_name();
     try {
+      // Reads TRIAXCAL_SIMD now, so that a bad value fails before any work, not inside a run.
+      triaxcal::kernel::FastestSimdPath();
       return action();
     } catch (const triaxcal::ConfigError& e) {
       std::fprintf(stderr, "triaxcal %s: %s\n", name.c_str(), e.what());
