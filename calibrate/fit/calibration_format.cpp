@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "calibrate/io/checksum.h"
+
 namespace triaxcal::calibrate::format {
 
 namespace fs = std::filesystem;
@@ -15,13 +17,7 @@ double SecondsSince(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
 
-std::string Hex(double value) {
-  std::uint64_t bits = 0;
-  std::memcpy(&bits, &value, sizeof bits);
-  char text[17];
-  std::snprintf(text, sizeof text, "%016" PRIx64, bits);
-  return text;
-}
+std::string Hex(double value) { return DoubleBitsHex(value); }
 
 std::string Short(double value) {
   char text[32];

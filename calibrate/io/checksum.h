@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <string>
 
 namespace triaxcal::calibrate {
@@ -18,6 +19,16 @@ inline std::string Fnv1a64Hex(const std::string& text) {
   }
   char out[20];
   std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(hash));
+  return out;
+}
+
+// A double's 64 bits as 16 lower-case hex digits: how journals, packing keys and fingerprints
+// compare numbers, bit for bit (decimal text would round).
+inline std::string DoubleBitsHex(double value) {
+  std::uint64_t bits = 0;
+  std::memcpy(&bits, &value, sizeof bits);
+  char out[20];
+  std::snprintf(out, sizeof out, "%016llx", static_cast<unsigned long long>(bits));
   return out;
 }
 

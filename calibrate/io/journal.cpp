@@ -30,14 +30,6 @@ constexpr char kHeaderStart[] = "{\"format\":\"triaxcal-journal\"";
                           "journal '" + path + "': " + std::string(what));
 }
 
-std::string BitsToHex(double value) {
-  std::uint64_t bits = 0;
-  std::memcpy(&bits, &value, sizeof bits);
-  char text[17];
-  std::snprintf(text, sizeof text, "%016" PRIx64, bits);
-  return text;
-}
-
 std::uint64_t Bits(double value) {
   std::uint64_t bits = 0;
   std::memcpy(&bits, &value, sizeof bits);
@@ -115,10 +107,10 @@ std::string RecordLine(const JournalRecord& record) {
   line["index"] = record.index;
   line["x"] = record.x;  // Readable copy; non-finite values become null.
   nlohmann::json x_bits = nlohmann::json::array();
-  for (double value : record.x) x_bits.push_back(BitsToHex(value));
+  for (double value : record.x) x_bits.push_back(DoubleBitsHex(value));
   line["x_bits"] = std::move(x_bits);
   line["value"] = record.value;
-  line["value_bits"] = BitsToHex(record.value);
+  line["value_bits"] = DoubleBitsHex(record.value);
   line["status"] = record.status;
   line["wall_time_s"] = record.wall_time_s;
   line["payload"] = record.payload;

@@ -51,6 +51,17 @@ void WriteAndSync(const std::string& path, const std::string& contents) {
 
 }  // namespace
 
+std::string CsvTextCell(const std::string& text) {
+  std::string flat = text;
+  for (char& c : flat) {
+    if (c == '\n' || c == '\r') c = ' ';
+  }
+  if (flat.find_first_of(",\"") == std::string::npos) return flat;
+  std::string out = "\"";
+  for (const char c : flat) out += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return out + "\"";
+}
+
 void WriteFilesAtomically(const std::vector<OutputFile>& files) {
   std::vector<std::string> temporaries;
   auto remove_temporaries = [&]() {

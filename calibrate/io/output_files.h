@@ -8,6 +8,10 @@
 
 namespace triaxcal::calibrate {
 
+// A CSV cell of free text (RFC 4180): line breaks flattened to spaces, quoted when it holds a
+// comma or a quote, quotes doubled.
+std::string CsvTextCell(const std::string& text);
+
 struct OutputFile {
   std::string path;
   std::string contents;

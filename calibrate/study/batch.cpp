@@ -20,6 +20,7 @@
 
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/input_file.h"
+#include "calibrate/io/output_files.h"
 #include "calibrate/job/config.h"
 #include "calibrate/output/build_info.h"
 #include "calibrate/output/run_outputs.h"
@@ -102,17 +103,6 @@ std::string StatusOfExit(int code) {
 // Finished jobs, whose outputs are complete: a rerun would give the same.
 bool IsFinished(const std::string& status) {
   return status == "completed" || status == "runs_failed";
-}
-
-std::string TextCell(const std::string& text) {
-  std::string flat = text;
-  for (char& c : flat) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  if (flat.find_first_of(",\"") == std::string::npos) return flat;
-  std::string out = "\"";
-  for (const char c : flat) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 // What went wrong, from this attempt's part of the log (after byte `offset`): the last line a
@@ -433,11 +423,11 @@ std::string BatchSummaryCsv(const std::vector<BatchJobOutcome>& outcomes) {
     const BatchJobOutcome& o = outcomes[i];
     char seconds[32];
     std::snprintf(seconds, sizeof seconds, "%.3f", o.wall_time_s);
-    out += std::to_string(i) + "," + TextCell(o.name) + "," + BatchJobKindName(o.kind) + "," +
-           TextCell(o.job_path) + "," + o.status + "," +
+    out += std::to_string(i) + "," + CsvTextCell(o.name) + "," + BatchJobKindName(o.kind) + "," +
+           CsvTextCell(o.job_path) + "," + o.status + "," +
            (o.exit_code >= 0 ? std::to_string(o.exit_code) : std::string()) + "," + seconds + "," +
-           (o.from_previous_batch ? "true" : "false") + "," + TextCell(o.out_dir) + "," +
-           TextCell(o.message) + "\n";
+           (o.from_previous_batch ? "true" : "false") + "," + CsvTextCell(o.out_dir) + "," +
+           CsvTextCell(o.message) + "\n";
   }
   return out;
 }

@@ -22,6 +22,7 @@
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/input_file.h"
 #include "calibrate/io/journal.h"
+#include "calibrate/io/output_files.h"
 #include "calibrate/output/build_info.h"
 #include "calibrate/output/fields_output.h"
 #include "calibrate/output/run_outputs.h"
@@ -106,18 +107,6 @@ std::string Cell(double value) {
   char text[40];
   std::snprintf(text, sizeof text, "%.10g", value);
   return text;
-}
-
-// A CSV cell of free text: quoted when it holds a comma, quote or line break (RFC 4180).
-std::string TextCell(const std::string& text) {
-  std::string flat = text;
-  for (char& c : flat) {
-    if (c == '\n' || c == '\r') c = ' ';
-  }
-  if (flat.find_first_of(",\"") == std::string::npos) return flat;
-  std::string out = "\"";
-  for (const char c : flat) out += c == '"' ? std::string("\"\"") : std::string(1, c);
-  return out + "\"";
 }
 
 std::string ReadText(const std::string& path, const std::string& what) {
@@ -491,7 +480,7 @@ std::string TableCsv(const SweepPlan& plan, const Journal& journal) {
     }
     const std::string status = record->payload["status"].get<std::string>();
     out += "," + status + ",";
-    if (status != "completed") out += TextCell(record->payload["message"].get<std::string>());
+    if (status != "completed") out += CsvTextCell(record->payload["message"].get<std::string>());
     out += "\n";
   }
   return out;

@@ -2,8 +2,11 @@
 // time are outcomes (a status in a result), not exceptions.
 #pragma once
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <iomanip>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -29,10 +32,26 @@ inline std::string FormatValue(double value) {
 // the quantity means (a porosity to 1e-4, a clearance to 0.01 mm), not the 10 digits that echo a
 // user's input back exactly.
 inline std::string FormatMeasured(double value, int significant = 4) {
+  const double magnitude = std::fabs(value);
   std::ostringstream out;
-  out.precision(significant);
-  out << value;
-  return out.str();
+  if (value == 0.0 || !std::isfinite(value) || magnitude < 1e-3 || magnitude >= 1e9) {
+    out.precision(significant);
+    out << value;
+    return out.str();
+  }
+  // Fixed notation (60000 N/m, not 6e+04), rounded to `significant` digits, trailing zeros cut.
+  const int exponent = static_cast<int>(std::floor(std::log10(magnitude)));
+  const int decimals = std::max(0, significant - 1 - exponent);
+  // Above 10^significant the digits beyond the significant ones are rounded to zeros.
+  const double unit = std::pow(10.0, std::max(0, exponent + 1 - significant));
+  out << std::fixed << std::setprecision(decimals)
+      << (decimals > 0 ? value : std::round(value / unit) * unit);
+  std::string text = out.str();
+  if (text.find('.') != std::string::npos) {
+    text.erase(text.find_last_not_of('0') + 1);
+    if (text.back() == '.') text.pop_back();
+  }
+  return text;
 }
 
 inline void RequirePositive(const std::string& key, double value) {

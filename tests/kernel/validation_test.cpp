@@ -40,3 +40,16 @@ TEST_CASE("bad contact and particle parameters are refused by name, value and ra
   bad.linear.shear_stiffness = 0;
   CHECK_THROWS_AS((Engine{EngineOptions(), bad}), ConfigError);
 }
+
+TEST_CASE("measured quantities print to their significant digits, in fixed notation",
+          "[kernel][validation]") {
+  CHECK(FormatMeasured(60000.0) == "60000");  // not 6e+04
+  CHECK(FormatMeasured(1234567.0) == "1235000");
+  CHECK(FormatMeasured(212.7423486) == "212.7");
+  CHECK(FormatMeasured(0.43305, 5) == "0.43305");
+  CHECK(FormatMeasured(0.4, 5) == "0.4");  // no trailing zeros
+  CHECK(FormatMeasured(1.902409446, 3) == "1.9");
+  CHECK(FormatMeasured(-0.5) == "-0.5");
+  CHECK(FormatMeasured(0.0) == "0");
+  CHECK(FormatMeasured(2.5e-5, 3) == "2.5e-05");  // below 1e-3: exponent notation
+}
