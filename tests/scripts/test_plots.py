@@ -275,8 +275,9 @@ ACCEPTS = {
     "contact_laws": {"sweep"}, "calibration": {"calibration", "predict"},
     "report": {"run", "sweep", "calibration", "predict"}, "reproduce_paper": {"batch"},
 }
-# Command-line scripts that draw nothing: not part of the matrix.
-NOT_PLOTTING = {"convert_lab_data"}
+# Command-line scripts that draw nothing: not part of the matrix (model_limits writes tables and
+# has its own test, tests/scripts/test_model_limits.py).
+NOT_PLOTTING = {"convert_lab_data", "model_limits"}
 
 
 def command_scripts():
