@@ -39,6 +39,7 @@ miss at the scale of the lab data's own scatter.
 """
 
 import argparse
+import csv
 import math
 import os
 import sys
@@ -322,16 +323,11 @@ def write_markdown(path, rows, trends, folders, curves_missing):
 
 
 def write_csv(path, rows):
-    text = ",".join(COLUMNS) + "\n"
-    for r in rows:
-        cells = []
-        for c in COLUMNS:
-            value = r[c]
-            cell = fmt(value, 6) if not isinstance(value, str) else value
-            cells.append('"%s"' % cell.replace('"', "'") if ("," in cell or ";" in cell) else cell)
-        text += ",".join(cells) + "\n"
-    with open(path + ".tmp", "w") as f:
-        f.write(text)
+    with open(path + ".tmp", "w", newline="") as f:
+        writer = csv.writer(f, lineterminator="\n")
+        writer.writerow(COLUMNS)
+        for r in rows:
+            writer.writerow([r[c] if isinstance(r[c], str) else fmt(r[c], 6) for c in COLUMNS])
     os.replace(path + ".tmp", path)
 
 

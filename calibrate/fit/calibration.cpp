@@ -370,14 +370,12 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   const int left = std::max(0, budget.Total() - (index + 1));
   std::string where = phase_ + "; search budget " + std::to_string(budget.search);
   if (budget.Added() > 0) where += ", up to " + std::to_string(budget.Added()) + " more after it";
-  char elapsed[32];
-  std::snprintf(elapsed, sizeof elapsed, "%.1f s", seconds);
   Log("evaluation " + std::to_string(index) + " (" + where + "): " +
       (failures.empty() ? "objective " + Short(outcome.value)
                         : "FAILED, penalty " + Short(outcome.value) + " (" +
                               failures[0].get<std::string>() + ")") +
       ", best " + (std::isfinite(best) ? Short(best) : std::string("-")) + "  " +
-      ParameterText(values) + "  [" + elapsed + "; at most " +
+      ParameterText(values) + "  [" + format::SecondsText(seconds) + "; at most " +
       DurationText(left * computed_seconds_ / computed_) + " left]");
   // Journaled next (JournaledObjective), so told now: what a resume is told of this record.
   if (options_.on_record) options_.on_record(outcome.payload);
@@ -948,38 +946,6 @@ std::string AddedEvaluationsText(const EvaluationBudgetParts& parts) {
             " (a local search and its finite differences)";
   }
   add(parts.truth, "run of the true parameters");
-  return text;
-}
-
-std::string ProgressValue(double value) {
-  char text[32];
-  const double magnitude = std::fabs(value);
-  if (value == 0.0 || !std::isfinite(value)) {
-    std::snprintf(text, sizeof text, "%g", value);
-  } else if (magnitude < 1e-3 || magnitude >= 1e7) {
-    std::snprintf(text, sizeof text, "%.3e", value);
-  } else {
-    // Digits after the point for 4 significant ones; above 1000 the value rounded to them.
-    const int exponent = static_cast<int>(std::floor(std::log10(magnitude)));
-    if (exponent >= 3) {
-      const double unit = std::pow(10.0, exponent - 3);
-      std::snprintf(text, sizeof text, "%.0f", std::round(value / unit) * unit);
-    } else {
-      std::snprintf(text, sizeof text, "%.*f", 3 - exponent, value);
-    }
-  }
-  return text;
-}
-
-std::string DurationText(double seconds) {
-  char text[32];
-  if (seconds < 120.0) {
-    std::snprintf(text, sizeof text, "%.0f s", seconds);
-  } else if (seconds < 7200.0) {
-    std::snprintf(text, sizeof text, "%.0f min", seconds / 60.0);
-  } else {
-    std::snprintf(text, sizeof text, "%.1f h", seconds / 3600.0);
-  }
   return text;
 }
 

@@ -39,6 +39,7 @@
 #include <vector>
 
 #include "calibrate/fit/calibration_config.h"
+#include "calibrate/fit/calibration_format.h"
 #include "calibrate/fit/identifiability.h"
 #include "calibrate/fit/objective.h"
 #include "calibrate/fit/optimizer.h"
@@ -139,13 +140,6 @@ int EvaluationBudget(const CalibrationJob& job);
 // each (a local search and its finite differences), 1 run of the true parameters" ("" when
 // nothing).
 std::string AddedEvaluationsText(const EvaluationBudgetParts& parts);
-
-// A parameter value for a progress line: 4 significant digits, without an exponent between
-// 0.001 and 10^7 ("0.5123", "20000", "1.235e+08").
-std::string ProgressValue(double value);
-
-// A duration for a progress line: "40 s", "12 min", "3.4 h".
-std::string DurationText(double seconds);
 
 // Runs steps 1-5 of the file comment. Throws ConfigError for a bad reference or a journal of
 // another job, CalibrationInterrupted when stopped mid-evaluation (the optimiser's own stop

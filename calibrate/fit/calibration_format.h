@@ -1,6 +1,7 @@
 // How the calibration writes numbers and makes folders, shared by its loop, its simulator and its
 // synthetic references: bit-exact hexadecimal for journals and packing keys (a resumed job must
-// compare the very same doubles), 6 significant digits for logs and notes.
+// compare the very same doubles), 6 significant digits for logs and notes, and the rounded
+// values and durations of progress lines.
 #pragma once
 
 #include <chrono>
@@ -23,4 +24,18 @@ std::string Short(double value);
 // Creates `folder` and its parents if missing; throws std::runtime_error naming it otherwise.
 void CreateFolder(const std::filesystem::path& folder);
 
+// Seconds for a progress line, to 0.1 s: "12.3 s".
+std::string SecondsText(double seconds);
+
 }  // namespace triaxcal::calibrate::format
+
+namespace triaxcal::calibrate {
+
+// A parameter value for a progress line: 4 significant digits, without an exponent between
+// 0.001 and 10^7 ("0.5123", "20000", "1.235e+08").
+std::string ProgressValue(double value);
+
+// A duration for a progress line: "40 s", "12 min", "3.4 h".
+std::string DurationText(double seconds);
+
+}  // namespace triaxcal::calibrate

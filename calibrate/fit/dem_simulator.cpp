@@ -11,7 +11,6 @@
 #include <system_error>
 #include <utility>
 
-#include "calibrate/fit/calibration.h"
 #include "calibrate/fit/calibration_format.h"
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/output_files.h"
@@ -155,14 +154,12 @@ DemSimulator::StartOrFailure DemSimulator::PrepareStart(const std::string& name,
     const std::size_t spheres = entry.start.compaction_start
                                     ? entry.start.compaction_start->radii.size()
                                     : prepared.packing.radii.size();
-    char seconds[32];
-    std::snprintf(seconds, sizeof seconds, "%.1f s", SecondsSince(start));
     log("start " + name + ": " + std::to_string(spheres) +
         " spheres; at the approach contacts preparation friction " +
         ProgressValue(closest->friction) + " gave porosity " + ProgressValue(closest->porosity) +
         " (target " + ProgressValue(o.sample.porosity) + "), model shift " +
         ProgressValue(entry.start.porosity_shift) + "; " + std::to_string(steps) + " steps, " +
-        seconds);
+        format::SecondsText(SecondsSince(start)));
   }
   return entry;
 }
