@@ -53,6 +53,14 @@ find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(NLopt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)  # the command line (libcli11-dev, header-only)
+# MPI (Debian's libopenmpi-dev) spreads a calibration's, a sweep's and a batch's runs over the
+# ranks of `mpirun -np N triaxcal ...` (calibrate/distributed/). Optional: without it, or started
+# without mpirun, the same binary runs as one process.
+option(TRIAXCAL_MPI "Build with MPI when it is found" ON)
+if(TRIAXCAL_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)  # MPI's C interface from C++, not the deprecated C++ bindings
+  find_package(MPI COMPONENTS CXX)
+endif()
 
 # The DEM kernel: knows nothing of calibration, JSON or NLopt --------------------
 file(GLOB_RECURSE TRIAXCAL_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/kernel/*.cpp)
@@ -80,6 +88,13 @@ target_link_libraries(triaxcal_calibrate PUBLIC triaxcal_kernel nlohmann_json::n
 configure_file(${PROJECT_SOURCE_DIR}/calibrate/output/build_config.h.in
                ${PROJECT_BINARY_DIR}/generated/calibrate/output/build_config.h @ONLY)
 target_include_directories(triaxcal_calibrate PRIVATE ${PROJECT_BINARY_DIR}/generated)
+if(TRIAXCAL_MPI AND MPI_CXX_FOUND)
+  target_link_libraries(triaxcal_calibrate PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(triaxcal_calibrate PRIVATE TRIAXCAL_HAVE_MPI)
+  message(STATUS "triaxcal: MPI ${MPI_CXX_VERSION} (mpirun -np N triaxcal ...)")
+else()
+  message(STATUS "triaxcal: without MPI (one process per job)")
+endif()
 
 add_executable(triaxcal calibrate/main.cpp)
 target_link_libraries(triaxcal PRIVATE triaxcal_calibrate)
@@ -134,6 +149,13 @@ if(TRIAXCAL_BUILD_TESTS)
   add_test(NAME model_limits_script
            COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_model_limits.py)
   set_tests_properties(model_limits_script PROPERTIES TIMEOUT 120 LABELS scripts)
+  # `mpirun -np 2` and `-np 3` against one process on tiny jobs (calibration, sweep, batch), a
+  # rank killed mid-calibration and the resume (~2-3 min on 2 cores); skipped without MPI.
+  add_test(NAME mpi_same_answers
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_mpi.py
+                   $<TARGET_FILE:triaxcal>)
+  set_tests_properties(mpi_same_answers PROPERTIES TIMEOUT 900 LABELS scripts
+                       SKIP_REGULAR_EXPRESSION "TRIAXCAL_TEST_SKIPPED:")
   # A thousand generated bad job, sweep, calibration (with lab files) and batch files, each
   # checked for exit 2, a message naming the key and nothing written (~10 s on 2 cores).
   add_test(NAME fuzz_bad_inputs

@@ -4,13 +4,19 @@
 //   exit 0: success; 1: a run finished but failed (physics/servo); 2: bad input (a bad command
 //   line, or ConfigError); 130 / 143 / 129: stopped by Ctrl-C / SIGTERM / SIGHUP (run, sweep,
 //   calibrate, predict, batch).
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
+#include <chrono>
 #include <cstdio>
 #include <exception>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "calibrate/commands/commands.h"
+#include "calibrate/distributed/ranks.h"
 #include "calibrate/output/build_info.h"
 #include "kernel/core/error.h"
 #include "kernel/core/simd_path.h"
@@ -50,7 +56,49 @@ std::string TopLevelHelp(const CLI::App& app) {
 
 }  // namespace
 
+// The ranks of an MPI job other than 0 say nothing (rank 0 prints the job's progress and
+// results) unless they fail alone: their own error goes to the stderr they were started with.
+int g_rank_stderr = -1;
+
+void SilenceRanksButRoot() {
+  if (triaxcal::calibrate::distributed::IsRoot()) return;
+  std::fflush(stdout);
+  std::fflush(stderr);
+  g_rank_stderr = ::dup(STDERR_FILENO);
+  const int null = ::open("/dev/null", O_WRONLY | O_CLOEXEC);
+  if (null < 0) return;
+  ::dup2(null, STDOUT_FILENO);
+  ::dup2(null, STDERR_FILENO);
+  ::close(null);
+}
+
+// A command's failure in an MPI job ends every rank (a rank left waiting for the others would
+// hang). Every rank usually fails alike (a bad job file): rank 0 reports it and ends the job; the
+// others wait a moment, so that only a failure of their own is printed, with their rank.
+[[noreturn]] void EndJobWith(int exit_code, const std::string& message) {
+  namespace distributed = triaxcal::calibrate::distributed;
+  if (distributed::IsRoot()) {
+    std::fputs(message.c_str(), stderr);
+    std::fflush(stderr);
+  } else {
+    std::this_thread::sleep_for(std::chrono::seconds(2));
+    const std::string line = "rank " + std::to_string(distributed::Rank()) + ": " + message;
+    if (g_rank_stderr >= 0 && ::write(g_rank_stderr, line.data(), line.size()) < 0) {
+      // nothing more to do: the job ends below either way
+    }
+  }
+  distributed::AbortJob(exit_code);
+}
+
+int Fail(int exit_code, const std::string& message) {
+  if (triaxcal::calibrate::distributed::Distributed()) EndJobWith(exit_code, message);
+  std::fputs(message.c_str(), stderr);
+  return exit_code;
+}
+
 int main(int argc, char** argv) {
+  triaxcal::calibrate::distributed::Session mpi(&argc, &argv);
+  SilenceRanksButRoot();
   CLI::App app(
       "triaxcal: DEM triaxial tests, sweeps and calibration of micro-parameters to lab "
       "curves",
@@ -124,11 +172,9 @@ int main(int argc, char** argv) {
       triaxcal::kernel::FastestSimdPath();
       return action();
     } catch (const triaxcal::ConfigError& e) {
-      std::fprintf(stderr, "triaxcal %s: %s\n", name.c_str(), e.what());
-      return kExitBadInput;
+      return Fail(kExitBadInput, "triaxcal " + name + ": " + e.what() + "\n");
     } catch (const std::exception& e) {
-      std::fprintf(stderr, "triaxcal %s: error: %s\n", name.c_str(), e.what());
-      return 1;
+      return Fail(1, "triaxcal " + name + ": error: " + e.what() + "\n");
     }
   }
   // Options alone (no command, no --help or --version): nothing to do.

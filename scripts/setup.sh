@@ -9,6 +9,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(build-essential cmake libeigen3-dev libnlopt-cxx-dev nlohmann-json3-dev libcli11-dev
+          libopenmpi-dev openmpi-bin
           catch2 libomp-dev python3 python3-matplotlib)
 missing=()
 for p in "${packages[@]}"; do

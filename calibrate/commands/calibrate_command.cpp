@@ -27,6 +27,7 @@
 
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
+#include "calibrate/distributed/ranks.h"
 #include "calibrate/evaluation.h"
 #include "calibrate/fit/calibration.h"
 #include "calibrate/fit/calibration_config.h"
@@ -174,6 +175,7 @@ CommandAction DeclareCalibrateCommand(CLI::App* app) {
     std::string job_path, out;
     int threads = 0;  // 0: all cores
     bool quiet = false;
+    double run_timeout_s = 0.0;  // 0: none
   };
   auto arguments = std::make_shared<Arguments>();
   DescribeCommand(app, "fit DEM micro-parameters to lab (or synthetic twin) curves (resumable)",
@@ -187,11 +189,12 @@ CommandAction DeclareCalibrateCommand(CLI::App* app) {
                "journal.jsonl)");
   AddThreadsOption(app, &arguments->threads, "cores to use, 1 to 1024 (default: all)");
   AddQuietFlag(app, &arguments->quiet, "no progress lines");
+  AddRunTimeoutOption(app, &arguments->run_timeout_s);
   return [arguments] {
     // Everything that can be refused, refused before anything is written.
     const CalibrationJob job = LoadCalibrationJob(arguments->job_path);
     return CalibrateInto("calibrate", job, arguments->job_path, arguments->out, arguments->threads,
-                         arguments->quiet);
+                         arguments->quiet, arguments->run_timeout_s);
   };
 }
 
@@ -200,9 +203,11 @@ int RunCalibrateCommand(const std::vector<std::string>& args) {
 }
 
 int CalibrateInto(const std::string& command, const CalibrationJob& job,
-                  const std::string& job_label, const std::string& out, int threads, bool quiet) {
+                  const std::string& job_label, const std::string& out, int threads, bool quiet,
+                  double run_timeout_s) {
   // 1. The output folder: new, empty or this job's (a resume), refused before anything is written.
   const bool resume = CheckOutputDirectory(command, out, job);
+  distributed::Barrier();  // every rank has looked at --out before rank 0 writes into it
   std::error_code error;
   fs::create_directories(out, error);
   if (error) throw ConfigError(command + " --out " + out + ": cannot create: " + error.message());
@@ -218,6 +223,7 @@ int CalibrateInto(const std::string& command, const CalibrationJob& job,
   sim.batch.threads_per_run = job.evaluation.threads_per_run > 0
                                   ? job.evaluation.threads_per_run
                                   : std::max(1, cores / sim.batch.workers);
+  sim.batch.run_timeout_s = run_timeout_s;
   sim.packing_folder = (fs::path(out) / "packings").string();
   sim.keep_going = [] { return !InterruptGuard::StopRequested(); };
   const auto start = std::chrono::steady_clock::now();

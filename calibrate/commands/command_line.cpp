@@ -57,6 +57,15 @@ CLI::Option* AddQuietFlag(CLI::App* app, bool* quiet, const std::string& descrip
   return app->add_flag("--quiet", *quiet, description);
 }
 
+CLI::Option* AddRunTimeoutOption(CLI::App* app, double* seconds) {
+  return app
+      ->add_option("--run-timeout", *seconds,
+                   "stop a triaxial run still going after SECONDS and count it as failed\n"
+                   "(status timed_out; default: no limit)")
+      ->type_name("SECONDS")
+      ->check(CLI::PositiveNumber);
+}
+
 CLI::Option* AddRepeatedOption(CLI::App* app, const std::string& name,
                                std::vector<std::string>* values, const std::string& description) {
   // One value per occurrence: without it a vector option also takes the arguments after its

@@ -31,6 +31,8 @@ CLI::Validator IntegerIn(long lo, long hi);
 CLI::Option* AddOutOption(CLI::App* app, std::string* out, const std::string& description);
 CLI::Option* AddThreadsOption(CLI::App* app, int* threads, const std::string& description);
 CLI::Option* AddQuietFlag(CLI::App* app, bool* quiet, const std::string& description);
+// --run-timeout SECONDS (> 0): BatchOptions::run_timeout_s, the limit on one triaxial run.
+CLI::Option* AddRunTimeoutOption(CLI::App* app, double* seconds);
 
 // An option that may be given once or more, each time with one value, all kept in order
 // (import-lab's --map and --note).

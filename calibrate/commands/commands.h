@@ -35,9 +35,11 @@ int RunCalibrateCommand(const std::vector<std::string>& args);
 // What `calibrate` does with its parsed job, for it and `predict`: refuses an --out that is not
 // empty and holds no journal of this job, writes resolved.json, runs (or resumes) the
 // calibration and writes its outputs. `command` names the subcommand in messages, `job_label`
-// the job in the first log line. Returns the exit code.
+// the job in the first log line; `run_timeout_s` (0: none) limits each triaxial run
+// (BatchOptions::run_timeout_s). Returns the exit code.
 int CalibrateInto(const std::string& command, const CalibrationJob& job,
-                  const std::string& job_label, const std::string& out, int threads, bool quiet);
+                  const std::string& job_label, const std::string& out, int threads, bool quiet,
+                  double run_timeout_s = 0.0);
 
 // `triaxcal predict <calibration-dir> <lab test .json>... --out <dir> [--density NAME]
 // [--threads N] [--quiet]`: the calibrated parameters run on other lab tests

@@ -23,6 +23,7 @@
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "calibrate/commands/run_progress.h"
+#include "calibrate/distributed/ranks.h"
 #include "calibrate/job/config.h"
 #include "calibrate/output/fields_output.h"
 #include "calibrate/output/packing_output.h"
@@ -125,6 +126,7 @@ int Run(const RunArguments& arguments) {
   }
   CheckOutputDirectory(out);
   const bool created_out = !std::filesystem::exists(out);
+  distributed::Barrier();  // every rank has looked at --out before rank 0 writes into it
   std::error_code error;
   std::filesystem::create_directories(out, error);
   if (error) throw ConfigError("run --out " + out + ": cannot create: " + error.message());

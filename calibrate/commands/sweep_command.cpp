@@ -98,6 +98,7 @@ CommandAction DeclareSweepCommand(CLI::App* app) {
   AddThreadsOption(app, &arguments->batch.threads_per_run,
                    "threads per point, 1 to 1024 (default: from the cores)");
   AddQuietFlag(app, &arguments->quiet, "no progress lines");
+  AddRunTimeoutOption(app, &arguments->batch.run_timeout_s);
   return [arguments] { return Run(*arguments); };
 }
 

@@ -11,6 +11,11 @@
 #include <system_error>
 #include <utility>
 
+#include "calibrate/distributed/byte_archive.h"
+#include "calibrate/distributed/output_role.h"
+#include "calibrate/distributed/ranks.h"
+#include "calibrate/distributed/result_codec.h"
+#include "calibrate/distributed/task_distribution.h"
 #include "calibrate/fit/calibration_format.h"
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/output_files.h"
@@ -60,6 +65,26 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
   key["preparation"] = "candidate_contacts_from_shared_start";
   return job.conditions[condition].name + "_seed" + std::to_string(o.sample.seed) + "_" +
          Fnv1a64Hex(key.dump()) + ".packing";
+}
+
+}  // namespace
+
+namespace {
+
+// How a shared start's preparation ended, for the ranks of an MPI job that did not prepare it
+// (a start made is read from the files its rank wrote: StartFor).
+std::string EncodeStartOutcome(const DemSimulator::StartOrFailure& entry) {
+  distributed::ByteWriter w;
+  w(entry.status, entry.message);
+  return w.Take();
+}
+
+DemSimulator::StartOrFailure DecodeStartOutcome(const std::string& bytes) {
+  DemSimulator::StartOrFailure entry;
+  distributed::ByteReader r(bytes);
+  r(entry.status, entry.message);
+  r.ExpectEnd();
+  return entry;
 }
 
 }  // namespace
@@ -137,7 +162,7 @@ DemSimulator::StartOrFailure DemSimulator::PrepareStart(const std::string& name,
       kernel::PreparationPorosityModel(o.sample.method, closest->friction, o.confining_stress,
                                        o.sample.approach_normal_stiffness, mean_diameter);
   // The start first: a shift file on disk says both are there.
-  if (entry.start.compaction_start) {
+  if (entry.start.compaction_start && distributed::ThisThreadWritesOutputs()) {
     kernel::SavePacking(StartPath(path), *entry.start.compaction_start);
   }
   WriteFilesAtomically(
@@ -164,11 +189,12 @@ DemSimulator::StartOrFailure DemSimulator::PrepareStart(const std::string& name,
   return entry;
 }
 
-void DemSimulator::PrepareMissingStarts(const std::vector<kernel::TriaxialOptions>& conditions) {
+void DemSimulator::PrepareMissingStarts(const std::vector<kernel::TriaxialOptions>& conditions,
+                                        const std::vector<std::size_t>& condition_of) {
   std::vector<std::string> names, paths;
   std::vector<const kernel::TriaxialOptions*> options;
   for (std::size_t c = 0; c < conditions.size(); ++c) {
-    const std::string name = PackingKey(*job_, conditions[c], c);
+    const std::string name = PackingKey(*job_, conditions[c], condition_of[c]);
     const fs::path path = fs::path(options_.packing_folder) / name;
     // Conditions differing only in drainage share a start: prepare it once.
     if (starts_.count(name) != 0 || fs::exists(ShiftPath(path.string())) ||
@@ -194,12 +220,30 @@ void DemSimulator::PrepareMissingStarts(const std::vector<kernel::TriaxialOption
     };
   }
   std::vector<StartOrFailure> prepared(names.size());
-  ForEachConcurrently(names.size(), workers, [&](std::size_t k) {
-    prepared[k] = PrepareStart(names[k], paths[k], *options[k], threads, log);
-  });
+  if (distributed::Distributed()) {
+    // Over the ranks of an MPI job: the rank that prepares a start writes its files, and tells
+    // the others how it ended.
+    distributed::DistributeTasks(
+        names.size(), workers,
+        [&](std::size_t k) {
+          return EncodeStartOutcome(PrepareStart(names[k], paths[k], *options[k], threads, log));
+        },
+        [&](std::size_t k, const std::string& bytes) { prepared[k] = DecodeStartOutcome(bytes); },
+        nullptr, {});
+  } else {
+    ForEachConcurrently(names.size(), workers, [&](std::size_t k) {
+      prepared[k] = PrepareStart(names[k], paths[k], *options[k], threads, log);
+    });
+  }
   for (std::size_t k = 0; k < names.size(); ++k) {
-    // A stop is not a property of the start: it is prepared again on resume.
-    if (prepared[k].status != kernel::TriaxialStatus::kStopped) starts_[names[k]] = prepared[k];
+    // A stop is not a property of the start: it is prepared again on resume. A start made is
+    // read back from its files (StartFor), as a resumed job reads it: the files do not keep the
+    // compaction start's shear springs, so the copy in memory sheared other bits than a resumed
+    // job (a killed and resumed twin then took another path from its first new evaluation).
+    if (prepared[k].status != kernel::TriaxialStatus::kStopped &&
+        prepared[k].status != kernel::TriaxialStatus::kCompleted) {
+      starts_[names[k]] = prepared[k];
+    }
   }
 }
 
@@ -230,25 +274,40 @@ DemSimulator::StartOrFailure DemSimulator::StartFor(std::size_t condition,
 std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<double>& values,
                                                          double bond_shear_over_tensile,
                                                          std::uint64_t seed) {
+  return Simulate(values, bond_shear_over_tensile, {seed}).front();
+}
+
+std::vector<std::vector<SimulatedCondition>> DemSimulator::Simulate(
+    const std::vector<double>& values, double bond_shear_over_tensile,
+    const std::vector<std::uint64_t>& seeds) {
   const CalibrationJob& job = *job_;
   const std::size_t count = job.conditions.size();
-  std::vector<SimulatedCondition> out(count);
+  // Per packing seed (index s), per condition: seed-major, condition order within a seed.
+  std::vector<std::vector<SimulatedCondition>> out(seeds.size(),
+                                                   std::vector<SimulatedCondition>(count));
   std::vector<kernel::TriaxialOptions> conditions;
-  for (std::size_t c = 0; c < count; ++c) {
-    conditions.push_back(ConditionOptions(job, c, values, bond_shear_over_tensile, seed));
+  std::vector<std::size_t> condition_of;
+  for (const std::uint64_t seed : seeds) {
+    for (std::size_t c = 0; c < count; ++c) {
+      conditions.push_back(ConditionOptions(job, c, values, bond_shear_over_tensile, seed));
+      condition_of.push_back(c);
+    }
   }
-  PrepareMissingStarts(conditions);
+  PrepareMissingStarts(conditions, condition_of);
   std::vector<kernel::TriaxialOptions> runs;
-  std::vector<std::size_t> run_condition;
+  std::vector<std::size_t> run_condition, run_seed;
   // Per run: the searched packing it starts from (null: it searches its own).
   std::vector<std::optional<SearchedPacking>> parents;
-  long reprepared_steps = 0;
-  for (std::size_t c = 0; c < count; ++c) {
-    kernel::TriaxialOptions o = conditions[c];
+  // Per seed: the steps spent remaking kept packings, counted in its first run.
+  std::vector<long> reprepared_steps(seeds.size(), 0);
+  for (std::size_t i = 0; i < conditions.size(); ++i) {
+    const std::size_t s = i / count, c = condition_of[i];
+    const std::uint64_t seed = seeds[s];
+    kernel::TriaxialOptions o = conditions[i];
     const StartOrFailure start = StartFor(c, o);
     if (start.status != kernel::TriaxialStatus::kCompleted) {
-      out[c].result.status = start.status;
-      out[c].result.message = start.message;
+      out[s][c].result.status = start.status;
+      out[s][c].result.message = start.message;
       continue;
     }
     // Without a near searched packing the run searches its own with this candidate's contacts
@@ -263,16 +322,17 @@ std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<doubl
     const PackingPreparation* nearest = NearestLearnt(c, seed, o.contact.linear, false);
     if (o.sample.auto_generation_friction && nearest != nullptr &&
         WithinReconsolidationReach(nearest->preparation.contact, o.contact.linear)) {
-      parent = SearchedPackingOf(c, seed, o, nearest->preparation, &reprepared_steps);
+      parent = SearchedPackingOf(c, seed, o, nearest->preparation, &reprepared_steps[s]);
       o.packing = parent->packing;
     }
     for (int k = 0; k < kForceSamples; ++k) {
       o.snapshot_strains.push_back(o.axial_strain_end * k / (kForceSamples - 1));
     }
-    BondActivity* activity = &out[c].bonds;  // out is never resized below
+    BondActivity* activity = &out[s][c].bonds;  // out is never resized below
     o.on_snapshot = [activity](const kernel::FieldSnapshot& s) { AddSnapshot(s, activity); };
     runs.push_back(std::move(o));
     run_condition.push_back(c);
+    run_seed.push_back(s);
     parents.push_back(parent);
   }
   // Longest first, as long as the previous candidate's runs took: the next candidate's are
@@ -291,8 +351,36 @@ std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<doubl
       const std::size_t c = run_condition[k];
       expected_seconds.push_back(c < last_run_seconds_.size() ? last_run_seconds_[c] : 0.0);
     }
+    // What the callbacks leave (the searched packing, the bond forces), for the ranks of an MPI
+    // job that did not run the test.
+    RunSideOutputs side;
+    side.save = [&](std::size_t i) {
+      const std::size_t k = which[i];
+      distributed::ByteWriter w;
+      const bool has_packing = searched[k] != nullptr;
+      w(has_packing);
+      if (has_packing) w(distributed::EncodePacking(*searched[k]));
+      const BondActivity& a = out[run_seed[k]][run_condition[k]].bonds;
+      w(a.max_normal_force_N, a.max_shear_force_N, a.max_bond_tension_N, a.max_bond_shear_N);
+      return w.Take();
+    };
+    side.load = [&](std::size_t i, const std::string& bytes) {
+      const std::size_t k = which[i];
+      distributed::ByteReader r(bytes);
+      bool has_packing = false;
+      r(has_packing);
+      searched[k] = nullptr;
+      if (has_packing) {
+        std::string packing;
+        r(packing);
+        searched[k] = std::make_shared<const kernel::Packing>(distributed::DecodePacking(packing));
+      }
+      BondActivity& a = out[run_seed[k]][run_condition[k]].bonds;
+      r(a.max_normal_force_N, a.max_shear_force_N, a.max_bond_tension_N, a.max_bond_shear_N);
+      r.ExpectEnd();
+    };
     return RunTriaxialBatch(batch, options_.batch, nullptr, options_.keep_going,
-                            LongestFirst(expected_seconds));
+                            LongestFirst(expected_seconds), &side);
   };
   std::vector<std::size_t> all(runs.size());
   for (std::size_t k = 0; k < runs.size(); ++k) all[k] = k;
@@ -321,11 +409,14 @@ std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<doubl
   }
   last_run_seconds_.resize(count, 0.0);
   for (std::size_t k = 0; k < results.size(); ++k) {
-    const std::size_t c = run_condition[k];
+    const std::size_t c = run_condition[k], s = run_seed[k];
+    const std::uint64_t seed = seeds[s];
     kernel::TriaxialResult& r = results[k];
-    if (k == 0) r.generation_steps += reprepared_steps;  // the cost of remaking kept packings
+    if (k == 0 || run_seed[k - 1] != s) {
+      r.generation_steps += reprepared_steps[s];  // the cost of remaking kept packings
+    }
     last_run_seconds_[c] = r.wall_time_s;
-    SimulatedCondition& sim = out[c];
+    SimulatedCondition& sim = out[s][c];
     sim.bonds.condition = job.conditions[c].name;
     sim.bonds.bonds_installed = r.bonds_installed;
     const bool held =
@@ -502,9 +593,14 @@ const PackingPreparation* DemSimulator::NearestLearnt(std::size_t condition, std
 }
 
 ConditionSimulator AsConditionSimulator(DemSimulator* simulator) {
-  return [simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
-    return (*simulator)(values, ratio, seed);
-  };
+  return ConditionSimulator(
+      [simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
+        return (*simulator)(values, ratio, seed);
+      },
+      [simulator](const std::vector<double>& values, double ratio,
+                  const std::vector<std::uint64_t>& seeds) {
+        return simulator->Simulate(values, ratio, seeds);
+      });
 }
 
 }  // namespace triaxcal::calibrate

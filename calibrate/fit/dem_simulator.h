@@ -84,6 +84,12 @@ class DemSimulator {
   DemSimulator(const CalibrationJob& job, DemSimulatorOptions options);
   std::vector<SimulatedCondition> operator()(const std::vector<double>& values,
                                              double bond_shear_over_tensile, std::uint64_t seed);
+  // The same on the packings of several seeds at once: every condition of every seed in one
+  // batch (what an MPI job spreads over its ranks: the Table 2 twin's 6 conditions x 2 packings
+  // are 12 runs at once, not 6 twice). Per seed, the very results of operator().
+  std::vector<std::vector<SimulatedCondition>> Simulate(const std::vector<double>& values,
+                                                        double bond_shear_over_tensile,
+                                                        const std::vector<std::uint64_t>& seeds);
   // Learns which searched packing each run of a journaled evaluation sheared and where its
   // search ended (the payload's conditions[].preparations). A later candidate takes the
   // searched packing of the nearest journaled candidate in contacts (log kn, log ks, log
@@ -94,15 +100,19 @@ class DemSimulator {
   // candidate to 1.48 over the next 36; the same contacts remake the same packing.
   void Learn(const nlohmann::json& payload);
 
- private:
+  // A condition's shared start, or why it could not be made.
   struct StartOrFailure {
     kernel::PreparationStart start;
     kernel::TriaxialStatus status = kernel::TriaxialStatus::kCompleted;
     std::string message;
   };
+
+ private:
   // Prepares and saves the shared starts of these conditions that are neither remembered nor on
   // disk, several at once (each is the same whatever the split).
-  void PrepareMissingStarts(const std::vector<kernel::TriaxialOptions>& conditions);
+  // condition_of[i] is the job's condition conditions[i] belongs to.
+  void PrepareMissingStarts(const std::vector<kernel::TriaxialOptions>& conditions,
+                            const std::vector<std::size_t>& condition_of);
   using Logger = std::function<void(const std::string&)>;
   // Makes one condition's compaction start (saved as `path` + ".start") and its model shift
   // (`path` + ".shift.json"); remembers nothing (runs on a worker thread; `log` must be safe to

@@ -162,14 +162,25 @@ std::vector<SimulatedCondition> SimulateOverPackings(const ConditionSimulator& s
                                                      const std::function<bool()>& stop_requested) {
   const auto stopping = [&] { return stop_requested && stop_requested(); };
   std::vector<std::vector<SimulatedCondition>> per_packing;
-  for (const std::uint64_t seed : seeds) {
-    if (stopping()) throw CalibrationInterrupted();
-    per_packing.push_back(simulate(values, bond_shear_over_tensile, seed));
-    TRIAXCAL_CHECK(per_packing.back().size() == job.conditions.size());
-    for (const SimulatedCondition& sim : per_packing.back()) {
+  auto check_stop = [&](const std::vector<SimulatedCondition>& packing) {
+    TRIAXCAL_CHECK(packing.size() == job.conditions.size());
+    for (const SimulatedCondition& sim : packing) {
       if (sim.result.status == kernel::TriaxialStatus::kStopped && stopping()) {
         throw CalibrationInterrupted();
       }
+    }
+  };
+  if (simulate.several() && seeds.size() > 1) {
+    // Every packing's runs in one batch: more runs at once for the cores and ranks.
+    if (stopping()) throw CalibrationInterrupted();
+    per_packing = simulate.several()(values, bond_shear_over_tensile, seeds);
+    TRIAXCAL_CHECK(per_packing.size() == seeds.size());
+    for (const std::vector<SimulatedCondition>& packing : per_packing) check_stop(packing);
+  } else {
+    for (const std::uint64_t seed : seeds) {
+      if (stopping()) throw CalibrationInterrupted();
+      per_packing.push_back(simulate(values, bond_shear_over_tensile, seed));
+      check_stop(per_packing.back());
     }
   }
   return AverageOverPackings(per_packing);

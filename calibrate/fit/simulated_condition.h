@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <functional>
 #include <stdexcept>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "calibrate/fit/identifiability.h"
@@ -38,8 +40,37 @@ struct SimulatedCondition {
 // Simulates every condition of the job, in job order, at the physical parameter values `values`
 // (CalibrationJob::parameters order) with packings of `seed`. Physics failures are statuses in
 // the results, never exceptions.
-using ConditionSimulator = std::function<std::vector<SimulatedCondition>(
+using OnePackingSimulator = std::function<std::vector<SimulatedCondition>(
     const std::vector<double>& values, double bond_shear_over_tensile, std::uint64_t seed)>;
+// The same for several seeds at once (per seed, what OnePackingSimulator gives), so that their
+// runs can share one batch.
+using PackingsSimulator = std::function<std::vector<std::vector<SimulatedCondition>>(
+    const std::vector<double>& values, double bond_shear_over_tensile,
+    const std::vector<std::uint64_t>& seeds)>;
+
+// What the calibration loop, the synthetic references and the packing average call: one
+// packing at a time, and, where the simulator has it, several at once.
+class ConditionSimulator {
+ public:
+  template <class F,
+            class = std::enable_if_t<!std::is_same_v<std::decay_t<F>, ConditionSimulator> &&
+                                     std::is_constructible_v<OnePackingSimulator, F>>>
+  ConditionSimulator(F one) : one_(std::move(one)) {}  // NOLINT: a plain callable converts
+  ConditionSimulator(OnePackingSimulator one, PackingsSimulator several)
+      : one_(std::move(one)), several_(std::move(several)) {}
+
+  std::vector<SimulatedCondition> operator()(const std::vector<double>& values,
+                                             double bond_shear_over_tensile,
+                                             std::uint64_t seed) const {
+    return one_(values, bond_shear_over_tensile, seed);
+  }
+  // Empty when the simulator has no batch over seeds.
+  const PackingsSimulator& several() const { return several_; }
+
+ private:
+  OnePackingSimulator one_;
+  PackingsSimulator several_;
+};
 
 // Thrown out of the objective when the stop flag was raised while an evaluation ran: the
 // evaluation is then not journaled (it would otherwise count as a failure) and is recomputed on

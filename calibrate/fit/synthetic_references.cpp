@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <stdexcept>
 
+#include "calibrate/distributed/ranks.h"
 #include "calibrate/fit/calibration_format.h"
 #include "calibrate/fit/packing_average.h"
 #include "calibrate/io/output_files.h"
@@ -144,6 +145,8 @@ std::vector<LabTest> SyntheticReferences(const CalibrationJob& job,
                              SyntheticMetadata(job, c, runs[c].result).dump(2) + "\n"}});
     }
   }
+  // In an MPI job rank 0 wrote them: every rank reads them once it has.
+  distributed::Barrier();
   std::vector<LabTest> tests;
   for (const ConditionSpec& c : job.conditions) {
     const std::string path = (root / c.name / "reference.json").string();

@@ -14,6 +14,7 @@
 #include <system_error>
 #include <utility>
 
+#include "calibrate/distributed/ranks.h"
 #include "calibrate/io/checksum.h"
 
 namespace triaxcal::calibrate {
@@ -333,6 +334,32 @@ JournalContents ReadJournal(const std::string& path) {
 }
 
 Journal Journal::Open(const std::string& path, const std::string& fingerprint) {
+  if (!distributed::Distributed()) return OpenForAppending(path, fingerprint);
+  // An MPI job: every rank opens its journal at the same point of the same command. Rank 0 opens
+  // it (creating or repairing it) and appends; the others read it once rank 0 has, and keep what
+  // they would have appended in memory, so that every rank replays the same evaluations.
+  if (distributed::IsRoot()) {
+    Journal journal = OpenForAppending(path, fingerprint);
+    distributed::Barrier();
+    return journal;
+  }
+  distributed::Barrier();
+  JournalContents contents = ReadJournal(path);
+  if (contents.fingerprint != fingerprint) {
+    throw JournalError("journal '" + path + "' was written for job fingerprint '" +
+                       contents.fingerprint + "', but this job's fingerprint is '" + fingerprint +
+                       "': use a new journal or the job that wrote it");
+  }
+  Journal journal;
+  journal.path_ = path;
+  journal.fingerprint_ = fingerprint;
+  journal.discarded_lines_ = contents.discarded_lines;
+  journal.records_ = std::move(contents.records);
+  for (std::size_t i = 0; i < journal.records_.size(); ++i) journal.Index(i);
+  return journal;
+}
+
+Journal Journal::OpenForAppending(const std::string& path, const std::string& fingerprint) {
   Journal journal;
   journal.path_ = path;
   journal.fd_ = OpenNoFollow(path, O_RDWR | O_CREAT | O_APPEND | O_CLOEXEC);
@@ -393,7 +420,6 @@ Journal::~Journal() {
 
 const JournalRecord& Journal::Append(const std::vector<double>& x, const EvaluationOutcome& outcome,
                                      double wall_time_s) {
-  TRIAXCAL_CHECK(fd_ >= 0);
   JournalRecord record;
   record.index = static_cast<int>(records_.size());
   record.x = x;
@@ -401,6 +427,12 @@ const JournalRecord& Journal::Append(const std::vector<double>& x, const Evaluat
   record.status = outcome.status;
   record.wall_time_s = wall_time_s;
   record.payload = outcome.payload;
+  if (fd_ < 0) {  // a rank other than 0 of an MPI job (Open): rank 0 writes the line
+    TRIAXCAL_CHECK(distributed::Distributed());
+    records_.push_back(std::move(record));
+    Index(records_.size() - 1);
+    return records_.back();
+  }
   const std::string line = RecordLine(record);
 
   struct stat before;

@@ -77,6 +77,8 @@ class Journal {
   // its resolved configuration). A missing or empty file is created with a header. An existing one
   // is read (see ReadJournal), a damaged last line is cut off, and its fingerprint must equal
   // `fingerprint`, otherwise JournalError naming both.
+  // In an MPI job (calibrate/distributed/ranks.h) every rank calls it at the same point: rank 0
+  // opens the file so; the others read it after rank 0 did and append in memory only.
   static Journal Open(const std::string& path, const std::string& fingerprint);
 
   Journal(Journal&& other) noexcept;
@@ -101,6 +103,7 @@ class Journal {
 
  private:
   Journal() = default;
+  static Journal OpenForAppending(const std::string& path, const std::string& fingerprint);
   void Index(std::size_t position);
 
   std::string path_;

@@ -10,6 +10,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "calibrate/distributed/output_role.h"
 #include "kernel/core/error.h"
 
 namespace triaxcal::calibrate {
@@ -63,6 +64,8 @@ std::string CsvTextCell(const std::string& text) {
 }
 
 void WriteFilesAtomically(const std::vector<OutputFile>& files) {
+  // In an MPI job the other ranks compute the same outputs; rank 0 writes them.
+  if (!distributed::ThisThreadWritesOutputs()) return;
   std::vector<std::string> temporaries;
   auto remove_temporaries = [&]() {
     for (const std::string& t : temporaries) ::unlink(t.c_str());
@@ -103,6 +106,8 @@ void RefuseSymbolicLinksInside(const std::string& command, const std::string& ou
 }
 
 bool WriteNewFileAtomically(const OutputFile& file) {
+  // Rank 0 claims the folder for the job; should it fail, it ends the job (AbortJob).
+  if (!distributed::ThisThreadWritesOutputs()) return true;
   // A temporary name of this process, linked onto the target: link() fails with EEXIST when the
   // target exists (a file or a link), which rename() would silently replace.
   const std::string temporary = file.path + "." + std::to_string(::getpid()) + ".tmp";

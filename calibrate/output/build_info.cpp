@@ -1,5 +1,6 @@
 #include "calibrate/output/build_info.h"
 
+#include "calibrate/distributed/ranks.h"
 #include "calibrate/output/build_config.h"
 #include "kernel/core/simd_path.h"
 
@@ -14,14 +15,19 @@ BuildInfo CurrentBuild() {
   info.sanitizers = TRIAXCAL_SANITIZE != 0;
   // Asked, not derived from the build flags: a binary may choose its path at run time.
   info.simd_path = kernel::SimdPathName();
+  info.mpi = distributed::BuiltWithMpi();
   return info;
 }
 
 nlohmann::ordered_json BuildInfoJson() {
   const BuildInfo info = CurrentBuild();
-  return {{"version", info.version},       {"compiler", info.compiler},
-          {"build_type", info.build_type}, {"march_native", info.march_native},
-          {"sanitizers", info.sanitizers}, {"simd_path", info.simd_path}};
+  return {{"version", info.version},
+          {"compiler", info.compiler},
+          {"build_type", info.build_type},
+          {"march_native", info.march_native},
+          {"sanitizers", info.sanitizers},
+          {"simd_path", info.simd_path},
+          {"mpi", info.mpi}};
 }
 
 std::string BuildInfoLine() {
@@ -30,7 +36,8 @@ std::string BuildInfoLine() {
       info.compiler + ", " + (info.build_type.empty() ? "no build type" : info.build_type);
   line += info.march_native ? ", -march=native" : ", portable (no -march=native)";
   if (info.sanitizers) line += ", sanitizers";
-  return line + ", SIMD path " + info.simd_path;
+  line += ", SIMD path " + info.simd_path;
+  return line + (info.mpi ? ", MPI" : ", without MPI");
 }
 
 }  // namespace triaxcal::calibrate

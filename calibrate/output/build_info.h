@@ -21,16 +21,17 @@ struct BuildInfo {
   bool march_native = false;  // built with -march=native (TRIAXCAL_NATIVE)
   bool sanitizers = false;    // built with AddressSanitizer and UBSan (TRIAXCAL_SANITIZE)
   std::string simd_path;      // kernel::SimdPathName(): the path this process's kernel loops take
+  bool mpi = false;           // built with MPI (mpirun -np N triaxcal ...: calibrate/distributed/)
 };
 
 BuildInfo CurrentBuild();
 
 // {"version": ..., "compiler": ..., "build_type": ..., "march_native": ..., "sanitizers": ...,
-// "simd_path": ...}: the same for every run of one binary on one machine, so outputs that are
-// compared byte for byte between runs stay equal.
+// "simd_path": ..., "mpi": ...}: the same for every run of one binary on one machine, so outputs
+// that are compared byte for byte between runs stay equal.
 nlohmann::ordered_json BuildInfoJson();
 
-// One line for people: "GNU 12.2.0, Release, -march=native, SIMD path avx2-fma".
+// One line for people: "GNU 12.2.0, Release, -march=native, SIMD path avx2-fma, MPI".
 std::string BuildInfoLine();
 
 }  // namespace triaxcal::calibrate

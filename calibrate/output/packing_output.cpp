@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "calibrate/distributed/output_role.h"
 #include "calibrate/output/run_outputs.h"
 #include "kernel/state/packing_formats.h"
 #include "kernel/state/packing_io.h"
@@ -37,7 +38,9 @@ void WritePackingFiles(const std::string& dir, const kernel::Packing& packing) {
       {(folder / "packing_yade.txt").string(), kernel::YadeText(packing)},
       {(folder / "packing.walls.json").string(), walls.dump(2) + "\n"},
   });
-  kernel::SavePacking((folder / "packing.triaxcal").string(), packing);
+  if (distributed::ThisThreadWritesOutputs()) {
+    kernel::SavePacking((folder / "packing.triaxcal").string(), packing);
+  }
 }
 
 std::function<void(const kernel::Packing&)> PackingWriter(const std::string& dir) {

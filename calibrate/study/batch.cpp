@@ -18,6 +18,9 @@
 #include <iterator>
 #include <system_error>
 
+#include "calibrate/distributed/byte_archive.h"
+#include "calibrate/distributed/ranks.h"
+#include "calibrate/distributed/task_distribution.h"
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/input_file.h"
 #include "calibrate/io/output_files.h"
@@ -142,6 +145,7 @@ ChildExit RunInChild(const CommandEntry& entry, const std::vector<std::string>& 
   if (pid < 0) throw std::system_error(errno, std::generic_category(), "batch: fork");
   if (pid == 0) {
     ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    distributed::LeaveJobInChild();  // the job runs alone, whatever rank its batch is on
     if (::getppid() != parent) ::_exit(kExitInterrupted);  // the batch died before prctl
     const int log =
         ::open(log_path.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_NOFOLLOW | O_CLOEXEC, 0644);
@@ -301,6 +305,31 @@ std::vector<BatchJob> ParseBatchJobs(const json& document, const std::string& li
   return out;
 }
 
+namespace {
+
+// A job's outcome as bytes, for rank 0 of an MPI job when another rank ran the job.
+template <class Io>
+void OutcomeFields(Io& io, BatchJobOutcome& o) {
+  io(o.name, o.kind, o.job_path, o.status, o.exit_code, o.wall_time_s, o.from_previous_batch,
+     o.out_dir, o.message);
+}
+
+std::string EncodeOutcome(BatchJobOutcome outcome) {
+  distributed::ByteWriter w;
+  OutcomeFields(w, outcome);
+  return w.Take();
+}
+
+BatchJobOutcome DecodeOutcome(const std::string& bytes) {
+  BatchJobOutcome outcome;
+  distributed::ByteReader r(bytes);
+  OutcomeFields(r, outcome);
+  r.ExpectEnd();
+  return outcome;
+}
+
+}  // namespace
+
 std::vector<BatchJob> LoadBatchJobs(const std::string& path) {
   const std::string text = ReadInputFile(path, "job list");
   try {
@@ -322,33 +351,34 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
     throw ConfigError("batch --out " + out_dir + ": exists and is not a directory");
   }
   if (fs::exists(out)) RefuseSymbolicLinksInside("batch", out_dir);
+  distributed::Barrier();  // every rank has looked at --out before rank 0 writes into it
   fs::create_directories(out, error);
   if (error) throw ConfigError("batch --out " + out_dir + ": cannot create: " + error.message());
 
-  std::vector<BatchJobOutcome> outcomes;
-  bool stopped = false;
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    const BatchJob& job = jobs[i];
+  // One job, from its skip check to its status file; the caller stops after a "stopped" one.
+  auto base_outcome = [&](std::size_t i) {
     BatchJobOutcome outcome;
-    outcome.name = job.name;
-    outcome.kind = job.kind;
-    outcome.job_path = job.job_path;
-    outcome.out_dir = (out / job.name).string();
-    const std::string label = "[" + std::to_string(i + 1) + "/" + std::to_string(jobs.size()) +
-                              "] " + BatchJobKindName(job.kind) + " " + job.name;
-    if (stopped || (options.keep_going && !options.keep_going())) {
-      stopped = true;
-      outcome.status = "not_started";
-      outcomes.push_back(outcome);
-      continue;
-    }
+    outcome.name = jobs[i].name;
+    outcome.kind = jobs[i].kind;
+    outcome.job_path = jobs[i].job_path;
+    outcome.out_dir = (out / jobs[i].name).string();
+    return outcome;
+  };
+  auto label_of = [&](std::size_t i) {
+    return "[" + std::to_string(i + 1) + "/" + std::to_string(jobs.size()) + "] " +
+           BatchJobKindName(jobs[i].kind) + " " + jobs[i].name;
+  };
+  auto run_job = [&](std::size_t i) {
+    const BatchJob& job = jobs[i];
+    BatchJobOutcome outcome = base_outcome(i);
+    const std::string label = label_of(i);
+    std::error_code error;
     const std::string status_path = (out / (job.name + ".status.json")).string();
     const std::string log_path = (out / (job.name + ".log")).string();
     const std::string print = FileFingerprint(job.job_path);
     if (ReadPreviousOutcome(status_path, job, print, &outcome)) {
       log(label + ": " + outcome.status + " in a previous batch, skipped");
-      outcomes.push_back(outcome);
-      continue;
+      return outcome;
     }
 
     const auto found = options.commands.find(job.kind);
@@ -393,7 +423,6 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
                          ? "stopped"
                          : "crashed";
     if (outcome.status != "completed") outcome.message = FailureMessage(log_path, log_offset);
-    if (outcome.status == "stopped") stopped = true;
     const json status = {{"format", kStatusFormat},
                          {kBuildInfoKey, BuildInfoJson()},
                          {"name", job.name},
@@ -410,7 +439,41 @@ std::vector<BatchJobOutcome> RunBatch(const std::vector<BatchJob>& jobs, const s
     std::snprintf(seconds, sizeof seconds, " (%.1f s)", outcome.wall_time_s);
     log(label + ": " + outcome.status + seconds +
         (outcome.message.empty() ? "" : ": " + outcome.message));
-    outcomes.push_back(outcome);
+    return outcome;
+  };
+
+  std::vector<BatchJobOutcome> outcomes;
+  bool stopped = false;
+  if (distributed::Distributed()) {
+    // An MPI job: the jobs over the ranks, one at a time on each, in list order; the rank that
+    // runs a job writes its log and status file, rank 0 the summary.
+    outcomes.resize(jobs.size());
+    std::vector<bool> ran(jobs.size(), false);
+    distributed::DistributeTasks(
+        jobs.size(), 1, [&](std::size_t i) { return EncodeOutcome(run_job(i)); },
+        [&](std::size_t i, const std::string& bytes) {
+          outcomes[i] = DecodeOutcome(bytes);
+          ran[i] = true;
+          if (outcomes[i].status == "stopped") stopped = true;
+        },
+        [&] { return !stopped && (!options.keep_going || options.keep_going()); }, {});
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      if (ran[i]) continue;
+      outcomes[i] = base_outcome(i);
+      outcomes[i].status = "not_started";
+    }
+  } else {
+    for (std::size_t i = 0; i < jobs.size(); ++i) {
+      if (stopped || (options.keep_going && !options.keep_going())) {
+        stopped = true;
+        BatchJobOutcome outcome = base_outcome(i);
+        outcome.status = "not_started";
+        outcomes.push_back(outcome);
+        continue;
+      }
+      outcomes.push_back(run_job(i));
+      if (outcomes.back().status == "stopped") stopped = true;
+    }
   }
   WriteFilesAtomically({{(out / "batch_summary.csv").string(), BatchSummaryCsv(outcomes)}});
   return outcomes;

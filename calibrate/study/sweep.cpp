@@ -19,6 +19,9 @@
 #include <system_error>
 #include <utility>
 
+#include "calibrate/distributed/ranks.h"
+#include "calibrate/distributed/result_codec.h"
+#include "calibrate/distributed/task_distribution.h"
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/input_file.h"
 #include "calibrate/io/journal.h"
@@ -680,6 +683,7 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
     }
     RefuseSymbolicLinksInside("sweep", out_dir);
   }
+  distributed::Barrier();  // every rank has looked at --out before rank 0 writes into it
   fs::create_directories(out, error);
   if (error) throw ConfigError("sweep --out " + out_dir + ": cannot create: " + error.message());
   Journal journal = Journal::Open(journal_path.string(), plan.fingerprint);
@@ -778,7 +782,7 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
       std::lock_guard<std::mutex> guard(lock);
       return keep_going();
     };
-    ForEachConcurrently(shared.size(), split.workers, [&](std::size_t g) {
+    const auto prepare = [&](std::size_t g) {
       if (!proceed()) return;
       const kernel::TriaxialOptions& first = runs[shared[g]->front()];
       kernel::EngineOptions engine = first.engine;
@@ -792,7 +796,22 @@ SweepOutcome RunSweep(const SweepJob& job, const std::string& out_dir,
       prepared[g] = kernel::PrepareSample(first.sample, engine, first.contact.linear,
                                           first.wall_contact, first.confining_stress, first.servo,
                                           kernel::PreparationStart(), proceed);
-    });
+    };
+    if (distributed::Distributed()) {
+      // Over the ranks of an MPI job; every rank receives every packing.
+      distributed::DistributeTasks(
+          shared.size(), split.workers,
+          [&](std::size_t g) {
+            prepare(g);
+            return distributed::EncodePreparedSample(prepared[g]);
+          },
+          [&](std::size_t g, const std::string& bytes) {
+            prepared[g] = distributed::DecodePreparedSample(bytes);
+          },
+          nullptr, {});
+    } else {
+      ForEachConcurrently(shared.size(), split.workers, prepare);
+    }
     for (std::size_t g = 0; g < shared.size(); ++g) {
       const std::vector<std::size_t>& members = *shared[g];
       // Not started or stopped: the batch below meets the stop too.

@@ -38,6 +38,8 @@ std::string TriaxialStatusName(TriaxialStatus status) {
     case TriaxialStatus::kUnreachablePorosity: return "unreachable_porosity";
     case TriaxialStatus::kServoDidNotConverge: return "servo_did_not_converge";
     case TriaxialStatus::kUnstable: return "unstable";
+    case TriaxialStatus::kTimedOut:
+      return "timed_out";
   }
   return "unknown";
 }

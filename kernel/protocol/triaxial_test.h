@@ -110,10 +110,11 @@ struct CurvePoint {
 
 enum class TriaxialStatus {
   kCompleted,
-  kStopped,                // the observer asked to stop (e.g. Ctrl-C)
+  kStopped,  // the observer asked to stop (e.g. Ctrl-C)
   kUnreachablePorosity,
   kServoDidNotConverge,
-  kUnstable,               // NaN or runaway overlaps
+  kUnstable,  // NaN or runaway overlaps
+  kTimedOut,  // still running at its caller's time limit (the observer stopped it)
 };
 std::string TriaxialStatusName(TriaxialStatus status);
 // The test status a failed (or stopped) sample preparation ends a test with; kCompleted for

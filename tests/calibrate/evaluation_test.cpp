@@ -1,5 +1,5 @@
-// The evaluation layer's scheduling (calibrate/evaluation.h): which runs start when. What a run
-// computes never depends on it; these tests check the order itself.
+// The evaluation layer (calibrate/evaluation.h): which runs start when (what a run computes never
+// depends on it; these tests check the order itself), and the limit on a run's time.
 #include "calibrate/evaluation.h"
 
 #include <catch2/catch.hpp>
@@ -7,6 +7,9 @@
 #include <stdexcept>
 #include <vector>
 
+#include "tests/kernel/test_helpers.h"
+
+using namespace triaxcal;
 using namespace triaxcal::calibrate;
 
 TEST_CASE("LongestFirst: longest expected run first, unknown ones last, ties in input order",
@@ -42,5 +45,30 @@ TEST_CASE("ForEachConcurrently starts indices in the given order, each once",
   SECTION("an order of the wrong length is refused") {
     CHECK_THROWS_AS(ForEachConcurrently(order.size(), 1, record, nullptr, {0, 1}),
                     std::invalid_argument);
+  }
+}
+
+TEST_CASE("A run past the batch's run time limit ends timed out, a failed run",
+          "[calibrate][evaluation]") {
+  kernel::TriaxialOptions o = kernel::testing::SmallTriaxialTest(12e-3);
+  o.sample.porosity = 0.43;
+  o.sample.porosity_tolerance = 0.003;
+  o.measurement_radius = 4e-3;
+  o.axial_strain_end = 0.05;
+  BatchOptions options;
+  options.workers = 1;
+  options.threads_per_run = 1;
+  // The observer is asked every few hundred steps; the first ask is past a microsecond.
+  options.run_timeout_s = 1e-6;
+  const std::vector<kernel::TriaxialResult> results = RunTriaxialBatch({o}, options);
+  REQUIRE(results.size() == 1);
+  CHECK(results[0].status == kernel::TriaxialStatus::kTimedOut);
+  CHECK(kernel::TriaxialStatusName(results[0].status) == "timed_out");
+  CHECK_THAT(results[0].message, Catch::Matchers::Contains("run time limit"));
+
+  SECTION("without a limit the same run completes") {
+    options.run_timeout_s = 0.0;
+    o.axial_strain_end = 0.002;
+    CHECK(RunTriaxialBatch({o}, options)[0].status == kernel::TriaxialStatus::kCompleted);
   }
 }
