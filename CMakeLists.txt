@@ -156,6 +156,10 @@ if(TRIAXCAL_BUILD_TESTS)
                    $<TARGET_FILE:triaxcal>)
   set_tests_properties(mpi_same_answers PROPERTIES TIMEOUT 900 LABELS scripts
                        SKIP_REGULAR_EXPRESSION "TRIAXCAL_TEST_SKIPPED:")
+  # The schedule count of scripts/mpi_schedule.py on hand-made journals (~1 s).
+  add_test(NAME mpi_schedule_script
+           COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/scripts/test_mpi_schedule.py)
+  set_tests_properties(mpi_schedule_script PROPERTIES TIMEOUT 60 LABELS scripts)
   # A thousand generated bad job, sweep, calibration (with lab files) and batch files, each
   # checked for exit 2, a message naming the key and nothing written (~10 s on 2 cores).
   add_test(NAME fuzz_bad_inputs

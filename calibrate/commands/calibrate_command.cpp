@@ -238,7 +238,10 @@ int CalibrateInto(const std::string& command, const CalibrationJob& job,
       (job.reference == ReferenceKind::kLab ? "lab" : "SYNTHETIC twin") + "), " +
       std::to_string(job.parameters.dimension()) + " free parameters; " +
       std::to_string(sim.batch.workers) + " concurrent runs x " +
-      std::to_string(sim.batch.threads_per_run) + " threads");
+      std::to_string(sim.batch.threads_per_run) + " threads" +
+      (distributed::Distributed()
+           ? " on each of " + std::to_string(distributed::Size()) + " MPI ranks"
+           : std::string()));
 
   // 3. The calibration.
   InterruptGuard interrupt;

@@ -124,4 +124,21 @@ class ByteReader {
   std::size_t at_ = 0;
 };
 
+// One value as a whole message, and back (bytes left over or missing throw).
+template <class T>
+std::string ToBytes(const T& value) {
+  ByteWriter writer;
+  writer(value);
+  return writer.Take();
+}
+
+template <class T>
+T FromBytes(const std::string& bytes) {
+  T value{};
+  ByteReader reader(bytes);
+  reader(value);
+  reader.ExpectEnd();
+  return value;
+}
+
 }  // namespace triaxcal::calibrate::distributed

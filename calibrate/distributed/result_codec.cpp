@@ -61,37 +61,19 @@ void Fields(Io& io, kernel::PreparedSample& s) {
   io(s.status, s.message, s.packing, s.attempts, s.total_steps);
 }
 
-namespace {
-
-template <class T>
-std::string Encode(const T& value) {
-  ByteWriter writer;
-  writer(value);
-  return writer.Take();
-}
-
-template <class T>
-T Decode(const std::string& bytes) {
-  T value;
-  ByteReader reader(bytes);
-  reader(value);
-  reader.ExpectEnd();
-  return value;
-}
-
-}  // namespace
-
-std::string EncodeResult(const kernel::TriaxialResult& result) { return Encode(result); }
+std::string EncodeResult(const kernel::TriaxialResult& result) { return ToBytes(result); }
 kernel::TriaxialResult DecodeResult(const std::string& bytes) {
-  return Decode<kernel::TriaxialResult>(bytes);
+  return FromBytes<kernel::TriaxialResult>(bytes);
 }
 
-std::string EncodePacking(const kernel::Packing& packing) { return Encode(packing); }
-kernel::Packing DecodePacking(const std::string& bytes) { return Decode<kernel::Packing>(bytes); }
+std::string EncodePacking(const kernel::Packing& packing) { return ToBytes(packing); }
+kernel::Packing DecodePacking(const std::string& bytes) {
+  return FromBytes<kernel::Packing>(bytes);
+}
 
-std::string EncodePreparedSample(const kernel::PreparedSample& sample) { return Encode(sample); }
+std::string EncodePreparedSample(const kernel::PreparedSample& sample) { return ToBytes(sample); }
 kernel::PreparedSample DecodePreparedSample(const std::string& bytes) {
-  return Decode<kernel::PreparedSample>(bytes);
+  return FromBytes<kernel::PreparedSample>(bytes);
 }
 
 }  // namespace triaxcal::calibrate::distributed

@@ -37,22 +37,6 @@ void Fields(Io& io, Finished& f) {
   io(f.index, f.outcome, f.bytes);
 }
 
-template <class T>
-std::string Encode(const T& value) {
-  ByteWriter w;
-  w(value);
-  return w.Take();
-}
-
-template <class T>
-T Decode(const std::string& bytes) {
-  T value{};
-  ByteReader r(bytes);
-  r(value);
-  r.ExpectEnd();
-  return value;
-}
-
 // This rank's worker threads: they run the indices pushed to them and queue what they made.
 class LocalWorkers {
  public:
@@ -175,7 +159,7 @@ std::vector<Finished> RunAsRoot(std::size_t count, int workers, const Task& task
     while (ReceiveAny(&m)) {
       if (m.tag == kAsk) {
         const std::int64_t index = take();
-        Send(m.from_rank, kTask, Encode(index));
+        Send(m.from_rank, kTask, ToBytes(index));
         if (index < 0) {
           ++ranks_told_none;
         } else {
@@ -183,7 +167,7 @@ std::vector<Finished> RunAsRoot(std::size_t count, int workers, const Task& task
         }
       } else if (m.tag == kResult) {
         --remote_running;
-        finish(Decode<Finished>(m.bytes));
+        finish(FromBytes<Finished>(m.bytes));
       }
     }
     if (local_running == 0 && remote_running == 0 && ranks_told_none == Size() - 1) break;
@@ -198,7 +182,7 @@ std::vector<Finished> RunAsWorker(int workers, const Task& task) {
   for (;;) {
     while (!exhausted && running < workers) {
       Send(0, kAsk, std::string());
-      const std::int64_t index = Decode<std::int64_t>(Receive(0, kTask));
+      const std::int64_t index = FromBytes<std::int64_t>(Receive(0, kTask));
       if (index < 0) {
         exhausted = true;
       } else {
@@ -209,7 +193,7 @@ std::vector<Finished> RunAsWorker(int workers, const Task& task) {
     if (exhausted && running == 0) break;
     for (const Finished& f : local.TakeFinished(std::chrono::milliseconds(100))) {
       --running;
-      Send(0, kResult, Encode(f));
+      Send(0, kResult, ToBytes(f));
     }
   }
   return {};
@@ -233,10 +217,10 @@ std::vector<std::optional<std::string>> DistributeTasks(std::size_t count, int w
   std::vector<Finished> done;
   if (IsRoot()) {
     done = RunAsRoot(count, workers, task, on_result, proceed, order);
-    BroadcastFromRoot(Encode(done));
+    BroadcastFromRoot(ToBytes(done));
   } else {
     RunAsWorker(workers, task);
-    done = Decode<std::vector<Finished>>(BroadcastFromRoot(std::string()));
+    done = FromBytes<std::vector<Finished>>(BroadcastFromRoot(std::string()));
     for (const Finished& f : done) {
       if (f.outcome == Outcome::kDone) on_result(static_cast<std::size_t>(f.index), f.bytes);
     }

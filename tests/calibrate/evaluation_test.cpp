@@ -50,11 +50,7 @@ TEST_CASE("ForEachConcurrently starts indices in the given order, each once",
 
 TEST_CASE("A run past the batch's run time limit ends timed out, a failed run",
           "[calibrate][evaluation]") {
-  kernel::TriaxialOptions o = kernel::testing::SmallTriaxialTest(12e-3);
-  o.sample.porosity = 0.43;
-  o.sample.porosity_tolerance = 0.003;
-  o.measurement_radius = 4e-3;
-  o.axial_strain_end = 0.05;
+  kernel::TriaxialOptions o = kernel::testing::SmallCompletingTest(0.05);
   BatchOptions options;
   options.workers = 1;
   options.threads_per_run = 1;

@@ -22,12 +22,7 @@ bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 TEST_CASE("A decoded run result writes the run's very summary and curve",
           "[calibrate][distributed]") {
-  kernel::TriaxialOptions o = kernel::testing::SmallTriaxialTest(12e-3);
-  o.sample.porosity = 0.43;
-  o.sample.porosity_tolerance = 0.003;
-  o.measurement_radius = 4e-3;
-  o.axial_strain_end = 0.01;
-  o.engine.threads = 1;
+  const kernel::TriaxialOptions o = kernel::testing::SmallCompletingTest(0.01);
   const kernel::TriaxialResult made = kernel::RunTriaxialTest(o);
   REQUIRE(made.status == kernel::TriaxialStatus::kCompleted);
   REQUIRE(made.curve.size() > 3);

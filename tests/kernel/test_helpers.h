@@ -75,4 +75,16 @@ inline TriaxialOptions SmallTriaxialTest(double height) {
   return o;
 }
 
+// SmallTriaxialTest 12 mm high at a porosity its preparation reaches, single-threaded: a run of
+// about a second that completes (the calibrate tests of what carries a run's result).
+inline TriaxialOptions SmallCompletingTest(double axial_strain_end) {
+  TriaxialOptions o = SmallTriaxialTest(12e-3);
+  o.sample.porosity = 0.43;
+  o.sample.porosity_tolerance = 0.003;
+  o.measurement_radius = 4e-3;
+  o.axial_strain_end = axial_strain_end;
+  o.engine.threads = 1;
+  return o;
+}
+
 }  // namespace triaxcal::kernel::testing
