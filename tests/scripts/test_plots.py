@@ -275,9 +275,10 @@ ACCEPTS = {
     "contact_laws": {"sweep"}, "calibration": {"calibration", "predict"},
     "report": {"run", "sweep", "calibration", "predict"}, "reproduce_paper": {"batch"},
 }
-# Command-line scripts that draw nothing: not part of the matrix (model_limits writes tables and
-# has its own test, tests/scripts/test_model_limits.py).
-NOT_PLOTTING = {"convert_lab_data", "model_limits"}
+# Command-line scripts that draw nothing: not part of the matrix (model_limits and mpi_schedule
+# write tables and have their own tests, tests/scripts/test_model_limits.py and
+# test_mpi_schedule.py).
+NOT_PLOTTING = {"convert_lab_data", "model_limits", "mpi_schedule"}
 
 
 def command_scripts():
