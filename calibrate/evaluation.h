@@ -1,7 +1,7 @@
-// The evaluation layer: runs a batch of independent triaxial tests (the conditions of one
-// calibration candidate, the points of a sweep) on the local cores and returns their results in
-// input order. Every caller goes through here, so spreading batches over MPI ranks later replaces
-// this one implementation (each rank runs a slice of the batch) without touching the callers.
+// The evaluation layer: runs a batch of independent triaxial tests (the conditions x packings of
+// one calibration candidate, the points of a sweep) on the local cores, or over the ranks of an
+// MPI job (calibrate/distributed/), and returns their results in input order. Every caller goes
+// through here, so the callers do not know which.
 //
 // Results do not depend on how the batch is split: the kernel is thread-count independent and
 // each run is independent of the others.

@@ -170,7 +170,13 @@ int main(int argc, char** argv) {
     try {
       // Reads TRIAXCAL_SIMD now, so that a bad value fails before any work, not inside a run.
       triaxcal::kernel::FastestSimdPath();
-      return action();
+      const int code = action();
+      // Stopped by a signal (130, 143, 129): in an MPI job the other ranks may already wait for
+      // the next runs; the job ends here, with this code (the journal resumes it).
+      if (code > 128 && triaxcal::calibrate::distributed::Distributed()) {
+        triaxcal::calibrate::distributed::AbortJob(code);
+      }
+      return code;
     } catch (const triaxcal::ConfigError& e) {
       return Fail(kExitBadInput, "triaxcal " + name + ": " + e.what() + "\n");
     } catch (const std::exception& e) {

@@ -5,6 +5,8 @@
 #include <atomic>
 #include <csignal>
 
+#include "calibrate/distributed/ranks.h"
+
 namespace triaxcal::calibrate {
 namespace {
 
@@ -38,6 +40,11 @@ InterruptGuard::InterruptGuard() {
   g_stop_requested = false;
   g_stop_signal = 0;
   g_forward_pid = 0;
+  // In an MPI job only rank 0 stops gently (and then ends the job: calibrate/main.cpp). Every
+  // rank takes the same decisions, so a rank that stopped on its own signal would leave the
+  // others waiting; it dies instead, mpirun ends the job, and the journal resumes it.
+  installed_ = !distributed::Distributed() || distributed::IsRoot();
+  if (!installed_) return;
   previous_int_ = std::signal(SIGINT, HandleLongCommandSignal);
   previous_term_ = std::signal(SIGTERM, HandleLongCommandSignal);
   previous_hup_ = std::signal(SIGHUP, HandleLongCommandSignal);
@@ -45,6 +52,7 @@ InterruptGuard::InterruptGuard() {
 
 InterruptGuard::~InterruptGuard() {
   g_forward_pid = 0;
+  if (!installed_) return;
   std::signal(SIGINT, previous_int_);
   std::signal(SIGTERM, previous_term_);
   std::signal(SIGHUP, previous_hup_);

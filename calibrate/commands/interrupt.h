@@ -41,9 +41,10 @@ class InterruptGuard {
   static void ForwardTo(pid_t pid);
 
  private:
-  void (*previous_int_)(int);
-  void (*previous_term_)(int);
-  void (*previous_hup_)(int);
+  bool installed_ = false;
+  void (*previous_int_)(int) = nullptr;
+  void (*previous_term_)(int) = nullptr;
+  void (*previous_hup_)(int) = nullptr;
 };
 
 }  // namespace triaxcal::calibrate

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <map>
 #include <mutex>
 #include <system_error>
 #include <utility>
@@ -90,6 +91,14 @@ class Calibration {
   // A candidate simulated with the packings of `seeds`, averaged (AverageOverPackings).
   std::vector<SimulatedCondition> SimulateOver(const std::vector<double>& values,
                                                const std::vector<std::uint64_t>& seeds) const;
+  // Simulates, in one batch, the points of `points` (unit coordinates, the calibration's
+  // packings) that are neither journaled nor simulated yet, for Evaluate to take in turn: the
+  // finite-difference points of a Jacobian or of the identifiability step, which a sequence
+  // would run one after another, fill as many cores and MPI ranks as they have runs. The same
+  // numbers as one at a time: each point is planned from what was learnt before the batch, and
+  // the finite-difference points of one centre take the centre's packings either way (their
+  // distance to it is one step, to each other more).
+  void Prefetch(const std::vector<std::vector<double>>& points);
   json ConditionPayload(std::size_t c, const SimulatedCondition& sim,
                         const ConditionFit& fit) const;
   FitCurve MakeFitCurve(std::size_t c, const SimulatedCondition& sim,
@@ -138,6 +147,12 @@ class Calibration {
   const CalibrationOptions& options_;
   fs::path out_;
   std::vector<ReferenceCurve> references_;
+  // Points simulated by Prefetch and not evaluated yet, with their share of the batch's time.
+  struct Prefetched {
+    std::vector<SimulatedCondition> sims;
+    double seconds = 0.0;
+  };
+  std::map<std::vector<double>, Prefetched> prefetched_;
   std::optional<Journal> journal_;
   // Every evaluation goes through it, so its counts are the job's.
   std::optional<JournaledObjective> objective_;
@@ -302,6 +317,30 @@ std::vector<SimulatedCondition> Calibration::SimulateOver(
                               [this] { return StopRequested(); });
 }
 
+void Calibration::Prefetch(const std::vector<std::vector<double>>& points) {
+  // A simulator without a batch over candidates runs them one at a time anyway.
+  if (!simulate_.several()) return;
+  std::vector<std::vector<double>> pending;
+  for (const std::vector<double>& u : points) {
+    // Points with a packing seed of their own (scatter seeds) run as they come.
+    if (u.size() != job_.parameters.dimension()) continue;
+    if (journal_->Find(u) != nullptr || prefetched_.count(u) != 0) continue;
+    if (std::find(pending.begin(), pending.end(), u) != pending.end()) continue;
+    pending.push_back(u);
+  }
+  if (pending.size() < 2) return;  // one point gains nothing from a batch
+  const Clock::time_point start = Clock::now();
+  std::vector<std::vector<double>> values;
+  for (const std::vector<double>& u : pending) values.push_back(job_.parameters.Values(u));
+  std::vector<std::vector<SimulatedCondition>> sims =
+      SimulateCandidatesOverPackings(simulate_, job_, values, job_.bond_shear_over_tensile,
+                                     job_.packing_seeds, [this] { return StopRequested(); });
+  const double share = SecondsSince(start) / static_cast<double>(pending.size());
+  for (std::size_t i = 0; i < pending.size(); ++i) {
+    prefetched_[pending[i]] = {std::move(sims[i]), share};
+  }
+}
+
 EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   if (StopRequested()) throw CalibrationInterrupted();
   const Clock::time_point start = Clock::now();
@@ -316,7 +355,15 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   }
   const std::uint64_t seed = seeds.front();
   const std::vector<double> values = job_.parameters.Values(u);
-  const std::vector<SimulatedCondition> sims = SimulateOver(values, seeds);
+  std::vector<SimulatedCondition> sims;
+  double batch_seconds = 0.0;  // this point's share of a Prefetch batch
+  if (const auto found = prefetched_.find(x); found != prefetched_.end()) {
+    sims = std::move(found->second.sims);
+    batch_seconds = found->second.seconds;
+    prefetched_.erase(found);
+  } else {
+    sims = SimulateOver(values, seeds);
+  }
   std::vector<ConditionFit> fits;
   json conditions = json::array();
   json failures = json::array();
@@ -364,7 +411,8 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   // after it ("budget 24; at most 104 in all" read as a contradiction of max_evaluations 24),
   // and the time the rest would take at the mean so far (an upper bound: the optimiser usually
   // stops sooner). SearchBudgetText, logged before the search, spells out the parts.
-  const double seconds = SecondsSince(start);
+  const double seconds = SecondsSince(start) + batch_seconds;
+  outcome.seconds_before = batch_seconds;
   computed_seconds_ += seconds;
   const EvaluationBudgetParts budget = SplitEvaluationBudget(job_);
   const int left = std::max(0, budget.Total() - (index + 1));
@@ -460,6 +508,11 @@ std::vector<Calibration::Neighbour> Calibration::Neighbours(const CalibrationRes
 
 void Calibration::EvaluateNeighbours(const std::vector<Neighbour>& neighbours,
                                      const std::vector<double>& centre) {
+  std::vector<std::vector<double>> points;
+  for (const Neighbour& n : neighbours) {
+    if (n.u != centre) points.push_back(n.u);
+  }
+  Prefetch(points);
   for (const Neighbour& n : neighbours) {
     if (n.u == centre) continue;
     if (StopRequested()) throw CalibrationInterrupted();
@@ -506,6 +559,7 @@ void Calibration::ContinueFromBetterNeighbours(CalibrationResult* result,
     phase_ = kPhaseOptimisation;
     OptimizerOptions local = search;
     local.global_algorithm.reset();
+    local.prefetch = [this](const std::vector<std::vector<double>>& points) { Prefetch(points); };
     const std::size_t n = job_.parameters.dimension();
     OptimizerSummary more = Minimize(residual_objective, better->u, std::vector<double>(n, 0.0),
                                      std::vector<double>(n, 1.0), local, options_.stop_requested);
@@ -866,9 +920,11 @@ void Calibration::Search(const ResidualObjective& residual_objective, Calibratio
     result->optimizer.status = OptimizerStatus::kConverged;
     result->optimizer.message = "no free parameter: the fixed point evaluated once";
   } else {
+    OptimizerOptions search = job_.optimizer;
+    search.prefetch = [this](const std::vector<std::vector<double>>& points) { Prefetch(points); };
     result->optimizer =
         Minimize(residual_objective, job_.parameters.StartPoint(), std::vector<double>(n, 0.0),
-                 std::vector<double>(n, 1.0), job_.optimizer, options_.stop_requested);
+                 std::vector<double>(n, 1.0), search, options_.stop_requested);
   }
   AdoptOptimizerBest(result);
   // A reached stop value is the user's "good enough": no continuation then.

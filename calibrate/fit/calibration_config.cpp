@@ -957,8 +957,10 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   // with each candidate's contacts, a journal of the earlier pipeline (packings made at a fixed
   // stiffness, re-consolidated by every candidate) must not resume into this one; nor one whose
   // candidates took their packings by other rules (DemSimulator: the packing the nearest
-  // journaled candidate sheared, its run's contacts in the journal).
-  fingerprinted["preparation"] = "candidate_contacts_nearest_candidate_packing";
+  // journaled candidate sheared, its run's contacts in the journal); nor one whose fresh runs
+  // used the shared compaction start from memory, with the shear springs its file lacks (a
+  // resume read the file, so such a journal's evaluations mix both).
+  fingerprinted["preparation"] = "candidate_contacts_nearest_candidate_packing_start_from_file";
   job.fingerprint = "triaxcal-calibration/1:" + Fnv1a64Hex(fingerprinted.dump());
   return job;
 }

@@ -280,29 +280,44 @@ std::vector<SimulatedCondition> DemSimulator::operator()(const std::vector<doubl
 std::vector<std::vector<SimulatedCondition>> DemSimulator::Simulate(
     const std::vector<double>& values, double bond_shear_over_tensile,
     const std::vector<std::uint64_t>& seeds) {
+  return SimulateCandidates({values}, bond_shear_over_tensile, seeds).front();
+}
+
+std::vector<std::vector<std::vector<SimulatedCondition>>> DemSimulator::SimulateCandidates(
+    const std::vector<std::vector<double>>& candidates, double bond_shear_over_tensile,
+    const std::vector<std::uint64_t>& seeds) {
+  TRIAXCAL_CHECK(!seeds.empty());
+  struct Group {  // one candidate on the packings of one seed
+    const std::vector<double>* values;
+    std::uint64_t seed;
+  };
+  std::vector<Group> groups;
+  for (const std::vector<double>& values : candidates) {
+    for (const std::uint64_t seed : seeds) groups.push_back({&values, seed});
+  }
   const CalibrationJob& job = *job_;
   const std::size_t count = job.conditions.size();
-  // Per packing seed (index s), per condition: seed-major, condition order within a seed.
-  std::vector<std::vector<SimulatedCondition>> out(seeds.size(),
+  // Per group (index s: candidate-major, then seed), per condition in job order.
+  std::vector<std::vector<SimulatedCondition>> out(groups.size(),
                                                    std::vector<SimulatedCondition>(count));
   std::vector<kernel::TriaxialOptions> conditions;
   std::vector<std::size_t> condition_of;
-  for (const std::uint64_t seed : seeds) {
+  for (const Group& g : groups) {
     for (std::size_t c = 0; c < count; ++c) {
-      conditions.push_back(ConditionOptions(job, c, values, bond_shear_over_tensile, seed));
+      conditions.push_back(ConditionOptions(job, c, *g.values, bond_shear_over_tensile, g.seed));
       condition_of.push_back(c);
     }
   }
   PrepareMissingStarts(conditions, condition_of);
   std::vector<kernel::TriaxialOptions> runs;
-  std::vector<std::size_t> run_condition, run_seed;
+  std::vector<std::size_t> run_condition, run_group;
   // Per run: the searched packing it starts from (null: it searches its own).
   std::vector<std::optional<SearchedPacking>> parents;
-  // Per seed: the steps spent remaking kept packings, counted in its first run.
-  std::vector<long> reprepared_steps(seeds.size(), 0);
+  // Per group: the steps spent remaking kept packings, counted in its first run.
+  std::vector<long> reprepared_steps(groups.size(), 0);
   for (std::size_t i = 0; i < conditions.size(); ++i) {
     const std::size_t s = i / count, c = condition_of[i];
-    const std::uint64_t seed = seeds[s];
+    const std::uint64_t seed = groups[s].seed;
     kernel::TriaxialOptions o = conditions[i];
     const StartOrFailure start = StartFor(c, o);
     if (start.status != kernel::TriaxialStatus::kCompleted) {
@@ -332,7 +347,7 @@ std::vector<std::vector<SimulatedCondition>> DemSimulator::Simulate(
     o.on_snapshot = [activity](const kernel::FieldSnapshot& s) { AddSnapshot(s, activity); };
     runs.push_back(std::move(o));
     run_condition.push_back(c);
-    run_seed.push_back(s);
+    run_group.push_back(s);
     parents.push_back(parent);
   }
   // Longest first, as long as the previous candidate's runs took: the next candidate's are
@@ -360,7 +375,7 @@ std::vector<std::vector<SimulatedCondition>> DemSimulator::Simulate(
       const bool has_packing = searched[k] != nullptr;
       w(has_packing);
       if (has_packing) w(distributed::EncodePacking(*searched[k]));
-      const BondActivity& a = out[run_seed[k]][run_condition[k]].bonds;
+      const BondActivity& a = out[run_group[k]][run_condition[k]].bonds;
       w(a.max_normal_force_N, a.max_shear_force_N, a.max_bond_tension_N, a.max_bond_shear_N);
       return w.Take();
     };
@@ -375,7 +390,7 @@ std::vector<std::vector<SimulatedCondition>> DemSimulator::Simulate(
         r(packing);
         searched[k] = std::make_shared<const kernel::Packing>(distributed::DecodePacking(packing));
       }
-      BondActivity& a = out[run_seed[k]][run_condition[k]].bonds;
+      BondActivity& a = out[run_group[k]][run_condition[k]].bonds;
       r(a.max_normal_force_N, a.max_shear_force_N, a.max_bond_tension_N, a.max_bond_shear_N);
       r.ExpectEnd();
     };
@@ -409,10 +424,10 @@ std::vector<std::vector<SimulatedCondition>> DemSimulator::Simulate(
   }
   last_run_seconds_.resize(count, 0.0);
   for (std::size_t k = 0; k < results.size(); ++k) {
-    const std::size_t c = run_condition[k], s = run_seed[k];
-    const std::uint64_t seed = seeds[s];
+    const std::size_t c = run_condition[k], s = run_group[k];
+    const std::uint64_t seed = groups[s].seed;
     kernel::TriaxialResult& r = results[k];
-    if (k == 0 || run_seed[k - 1] != s) {
+    if (k == 0 || run_group[k - 1] != s) {
       r.generation_steps += reprepared_steps[s];  // the cost of remaking kept packings
     }
     last_run_seconds_[c] = r.wall_time_s;
@@ -436,7 +451,11 @@ std::vector<std::vector<SimulatedCondition>> DemSimulator::Simulate(
     }
     sim.result = std::move(r);
   }
-  return out;
+  std::vector<std::vector<std::vector<SimulatedCondition>>> per_candidate(candidates.size());
+  for (std::size_t s = 0; s < groups.size(); ++s) {
+    per_candidate[s / seeds.size()].push_back(std::move(out[s]));
+  }
+  return per_candidate;
 }
 
 namespace {
@@ -597,9 +616,9 @@ ConditionSimulator AsConditionSimulator(DemSimulator* simulator) {
       [simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
         return (*simulator)(values, ratio, seed);
       },
-      [simulator](const std::vector<double>& values, double ratio,
+      [simulator](const std::vector<std::vector<double>>& candidates, double ratio,
                   const std::vector<std::uint64_t>& seeds) {
-        return simulator->Simulate(values, ratio, seeds);
+        return simulator->SimulateCandidates(candidates, ratio, seeds);
       });
 }
 

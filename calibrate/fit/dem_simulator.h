@@ -90,6 +90,12 @@ class DemSimulator {
   std::vector<std::vector<SimulatedCondition>> Simulate(const std::vector<double>& values,
                                                         double bond_shear_over_tensile,
                                                         const std::vector<std::uint64_t>& seeds);
+  // And several candidates at once (per candidate, per seed): the finite-difference points of
+  // a Jacobian or of the identifiability step in one batch. Each candidate is planned from what
+  // was learnt before the call, as the first of a sequence would be (DemSimulator::Learn).
+  std::vector<std::vector<std::vector<SimulatedCondition>>> SimulateCandidates(
+      const std::vector<std::vector<double>>& candidates, double bond_shear_over_tensile,
+      const std::vector<std::uint64_t>& seeds);
   // Learns which searched packing each run of a journaled evaluation sheared and where its
   // search ended (the payload's conditions[].preparations). A later candidate takes the
   // searched packing of the nearest journaled candidate in contacts (log kn, log ks, log

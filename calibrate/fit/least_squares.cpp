@@ -72,8 +72,19 @@ using Evaluator = std::function<std::optional<ResidualValue>(const std::vector<d
 // then held for this iteration). False when the evaluator ended the search.
 bool FillJacobian(const Evaluator& evaluate, const std::vector<double>& x, const Eigen::VectorXd& r,
                   const std::vector<double>& lower, const std::vector<double>& upper,
-                  double jacobian_step, Eigen::MatrixXd* jacobian) {
+                  const LeastSquaresOptions& options, Eigen::MatrixXd* jacobian) {
+  const double jacobian_step = options.jacobian_step;
   const std::size_t m = static_cast<std::size_t>(r.size());
+  if (options.prefetch) {
+    std::vector<std::vector<double>> first_sides;
+    for (std::size_t j = 0; j < x.size(); ++j) {
+      const double h = jacobian_step * (upper[j] - lower[j]);
+      std::vector<double> probe = x;
+      probe[j] = std::clamp(x[j] + (x[j] + h <= upper[j] ? h : -h), lower[j], upper[j]);
+      if (probe[j] != x[j]) first_sides.push_back(std::move(probe));
+    }
+    options.prefetch(first_sides);
+  }
   for (std::size_t j = 0; j < x.size(); ++j) {
     const double h = jacobian_step * (upper[j] - lower[j]);
     const double first = x[j] + h <= upper[j] ? h : -h;
@@ -145,7 +156,7 @@ LeastSquaresResult LevenbergMarquardt(const Evaluator& evaluate, std::vector<dou
 
   for (;;) {
     ++iterations;
-    if (!FillJacobian(evaluate, x, r, lower, upper, options.jacobian_step, &jacobian)) {
+    if (!FillJacobian(evaluate, x, r, lower, upper, options, &jacobian)) {
       return done(iterations);
     }
     const Eigen::MatrixXd normal = NormalMatrix(jacobian);

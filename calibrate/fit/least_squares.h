@@ -43,6 +43,9 @@ struct LeastSquaresOptions {
   // Stop after this many rejected steps in a row (each costs an evaluation): the model no longer
   // predicts the objective at any damping, the usual state at the roughness floor of a DEM fit.
   int max_rejections = 6;
+  // Told a Jacobian's finite-difference points before they are evaluated one by one (the first
+  // side of each column; may be empty): optimizer.h OptimizerOptions::prefetch.
+  std::function<void(const std::vector<std::vector<double>>&)> prefetch;
 };
 
 enum class LeastSquaresEnd {

@@ -290,6 +290,20 @@ OptimizerPhaseSummary RunLeastSquaresPhase(int budget, const std::vector<double>
   least_squares.relative_x_tolerance = options.relative_x_tolerance;
   least_squares.absolute_x_tolerance = options.absolute_x_tolerance;
   least_squares.relative_f_tolerance = options.relative_f_tolerance;
+  if (options.prefetch) {
+    // Only the points this phase will evaluate: within its budget, not the kept best point.
+    least_squares.prefetch = [&options, state](const std::vector<std::vector<double>>& points) {
+      std::vector<std::vector<double>> wanted;
+      int left = state->phase_budget - state->phase_evaluations;
+      for (const std::vector<double>& p : points) {
+        if (left <= 0) break;
+        if (state->best_x.size() == p.size() && BitwiseEqual(p.data(), state->best_x)) continue;
+        wanted.push_back(p);
+        --left;
+      }
+      options.prefetch(wanted);
+    };
+  }
   bool stop_value_reached = false;
   auto evaluate = [&](const std::vector<double>& point) -> std::optional<ResidualValue> {
     if (stop_value_reached) return std::nullopt;

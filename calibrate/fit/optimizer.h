@@ -98,6 +98,10 @@ struct OptimizerOptions {
   // friction by 0.018 on [0.1, 1]: steps of the size the identifiability analysis differences
   // with, well above the roughness of a DEM objective under common random numbers.
   double jacobian_step = 0.02;
+  // Told the points Levenberg-Marquardt is about to evaluate one after another (a Jacobian's
+  // finite-difference points, within the phase's budget), so that an objective that can runs
+  // them in one batch; may be empty. Not a setting of the job: the calibration sets it.
+  std::function<void(const std::vector<std::vector<double>>&)> prefetch;
 
   // Throws ConfigError naming the field, its value and the rule, e.g.
   // "optimizer.max_evaluations = 0: must be > 0".

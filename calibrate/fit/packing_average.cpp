@@ -173,7 +173,7 @@ std::vector<SimulatedCondition> SimulateOverPackings(const ConditionSimulator& s
   if (simulate.several() && seeds.size() > 1) {
     // Every packing's runs in one batch: more runs at once for the cores and ranks.
     if (stopping()) throw CalibrationInterrupted();
-    per_packing = simulate.several()(values, bond_shear_over_tensile, seeds);
+    per_packing = simulate.several()({values}, bond_shear_over_tensile, seeds).front();
     TRIAXCAL_CHECK(per_packing.size() == seeds.size());
     for (const std::vector<SimulatedCondition>& packing : per_packing) check_stop(packing);
   } else {
@@ -184,6 +184,38 @@ std::vector<SimulatedCondition> SimulateOverPackings(const ConditionSimulator& s
     }
   }
   return AverageOverPackings(per_packing);
+}
+
+std::vector<std::vector<SimulatedCondition>> SimulateCandidatesOverPackings(
+    const ConditionSimulator& simulate, const CalibrationJob& job,
+    const std::vector<std::vector<double>>& candidates, double bond_shear_over_tensile,
+    const std::vector<std::uint64_t>& seeds, const std::function<bool()>& stop_requested) {
+  std::vector<std::vector<SimulatedCondition>> out;
+  if (!simulate.several()) {
+    for (const std::vector<double>& values : candidates) {
+      out.push_back(SimulateOverPackings(simulate, job, values, bond_shear_over_tensile, seeds,
+                                         stop_requested));
+    }
+    return out;
+  }
+  const auto stopping = [&] { return stop_requested && stop_requested(); };
+  if (stopping()) throw CalibrationInterrupted();
+  const std::vector<std::vector<std::vector<SimulatedCondition>>> all =
+      simulate.several()(candidates, bond_shear_over_tensile, seeds);
+  TRIAXCAL_CHECK(all.size() == candidates.size());
+  for (const std::vector<std::vector<SimulatedCondition>>& per_packing : all) {
+    TRIAXCAL_CHECK(per_packing.size() == seeds.size());
+    for (const std::vector<SimulatedCondition>& packing : per_packing) {
+      TRIAXCAL_CHECK(packing.size() == job.conditions.size());
+      for (const SimulatedCondition& sim : packing) {
+        if (sim.result.status == kernel::TriaxialStatus::kStopped && stopping()) {
+          throw CalibrationInterrupted();
+        }
+      }
+    }
+    out.push_back(AverageOverPackings(per_packing));
+  }
+  return out;
 }
 
 }  // namespace triaxcal::calibrate

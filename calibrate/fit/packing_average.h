@@ -35,4 +35,11 @@ std::vector<SimulatedCondition> SimulateOverPackings(const ConditionSimulator& s
                                                      const std::vector<std::uint64_t>& seeds,
                                                      const std::function<bool()>& stop_requested);
 
+// The same for several parameter sets, in one batch where the simulator has one
+// (ConditionSimulator::several), one after another where it has not.
+std::vector<std::vector<SimulatedCondition>> SimulateCandidatesOverPackings(
+    const ConditionSimulator& simulate, const CalibrationJob& job,
+    const std::vector<std::vector<double>>& candidates, double bond_shear_over_tensile,
+    const std::vector<std::uint64_t>& seeds, const std::function<bool()>& stop_requested);
+
 }  // namespace triaxcal::calibrate

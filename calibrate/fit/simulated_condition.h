@@ -42,10 +42,10 @@ struct SimulatedCondition {
 // the results, never exceptions.
 using OnePackingSimulator = std::function<std::vector<SimulatedCondition>(
     const std::vector<double>& values, double bond_shear_over_tensile, std::uint64_t seed)>;
-// The same for several seeds at once (per seed, what OnePackingSimulator gives), so that their
-// runs can share one batch.
-using PackingsSimulator = std::function<std::vector<std::vector<SimulatedCondition>>(
-    const std::vector<double>& values, double bond_shear_over_tensile,
+// The same for several candidates on the packings of several seeds at once (per candidate, per
+// seed, what OnePackingSimulator gives it), so that their runs share one batch.
+using PackingsSimulator = std::function<std::vector<std::vector<std::vector<SimulatedCondition>>>(
+    const std::vector<std::vector<double>>& candidates, double bond_shear_over_tensile,
     const std::vector<std::uint64_t>& seeds)>;
 
 // What the calibration loop, the synthetic references and the packing average call: one
@@ -64,7 +64,7 @@ class ConditionSimulator {
                                              std::uint64_t seed) const {
     return one_(values, bond_shear_over_tensile, seed);
   }
-  // Empty when the simulator has no batch over seeds.
+  // Empty when the simulator has no batch over candidates and seeds.
   const PackingsSimulator& several() const { return several_; }
 
  private:

@@ -473,7 +473,7 @@ double JournaledObjective::Evaluate(const std::vector<double>& x) {
   const auto start = std::chrono::steady_clock::now();
   const EvaluationOutcome outcome = objective_(x);
   const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
-  journal_->Append(x, outcome, elapsed.count());
+  journal_->Append(x, outcome, outcome.seconds_before + elapsed.count());
   ++computed_evaluations_;
   return outcome.value;
 }

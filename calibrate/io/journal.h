@@ -41,6 +41,9 @@ struct EvaluationOutcome {
   double value = 0.0;
   std::string status = "ok";
   nlohmann::json payload;
+  // Seconds spent on this evaluation before the objective was called (its share of a batch run
+  // ahead of it), added to the time the journal records.
+  double seconds_before = 0.0;
 };
 
 // One journal line after the header.

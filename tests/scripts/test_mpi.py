@@ -10,8 +10,9 @@ machine's cores. Every output file must be the same, byte for byte, once the wal
 are taken out (and, in journals, once the records are put in point order: records are appended
 as runs finish, which no number of workers fixes). Then rank 1 of a running calibration is killed:
 the job must end (not hang) with mpirun's word on the killed rank, and running it again must
-resume from the journal and end with the one-process outputs. A bad job file must exit 2 with
-one message. ~2-3 min on 2 cores.
+resume from the journal; then rank 0 is asked to stop (SIGTERM) and the job must end again;
+the last rerun must end with the one-process outputs. A bad job file must exit 2 with one
+message. ~2-3 min on 2 cores.
 
 Without MPI in the build (`triaxcal --version` ends "without MPI") or without mpirun, it prints
 TRIAXCAL_TEST_SKIPPED and ctest reports it skipped.
@@ -212,6 +213,27 @@ def journal_records(out):
 
 
 class KilledRank(unittest.TestCase):
+    def interrupt(self, args, rank, sig, records):
+        """Starts `mpirun -np 2 triaxcal <args>`, sends `sig` to `rank` once the journal holds
+        `records` evaluations; the job's output and exit code, once it ended."""
+        out = args[args.index("--out") + 1]
+        job_process = subprocess.Popen(command(2, args), cwd=JOBS, env=mpi_environment(),
+                                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                       text=True)
+        try:
+            deadline = time.time() + 120
+            while journal_records(out) < records and time.time() < deadline:
+                time.sleep(0.1)
+            self.assertGreaterEqual(journal_records(out), records, "the job never journaled")
+            ranks = rank_processes(job_process.pid)
+            self.assertIn(rank, ranks, "rank %d not among mpirun's children: %s" % (rank, ranks))
+            os.kill(ranks[rank], sig)
+            output, _ = job_process.communicate(timeout=60)  # ended, not hung
+        finally:
+            if job_process.poll() is None:
+                job_process.kill()
+        return output, job_process.returncode
+
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="triaxcal_mpi_kill_")
 
@@ -224,25 +246,14 @@ class KilledRank(unittest.TestCase):
         self.assertEqual(run(1, job + ["--out", serial], cwd=JOBS).returncode, 0)
 
         out = os.path.join(self.tmp, "killed")
-        job_process = subprocess.Popen(command(2, job + ["--out", out]), cwd=JOBS,
-                                       env=mpi_environment(), stdout=subprocess.PIPE,
-                                       stderr=subprocess.STDOUT, text=True)
-        try:
-            deadline = time.time() + 120
-            while journal_records(out) < 2 and time.time() < deadline:
-                time.sleep(0.1)
-            self.assertGreaterEqual(journal_records(out), 2, "the job never journaled")
-            ranks = rank_processes(job_process.pid)
-            self.assertIn(1, ranks, "rank 1 not found among mpirun's children: %s" % ranks)
-            os.kill(ranks[1], signal.SIGKILL)
-            output, _ = job_process.communicate(timeout=60)  # ended, not hung
-        finally:
-            if job_process.poll() is None:
-                job_process.kill()
-        self.assertNotEqual(job_process.returncode, 0)
-        self.assertRegex(output, r"rank 1|signal 9|Killed", output[-2000:])
-        kept = journal_records(out)
-        self.assertGreaterEqual(kept, 2)
+        # Rank 1 killed outright once 2 evaluations are journaled; resumed, rank 0 asked to stop
+        # (SIGTERM, as a scheduler's time limit) once 5 are: each time the job ends, not hangs.
+        for rank, sig, records in ((1, signal.SIGKILL, 2), (0, signal.SIGTERM, 5)):
+            output, code = self.interrupt(job + ["--out", out], rank, sig, records)
+            self.assertNotEqual(code, 0, output[-2000:])
+            if sig == signal.SIGKILL:
+                self.assertRegex(output, r"rank 1|signal 9|Killed", output[-2000:])
+            self.assertGreaterEqual(journal_records(out), records)
 
         again = run(2, job + ["--out", out], cwd=JOBS)
         self.assertEqual(again.returncode, 0, again.stdout[-3000:])
