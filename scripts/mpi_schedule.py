@@ -4,11 +4,13 @@
     scripts/mpi_schedule.py CALIBRATION_DIR [--ranks 1 2 8 32] [--workers-per-rank 1]
 
 Replays the schedule of `mpirun -np N triaxcal calibrate` on the run times a finished (or
-partial) calibration journaled: each evaluation's runs (its conditions x packing seeds, each
-run taking its condition's journaled wall time divided by the packings) are handed out longest
-expected first (as long as the condition's run of the previous evaluation took), each to the
-first worker free, and the next evaluation starts when the last run of this one ends (the search
-needs its value). Prints, per number of ranks: the time the evaluations take, the speed-up over
+partial) calibration journaled: each batch's runs are handed out longest expected first (as long
+as the condition's run of the previous batch took), each to the first worker free, and the next
+batch starts when the last run of this one ends (the search needs its values). A batch is one
+evaluation's runs (its conditions x packing seeds, each run taking its condition's journaled
+wall time divided by the packings), or those of the evaluations simulated together (the
+finite-difference points of a Jacobian or of the identifiability step: consecutive records with
+the same payload "batch"). Prints, per number of ranks: the time the evaluations take, the speed-up over
 one worker, and the runs in flight at once (mean over the time, and at most). The rank's own
 work between evaluations (the optimiser, the journal) is left out: milliseconds against runs of
 seconds. Preparation of the shared starts is left out too.
@@ -22,8 +24,11 @@ import sys
 
 
 def evaluations(journal_path):
-    """Per journaled evaluation: [(condition, seconds per run)] x packings."""
+    """Per batch: [(condition, seconds per run)] of its evaluations x packings; and the number
+    of evaluations."""
     out = []
+    count = 0
+    previous_batch = None
     with open(journal_path) as f:
         lines = f.read().splitlines()[1:]
     for line in lines:
@@ -35,9 +40,16 @@ def evaluations(journal_path):
         for condition in payload.get("conditions", []):
             seconds = float(condition.get("wall_time_s") or 0.0) / max(1, len(seeds))
             runs += [(condition.get("name", "?"), seconds)] * len(seeds)
-        if runs:
+        if not runs:
+            continue
+        count += 1
+        batch = payload.get("batch")
+        if batch is not None and batch == previous_batch and out:
+            out[-1] += runs
+        else:
             out.append(runs)
-    return out
+        previous_batch = batch
+    return out, count
 
 
 def schedule(evaluation_runs, workers):
@@ -77,13 +89,13 @@ def main(argv):
     if min(args.ranks) < 1 or args.workers_per_rank < 1:
         print("mpi_schedule: --ranks and --workers-per-rank must be >= 1", file=sys.stderr)
         return 2
-    runs = evaluations(journal)
+    runs, count = evaluations(journal)
     if not runs:
         print("mpi_schedule: %s holds no evaluation with runs" % journal, file=sys.stderr)
         return 2
     per = sorted({len(r) for r in runs})
-    print("%d evaluations, %s runs each, %.1f s of runs in all" %
-          (len(runs), "/".join(map(str, per)), sum(s for r in runs for _, s in r)))
+    print("%d evaluations in %d batches of %s runs, %.1f s of runs in all" %
+          (count, len(runs), "/".join(map(str, per)), sum(s for r in runs for _, s in r)))
     print("ranks  workers  evaluations_s  speedup  runs_in_flight_mean  runs_in_flight_max")
     serial, _, _ = schedule(runs, 1)
     for ranks in args.ranks:

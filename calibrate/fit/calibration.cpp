@@ -147,12 +147,16 @@ class Calibration {
   const CalibrationOptions& options_;
   fs::path out_;
   std::vector<ReferenceCurve> references_;
-  // Points simulated by Prefetch and not evaluated yet, with their share of the batch's time.
+  // Points simulated by Prefetch and not evaluated yet, with their share of the batch's time and
+  // the batch's number (1, 2, ...; the journal's payload key "batch", which
+  // scripts/mpi_schedule.py reads).
   struct Prefetched {
     std::vector<SimulatedCondition> sims;
     double seconds = 0.0;
+    int batch = 0;
   };
   std::map<std::vector<double>, Prefetched> prefetched_;
+  int prefetch_batches_ = 0;
   std::optional<Journal> journal_;
   // Every evaluation goes through it, so its counts are the job's.
   std::optional<JournaledObjective> objective_;
@@ -336,8 +340,9 @@ void Calibration::Prefetch(const std::vector<std::vector<double>>& points) {
       SimulateCandidatesOverPackings(simulate_, job_, values, job_.bond_shear_over_tensile,
                                      job_.packing_seeds, [this] { return StopRequested(); });
   const double share = SecondsSince(start) / static_cast<double>(pending.size());
+  ++prefetch_batches_;
   for (std::size_t i = 0; i < pending.size(); ++i) {
-    prefetched_[pending[i]] = {std::move(sims[i]), share};
+    prefetched_[pending[i]] = {std::move(sims[i]), share, prefetch_batches_};
   }
 }
 
@@ -357,9 +362,11 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   const std::vector<double> values = job_.parameters.Values(u);
   std::vector<SimulatedCondition> sims;
   double batch_seconds = 0.0;  // this point's share of a Prefetch batch
+  int batch = 0;
   if (const auto found = prefetched_.find(x); found != prefetched_.end()) {
     sims = std::move(found->second.sims);
     batch_seconds = found->second.seconds;
+    batch = found->second.batch;
     prefetched_.erase(found);
   } else {
     sims = SimulateOver(values, seeds);
@@ -392,6 +399,7 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   outcome.payload = {{"phase", phase_},          {"packing_seed", seed},
                      {"packing_seeds", seeds},   {"parameters", parameters},
                      {"conditions", conditions}, {"failures", failures}};
+  if (batch > 0) outcome.payload["batch"] = batch;  // simulated with the others of its batch
   const double previous_best = BestJournaledValue(/*with_differences=*/false);
   const int index = static_cast<int>(journal_->records().size());
   ++computed_;

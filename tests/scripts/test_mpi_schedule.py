@@ -16,14 +16,17 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.join(os.path.dirname(os.path.dirname(HERE)), "scripts", "mpi_schedule.py")
 
 
-def write_journal(folder, evaluations, seeds=(1, 2)):
-    """evaluations: per evaluation, {condition: wall time summed over the packings}."""
+def write_journal(folder, evaluations, seeds=(1, 2), batches=None):
+    """evaluations: per evaluation, {condition: wall time summed over the packings}; batches:
+    per evaluation, its payload "batch" (None: none)."""
     with open(os.path.join(folder, "journal.jsonl"), "w") as f:
         f.write(json.dumps({"format": "header"}) + "\n")
-        for times in evaluations:
+        for i, times in enumerate(evaluations):
             conditions = [{"name": n, "wall_time_s": t} for n, t in times.items()]
-            f.write(json.dumps({"payload": {"packing_seeds": list(seeds),
-                                            "conditions": conditions}}) + "\n")
+            payload = {"packing_seeds": list(seeds), "conditions": conditions}
+            if batches is not None and batches[i] is not None:
+                payload["batch"] = batches[i]
+            f.write(json.dumps({"payload": payload}) + "\n")
 
 
 def table(folder, *args):
@@ -61,6 +64,13 @@ class Schedule(unittest.TestCase):
         _, rows, _ = table(self.tmp, "--ranks", "4")
         self.assertEqual(rows[4][0], 10.0)
         self.assertAlmostEqual(rows[4][2], 2.4)  # 24 s of runs over 10 s
+
+    def test_evaluations_simulated_together_share_their_ranks(self):
+        # A centre, then its 2 finite-difference points in one batch: 4 + 8 runs of 2 s.
+        write_journal(self.tmp, [{"a": 4.0, "b": 4.0}] * 3, batches=[None, 1, 1])
+        _, rows, _ = table(self.tmp, "--ranks", "4", "8")
+        self.assertEqual(rows[4][0], 2.0 + 4.0)  # the centre's 4 runs, then 8 on 4 ranks
+        self.assertEqual(rows[8], (2.0 + 2.0, 6.0, 6.0, 8))
 
     def test_no_journal_exits_2(self):
         code, _, err = table(self.tmp)
