@@ -39,10 +39,12 @@ TRIAXCAL = None
 # Keys and columns that hold wall-clock time (they differ between any two runs) and the journal
 # fields that depend on them (a record's checksum covers its wall time; its index, the order).
 TIMING = re.compile(r"(wall_time|_time_s|seconds|particle_steps_per_s|finished_at|^checksum$)")
-# What a resumed calibration counts of its own: the evaluations it computed and replayed, and the
-# steps it spent preparing again the packings the killed process had in memory.
+# What a resumed calibration counts of its own: the evaluations it computed and replayed, the
+# steps it spent preparing again the packings the killed process had in memory, and the numbers
+# of the batches it simulated its finite-difference points in (a batch cut by the kill is
+# finished in a new one).
 RESUME_BOOKKEEPING = re.compile(
-    r"^(computed_this_run|replayed_from_journal|preparation_steps)$")
+    r"^(computed_this_run|replayed_from_journal|preparation_steps|batch)$")
 
 
 def mpi_environment():
