@@ -54,7 +54,7 @@ class LocalWorkers {
   void Push(std::size_t index) {
     {
       std::lock_guard<std::mutex> guard(lock_);
-      todo_.push_back(index);
+      queued_.push_back(index);
     }
     wake_workers_.notify_one();
   }
@@ -73,10 +73,10 @@ class LocalWorkers {
       std::size_t index = 0;
       {
         std::unique_lock<std::mutex> guard(lock_);
-        wake_workers_.wait(guard, [this] { return closed_ || !todo_.empty(); });
-        if (todo_.empty()) return;
-        index = todo_.front();
-        todo_.pop_front();
+        wake_workers_.wait(guard, [this] { return closed_ || !queued_.empty(); });
+        if (queued_.empty()) return;
+        index = queued_.front();
+        queued_.pop_front();
       }
       Finished f;
       f.index = static_cast<std::int64_t>(index);
@@ -104,7 +104,7 @@ class LocalWorkers {
   const Task& task_;
   std::mutex lock_;
   std::condition_variable wake_workers_, wake_main_;
-  std::deque<std::size_t> todo_;
+  std::deque<std::size_t> queued_;
   std::deque<Finished> finished_;
   bool closed_ = false;
   std::vector<std::thread> threads_;

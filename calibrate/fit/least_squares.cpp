@@ -67,32 +67,43 @@ Eigen::VectorXd AsVector(const std::vector<double>& r) {
 
 using Evaluator = std::function<std::optional<ResidualValue>(const std::vector<double>&)>;
 
+// The first difference step of column j: forward, backwards where forward would leave the box.
+double FirstStep(const std::vector<double>& x, std::size_t j, const std::vector<double>& lower,
+                 const std::vector<double>& upper, double jacobian_step) {
+  const double h = jacobian_step * (upper[j] - lower[j]);
+  return x[j] + h <= upper[j] ? h : -h;
+}
+
+// x with coordinate j moved by `step`, held in the box.
+std::vector<double> Probe(const std::vector<double>& x, std::size_t j, double step,
+                          const std::vector<double>& lower, const std::vector<double>& upper) {
+  std::vector<double> probe = x;
+  probe[j] = std::clamp(x[j] + step, lower[j], upper[j]);
+  return probe;
+}
+
 // Fills `jacobian` by forward differences at x (residuals r), backwards at an upper bound; a
 // failed side is tried the other way, and a column with neither is left zero (the parameter is
 // then held for this iteration). False when the evaluator ended the search.
 bool FillJacobian(const Evaluator& evaluate, const std::vector<double>& x, const Eigen::VectorXd& r,
                   const std::vector<double>& lower, const std::vector<double>& upper,
                   const LeastSquaresOptions& options, Eigen::MatrixXd* jacobian) {
-  const double jacobian_step = options.jacobian_step;
   const std::size_t m = static_cast<std::size_t>(r.size());
   if (options.prefetch) {
     std::vector<std::vector<double>> first_sides;
     for (std::size_t j = 0; j < x.size(); ++j) {
-      const double h = jacobian_step * (upper[j] - lower[j]);
-      std::vector<double> probe = x;
-      probe[j] = std::clamp(x[j] + (x[j] + h <= upper[j] ? h : -h), lower[j], upper[j]);
+      std::vector<double> probe =
+          Probe(x, j, FirstStep(x, j, lower, upper, options.jacobian_step), lower, upper);
       if (probe[j] != x[j]) first_sides.push_back(std::move(probe));
     }
     options.prefetch(first_sides);
   }
   for (std::size_t j = 0; j < x.size(); ++j) {
-    const double h = jacobian_step * (upper[j] - lower[j]);
-    const double first = x[j] + h <= upper[j] ? h : -h;
+    const double first = FirstStep(x, j, lower, upper, options.jacobian_step);
     auto column = jacobian->col(static_cast<Eigen::Index>(j));
     column.setZero();
     for (const double step : {first, -first}) {
-      std::vector<double> probe = x;
-      probe[j] = std::clamp(x[j] + step, lower[j], upper[j]);
+      const std::vector<double> probe = Probe(x, j, step, lower, upper);
       if (probe[j] == x[j]) continue;
       const std::optional<ResidualValue> side = evaluate(probe);
       if (!side) return false;

@@ -154,34 +154,40 @@ std::vector<SimulatedCondition> AverageOverPackings(
   return out;
 }
 
+namespace {
+
+// A packing's runs as a simulator returned them: one per condition; a run stopped because the
+// stop was asked for ends the evaluation (CalibrationInterrupted), unjournaled.
+void CheckPacking(const std::vector<SimulatedCondition>& packing, const CalibrationJob& job,
+                  const std::function<bool()>& stopping) {
+  TRIAXCAL_CHECK(packing.size() == job.conditions.size());
+  for (const SimulatedCondition& sim : packing) {
+    if (sim.result.status == kernel::TriaxialStatus::kStopped && stopping()) {
+      throw CalibrationInterrupted();
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<SimulatedCondition> SimulateOverPackings(const ConditionSimulator& simulate,
                                                      const CalibrationJob& job,
                                                      const std::vector<double>& values,
                                                      double bond_shear_over_tensile,
                                                      const std::vector<std::uint64_t>& seeds,
                                                      const std::function<bool()>& stop_requested) {
-  const auto stopping = [&] { return stop_requested && stop_requested(); };
-  std::vector<std::vector<SimulatedCondition>> per_packing;
-  auto check_stop = [&](const std::vector<SimulatedCondition>& packing) {
-    TRIAXCAL_CHECK(packing.size() == job.conditions.size());
-    for (const SimulatedCondition& sim : packing) {
-      if (sim.result.status == kernel::TriaxialStatus::kStopped && stopping()) {
-        throw CalibrationInterrupted();
-      }
-    }
-  };
   if (simulate.several() && seeds.size() > 1) {
     // Every packing's runs in one batch: more runs at once for the cores and ranks.
+    return SimulateCandidatesOverPackings(simulate, job, {values}, bond_shear_over_tensile, seeds,
+                                          stop_requested)
+        .front();
+  }
+  const std::function<bool()> stopping = [&] { return stop_requested && stop_requested(); };
+  std::vector<std::vector<SimulatedCondition>> per_packing;
+  for (const std::uint64_t seed : seeds) {
     if (stopping()) throw CalibrationInterrupted();
-    per_packing = simulate.several()({values}, bond_shear_over_tensile, seeds).front();
-    TRIAXCAL_CHECK(per_packing.size() == seeds.size());
-    for (const std::vector<SimulatedCondition>& packing : per_packing) check_stop(packing);
-  } else {
-    for (const std::uint64_t seed : seeds) {
-      if (stopping()) throw CalibrationInterrupted();
-      per_packing.push_back(simulate(values, bond_shear_over_tensile, seed));
-      check_stop(per_packing.back());
-    }
+    per_packing.push_back(simulate(values, bond_shear_over_tensile, seed));
+    CheckPacking(per_packing.back(), job, stopping);
   }
   return AverageOverPackings(per_packing);
 }
@@ -198,7 +204,7 @@ std::vector<std::vector<SimulatedCondition>> SimulateCandidatesOverPackings(
     }
     return out;
   }
-  const auto stopping = [&] { return stop_requested && stop_requested(); };
+  const std::function<bool()> stopping = [&] { return stop_requested && stop_requested(); };
   if (stopping()) throw CalibrationInterrupted();
   const std::vector<std::vector<std::vector<SimulatedCondition>>> all =
       simulate.several()(candidates, bond_shear_over_tensile, seeds);
@@ -206,12 +212,7 @@ std::vector<std::vector<SimulatedCondition>> SimulateCandidatesOverPackings(
   for (const std::vector<std::vector<SimulatedCondition>>& per_packing : all) {
     TRIAXCAL_CHECK(per_packing.size() == seeds.size());
     for (const std::vector<SimulatedCondition>& packing : per_packing) {
-      TRIAXCAL_CHECK(packing.size() == job.conditions.size());
-      for (const SimulatedCondition& sim : packing) {
-        if (sim.result.status == kernel::TriaxialStatus::kStopped && stopping()) {
-          throw CalibrationInterrupted();
-        }
-      }
+      CheckPacking(packing, job, stopping);
     }
     out.push_back(AverageOverPackings(per_packing));
   }
