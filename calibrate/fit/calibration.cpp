@@ -22,6 +22,7 @@
 #include "calibrate/fit/dem_simulator.h"
 #include "calibrate/fit/packing_average.h"
 #include "calibrate/fit/synthetic_references.h"
+#include "calibrate/fit/unbroken_bond_runs.h"
 #include "calibrate/io/output_files.h"
 #include "calibrate/output/run_outputs.h"
 #include "kernel/core/error.h"
@@ -76,7 +77,11 @@ class Calibration {
  public:
   Calibration(const CalibrationJob& job, const ConditionSimulator& simulate,
               const CalibrationOptions& options)
-      : job_(job), simulate_(simulate), options_(options), out_(options.out_dir) {}
+      : job_(job),
+        simulate_(simulate),
+        options_(options),
+        out_(options.out_dir),
+        bond_searched_(!job.parameters.parameters()[kBondTensileIndex].fixed) {}
 
   CalibrationResult Run();
 
@@ -157,6 +162,10 @@ class Calibration {
   };
   std::map<std::vector<double>, Prefetched> prefetched_;
   int prefetch_batches_ = 0;
+  // Simulated candidates whose runs a stronger bond would repeat; filled only where the bond
+  // strength is searched (a fixed one never differs between candidates).
+  UnbrokenBondRuns unbroken_bonds_{kBondTensileIndex};
+  bool bond_searched_ = false;
   std::optional<Journal> journal_;
   // Every evaluation goes through it, so its counts are the job's.
   std::optional<JournaledObjective> objective_;
@@ -330,6 +339,8 @@ void Calibration::Prefetch(const std::vector<std::vector<double>>& points) {
     if (u.size() != job_.parameters.dimension()) continue;
     if (journal_->Find(u) != nullptr || prefetched_.count(u) != 0) continue;
     if (std::find(pending.begin(), pending.end(), u) != pending.end()) continue;
+    // Evaluate takes an earlier candidate's runs for it: nothing to run.
+    if (unbroken_bonds_.Find(job_.parameters.Values(u), job_.packing_seeds)) continue;
     pending.push_back(u);
   }
   if (pending.size() < 2) return;  // one point gains nothing from a batch
@@ -363,11 +374,16 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
   std::vector<SimulatedCondition> sims;
   double batch_seconds = 0.0;  // this point's share of a Prefetch batch
   int batch = 0;
+  int repeats = -1;  // the record whose runs this candidate repeats (UnbrokenBondRuns)
   if (const auto found = prefetched_.find(x); found != prefetched_.end()) {
     sims = std::move(found->second.sims);
     batch_seconds = found->second.seconds;
     batch = found->second.batch;
     prefetched_.erase(found);
+  } else if (const std::optional<UnbrokenBondRuns::Match> match =
+                 unbroken_bonds_.Find(values, seeds)) {
+    sims = RepeatedRuns(*match->conditions);
+    repeats = match->record;
   } else {
     sims = SimulateOver(values, seeds);
   }
@@ -400,8 +416,10 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
                      {"packing_seeds", seeds},   {"parameters", parameters},
                      {"conditions", conditions}, {"failures", failures}};
   if (batch > 0) outcome.payload["batch"] = batch;  // simulated with the others of its batch
+  if (repeats >= 0) outcome.payload[kRepeatsRunsOfKey] = repeats;
   const double previous_best = BestJournaledValue(/*with_differences=*/false);
   const int index = static_cast<int>(journal_->records().size());
+  if (bond_searched_ && repeats < 0) unbroken_bonds_.Remember(index, values, seeds, sims);
   ++computed_;
   if (failures.empty() && phase_ == kPhaseOptimisation && outcome.value < previous_best) {
     // The best point's curves are kept as they are computed, so the final report needs no rerun.
@@ -432,7 +450,10 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
                               failures[0].get<std::string>() + ")") +
       ", best " + (std::isfinite(best) ? Short(best) : std::string("-")) + "  " +
       ParameterText(values) + "  [" + format::SecondsText(seconds) + "; at most " +
-      DurationText(left * computed_seconds_ / computed_) + " left]");
+      DurationText(left * computed_seconds_ / computed_) + " left]" +
+      (repeats >= 0 ? "; the runs of evaluation " + std::to_string(repeats) +
+                          ", where no bond broke (stronger bonds repeat them)"
+                    : std::string()));
   // Journaled next (JournaledObjective), so told now: what a resume is told of this record.
   if (options_.on_record) options_.on_record(outcome.payload);
   return outcome;

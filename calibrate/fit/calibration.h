@@ -14,6 +14,9 @@
 //      objective, status and time; a killed job (SIGKILL included) replays the journal and computes
 //      only what it had not finished, ending at the same answer. A failed simulation is journaled
 //      with its reason and penalised (ObjectiveOptions::failure_penalty); it never ends the job.
+//      A candidate that differs from a simulated one only by stronger bonds, where no bond of
+//      that one broke, takes its runs without running them: they would be the same, bit for
+//      bit (calibrate/fit/unbroken_bond_runs.h; journaled with kRepeatsRunsOfKey).
 //   4. The optimiser (calibrate/fit/optimizer.h) searches the unit box of the free parameters.
 //   5. Identifiability at the optimum (calibrate/fit/identifiability.h): where a finite-difference
 //      point scores below the optimum, the local phase first goes on from it (at most
@@ -110,6 +113,9 @@ struct CalibrationResult {
 
 // Journal file name inside out_dir.
 inline constexpr const char* kJournalFile = "journal.jsonl";
+// Journal payload key of an evaluation that ran nothing: its runs are those of the record it
+// names, which stronger bonds repeat step for step (calibrate/fit/unbroken_bond_runs.h).
+inline constexpr const char* kRepeatsRunsOfKey = "repeats_runs_of";
 
 // The evaluations a job may spend, in the parts its progress lines name: the search's budget,
 // which the job's optimizer section asks for (global_max_evaluations of the global phase,

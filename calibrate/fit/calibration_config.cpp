@@ -998,8 +998,8 @@ kernel::TriaxialOptions ConditionOptions(const CalibrationJob& job, std::size_t 
   o.contact.linear.friction = values[0];
   o.contact.linear.normal_stiffness = values[1];
   o.contact.linear.shear_stiffness = values[1] / values[2];
-  o.contact.bond.tensile = values[3];
-  o.contact.bond.shear = values[3] * bond_shear_over_tensile;
+  o.contact.bond.tensile = values[kBondTensileIndex];
+  o.contact.bond.shear = values[kBondTensileIndex] * bond_shear_over_tensile;
   if (job.walls_follow_normal_stiffness) o.wall_contact.normal_stiffness = values[1];
   const double wall_ratio = job.walls_follow_stiffness_ratio
                                 ? values[2]

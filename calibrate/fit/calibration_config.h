@@ -75,6 +75,7 @@
 //                  0 = chosen from the cores, see calibrate/commands/calibrate_command.cpp)
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -101,6 +102,8 @@ inline constexpr const char* kFrictionName = "friction";
 inline constexpr const char* kNormalStiffnessName = "kn_N_per_m";
 inline constexpr const char* kStiffnessRatioName = "kn_over_ks";
 inline constexpr const char* kBondTensileName = "bond_tensile_N";
+// Its index in a candidate's values (and in ParameterSpace): the fourth of the four above.
+inline constexpr std::size_t kBondTensileIndex = 3;
 // The contact law's other parameters follow the four above, in this order, only when the job's
 // "parameters" names them (so that a linear job's history.csv and journal stay as they were).
 inline constexpr const char* kRollingFrictionName = "rolling_friction";

@@ -314,12 +314,18 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
   // Where the runs' steps and time went, summed over every journaled run: preparation (the
   // density search from the shared start), consolidation with the model's contacts, shearing.
   long preparation_steps = 0, consolidation_steps = 0, shear_steps = 0, attempts = 0, runs = 0;
+  // Runs an evaluation took from an earlier one instead of running them (kRepeatsRunsOfKey).
+  long runs_repeated = 0;
   // Packings held to their porosity: searched, or consolidated from a near candidate's.
   long searched = 0, reconsolidated = 0;
   double preparation_s = 0.0, consolidation_s = 0.0, shear_s = 0.0;
   for (const JournalRecord& r : result.records) {
     evaluation_time += r.wall_time_s;
-    for (const json& c : r.payload.value("conditions", json::array())) {
+    const json& conditions = r.payload.value("conditions", json::array());
+    const bool repeated = r.payload.contains(kRepeatsRunsOfKey);
+    if (repeated) runs_repeated += static_cast<long>(conditions.size());
+    static const json kNone = json::array();
+    for (const json& c : repeated ? kNone : conditions) {
       ++runs;
       preparation_steps += c.value("preparation_steps", 0L);
       consolidation_steps += c.value("consolidation_steps", 0L);
@@ -413,6 +419,7 @@ ordered_json CalibrationSummaryJson(const CalibrationJob& job, const Calibration
                       {"evaluations_wall_time_s", evaluation_time},
                       {"run_cost",
                        {{"runs", runs},
+                        {"runs_repeated", runs_repeated},
                         {"preparation_attempts", attempts},
                         {"packings_searched", searched},
                         {"packings_reconsolidated", reconsolidated},

@@ -81,6 +81,15 @@ json FakeTwinJob() {
   })");
 }
 
+// The same with the bond strength fixed, for the tests that count the fake's calls as journal
+// records: with it free, a Jacobian's stronger-bond point repeats its centre's runs
+// (UnbrokenBondRuns) and is journaled without a call.
+json FakeTwinJobBondFixed() {
+  json document = FakeTwinJob();
+  document["parameters"]["bond_tensile_N"] = 100;
+  return document;
+}
+
 // A deterministic stand-in for the DEM: a hyperbolic-tangent deviator curve whose initial slope
 // comes from kn (E = kn / 2 mm) and whose strength from friction and porosity,
 //   q(eps) = s q_ult tanh(E eps / q_ult),  q_ult = sigma (1 + 3 mu) (1 + 2 (0.42 - n)),
@@ -358,7 +367,7 @@ TEST_CASE("a calibration killed at any point resumes to the same answer",
           "[calibrate][calibration]") {
   // Both kinds of local search: BOBYQA replays values, Levenberg-Marquardt also the residuals,
   // which a resumed run reads back from the journal's JSON (they must round-trip bit for bit).
-  json document = FakeTwinJob();
+  json document = FakeTwinJobBondFixed();
   const char* algorithm = GENERATE("bobyqa", "levenberg-marquardt");
   CAPTURE(algorithm);
   document["optimizer"]["local_algorithm"] = algorithm;
@@ -383,7 +392,7 @@ TEST_CASE("a calibration killed at any point resumes to the same answer",
 
 TEST_CASE("a calibration killed by SIGKILL resumes to the same answer",
           "[calibrate][calibration]") {
-  const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
+  const CalibrationJob job = ParseCalibrationJob(FakeTwinJobBondFixed(), kSourceDir);
   TempDir reference_dir("sigkill_reference");
   FakeDem reference_fake;
   const CalibrationResult reference = Calibrate(job, &reference_fake, reference_dir.str());
@@ -414,7 +423,7 @@ TEST_CASE("a calibration killed by SIGKILL resumes to the same answer",
 
 TEST_CASE("a stop request abandons the running evaluation unjournaled, resume completes it",
           "[calibrate][calibration]") {
-  const CalibrationJob job = ParseCalibrationJob(FakeTwinJob(), kSourceDir);
+  const CalibrationJob job = ParseCalibrationJob(FakeTwinJobBondFixed(), kSourceDir);
   TempDir reference_dir("stop_reference");
   FakeDem reference_fake;
   const CalibrationResult reference = Calibrate(job, &reference_fake, reference_dir.str());
