@@ -104,6 +104,9 @@ class Calibration {
   // the finite-difference points of one centre take the centre's packings either way (their
   // distance to it is one step, to each other more).
   void Prefetch(const std::vector<std::vector<double>>& points);
+  // The same for the sample-scatter points of the identifiability step (the optimum's unit
+  // coordinates, then a packing seed), each on its own packing: their runs in one batch.
+  void PrefetchScatter(const std::vector<std::vector<double>>& points);
   json ConditionPayload(std::size_t c, const SimulatedCondition& sim,
                         const ConditionFit& fit) const;
   FitCurve MakeFitCurve(std::size_t c, const SimulatedCondition& sim,
@@ -350,6 +353,30 @@ void Calibration::Prefetch(const std::vector<std::vector<double>>& points) {
   std::vector<std::vector<SimulatedCondition>> sims =
       SimulateCandidatesOverPackings(simulate_, job_, values, job_.bond_shear_over_tensile,
                                      job_.packing_seeds, [this] { return StopRequested(); });
+  const double share = SecondsSince(start) / static_cast<double>(pending.size());
+  ++prefetch_batches_;
+  for (std::size_t i = 0; i < pending.size(); ++i) {
+    prefetched_[pending[i]] = {std::move(sims[i]), share, prefetch_batches_};
+  }
+}
+
+void Calibration::PrefetchScatter(const std::vector<std::vector<double>>& points) {
+  if (!simulate_.several() || points.empty()) return;
+  const std::size_t p = job_.parameters.dimension();
+  std::vector<std::vector<double>> pending;
+  std::vector<std::uint64_t> seeds;
+  for (const std::vector<double>& x : points) {
+    TRIAXCAL_CHECK(x.size() == p + 1 && std::equal(x.begin(), x.end() - 1, points[0].begin()));
+    if (journal_->Find(x) != nullptr || prefetched_.count(x) != 0) continue;
+    pending.push_back(x);
+    seeds.push_back(static_cast<std::uint64_t>(x.back()));
+  }
+  if (pending.size() < 2) return;  // one point gains nothing from a batch
+  const Clock::time_point start = Clock::now();
+  const std::vector<double> u(points[0].begin(), points[0].end() - 1);
+  std::vector<std::vector<SimulatedCondition>> sims = SimulateOnEachPacking(
+      simulate_, job_, job_.parameters.Values(u), job_.bond_shear_over_tensile, seeds,
+      [this] { return StopRequested(); });
   const double share = SecondsSince(start) / static_cast<double>(pending.size());
   ++prefetch_batches_;
   for (std::size_t i = 0; i < pending.size(); ++i) {
@@ -643,11 +670,13 @@ void Calibration::Identifiability(CalibrationResult* result) {
   phase_ = kPhaseScatter;
   std::vector<std::vector<double>> scatter_points;
   for (const std::uint64_t seed : job_.identifiability.scatter_seeds) {
-    std::vector<double> x = u_star;
-    x.push_back(static_cast<double>(seed));
+    scatter_points.push_back(u_star);
+    scatter_points.back().push_back(static_cast<double>(seed));
+  }
+  PrefetchScatter(scatter_points);
+  for (const std::vector<double>& x : scatter_points) {
     if (StopRequested()) throw CalibrationInterrupted();
     objective_->Evaluate(x);
-    scatter_points.push_back(x);
   }
   // Records may have moved while appending: look them up once all are in.
   center = journal_->Find(u_star);

@@ -219,4 +219,28 @@ std::vector<std::vector<SimulatedCondition>> SimulateCandidatesOverPackings(
   return out;
 }
 
+std::vector<std::vector<SimulatedCondition>> SimulateOnEachPacking(
+    const ConditionSimulator& simulate, const CalibrationJob& job,
+    const std::vector<double>& values, double bond_shear_over_tensile,
+    const std::vector<std::uint64_t>& seeds, const std::function<bool()>& stop_requested) {
+  std::vector<std::vector<SimulatedCondition>> out;
+  if (!simulate.several() || seeds.size() < 2) {
+    for (const std::uint64_t seed : seeds) {
+      out.push_back(SimulateOverPackings(simulate, job, values, bond_shear_over_tensile, {seed},
+                                         stop_requested));
+    }
+    return out;
+  }
+  const std::function<bool()> stopping = [&] { return stop_requested && stop_requested(); };
+  if (stopping()) throw CalibrationInterrupted();
+  const std::vector<std::vector<std::vector<SimulatedCondition>>> all =
+      simulate.several()({values}, bond_shear_over_tensile, seeds);
+  TRIAXCAL_CHECK(all.size() == 1 && all.front().size() == seeds.size());
+  for (const std::vector<SimulatedCondition>& packing : all.front()) {
+    CheckPacking(packing, job, stopping);
+    out.push_back(AverageOverPackings({packing}));  // one packing: unchanged
+  }
+  return out;
+}
+
 }  // namespace triaxcal::calibrate

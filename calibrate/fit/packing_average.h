@@ -35,6 +35,14 @@ std::vector<SimulatedCondition> SimulateOverPackings(const ConditionSimulator& s
                                                      const std::vector<std::uint64_t>& seeds,
                                                      const std::function<bool()>& stop_requested);
 
+// One parameter set simulated on the packing of each seed, each packing apart: per seed what
+// SimulateOverPackings gives for that seed alone, in one batch where the simulator has one (the
+// identifiability step's sample-scatter packings).
+std::vector<std::vector<SimulatedCondition>> SimulateOnEachPacking(
+    const ConditionSimulator& simulate, const CalibrationJob& job,
+    const std::vector<double>& values, double bond_shear_over_tensile,
+    const std::vector<std::uint64_t>& seeds, const std::function<bool()>& stop_requested);
+
 // The same for several parameter sets, in one batch where the simulator has one
 // (ConditionSimulator::several), one after another where it has not.
 std::vector<std::vector<SimulatedCondition>> SimulateCandidatesOverPackings(

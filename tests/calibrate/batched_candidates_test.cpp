@@ -22,7 +22,8 @@ namespace fs = std::filesystem;
 namespace {
 
 // A tiny twin: 2 conditions x 2 packings, friction and kn free, Levenberg-Marquardt (a Jacobian
-// of 2 points per iteration), then identifiability (4 finite-difference points).
+// of 2 points per iteration), then identifiability (4 finite-difference points, then the optimum
+// on 2 other packings for the sample scatter).
 json TinyLmTwin() {
   return json::parse(R"({
     "simulation": {
@@ -39,12 +40,12 @@ json TinyLmTwin() {
                                   "log": true}},
     "objective": {"packing_seeds": [1, 2]},
     "optimizer": {"local_algorithm": "levenberg-marquardt", "max_evaluations": 5},
-    "identifiability": {"scatter_seeds": [], "better_neighbour_continuations": 0}
+    "identifiability": {"scatter_seeds": [3, 4], "better_neighbour_continuations": 0}
   })");
 }
 
 // The journal of the job calibrated into `out`; `batches` (if not null) counts the batches of
-// more than one candidate the simulator ran.
+// more than one candidate, or of the scatter packings, the simulator ran.
 std::vector<JournalRecord> Calibrate(const CalibrationJob& job, const fs::path& out, bool batched,
                                      int* batches = nullptr) {
   fs::create_directories(out);
@@ -64,9 +65,10 @@ std::vector<JournalRecord> Calibrate(const CalibrationJob& job, const fs::path& 
       [&simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
         return simulator(values, ratio, seed);
       },
-      [&simulator, batches](const std::vector<std::vector<double>>& candidates, double ratio,
-                            const std::vector<std::uint64_t>& seeds) {
-        if (batches != nullptr && candidates.size() > 1) ++*batches;
+      [&simulator, &job, batches](const std::vector<std::vector<double>>& candidates, double ratio,
+                                  const std::vector<std::uint64_t>& seeds) {
+        const bool scatter = seeds != job.packing_seeds && seeds.size() > 1;
+        if (batches != nullptr && (candidates.size() > 1 || scatter)) ++*batches;
         return simulator.SimulateCandidates(candidates, ratio, seeds);
       });
   RunCalibration(job, batched ? together : one_at_a_time, options);
@@ -81,10 +83,10 @@ TEST_CASE("Batched finite-difference points give the history of one candidate at
   const CalibrationJob job = ParseCalibrationJob(TinyLmTwin(), dir.path().string());
   int batches = 0;
   const std::vector<JournalRecord> batched = Calibrate(job, dir.path() / "batched", true, &batches);
-  CHECK(batches >= 2);  // a Jacobian at least, and the identifiability step
+  CHECK(batches >= 3);  // a Jacobian at least, the finite differences, the scatter packings
   const std::vector<JournalRecord> alone = Calibrate(job, dir.path() / "alone", false);
   REQUIRE(batched.size() == alone.size());
-  REQUIRE(batched.size() >= 8);  // 5 search evaluations, 4 differences, the truth (some shared)
+  REQUIRE(batched.size() >= 10);  // 5 search evaluations, 4 differences, 2 scatter, the truth
   for (std::size_t i = 0; i < batched.size(); ++i) {
     INFO("record " << i);
     CHECK(batched[i].x == alone[i].x);
