@@ -275,6 +275,23 @@ int CalibrateInto(const std::string& command, const CalibrationJob& job,
   if (!quiet) PrintReport(job, result, out);
   bool any_ok = false;
   for (const JournalRecord& r : result.records) any_ok |= r.status == "ok";
+  if (!any_ok && command == "predict" && result.records.size() == 1) {
+    // A prediction is one evaluation of every lab test: one test that cannot run fails it, and
+    // the others' rows are still there.
+    const nlohmann::json& payload = result.records.front().payload;
+    const nlohmann::json failures = payload.value("failures", nlohmann::json::array());
+    std::string names;
+    for (const nlohmann::json& f : failures) {
+      const std::string text = f.get<std::string>();
+      names += (names.empty() ? "" : ", ") + text.substr(0, text.find(':'));
+    }
+    std::fprintf(stderr,
+                 "triaxcal predict: %zu of %zu lab tests could not be run (%s: see the failure "
+                 "column of %s/prediction_table.csv, which has every test's row)\n",
+                 failures.size(), payload.value("conditions", nlohmann::json::array()).size(),
+                 names.c_str(), out.c_str());
+    return kExitAllFailed;
+  }
   if (!any_ok) {
     std::fprintf(stderr, "triaxcal %s: every evaluation failed; see %s/evaluations.csv\n",
                  command.c_str(), out.c_str());

@@ -105,6 +105,18 @@ TEST_CASE("triaxcal predict runs a calibration's parameters on lab tests it did 
   CHECK(ReadText(fs::path(out) / "prediction_table.csv") ==
         ReadText(fs::path(out) / "fit_table.csv"));
 
+  // A test the map sends out of the preparation's reach (TX-10: e 0.595, a porosity near 0.32)
+  // exits 1 naming it; the table still has every test's row.
+  const std::string partial = (dir.path() / "partial").string();
+  o = RunTriaxcal(dir, "predict " + calibration + " " + kLab + "TX-30.json " + kLab +
+                           "TX-10.json --out " + partial + " --quiet");
+  CHECK(o.exit_code == 1);
+  CHECK_THAT(o.err, Catch::Contains("1 of 2 lab tests could not be run (fundao_TX-10"));
+  const auto partial_rows = Rows(ReadText(fs::path(partial) / "prediction_table.csv"));
+  REQUIRE(partial_rows.size() == 2);
+  CHECK(partial_rows.at("fundao_TX-30").at("status") == "completed");
+  CHECK(partial_rows.at("fundao_TX-10").at("status") == "unreachable_porosity");
+
   // Bad input: exit 2, the file or option named, nothing written.
   const std::string bad_out = (dir.path() / "bad").string();
   o = RunTriaxcal(dir, "predict " + calibration + " " + kLab + "TX-99.json --out " + bad_out);
