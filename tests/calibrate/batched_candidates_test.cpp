@@ -12,6 +12,7 @@
 #include "calibrate/fit/dem_simulator.h"
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/journal.h"
+#include "tests/calibrate/dem_calibration.h"
 #include "tests/calibrate/test_support.h"
 
 using namespace triaxcal;
@@ -44,37 +45,6 @@ json TinyLmTwin() {
   })");
 }
 
-// The journal of the job calibrated into `out`; `batches` (if not null) counts the batches of
-// more than one candidate, or of the scatter packings, the simulator ran.
-std::vector<JournalRecord> Calibrate(const CalibrationJob& job, const fs::path& out, bool batched,
-                                     int* batches = nullptr) {
-  fs::create_directories(out);
-  DemSimulatorOptions sim;
-  sim.batch.workers = 2;
-  sim.batch.threads_per_run = 1;
-  sim.packing_folder = (out / "packings").string();
-  DemSimulator simulator(job, sim);
-  CalibrationOptions options;
-  options.out_dir = out.string();
-  options.on_record = [&simulator](const json& payload) { simulator.Learn(payload); };
-  const ConditionSimulator one_at_a_time(
-      [&simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
-        return simulator(values, ratio, seed);
-      });
-  const ConditionSimulator together(
-      [&simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
-        return simulator(values, ratio, seed);
-      },
-      [&simulator, &job, batches](const std::vector<std::vector<double>>& candidates, double ratio,
-                                  const std::vector<std::uint64_t>& seeds) {
-        const bool scatter = seeds != job.packing_seeds && seeds.size() > 1;
-        if (batches != nullptr && (candidates.size() > 1 || scatter)) ++*batches;
-        return simulator.SimulateCandidates(candidates, ratio, seeds);
-      });
-  RunCalibration(job, batched ? together : one_at_a_time, options);
-  return ReadJournal((out / "journal.jsonl").string()).records;
-}
-
 }  // namespace
 
 TEST_CASE("Batched finite-difference points give the history of one candidate at a time",
@@ -82,9 +52,11 @@ TEST_CASE("Batched finite-difference points give the history of one candidate at
   testing::TempDir dir("batched");
   const CalibrationJob job = ParseCalibrationJob(TinyLmTwin(), dir.path().string());
   int batches = 0;
-  const std::vector<JournalRecord> batched = Calibrate(job, dir.path() / "batched", true, &batches);
+  const std::vector<JournalRecord> batched =
+      testing::CalibrateWithDem(job, dir.path() / "batched", true, &batches).records;
   CHECK(batches >= 3);  // a Jacobian at least, the finite differences, the scatter packings
-  const std::vector<JournalRecord> alone = Calibrate(job, dir.path() / "alone", false);
+  const std::vector<JournalRecord> alone =
+      testing::CalibrateWithDem(job, dir.path() / "alone", false).records;
   REQUIRE(batched.size() == alone.size());
   REQUIRE(batched.size() >= 10);  // 5 search evaluations, 4 differences, 2 scatter, the truth
   for (std::size_t i = 0; i < batched.size(); ++i) {

@@ -17,6 +17,7 @@
 #include "calibrate/fit/dem_simulator.h"
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/journal.h"
+#include "tests/calibrate/dem_calibration.h"
 #include "tests/calibrate/test_support.h"
 
 using namespace triaxcal;
@@ -57,27 +58,6 @@ json TinyBondedTwin() {
     "optimizer": {"local_algorithm": "levenberg-marquardt", "max_evaluations": 4},
     "identifiability": {"scatter_seeds": [], "better_neighbour_continuations": 0}
   })");
-}
-
-CalibrationResult Calibrate(const CalibrationJob& job, const fs::path& out) {
-  fs::create_directories(out);
-  DemSimulatorOptions sim;
-  sim.batch.workers = 2;
-  sim.batch.threads_per_run = 1;
-  sim.packing_folder = (out / "packings").string();
-  DemSimulator simulator(job, sim);
-  CalibrationOptions options;
-  options.out_dir = out.string();
-  options.on_record = [&simulator](const json& payload) { simulator.Learn(payload); };
-  const ConditionSimulator simulate(
-      [&simulator](const std::vector<double>& values, double ratio, std::uint64_t seed) {
-        return simulator(values, ratio, seed);
-      },
-      [&simulator](const std::vector<std::vector<double>>& candidates, double ratio,
-                   const std::vector<std::uint64_t>& seeds) {
-        return simulator.SimulateCandidates(candidates, ratio, seeds);
-      });
-  return RunCalibration(job, simulate, options);
 }
 
 // A record's conditions without what says how they were obtained (time, steps, attempts, the
@@ -153,7 +133,7 @@ TEST_CASE("a repeated candidate's runs are the runs it would have made: bit for 
           "[calibrate][calibration][twin]") {
   testing::TempDir dir("unbroken_bonds");
   const CalibrationJob job = ParseCalibrationJob(TinyBondedTwin(), dir.path().string());
-  const CalibrationResult whole = Calibrate(job, dir.path() / "whole");
+  const CalibrationResult whole = testing::CalibrateWithDem(job, dir.path() / "whole");
   const std::vector<JournalRecord>& records = whole.records;
   int repeated = -1;  // the first repeating record
   int stronger_neighbours = 0, weaker_neighbours = 0;
@@ -197,7 +177,7 @@ TEST_CASE("a repeated candidate's runs are the runs it would have made: bit for 
     std::string line;
     for (int i = 0; i <= repeated && std::getline(in, line); ++i) out << line << "\n";  // header
   }
-  const CalibrationResult resumed = Calibrate(job, cut);
+  const CalibrationResult resumed = testing::CalibrateWithDem(job, cut);
   REQUIRE(resumed.records.size() == records.size());
   const JournalRecord& simulated = resumed.records[repeated];
   CHECK_FALSE(simulated.payload.contains(kRepeatsRunsOfKey));
