@@ -9,8 +9,9 @@ as the condition's run of the previous batch took), each to the first worker fre
 batch starts when the last run of this one ends (the search needs its values). A batch is one
 evaluation's runs (its conditions x packing seeds, each run taking its condition's journaled
 wall time divided by the packings), or those of the evaluations simulated together (the
-finite-difference points of a Jacobian or of the identifiability step: consecutive records with
-the same payload "batch"). Prints, per number of ranks: the time the evaluations take, the speed-up over
+finite-difference points of a Jacobian or of the identifiability step: the records with the
+same payload "batch"). An evaluation that took an earlier one's runs ("repeats_runs_of") ran
+nothing and is left out. Prints, per number of ranks: the time the evaluations take, the speed-up over
 one worker, and the runs in flight at once (mean over the time, and at most). The rank's own
 work between evaluations (the optimiser, the journal) is left out: milliseconds against runs of
 seconds. Preparation of the shared starts is left out too.
@@ -28,13 +29,17 @@ def evaluations(journal_path):
     of evaluations."""
     out = []
     count = 0
-    previous_batch = None
+    where = {}  # batch number -> its index in out
     with open(journal_path) as f:
         lines = f.read().splitlines()[1:]
     for line in lines:
         if not line.strip():
             continue
         payload = json.loads(line).get("payload", {})
+        # An evaluation that took an earlier one's runs ran nothing (its stronger bonds would
+        # repeat them); it is journaled between its batch's others.
+        if "repeats_runs_of" in payload:
+            continue
         seeds = payload.get("packing_seeds") or [payload.get("packing_seed")]
         runs = []
         for condition in payload.get("conditions", []):
@@ -44,11 +49,12 @@ def evaluations(journal_path):
             continue
         count += 1
         batch = payload.get("batch")
-        if batch is not None and batch == previous_batch and out:
-            out[-1] += runs
+        if batch is not None and batch in where:
+            out[where[batch]] += runs
         else:
+            if batch is not None:
+                where[batch] = len(out)
             out.append(runs)
-        previous_batch = batch
     return out, count
 
 

@@ -16,9 +16,10 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 SCRIPT = os.path.join(os.path.dirname(os.path.dirname(HERE)), "scripts", "mpi_schedule.py")
 
 
-def write_journal(folder, evaluations, seeds=(1, 2), batches=None):
+def write_journal(folder, evaluations, seeds=(1, 2), batches=None, repeats=None):
     """evaluations: per evaluation, {condition: wall time summed over the packings}; batches:
-    per evaluation, its payload "batch" (None: none)."""
+    per evaluation, its payload "batch" (None: none); repeats: per evaluation, the record whose
+    runs it took ("repeats_runs_of"; None: it ran its own)."""
     with open(os.path.join(folder, "journal.jsonl"), "w") as f:
         f.write(json.dumps({"format": "header"}) + "\n")
         for i, times in enumerate(evaluations):
@@ -26,6 +27,8 @@ def write_journal(folder, evaluations, seeds=(1, 2), batches=None):
             payload = {"packing_seeds": list(seeds), "conditions": conditions}
             if batches is not None and batches[i] is not None:
                 payload["batch"] = batches[i]
+            if repeats is not None and repeats[i] is not None:
+                payload["repeats_runs_of"] = repeats[i]
             f.write(json.dumps({"payload": payload}) + "\n")
 
 
@@ -71,6 +74,18 @@ class Schedule(unittest.TestCase):
         _, rows, _ = table(self.tmp, "--ranks", "4", "8")
         self.assertEqual(rows[4][0], 2.0 + 4.0)  # the centre's 4 runs, then 8 on 4 ranks
         self.assertEqual(rows[8], (2.0 + 2.0, 6.0, 6.0, 8))
+
+    def test_a_repeated_evaluation_runs_nothing_and_leaves_its_batch_whole(self):
+        # The centre, 2 batched points, a repeated point journaled between them (no time), and
+        # the batch's last point: the same schedule as the 3 batched points together.
+        write_journal(self.tmp, [{"a": 4.0, "b": 4.0}, {"a": 4.0, "b": 4.0},
+                                 {"a": 4.0, "b": 4.0}, {"a": 0.0, "b": 0.0},
+                                 {"a": 4.0, "b": 4.0}],
+                      batches=[None, 1, 1, None, 1], repeats=[None, None, None, 0, None])
+        code, rows, _ = table(self.tmp, "--ranks", "12")
+        self.assertEqual(code, 0)
+        # 32 s of runs in 4 s; split at the repeated point it would take 6 s.
+        self.assertEqual(rows[12], (2.0 + 2.0, 8.0, 8.0, 12))
 
     def test_no_journal_exits_2(self):
         code, _, err = table(self.tmp)
