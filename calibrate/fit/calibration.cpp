@@ -107,6 +107,10 @@ class Calibration {
   // The same for the sample-scatter points of the identifiability step (the optimum's unit
   // coordinates, then a packing seed), each on its own packing: their runs in one batch.
   void PrefetchScatter(const std::vector<std::vector<double>>& points);
+  // Keeps a prefetched batch's results for Evaluate: point i's sims, its share of the time since
+  // `start`, the batch's number.
+  void KeepBatch(const std::vector<std::vector<double>>& points,
+                 std::vector<std::vector<SimulatedCondition>> sims, Clock::time_point start);
   json ConditionPayload(std::size_t c, const SimulatedCondition& sim,
                         const ConditionFit& fit) const;
   FitCurve MakeFitCurve(std::size_t c, const SimulatedCondition& sim,
@@ -168,7 +172,7 @@ class Calibration {
   // Simulated candidates whose runs a stronger bond would repeat; filled only where the bond
   // strength is searched (a fixed one never differs between candidates).
   UnbrokenBondRuns unbroken_bonds_{kBondTensileIndex};
-  bool bond_searched_ = false;
+  const bool bond_searched_;
   std::optional<Journal> journal_;
   // Every evaluation goes through it, so its counts are the job's.
   std::optional<JournaledObjective> objective_;
@@ -336,28 +340,24 @@ std::vector<SimulatedCondition> Calibration::SimulateOver(
 void Calibration::Prefetch(const std::vector<std::vector<double>>& points) {
   // A simulator without a batch over candidates runs them one at a time anyway.
   if (!simulate_.several()) return;
-  std::vector<std::vector<double>> pending;
+  std::vector<std::vector<double>> pending, values;
   for (const std::vector<double>& u : points) {
-    // Points with a packing seed of their own (scatter seeds) run as they come.
+    // Points with a packing seed of their own (scatter seeds) go through PrefetchScatter.
     if (u.size() != job_.parameters.dimension()) continue;
     if (journal_->Find(u) != nullptr || prefetched_.count(u) != 0) continue;
     if (std::find(pending.begin(), pending.end(), u) != pending.end()) continue;
+    std::vector<double> v = job_.parameters.Values(u);
     // Evaluate takes an earlier candidate's runs for it: nothing to run.
-    if (unbroken_bonds_.Find(job_.parameters.Values(u), job_.packing_seeds)) continue;
+    if (unbroken_bonds_.Find(v, job_.packing_seeds)) continue;
     pending.push_back(u);
+    values.push_back(std::move(v));
   }
   if (pending.size() < 2) return;  // one point gains nothing from a batch
   const Clock::time_point start = Clock::now();
-  std::vector<std::vector<double>> values;
-  for (const std::vector<double>& u : pending) values.push_back(job_.parameters.Values(u));
-  std::vector<std::vector<SimulatedCondition>> sims =
-      SimulateCandidatesOverPackings(simulate_, job_, values, job_.bond_shear_over_tensile,
-                                     job_.packing_seeds, [this] { return StopRequested(); });
-  const double share = SecondsSince(start) / static_cast<double>(pending.size());
-  ++prefetch_batches_;
-  for (std::size_t i = 0; i < pending.size(); ++i) {
-    prefetched_[pending[i]] = {std::move(sims[i]), share, prefetch_batches_};
-  }
+  KeepBatch(pending,
+            SimulateCandidatesOverPackings(simulate_, job_, values, job_.bond_shear_over_tensile,
+                                           job_.packing_seeds, [this] { return StopRequested(); }),
+            start);
 }
 
 void Calibration::PrefetchScatter(const std::vector<std::vector<double>>& points) {
@@ -374,13 +374,20 @@ void Calibration::PrefetchScatter(const std::vector<std::vector<double>>& points
   if (pending.size() < 2) return;  // one point gains nothing from a batch
   const Clock::time_point start = Clock::now();
   const std::vector<double> u(points[0].begin(), points[0].end() - 1);
-  std::vector<std::vector<SimulatedCondition>> sims = SimulateOnEachPacking(
-      simulate_, job_, job_.parameters.Values(u), job_.bond_shear_over_tensile, seeds,
-      [this] { return StopRequested(); });
-  const double share = SecondsSince(start) / static_cast<double>(pending.size());
+  KeepBatch(pending,
+            SimulateOnEachPacking(simulate_, job_, job_.parameters.Values(u),
+                                  job_.bond_shear_over_tensile, seeds,
+                                  [this] { return StopRequested(); }),
+            start);
+}
+
+void Calibration::KeepBatch(const std::vector<std::vector<double>>& points,
+                            std::vector<std::vector<SimulatedCondition>> sims,
+                            Clock::time_point start) {
+  const double share = SecondsSince(start) / static_cast<double>(points.size());
   ++prefetch_batches_;
-  for (std::size_t i = 0; i < pending.size(); ++i) {
-    prefetched_[pending[i]] = {std::move(sims[i]), share, prefetch_batches_};
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    prefetched_[points[i]] = {std::move(sims[i]), share, prefetch_batches_};
   }
 }
 
