@@ -11,9 +11,9 @@ CAL_DIR is the output folder of `triaxcal calibrate`:
 --kind convergence (default)  the objective of every evaluation (points) and the best so far (step
                               line) against the evaluation number; evaluations without a finite
                               objective (failed runs) are marked with red crosses at the top.
---kind fit                    one column per condition: deviator stress (top) and volumetric strain
-                              (drained) or excess pore pressure (undrained) (bottom) against axial
-                              strain, the lab curve as markers labelled "lab: <test_id> (<data
+--kind fit                    one column per condition (five a band, further bands below):
+                              deviator stress (top) and volumetric strain (drained) or excess pore
+                              pressure (undrained) (bottom) against axial strain, the lab curve as markers labelled "lab: <test_id> (<data
                               set>)" (a twin's: "SYNTHETIC reference") and the fitted DEM curve
                               as a line ("DEM prediction" in a `triaxcal predict` folder,
                               one with prediction_table.csv).
@@ -162,12 +162,24 @@ def is_prediction(cal_dir):
     return os.path.isfile(os.path.join(cal_dir, "prediction_table.csv"))
 
 
+FIT_COLUMNS = 5
+
+
 def plot_fit(cal_dir, out):
     conditions = load_conditions(cal_dir)
     prediction = is_prediction(cal_dir)
     n = len(conditions)
-    fig, axes = common.new_figure(2, n, figsize=(max(6.4, 3.3 * n + 0.6), 6.4), sharex="col")
-    for j, cond in enumerate(conditions):
+    # At most FIT_COLUMNS conditions side by side, then another band of two rows: 25 lab tests
+    # in one row made panels too narrow to read.
+    columns = min(n, FIT_COLUMNS)
+    bands = (n + columns - 1) // columns
+    fig, axes = common.new_figure(2 * bands, columns,
+                                  figsize=(max(6.4, 3.3 * columns + 0.6), 6.4 * bands))
+    for k in range(n, bands * columns):  # the last band's empty places
+        axes[2 * (bands - 1)][k % columns].set_visible(False)
+        axes[2 * (bands - 1) + 1][k % columns].set_visible(False)
+    for index, cond in enumerate(conditions):
+        band, j = divmod(index, columns)
         colour = common.pressure_colour(cond.confining_kPa)
         second = SECOND_ROW.get(cond.drainage, SECOND_ROW.get(cond.lab.drainage))
         if second is None:
@@ -175,7 +187,7 @@ def plot_fit(cal_dir, out):
                                     "drained or undrained" % (cal_dir, cond.name, cond.drainage))
         rows = [("deviator_kPa", "deviator stress q (kPa)"), second]
         for i, (column, label) in enumerate(rows):
-            ax = axes[i][j]
+            ax = axes[2 * band + i][j]
             if cond.lab.curve.has(column):
                 common.plot_lab_curve(ax, cond.lab, "axial_strain_pct", column,
                                       with_pressure=False)
@@ -202,11 +214,15 @@ def plot_fit(cal_dir, out):
     synthetic = all(c.lab.synthetic for c in conditions)
     reference = "SYNTHETIC reference (twin experiment)" if synthetic else "laboratory"
     if prediction:
-        fig.suptitle("Prediction: %s curves and the DEM at the calibrated parameters (not fitted "
-                     "to these tests)" % reference, fontsize=10)
+        title = ("Prediction: %s curves and the DEM at the calibrated parameters (not fitted to "
+                 "these tests)" % reference)
     else:
-        fig.suptitle("Calibration: %s curves and the fitted DEM curves" % reference, fontsize=10)
+        title = "Calibration: %s curves and the fitted DEM curves" % reference
+    height = fig.get_figheight()
+    fig.suptitle(title, fontsize=10, y=1.0 - 0.12 / height, va="top")
     fig.tight_layout()
+    if bands > 1:  # tight_layout leaves the suptitle no room above the first band's titles
+        fig.subplots_adjust(top=1.0 - 0.9 / height)
     common.add_lab_caption(fig, [c.lab for c in conditions])
     return common.save_figure(fig, out)
 

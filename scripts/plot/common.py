@@ -386,7 +386,10 @@ def add_lab_caption(fig, labs):
     if caption:
         lines = caption.count("\n") + 1
         fig.text(0.01, 0.005, caption, fontsize=6, color="0.3", ha="left", va="bottom")
-        fig.subplots_adjust(bottom=0.12 + 0.025 * lines)
+        # The margin is sized for a figure up to 6.4 inches tall; a taller one (bands of panels)
+        # keeps the same margin in inches, not the same fraction.
+        scale = min(1.0, 6.4 / fig.get_figheight())
+        fig.subplots_adjust(bottom=(0.12 + 0.025 * lines) * scale)
 
 
 LAB_MARKERS = ["o", "s", "^", "D", "v", "P", "X", "<", ">"]

@@ -583,6 +583,50 @@ class LabellingTest(PlotTestCase):
         legend, _ = self.capture(calibration.plot_fit, CALIBRATION, self.out("f.png"))
         self.assertIn("DEM fit", [t for t, _ in legend])
 
+    def test_many_conditions_wrap_into_bands_of_five(self):
+        import calibration
+        import common
+
+        # Seven conditions: five in the first band, two in the second, three places left empty.
+        folder = copy_calibration(self.out("seven"))
+        conditions = os.path.join(folder, "conditions.csv")
+        with open(conditions) as f:
+            header, *rows = f.read().splitlines()
+        names = []
+        for k in range(7):
+            name, rest = rows[k % len(rows)].split(",", 1)
+            names.append("%s_%d" % (name, k))
+            shutil.copytree(os.path.join(folder, "fit", name), os.path.join(folder, "fit", names[-1]))
+            rows.append("%s,%s" % (names[-1], rest))
+        with open(conditions, "w") as f:
+            f.write("\n".join([header] + rows[-7:]) + "\n")
+        figures = []
+        original = common.save_figure
+
+        def keep(fig, out, **kwargs):
+            figures.append(fig)
+            return original(fig, out, **kwargs)
+
+        common.save_figure = keep
+        try:
+            calibration.plot_fit(folder, self.out("seven.png"))
+        finally:
+            common.save_figure = original
+        (fig,) = figures
+        self.assertEqual(len(fig.axes), 4 * 5)
+        visible = [ax for ax in fig.axes if ax.get_visible()]
+        self.assertEqual(len(visible), 2 * 7)
+        # Each condition's deviator panel (titled) sits above its second panel, band by band.
+        place = {}
+        for ax in visible:
+            spec = ax.get_subplotspec()
+            place[(spec.rowspan.start, spec.colspan.start)] = ax
+        for index, name in enumerate(names):
+            band, column = divmod(index, 5)
+            self.assertTrue(place[(2 * band, column)].get_title().startswith(name + "\n"))
+            self.assertIn((2 * band + 1, column), place)
+        self.assertTrue(os.path.isfile(self.out("seven.png")))
+
     def test_deviator_labels_and_colours(self):
         import deviator
 
