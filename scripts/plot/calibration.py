@@ -13,8 +13,9 @@ CAL_DIR is the output folder of `triaxcal calibrate`:
                               objective (failed runs) are marked with red crosses at the top.
 --kind fit                    one column per condition (five a band, further bands below):
                               deviator stress (top) and volumetric strain (drained) or excess pore
-                              pressure (undrained) (bottom) against axial strain, the lab curve as markers labelled "lab: <test_id> (<data
-                              set>)" (a twin's: "SYNTHETIC reference") and the fitted DEM curve
+                              pressure (undrained) (bottom) against axial strain, the lab curve as
+                              markers labelled "lab: <test_id> (<data set>)" (a twin's:
+                              "SYNTHETIC reference") and the fitted DEM curve
                               as a line ("DEM prediction" in a `triaxcal predict` folder,
                               one with prediction_table.csv).
 The lab test of a condition is a lab metadata JSON (format triaxcal-lab-test/1) found in
@@ -162,6 +163,8 @@ def is_prediction(cal_dir):
     return os.path.isfile(os.path.join(cal_dir, "prediction_table.csv"))
 
 
+# At most this many conditions side by side, then another band of two rows below: 25 lab tests
+# in one row made the panels too narrow to read.
 FIT_COLUMNS = 5
 
 
@@ -169,15 +172,13 @@ def plot_fit(cal_dir, out):
     conditions = load_conditions(cal_dir)
     prediction = is_prediction(cal_dir)
     n = len(conditions)
-    # At most FIT_COLUMNS conditions side by side, then another band of two rows: 25 lab tests
-    # in one row made panels too narrow to read.
     columns = min(n, FIT_COLUMNS)
     bands = (n + columns - 1) // columns
     fig, axes = common.new_figure(2 * bands, columns,
                                   figsize=(max(6.4, 3.3 * columns + 0.6), 6.4 * bands))
-    for k in range(n, bands * columns):  # the last band's empty places
-        axes[2 * (bands - 1)][k % columns].set_visible(False)
-        axes[2 * (bands - 1) + 1][k % columns].set_visible(False)
+    for j in range(n - (bands - 1) * columns, columns):  # the last band's empty places
+        for row in axes[-2:]:
+            row[j].set_visible(False)
     for index, cond in enumerate(conditions):
         band, j = divmod(index, columns)
         colour = common.pressure_colour(cond.confining_kPa)
