@@ -234,7 +234,8 @@ json Calibration::ConditionPayload(std::size_t c, const SimulatedCondition& sim,
   p["second_end"] = Finite(fit.ok && !fit.second.empty() ? fit.second.back() : kNaN);
   p["residuals"] = fit.ok ? json(fit.residuals) : json::array();
   p["particles"] = r.particles;
-  p["porosity_consolidated"] = Finite(r.porosity_consolidated);
+  // 0 when nothing was prepared (an unreachable porosity): empty, not a porosity of 0.
+  p["porosity_consolidated"] = Finite(r.porosity_consolidated > 0.0 ? r.porosity_consolidated : kNaN);
   p["porosity_target"] = Finite(r.porosity_target > 0.0 ? r.porosity_target : kNaN);
   p["porosity_tolerance"] = Finite(r.porosity_tolerance > 0.0 ? r.porosity_tolerance : kNaN);
   p["preparation_attempts"] = r.preparation_attempts.size();

@@ -116,6 +116,8 @@ TEST_CASE("triaxcal predict runs a calibration's parameters on lab tests it did 
   REQUIRE(partial_rows.size() == 2);
   CHECK(partial_rows.at("fundao_TX-30").at("status") == "completed");
   CHECK(partial_rows.at("fundao_TX-10").at("status") == "unreachable_porosity");
+  // Nothing was prepared for it: no consolidated porosity, rather than a porosity of 0.
+  CHECK(partial_rows.at("fundao_TX-10").at("porosity_consolidated").empty());
 
   // Bad input: exit 2, the file or option named, nothing written.
   const std::string bad_out = (dir.path() / "bad").string();
