@@ -61,6 +61,10 @@ double Number(const json& object, const char* key) {
 
 json Finite(double value) { return std::isfinite(value) ? json(value) : json(); }
 
+// TriaxialResult leaves a porosity, its target and its tolerance 0 when they were never set (a
+// packing that could not be prepared, a porosity not held): null, not a value of 0.
+json UnlessUnset(double value) { return Finite(value > 0.0 ? value : kNaN); }
+
 json HexVector(const std::vector<double>& x) {
   json out = json::array();
   for (double v : x) out.push_back(Hex(v));
@@ -234,10 +238,9 @@ json Calibration::ConditionPayload(std::size_t c, const SimulatedCondition& sim,
   p["second_end"] = Finite(fit.ok && !fit.second.empty() ? fit.second.back() : kNaN);
   p["residuals"] = fit.ok ? json(fit.residuals) : json::array();
   p["particles"] = r.particles;
-  // 0 when nothing was prepared (an unreachable porosity): empty, not a porosity of 0.
-  p["porosity_consolidated"] = Finite(r.porosity_consolidated > 0.0 ? r.porosity_consolidated : kNaN);
-  p["porosity_target"] = Finite(r.porosity_target > 0.0 ? r.porosity_target : kNaN);
-  p["porosity_tolerance"] = Finite(r.porosity_tolerance > 0.0 ? r.porosity_tolerance : kNaN);
+  p["porosity_consolidated"] = UnlessUnset(r.porosity_consolidated);
+  p["porosity_target"] = UnlessUnset(r.porosity_target);
+  p["porosity_tolerance"] = UnlessUnset(r.porosity_tolerance);
   p["preparation_attempts"] = r.preparation_attempts.size();
   json preparations = json::array();
   for (const PackingPreparation& k : sim.preparations) {
