@@ -33,6 +33,7 @@ void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
   if (p.hertz()) {
     RequirePositive(prefix + "shear_modulus", p.shear_modulus);
     RequireInHalfOpenRange(prefix + "poisson_ratio", p.poisson_ratio, 0.0, 0.5);
+    RequireInRange(prefix + "normal_exponent", p.normal_exponent, 1.0, 3.0);
   }
 }
 
@@ -140,7 +141,8 @@ double Engine::CriticalTimeStep() const {
   // the largest radius) and r for a wall.
   //
   // A Hertz-Mindlin law's stiffnesses grow with the contact radius a = sqrt(R* delta): its
-  // tangent normal stiffness dFn / ddelta = 3/2 (4/3 E*) a and its shear stiffness 8 G* a are
+  // tangent normal stiffness dFn / ddelta = 3/2 (4/3 E*) a and its shear stiffness 8 G* a (the
+  // power-law form: alpha (4/3 E*) s and 8 G* s, s its StiffnessScale) are
   // taken at the largest overlap the particles have now (LargestOverlap), and at least at
   // kHertzReferenceOverlap of the radius (an engine without contacts yet has no overlap to go
   // by; the protocols' network checks, kernel/measure/stability.h, see the overlaps as they
@@ -168,8 +170,8 @@ double Engine::CriticalTimeStep() const {
       double normal = c.normal_stiffness, shear = c.shear_stiffness;
       if (c.hertz()) {
         const StiffnessCoefficients k = c.Coefficients();
-        const double a = HertzContactRadius(std::max(kHertzReferenceOverlap * r, overlap), radius);
-        normal = 1.5 * k.normal * a;
+        const double a = c.StiffnessScale(std::max(kHertzReferenceOverlap * r, overlap), radius);
+        normal = c.TangentOverSecant() * k.normal * a;
         shear = k.shear * a;
       }
       double tangential = rotation_factor * shear;
@@ -799,9 +801,9 @@ Engine::WallLoad Engine::WallContacts(long i, int walls, double dt, ThreadWallCo
       listed.force.z = c.force.z;
       listed.normal_spring = c.normal_spring;
       const LinearContactParams& law = WallParams(wall);
-      listed.normal_stiffness =
-          law.hertz() ? 1.5 * law.Coefficients().normal * law.StiffnessScale(geo.overlap, radius)
-                      : law.normal_stiffness;
+      listed.normal_stiffness = law.hertz() ? law.TangentOverSecant() * law.Coefficients().normal *
+                                                  law.StiffnessScale(geo.overlap, radius)
+                                            : law.normal_stiffness;
     }
     load.force += c.force;
     load.torque += c.torque_first;

@@ -1,5 +1,6 @@
 // `triaxcal bench [--threads N] [--steps N] [--seed N] [--bonds] [--model linear|hertz]
-//                 [--rolling-friction X] [--reference-loop] [--json]`: the kernel timed on the
+//                 [--normal-exponent X] [--rolling-friction X] [--reference-loop] [--json]`: the
+//                 kernel timed on the
 // paper-size sample (kernel/bench/kernel_bench.h), or the plain reference loop
 // (kernel/bench/reference_loop.h).
 #include <cstdio>
@@ -67,6 +68,10 @@ int Bench(const BenchArguments& arguments) {
   }
   options.model = arguments.model == "hertz" ? kernel::ContactModelKind::kHertz
                                              : kernel::ContactModelKind::kLinear;
+  if (options.normal_exponent != 1.5 && options.model != kernel::ContactModelKind::kHertz) {
+    throw ConfigError("--normal-exponent " + FormatValue(options.normal_exponent) +
+                      ": only the hertz law reads it (add --model hertz)");
+  }
   if (!(options.rolling_friction >= 0.0)) {
     throw ConfigError("--rolling-friction " + FormatValue(options.rolling_friction) +
                       ": must be >= 0");
@@ -88,6 +93,7 @@ int Bench(const BenchArguments& arguments) {
         {"particles", r.particles},
         {"model", options.model == kernel::ContactModelKind::kHertz ? "hertz" : "linear"},
         {"rolling_friction", options.rolling_friction},
+        {"normal_exponent", options.normal_exponent},
         {"threads", r.threads},
         {"steps", r.steps},
         {"porosity", r.porosity},
@@ -111,9 +117,11 @@ int Bench(const BenchArguments& arguments) {
     std::printf("%s\n", out.dump(2).c_str());
   } else {
     std::printf(
-        "triaxcal bench: %ld particles, %d thread(s), %ld steps, %s law, rolling friction %g\n",
+        "triaxcal bench: %ld particles, %d thread(s), %ld steps, %s law (exponent %g), rolling "
+        "friction %g\n",
         r.particles, r.threads, r.steps,
         options.model == kernel::ContactModelKind::kHertz ? "hertz" : "linear",
+        options.model == kernel::ContactModelKind::kHertz ? options.normal_exponent : 1.0,
         options.rolling_friction);
     std::printf("  porosity %.4f, contacts per particle %.2f (end %.2f), listed pairs %ld\n",
                 r.porosity, r.contacts_per_particle, r.contacts_per_particle_end, r.listed_pairs);
@@ -123,12 +131,14 @@ int Bench(const BenchArguments& arguments) {
       std::printf("  contact bonds: %ld installed, %ld broken in the timed steps\n",
                   r.bonds_installed, r.bonds_broken);
     }
-    std::printf("  particle-steps per second: %.3e  (%.2f s wall, %.2f s CPU for the timed steps)\n",
-                r.particle_steps_per_s, r.wall_time_s, r.cpu_time_s);
-    std::printf("  time split: neighbour search %.1f %% (%ld rebuilds), contact forces %.1f %%,\n"
-                "              integration %.1f %%, wall tallies %.1f %%\n",
-                share(t.neighbor_s), t.rebuilds, share(t.contact_s), share(t.integrate_s),
-                share(t.other_s));
+    std::printf(
+        "  particle-steps per second: %.3e  (%.2f s wall, %.2f s CPU for the timed steps)\n",
+        r.particle_steps_per_s, r.wall_time_s, r.cpu_time_s);
+    std::printf(
+        "  time split: neighbour search %.1f %% (%ld rebuilds), contact forces %.1f %%,\n"
+        "              integration %.1f %%, wall tallies %.1f %%\n",
+        share(t.neighbor_s), t.rebuilds, share(t.contact_s), share(t.integrate_s),
+        share(t.other_s));
   }
   return 0;
 }
@@ -156,6 +166,11 @@ CommandAction DeclareBenchCommand(CLI::App* app) {
   app->add_option("--model", arguments->model,
                   "contact law: linear (default) or hertz (Hertz-Mindlin)")
       ->type_name("M");
+  app->add_option("--normal-exponent", options.normal_exponent,
+                  "the hertz law's exponent alpha, Fn ~ delta^alpha, 1 to 3 (default 1.5: "
+                  "Hertz-Mindlin; another value: its power-law form)")
+      ->type_name("X")
+      ->check(CLI::Range(1.0, 3.0));
   app->add_option("--rolling-friction", options.rolling_friction,
                   "rolling resistance mu_r, >= 0 (default 0)")
       ->type_name("X");

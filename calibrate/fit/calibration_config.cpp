@@ -43,8 +43,9 @@ const std::vector<std::string> kSyntheticConditionKeys = {"name",
 const std::vector<std::string> kSyntheticKeys = {"seed", "seeds", "parameters", "porosity",
                                                  "score_truth"};
 const std::vector<std::string> kModelParameterKeys = {
-    kFrictionName,        kNormalStiffnessName, kStiffnessRatioName, kBondTensileName,
-    kRollingFrictionName, kShearModulusName,    kPoissonRatioName,   "bond_shear_over_tensile"};
+    kFrictionName,     kNormalStiffnessName, kStiffnessRatioName,
+    kBondTensileName,  kRollingFrictionName, kShearModulusName,
+    kPoissonRatioName, kNormalExponentName,  "bond_shear_over_tensile"};
 // The number of model parameters every job has (friction, kn, kn/ks, bond tensile); the law's
 // other ones follow them when named.
 constexpr std::size_t kAlwaysModelParameters = 4;
@@ -379,7 +380,8 @@ std::vector<LawParameter> LawParameters(const kernel::LinearContactParams& conta
   return {{kRollingFrictionName, ParameterKind::kRollingFriction, contact.rolling_friction},
           {kShearModulusName, ParameterKind::kShearModulus,
            PascalsToMegapascals(contact.shear_modulus)},
-          {kPoissonRatioName, ParameterKind::kPoissonRatio, contact.poisson_ratio}};
+          {kPoissonRatioName, ParameterKind::kPoissonRatio, contact.poisson_ratio},
+          {kNormalExponentName, ParameterKind::kNormalExponent, contact.normal_exponent}};
 }
 
 // A free parameter the job's law does not read would move the optimiser through a flat valley
@@ -387,8 +389,9 @@ std::vector<LawParameter> LawParameters(const kernel::LinearContactParams& conta
 void RequireReadByTheLaw(const std::vector<ParameterSpec>& specs,
                          const kernel::LinearContactParams& contact, const ConfigSection& params) {
   for (const ParameterSpec& spec : specs) {
-    const bool hertz_only =
-        spec.kind == ParameterKind::kShearModulus || spec.kind == ParameterKind::kPoissonRatio;
+    const bool hertz_only = spec.kind == ParameterKind::kShearModulus ||
+                            spec.kind == ParameterKind::kPoissonRatio ||
+                            spec.kind == ParameterKind::kNormalExponent;
     const bool linear_only =
         spec.kind == ParameterKind::kNormalStiffness || spec.kind == ParameterKind::kStiffnessRatio;
     if (hertz_only && !contact.hertz()) {
@@ -436,6 +439,7 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   job.walls_follow_stiffness_ratio = !SimulationSets(simulation, "walls", "kn_over_ks");
   job.walls_follow_shear_modulus = !SimulationSets(simulation, "walls", "shear_modulus_MPa");
   job.walls_follow_poisson_ratio = !SimulationSets(simulation, "walls", "poisson_ratio");
+  job.walls_follow_normal_exponent = !SimulationSets(simulation, "walls", "normal_exponent");
   const kernel::TriaxialOptions& base = job.simulation.base;
 
   // --- parameters (model) ----------------------------------------------------------------------
@@ -928,6 +932,11 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     fingerprinted["simulation"]["engine"].erase("time_step_limit_fraction");
   }
   EraseKeysOlderJobsLacked(base.sample, &fingerprinted["simulation"]["sample"]);
+  // Hertz's own exponent is what jobs without the key had.
+  for (const char* section : {"contact", "walls"}) {
+    json& law = fingerprinted["simulation"][section];
+    if (law.value("normal_exponent", 1.5) == 1.5) law.erase("normal_exponent");
+  }
   fingerprinted.erase("evaluation");
   fingerprinted["optimizer"].erase("max_evaluations");
   fingerprinted["optimizer"].erase("global_max_evaluations");
@@ -1021,6 +1030,10 @@ kernel::TriaxialOptions ConditionOptions(const CalibrationJob& job, std::size_t 
       case ParameterKind::kPoissonRatio:
         o.contact.linear.poisson_ratio = values[i];
         if (job.walls_follow_poisson_ratio) o.wall_contact.poisson_ratio = values[i];
+        break;
+      case ParameterKind::kNormalExponent:
+        o.contact.linear.normal_exponent = values[i];
+        if (job.walls_follow_normal_exponent) o.wall_contact.normal_exponent = values[i];
         break;
       default:
         break;

@@ -43,8 +43,9 @@
 //                   "score_truth": true  (the truth simulated with the calibration's packings
 //                                         once at the end; SyntheticReference)}
 //   "parameters":  {"friction", "kn_N_per_m", "kn_over_ks", "bond_tensile_N": <parameter>,
-//                   "rolling_friction", "shear_modulus_MPa", "poisson_ratio": <parameter>
-//                   (optional: named, they become parameters; the last two need
+//                   "rolling_friction", "shear_modulus_MPa", "poisson_ratio",
+//                   "normal_exponent": <parameter>
+//                   (optional: named, they become parameters; the last three need
 //                   simulation.contact.model "hertz", which leaves kn and kn/ks unread, so they
 //                   must stay fixed),
 //                   "bond_shear_over_tensile": number > 0 (bond shear strength = this x tensile;
@@ -109,6 +110,7 @@ inline constexpr std::size_t kBondTensileIndex = 3;
 inline constexpr const char* kRollingFrictionName = "rolling_friction";
 inline constexpr const char* kShearModulusName = "shear_modulus_MPa";
 inline constexpr const char* kPoissonRatioName = "poisson_ratio";
+inline constexpr const char* kNormalExponentName = "normal_exponent";
 
 struct DensitySpec {
   std::string name;
@@ -172,6 +174,7 @@ struct CalibrationJob {
   // Hertz-Mindlin walls take the candidate's G and nu unless the job's walls section set them.
   bool walls_follow_shear_modulus = true;
   bool walls_follow_poisson_ratio = true;
+  bool walls_follow_normal_exponent = true;
   // One entry, "density_map", when the job has a density map.
   std::vector<DensitySpec> densities;
   std::optional<DensityMap> density_map;
@@ -179,7 +182,7 @@ struct CalibrationJob {
   ReferenceKind reference = ReferenceKind::kLab;
   SyntheticReference synthetic;  // used when reference == kSynthetic
   // friction, kn_N_per_m, kn_over_ks, bond_tensile_N, the named ones of rolling_friction,
-  // shear_modulus_MPa and poisson_ratio, porosity_<density>..., in this order.
+  // shear_modulus_MPa, poisson_ratio and normal_exponent, porosity_<density>..., in this order.
   ParameterSpace parameters;
   double bond_shear_over_tensile = 1.0;
   ObjectiveOptions objective;

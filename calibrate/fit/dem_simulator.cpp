@@ -59,6 +59,7 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
   // Read only after preparation (kernel::TriaxialOptions); absent from older jobs' keys.
   key["engine"].erase("time_step_limit_fraction");
   EraseKeysOlderJobsLacked(o.sample, &key["sample"]);
+  if (key["walls"].value("normal_exponent", 1.5) == 1.5) key["walls"].erase("normal_exponent");
   key["porosity_bits"] = Hex(o.sample.porosity);
   key["confining_bits"] = Hex(o.confining_stress);
   key["seed"] = o.sample.seed;
@@ -506,6 +507,9 @@ void WriteContact(const std::string& prefix, const kernel::LinearContactParams& 
   if (contact.poisson_ratio != law.poisson_ratio) {
     (*record)[prefix + "poisson_ratio"] = contact.poisson_ratio;
   }
+  if (contact.normal_exponent != law.normal_exponent) {
+    (*record)[prefix + "normal_exponent"] = contact.normal_exponent;
+  }
 }
 
 kernel::LinearContactParams ReadContact(const std::string& prefix, const json& record,
@@ -517,6 +521,7 @@ kernel::LinearContactParams ReadContact(const std::string& prefix, const json& r
   contact.rolling_friction = record.value(prefix + "rolling_friction", law.rolling_friction);
   contact.shear_modulus = record.value(prefix + "shear_modulus_Pa", law.shear_modulus);
   contact.poisson_ratio = record.value(prefix + "poisson_ratio", law.poisson_ratio);
+  contact.normal_exponent = record.value(prefix + "normal_exponent", law.normal_exponent);
   return contact;
 }
 

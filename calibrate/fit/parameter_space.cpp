@@ -39,6 +39,9 @@ void CheckPhysical(const ParameterSpec& p, const std::string& key, double value)
       // The range contact.poisson_ratio accepts (E* needs nu < 0.5).
       RequireInHalfOpenRange(key, value, 0.0, 0.5);
       break;
+    case ParameterKind::kNormalExponent:
+      RequireWithin(key, value, kNormalExponentRange);
+      break;
     case ParameterKind::kPorositySlope:
       // Per unit of void ratio a DEM porosity moves by less than 1; per % of relative density
       // by ~1e-3: 10 only guards against a unit mistake.

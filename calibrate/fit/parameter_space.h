@@ -27,6 +27,7 @@ enum class ParameterKind {
   kRollingFriction,  // "rolling_friction": rolling resistance mu_r (-), either law
   kShearModulus,     // "shear_modulus_MPa": Hertz-Mindlin grain shear modulus G, MPa
   kPoissonRatio,     // "poisson_ratio": Hertz-Mindlin grain Poisson's ratio nu (-)
+  kNormalExponent,   // "normal_exponent": the Hertz law's exponent alpha, Fn ~ delta^alpha (-)
   kPorosity,         // "porosity_<density>": DEM target porosity of one density (-); also a
                      // density map's "porosity_at_reference"
   kPorositySlope,    // "porosity_slope": a density map's DEM porosity per unit of its variable

@@ -140,6 +140,7 @@ const std::vector<std::string> kContactKeys = {"friction",
                                                "model",
                                                "shear_modulus_MPa",
                                                "poisson_ratio",
+                                               "normal_exponent",
                                                "bond_tensile_N",
                                                "bond_shear_N",
                                                "bond_gap_mm"};
@@ -151,7 +152,8 @@ const std::vector<std::string> kWallKeys = {"kn_N_per_m",
                                             "rolling_friction",
                                             "rolling_stiffness_factor",
                                             "shear_modulus_MPa",
-                                            "poisson_ratio"};
+                                            "poisson_ratio",
+                                            "normal_exponent"};
 const std::vector<std::string> kTestKeys = {"drainage",
                                             "confining_kPa",
                                             "axial_strain_end_pct",
@@ -357,6 +359,9 @@ void ParseLinear(const Section& s, const kernel::LinearContactParams& d,
   p->shear_modulus = MegapascalsToPascals(g_mpa);
   p->poisson_ratio = s.Number("poisson_ratio", d.poisson_ratio);
   RequireInHalfOpenRange(s.KeyPath("poisson_ratio"), p->poisson_ratio, 0.0, 0.5);
+  // 3/2: Hertz-Mindlin itself; another exponent: its power-law form (normal_models.h).
+  p->normal_exponent = s.Number("normal_exponent", d.normal_exponent);
+  RequireWithin(s.KeyPath("normal_exponent"), p->normal_exponent, kNormalExponentRange);
 }
 
 // contact.model: "linear" (PFC's linear) or "hertz" (PFC's hertz, Hertz-Mindlin).
@@ -853,7 +858,8 @@ json ResolvedJson(const RunConfig& config) {
                 {"rolling_friction", p.rolling_friction},
                 {"rolling_stiffness_factor", p.rolling_stiffness_factor},
                 {"shear_modulus_MPa", PascalsToMegapascals(p.shear_modulus)},
-                {"poisson_ratio", p.poisson_ratio}};
+                {"poisson_ratio", p.poisson_ratio},
+                {"normal_exponent", p.normal_exponent}};
   };
   json sample = {{"diameter_mm", MetresToMillimetres(o.sample.diameter)},
                  {"height_mm", MetresToMillimetres(o.sample.height)},

@@ -117,6 +117,9 @@ inline constexpr ValueRange kRollingStiffnessFactorRange = {1e-3, 1e3};
 inline constexpr ValueRange kBondStrengthRangeN = {0.0, 1e12};
 // Hertz-Mindlin's G of the grains: gels ~1 kPa (1e-3 MPa) to diamond ~5e5 MPa.
 inline constexpr ValueRange kShearModulusRangeMPa = {1e-3, 1e6};
+// The power-law contact's exponent alpha, Fn ~ delta^alpha: 1 (linear in the overlap) to 3;
+// Hertz is 3/2, Goddard's conical asperities 2.
+inline constexpr ValueRange kNormalExponentRange = {1.0, 3.0};
 // Effective confining stress: 1 Pa to 1 GPa, beyond the 0.1 GPa of the stiffest soil cells
 // and where grains crush (a spherical DEM grain does not).
 inline constexpr ValueRange kConfiningRangeKPa = {1e-3, 1e6};

@@ -54,12 +54,14 @@ const std::vector<SweepableKey> kSweepableKeys = {
     {"contact.rolling_stiffness_factor", "rolling_stiffness_factor"},
     {"contact.shear_modulus_MPa", "shear_modulus_MPa"},
     {"contact.poisson_ratio", "poisson_ratio"},
+    {"contact.normal_exponent", "normal_exponent"},
     {"walls.friction", "wall_friction"},
     {"walls.kn_N_per_m", "wall_kn_N_per_m"},
     {"walls.kn_over_ks", "wall_kn_over_ks"},
     {"walls.rolling_friction", "wall_rolling_friction"},
     {"walls.shear_modulus_MPa", "wall_shear_modulus_MPa"},
     {"walls.poisson_ratio", "wall_poisson_ratio"},
+    {"walls.normal_exponent", "wall_normal_exponent"},
     {"sample.porosity", "porosity"},
     {"sample.particle_density_kg_m3", "particle_density_kg_m3"},
     {"sample.radius_min_mm", "radius_min_mm"},
@@ -351,8 +353,9 @@ std::string PackingKey(const RunConfig& config) {
               {"walls", walls},
               {"servo", resolved["servo"]},
               {"confining_kPa", resolved["test"]["confining_kPa"]}};
-  for (const char* law : {"kn_N_per_m", "kn_over_ks", "friction", "model", "rolling_friction",
-                          "rolling_stiffness_factor", "shear_modulus_MPa", "poisson_ratio"}) {
+  for (const char* law :
+       {"kn_N_per_m", "kn_over_ks", "friction", "model", "rolling_friction",
+        "rolling_stiffness_factor", "shear_modulus_MPa", "poisson_ratio", "normal_exponent"}) {
     key[law] = contact[law];
   }
   return key.dump();

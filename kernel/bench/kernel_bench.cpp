@@ -25,6 +25,7 @@ void KernelBenchOptions::Validate() const {
   RequireNonNegative("bench.axial_strain_rate", axial_strain_rate);
   RequireNonNegative("bench.bond_strength", bond_strength);
   RequireNonNegative("bench.rolling_friction", rolling_friction);
+  RequireInRange("bench.normal_exponent", normal_exponent, 1.0, 3.0);
   sample.Validate();
 }
 
@@ -68,9 +69,16 @@ KernelBenchResult RunKernelBench(const KernelBenchOptions& options) {
     ContactModel law = engine->contact_model();
     law.linear.model = options.model;
     law.linear.rolling_friction = options.rolling_friction;
+    law.linear.normal_exponent = options.normal_exponent;
     engine->set_contact_model(law);
-    for (PlaneWall& wall : engine->planes()) wall.contact.model = options.model;
-    for (CylinderWall& wall : engine->cylinders()) wall.contact.model = options.model;
+    for (PlaneWall& wall : engine->planes()) {
+      wall.contact.model = options.model;
+      wall.contact.normal_exponent = options.normal_exponent;
+    }
+    for (CylinderWall& wall : engine->cylinders()) {
+      wall.contact.model = options.model;
+      wall.contact.normal_exponent = options.normal_exponent;
+    }
     engine->ResetTimeStep();
   }
   const BondBreaks breaks_before = engine->bond_breaks();

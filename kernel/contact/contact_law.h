@@ -79,8 +79,15 @@ struct LinearContactParams {
   // Defaults: a soft quartz-like grain, G = 100 MPa, nu = 0.3 (used only with kHertz).
   double shear_modulus = 100e6;
   double poisson_ratio = 0.3;
+  // The exponent alpha of Fn ~ delta^alpha (used only with kHertz): 3/2 is Hertz-Mindlin;
+  // another value its power-law form (PowerLawContactScale, normal_models.h).
+  double normal_exponent = 1.5;
 
   bool hertz() const { return model == ContactModelKind::kHertz; }
+  // Hertz's law in its power-law form (an exponent other than 3/2).
+  bool power_law() const { return hertz() && normal_exponent != 1.5; }
+  // dFn / d(overlap) over the secant stiffness Fn / overlap: alpha (1 for the linear law).
+  double TangentOverSecant() const { return hertz() ? normal_exponent : 1.0; }
   // The normal and shear stiffness coefficients: kn and ks, N/m, for the linear law; 4/3 E* and
   // 8 G*, N/m^2, for Hertz-Mindlin, whose stiffnesses are these times the contact radius
   // (StiffnessScale).
@@ -91,6 +98,7 @@ struct LinearContactParams {
   // The factor the coefficients take at overlap `overlap`, m, and effective radius R* (m): 1 for
   // the linear law, the Hertz contact radius a, m, for Hertz-Mindlin.
   double StiffnessScale(double overlap, double effective_radius) const {
+    if (power_law()) return PowerLawContactScale(overlap, effective_radius, normal_exponent);
     return hertz() ? HertzContactRadius(overlap, effective_radius) : 1.0;
   }
   // The elastic normal force at `overlap` (compressive positive), N.
@@ -104,6 +112,12 @@ struct LinearContactParams {
   double SecantNormalStiffness(double force, double effective_radius) const {
     if (!hertz()) return normal_stiffness;
     const double c = Coefficients().normal;
+    if (power_law()) {
+      // Fn = c R*^(2 - alpha) delta^alpha, solved for delta.
+      const double a = normal_exponent;
+      const double overlap = std::pow(force / (c * std::pow(effective_radius, 2.0 - a)), 1.0 / a);
+      return c * PowerLawContactScale(overlap, effective_radius, a);
+    }
     const double overlap = std::cbrt(std::pow(force / (c * std::sqrt(effective_radius)), 2.0));
     return c * HertzContactRadius(overlap, effective_radius);
   }
@@ -137,15 +151,22 @@ class LinearContactLaw {
         rolling_{params.rolling_friction, params.rolling_stiffness_factor * dt},
         shear_stiffness_(params.Coefficients().shear),
         hertz_(params.hertz()),
+        power_law_(params.power_law()),
+        normal_exponent_(params.normal_exponent),
         half_dt_(0.5 * dt) {}
 
   const HookeNormal& normal() const { return normal_; }
   // Whether the stiffnesses follow the Hertz contact radius (StiffnessScale).
   bool hertz() const { return hertz_; }
+  // Whether they follow its power-law form (PowerLawContactScale), of exponent normal_exponent().
+  bool power_law() const { return power_law_; }
+  double normal_exponent() const { return normal_exponent_; }
   // The factor that turns the coefficients into this contact's stiffnesses: 1 for the linear
-  // law; for Hertz-Mindlin a = sqrt(R* |overlap|), m, R* = r1 r2 / (r1 + r2) (a wall: r1).
+  // law; for Hertz-Mindlin a = sqrt(R* |overlap|), m, R* = r1 r2 / (r1 + r2) (a wall: r1); for
+  // its power-law form R* (|overlap| / R*)^(alpha - 1).
   // Every stage below takes it; with 1 the products are the linear law's numbers, bit for bit.
   double StiffnessScale(double overlap, double effective_radius) const {
+    if (power_law_) return PowerLawContactScale(overlap, effective_radius, normal_exponent_);
     return hertz_ ? HertzContactRadius(overlap, effective_radius) : 1.0;
   }
   // The contact's normal and shear stiffness, N/m, at stiffness scale `scale` (the dashpots').
@@ -241,6 +262,8 @@ class LinearContactLaw {
   LinearRollingResistance rolling_;
   double shear_stiffness_;  // ks, N/m (8 G*, N/m^2, for Hertz): the rolling stiffness follows it
   bool hertz_;
+  bool power_law_;
+  double normal_exponent_;
   double half_dt_;
 };
 

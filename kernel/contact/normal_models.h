@@ -1,10 +1,13 @@
 // Normal sub-models: the elastic normal force of a contact from its overlap (LAMMPS GRANULAR's
-// "normal" sub-model; a Hertz model goes beside this one). Each is a small struct built once per
-// pass from the contact parameters, whose functions are branch-free arithmetic on one contact's
-// doubles, so that the scalar code and the SIMD pass run the same formula (contact_law.h).
+// "normal" sub-model), and the stiffness factors of Hertz's law and its power-law form. Each is a
+// small struct built once per pass from the contact parameters, whose functions are branch-free
+// arithmetic on one contact's doubles, so that the scalar code and the SIMD pass run the same
+// formula (contact_law.h).
 #pragma once
 
 #include <cmath>
+
+#include "kernel/core/vector_pow.h"
 
 namespace triaxcal::kernel {
 
@@ -45,6 +48,18 @@ inline StiffnessCoefficients HertzCoefficients(double shear_modulus, double pois
 // pulled apart answers with the mirror image of the compressive law (contact_bond.h).
 inline double HertzContactRadius(double overlap, double effective_radius) {
   return std::sqrt(effective_radius * std::fabs(overlap));
+}
+
+// The power-law generalisation of Hertz's law, of exponent alpha (normal_exponent):
+//   Fn = 4/3 E* R*^(2 - alpha) delta^alpha,   ks = 8 G* R*^(2 - alpha) delta^(alpha - 1),
+// the linear sub-models on the factor s = R* (delta / R*)^(alpha - 1), m, in place of a. At
+// alpha = 3/2 it is Hertz-Mindlin (s = a); alpha = 2 is the cone of Goddard's conical asperities
+// (Proc. R. Soc. A 430, 105, 1990), whose contact stiffness grows as Fn^(1/2), not Fn^(1/3):
+// rough grains, whose asperities yield first, stiffen faster with load than smooth spheres. The
+// shear stiffness keeps Mindlin's ratio to the secant normal stiffness, 8 G* / (4/3 E*). Taken
+// of |delta|, as HertzContactRadius.
+inline double PowerLawContactScale(double overlap, double effective_radius, double exponent) {
+  return effective_radius * VectorPow(std::fabs(overlap) / effective_radius, exponent - 1.0);
 }
 
 }  // namespace triaxcal::kernel

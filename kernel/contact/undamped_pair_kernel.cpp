@@ -7,6 +7,10 @@
 namespace triaxcal::kernel {
 namespace {
 
+// How a pass computes the stiffness scale (LinearContactLaw::StiffnessScale): a template
+// argument, so that each law's loops hold only its own arithmetic.
+enum StiffnessScaleKind { kUnitScale = 0, kHertzScale = 1, kPowerLawScale = 2 };
+
 // What one loop of a block's law passes to the next (see the loops).
 struct alignas(64) BlockMiddle {
   double dist[kPairBlock], inv[kPairBlock];               // |x_j - x_i|, m, and 1 / it
@@ -38,13 +42,14 @@ inline ContactLoad PairLoad(const ContactGeometry& g, const ContactOutcome& o,
 // kBonds = false when no pair is bonded: the bond arithmetic folds away (about 10 % of a step).
 // kRolling = false when the law has no rolling friction: the rolling spring's arithmetic and its
 // history's loads and stores fold away, and the pass is the linear law's, bit for bit.
-// kHertz = false for the linear law: the stiffness scale is the constant 1, which folds away.
+// kScale: the stiffness scale's formula (StiffnessScaleKind); for the linear law the constant 1,
+// which folds away.
 // The pointers are this thread's own locals, which no store can alias.
 // `law` is built once by the caller (its coefficients' divisions stay out of the loops).
 // Inlined, with everything it calls here, into the two instruction sets' entry points below,
 // whose target the loops are vectorized for. (Flattening them: always_inline on this function
 // alone left the second and third loops scalar, "no vectype for stmt", on either target.)
-template <bool kBonds, bool kRolling, bool kHertz>
+template <bool kBonds, bool kRolling, int kScale>
 inline BondBreaks PairForcesShare(const Particles& particles, const LinearContactLaw& law,
                                   ContactList* list, PackedParticle* __restrict packed,
                                   bool rows_current, SimdPath path, int thread, int team,
@@ -107,8 +112,12 @@ inline BondBreaks PairForcesShare(const Particles& particles, const LinearContac
       const Vec3 vrel = RelativeVelocity(Lane(in.dvx, in.dvy, in.dvz, l), wi, wj, g);
       const double twist = TwistAngle(wi, wj, g.normal, law.half_dt());
       const double effective_radius = LinearRollingResistance::EffectiveRadius(in.ri[l], in.rj[l]);
-      const double scale = kHertz ? HertzContactRadius(g.overlap, effective_radius) : 1.0;
-      if constexpr (kHertz) mid.scale[l] = scale;
+      double scale = 1.0;
+      if constexpr (kScale == kHertzScale) scale = HertzContactRadius(g.overlap, effective_radius);
+      if constexpr (kScale == kPowerLawScale) {
+        scale = PowerLawContactScale(g.overlap, effective_radius, law.normal_exponent());
+      }
+      if constexpr (kScale != kUnitScale) mid.scale[l] = scale;
       const Vec3 trial = law.TrialShear(Lane(shear_x, shear_y, shear_z, k), g.normal,
                                         TangentialPart(vrel, g.normal), twist, scale);
       mid.sx[l] = trial.x;
@@ -129,7 +138,7 @@ inline BondBreaks PairForcesShare(const Particles& particles, const LinearContac
                                                      in.rj[l], {mid.dist[l], mid.inv[l]});
       const ContactOutcome o =
           law.Limit(Touching(g.overlap), kBonds ? in.bonded[l] : 0.0, g.overlap,
-                    Lane(mid.sx, mid.sy, mid.sz, l), kHertz ? mid.scale[l] : 1.0);
+                    Lane(mid.sx, mid.sy, mid.sz, l), kScale != kUnitScale ? mid.scale[l] : 1.0);
       const Vec3 rolling =
           kRolling ? law.LimitRolling(Lane(mid.mx, mid.my, mid.mz, l), o,
                                       LinearRollingResistance::EffectiveRadius(in.ri[l], in.rj[l]))
@@ -176,13 +185,13 @@ inline BondBreaks PairForcesShare(const Particles& particles, const LinearContac
 
 // The pass compiled for the build's own instruction set (SSE2 in a portable x86-64 build, the
 // machine's in a -march=native one), with the portable pack, gather and scatter.
-template <bool kBonds, bool kRolling, bool kHertz>
+template <bool kBonds, bool kRolling, int kScale>
 [[gnu::flatten]] BondBreaks PortablePairForces(const Particles& particles,
                                                const LinearContactLaw& law, ContactList* list,
                                                PackedParticle* packed, bool rows_current,
                                                int thread, int team, long first_block,
                                                long end_block) {
-  return PairForcesShare<kBonds, kRolling, kHertz>(particles, law, list, packed, rows_current,
+  return PairForcesShare<kBonds, kRolling, kScale>(particles, law, list, packed, rows_current,
                                                    SimdPath::kPortable, thread, team, first_block,
                                                    end_block);
 }
@@ -190,12 +199,12 @@ template <bool kBonds, bool kRolling, bool kHertz>
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
 // The same source compiled for AVX2 and FMA whatever the build's target (simd_path.h), with the
 // AVX pack, gather and scatter. -ffp-contract=off holds here too: FMA is available, not used.
-template <bool kBonds, bool kRolling, bool kHertz>
+template <bool kBonds, bool kRolling, int kScale>
 [[gnu::flatten]] TRIAXCAL_AVX_FUNCTION BondBreaks
 AvxPairForces(const Particles& particles, const LinearContactLaw& law, ContactList* list,
               PackedParticle* packed, bool rows_current, int thread, int team, long first_block,
               long end_block) {
-  return PairForcesShare<kBonds, kRolling, kHertz>(particles, law, list, packed, rows_current,
+  return PairForcesShare<kBonds, kRolling, kScale>(particles, law, list, packed, rows_current,
                                                    SimdPath::kAvx, thread, team, first_block,
                                                    end_block);
 }
@@ -203,12 +212,12 @@ AvxPairForces(const Particles& particles, const LinearContactLaw& law, ContactLi
 // The same again for AVX-512: eight pairs a vector. On the 2-core Zen 5 host a portable build's
 // `triaxcal bench` (1 thread, runs alternated) took 2.36e7 particle-steps/s with these and
 // 1.91e7 with AvxPairForces (the pass 59 % and 67 % of a step), the -march=native build 2.30e7.
-template <bool kBonds, bool kRolling, bool kHertz>
+template <bool kBonds, bool kRolling, int kScale>
 [[gnu::flatten]] TRIAXCAL_AVX512_FUNCTION BondBreaks
 Avx512PairForces(const Particles& particles, const LinearContactLaw& law, ContactList* list,
                  PackedParticle* packed, bool rows_current, int thread, int team, long first_block,
                  long end_block) {
-  return PairForcesShare<kBonds, kRolling, kHertz>(particles, law, list, packed, rows_current,
+  return PairForcesShare<kBonds, kRolling, kScale>(particles, law, list, packed, rows_current,
                                                    SimdPath::kAvx512, thread, team, first_block,
                                                    end_block);
 }
@@ -217,24 +226,33 @@ Avx512PairForces(const Particles& particles, const LinearContactLaw& law, Contac
 using Share = BondBreaks (*)(const Particles&, const LinearContactLaw&, ContactList*,
                              PackedParticle*, bool, int, int, long, long);
 
-// Each path's eight instances: with and without bonds, with and without rolling friction, linear
-// or Hertz-Mindlin.
-constexpr Share kPortableShares[2][2][2] = {
-    {{PortablePairForces<false, false, false>, PortablePairForces<false, false, true>},
-     {PortablePairForces<false, true, false>, PortablePairForces<false, true, true>}},
-    {{PortablePairForces<true, false, false>, PortablePairForces<true, false, true>},
-     {PortablePairForces<true, true, false>, PortablePairForces<true, true, true>}}};
+// Each path's twelve instances: with and without bonds, with and without rolling friction, and
+// each stiffness scale (linear, Hertz-Mindlin, its power-law form).
+constexpr Share kPortableShares[2][2][3] = {
+    {{PortablePairForces<false, false, 0>, PortablePairForces<false, false, 1>,
+      PortablePairForces<false, false, 2>},
+     {PortablePairForces<false, true, 0>, PortablePairForces<false, true, 1>,
+      PortablePairForces<false, true, 2>}},
+    {{PortablePairForces<true, false, 0>, PortablePairForces<true, false, 1>,
+      PortablePairForces<true, false, 2>},
+     {PortablePairForces<true, true, 0>, PortablePairForces<true, true, 1>,
+      PortablePairForces<true, true, 2>}}};
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-constexpr Share kAvxShares[2][2][2] = {
-    {{AvxPairForces<false, false, false>, AvxPairForces<false, false, true>},
-     {AvxPairForces<false, true, false>, AvxPairForces<false, true, true>}},
-    {{AvxPairForces<true, false, false>, AvxPairForces<true, false, true>},
-     {AvxPairForces<true, true, false>, AvxPairForces<true, true, true>}}};
-constexpr Share kAvx512Shares[2][2][2] = {
-    {{Avx512PairForces<false, false, false>, Avx512PairForces<false, false, true>},
-     {Avx512PairForces<false, true, false>, Avx512PairForces<false, true, true>}},
-    {{Avx512PairForces<true, false, false>, Avx512PairForces<true, false, true>},
-     {Avx512PairForces<true, true, false>, Avx512PairForces<true, true, true>}}};
+constexpr Share kAvxShares[2][2][3] = {
+    {{AvxPairForces<false, false, 0>, AvxPairForces<false, false, 1>,
+      AvxPairForces<false, false, 2>},
+     {AvxPairForces<false, true, 0>, AvxPairForces<false, true, 1>, AvxPairForces<false, true, 2>}},
+    {{AvxPairForces<true, false, 0>, AvxPairForces<true, false, 1>, AvxPairForces<true, false, 2>},
+     {AvxPairForces<true, true, 0>, AvxPairForces<true, true, 1>, AvxPairForces<true, true, 2>}}};
+constexpr Share kAvx512Shares[2][2][3] = {
+    {{Avx512PairForces<false, false, 0>, Avx512PairForces<false, false, 1>,
+      Avx512PairForces<false, false, 2>},
+     {Avx512PairForces<false, true, 0>, Avx512PairForces<false, true, 1>,
+      Avx512PairForces<false, true, 2>}},
+    {{Avx512PairForces<true, false, 0>, Avx512PairForces<true, false, 1>,
+      Avx512PairForces<true, false, 2>},
+     {Avx512PairForces<true, true, 0>, Avx512PairForces<true, true, 1>,
+      Avx512PairForces<true, true, 2>}}};
 #endif
 
 }  // namespace
@@ -245,10 +263,11 @@ BondBreaks UndampedPairForcesShare(const Particles& particles, const LinearConta
                                    int thread, int team, long first_block, long end_block,
                                    SimdPath path) {
   const LinearContactLaw law(params, bond, dt);
-  Share share = kPortableShares[any_bonded][law.rolls()][law.hertz()];
+  const int scale = law.power_law() ? kPowerLawScale : (law.hertz() ? kHertzScale : kUnitScale);
+  Share share = kPortableShares[any_bonded][law.rolls()][scale];
 #if defined(TRIAXCAL_HAVE_AVX_PATH)
-  if (path == SimdPath::kAvx) share = kAvxShares[any_bonded][law.rolls()][law.hertz()];
-  if (path == SimdPath::kAvx512) share = kAvx512Shares[any_bonded][law.rolls()][law.hertz()];
+  if (path == SimdPath::kAvx) share = kAvxShares[any_bonded][law.rolls()][scale];
+  if (path == SimdPath::kAvx512) share = kAvx512Shares[any_bonded][law.rolls()][scale];
 #endif
   return share(particles, law, list, packed, rows_current, thread, team, first_block, end_block);
 }

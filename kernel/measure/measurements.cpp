@@ -22,8 +22,8 @@ namespace {
 // Adds to *e the elastic energy of one contact's normal and shear springs, J, at overlap `overlap`
 // (m) and effective radius R* (m), with shear force `shear` (N): kn delta^2 / 2 + |Fs|^2 / (2 ks)
 // for the linear law; for Hertz-Mindlin the integral of Fn = 4/3 E* sqrt(R*) delta^(3/2), 2/5 Fn
-// delta, and the shear spring's at its present stiffness 8 G* a. (The rolling springs' are left
-// out.)
+// delta (its power-law form: Fn delta / (alpha + 1)), and the shear spring's at its present
+// stiffness 8 G* a. (The rolling springs' are left out.)
 void AddSpringEnergy(const LinearContactParams& law, double overlap, double effective_radius,
                      const Vec3& shear, double* e) {
   if (!law.hertz()) {
@@ -33,7 +33,8 @@ void AddSpringEnergy(const LinearContactParams& law, double overlap, double effe
   }
   const double shear_stiffness =
       law.Coefficients().shear * law.StiffnessScale(overlap, effective_radius);
-  *e += 0.4 * law.NormalSpringForce(overlap, effective_radius) * overlap;
+  // Fn delta / (alpha + 1): 2/5 for Hertz, 1 / (alpha + 1) for its power-law form.
+  *e += law.NormalSpringForce(overlap, effective_radius) * overlap / (law.normal_exponent + 1.0);
   if (shear_stiffness > 0.0) *e += 0.5 * SquaredNorm(shear) / shear_stiffness;
 }
 
@@ -59,10 +60,9 @@ double ContactStrainEnergy(const Engine& engine) {
     for (std::size_t i = 0; i < p.size(); ++i) {
       const ContactHistory& h = engine.wall_history(w, i);
       if (!h.active) continue;
-      const WallContactGeometry g = w < planes
-                                        ? engine.planes()[w].Probe(p.position[i], p.radius[i])
-                                        : engine.cylinders()[w - planes].Probe(p.position[i],
-                                                                               p.radius[i]);
+      const WallContactGeometry g =
+          w < planes ? engine.planes()[w].Probe(p.position[i], p.radius[i])
+                     : engine.cylinders()[w - planes].Probe(p.position[i], p.radius[i]);
       AddSpringEnergy(wl, g.overlap > 0.0 ? g.overlap : 0.0, p.radius[i], h.shear_force, &e);
     }
   }
@@ -145,9 +145,8 @@ double SolidVolume(const Engine& engine) {
 double OverlapVolume(const Engine& engine) {
   const Particles& p = engine.particles();
   double v = 0.0;
-  ForEachListedPair(engine, [&](double ri, double rj, double d) {
-    v += SphereIntersectionVolume(ri, rj, d);
-  });
+  ForEachListedPair(
+      engine, [&](double ri, double rj, double d) { v += SphereIntersectionVolume(ri, rj, d); });
   // A cap of height h of a sphere of radius r: pi h^2 (3 r - h) / 3. The lateral wall's
   // curvature (radius ~14 x the largest sphere's) changes a cap by well under its own size.
   auto cap = [](double r, double h) { return h > 0.0 ? kPi * h * h * (3.0 * r - h) / 3.0 : 0.0; };

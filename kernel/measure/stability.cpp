@@ -50,8 +50,8 @@ struct SpringStiffness {
 SpringStiffness SpringsOf(const LinearContactParams& law, double overlap, double effective_radius) {
   SpringStiffness k{law.normal_stiffness, law.shear_stiffness, 0.0};
   if (law.hertz()) {
-    const double a = HertzContactRadius(overlap, effective_radius);
-    k.kn = 1.5 * law.Coefficients().normal * a;
+    const double a = law.StiffnessScale(overlap, effective_radius);
+    k.kn = law.TangentOverSecant() * law.Coefficients().normal * a;
     k.ks = law.Coefficients().shear * a;
   }
   if (law.rolling_friction > 0.0) {

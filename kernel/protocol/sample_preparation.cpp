@@ -328,9 +328,12 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
           "sample.porosity = " + FormatValue(target) + " is " + (too_dense ? "denser" : "looser") +
           " than the " + PreparationMethodName(sample.method) + " method reaches at " +
           FormatMeasured(confining_stress * 1e-3) + " kPa with " +
-          (contact.hertz() ? "Hertz-Mindlin G " + FormatMeasured(contact.shear_modulus * 1e-6) +
-                                 " MPa, nu " + FormatMeasured(contact.poisson_ratio)
-                           : "kn " + FormatMeasured(contact.normal_stiffness) + " N/m") +
+          (contact.hertz()
+               ? "Hertz-Mindlin G " + FormatMeasured(contact.shear_modulus * 1e-6) + " MPa, nu " +
+                     FormatMeasured(contact.poisson_ratio) +
+                     (contact.power_law() ? ", exponent " + FormatMeasured(contact.normal_exponent)
+                                          : std::string())
+               : "kn " + FormatMeasured(contact.normal_stiffness) + " N/m") +
           ": reachable range [" +
           (measured || too_dense ? FormatMeasured(densest, 5) : std::string("?")) + ", " +
           (measured || too_loose ? FormatMeasured(loosest, 5) : std::string("?")) + "] (" +

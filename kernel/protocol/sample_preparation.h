@@ -40,14 +40,14 @@ struct Packing {
   std::vector<Vec3> positions;  // m
   std::vector<double> radii;    // m, by stable id
   double particle_density = 2700.0;
-  double cylinder_radius = 0.0;  // m
+  double cylinder_radius = 0.0;        // m
   double bottom_z = 0.0, top_z = 0.0;  // platen positions, m
   // How it was made: the preparation method's name (PreparationMethodName) or where it was
   // read from, and the friction that controlled its density.
   std::string method;
   double generation_friction = 0.0;
-  double confining_stress = 0.0;  // Pa
-  double porosity = 0.0;          // after consolidation
+  double confining_stress = 0.0;    // Pa
+  double porosity = 0.0;            // after consolidation
   double porosity_generated = 0.0;  // when growth ended, before consolidation
   long generation_steps = 0;
   long consolidation_steps = 0;
@@ -70,7 +70,8 @@ inline bool SamePreparationContacts(const LinearContactParams& a, const LinearCo
          a.shear_stiffness == b.shear_stiffness && a.friction == b.friction &&
          a.rolling_friction == b.rolling_friction &&
          a.rolling_stiffness_factor == b.rolling_stiffness_factor &&
-         a.shear_modulus == b.shear_modulus && a.poisson_ratio == b.poisson_ratio;
+         a.shear_modulus == b.shear_modulus && a.poisson_ratio == b.poisson_ratio &&
+         a.normal_exponent == b.normal_exponent;
 }
 
 // One earlier preparation of the same sample that met its target: its contacts, the

@@ -146,6 +146,33 @@ TEST_CASE("the contact law's other parameters are parameters when the job names 
   json bad_nu = hertz;
   bad_nu["parameters"]["poisson_ratio"] = 0.5;
   CHECK(ErrorOf(bad_nu).find("parameters.poisson_ratio = 0.5: must be in [0, 0.5)") == 0);
+
+  // The power-law exponent: after G and nu, followed by the walls unless they set their own.
+  json power = hertz;
+  power["parameters"]["normal_exponent"] = {{"initial", 2.5}, {"lower", 1.5}, {"upper", 3.0}};
+  const CalibrationJob pw = ParseCalibrationJob(power, kSourceDir);
+  REQUIRE(pw.parameters.parameters().size() == 8);
+  CHECK(pw.parameters.parameters()[6].name == "normal_exponent");
+  CHECK(pw.parameters.free() == std::vector<std::size_t>({0, 4, 6}));
+  const kernel::TriaxialOptions po =
+      ConditionOptions(pw, 0, {0.4, 6e4, 1.33, 0.0, 250.0, 0.25, 2.2, 0.41}, 1, 9);
+  CHECK(po.contact.linear.normal_exponent == 2.2);
+  CHECK(po.wall_contact.normal_exponent == 2.2);
+  CHECK(po.contact.linear.power_law());
+  json own_walls = power;
+  own_walls["simulation"]["walls"]["normal_exponent"] = 1.5;
+  const CalibrationJob ow = ParseCalibrationJob(own_walls, kSourceDir);
+  const kernel::TriaxialOptions w =
+      ConditionOptions(ow, 0, {0.4, 6e4, 1.33, 0.0, 250.0, 0.25, 2.2, 0.41}, 1, 9);
+  CHECK(w.wall_contact.normal_exponent == 1.5);
+  json linear_exponent = TwinJob();
+  linear_exponent["parameters"]["normal_exponent"] = 2.0;
+  CHECK(ErrorOf(linear_exponent)
+            .find("parameters.normal_exponent: only the Hertz-Mindlin law "
+                  "reads it") == 0);
+  json bad_exponent = power;
+  bad_exponent["parameters"]["normal_exponent"] = 4.0;
+  CHECK(ErrorOf(bad_exponent).find("parameters.normal_exponent = 4: must be in [1, 3]") == 0);
 }
 
 TEST_CASE("a density map gives every condition its porosity from its lab density",
@@ -502,9 +529,9 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
 // the fingerprint of a current folder, this fails: mark the folder as earlier in the README and
 // take it off this list.
 const std::set<std::string> kCurrentResultFolders = {
-    "table2/results/twin_table2", "table2/results/twin_table2_four_packings",
-    "fundao/results/drained_hertz", "kfs/results/fit_50_400", "kfs/results/all_25",
-    "kfs/results/all_25_hertz"};
+    "table2/results/twin_table2",   "table2/results/twin_table2_four_packings",
+    "fundao/results/drained_hertz", "kfs/results/fit_50_400",
+    "kfs/results/all_25",           "kfs/results/all_25_hertz"};
 
 TEST_CASE(
     "the committed calibration results' jobs parse, and only the current ones fingerprint "

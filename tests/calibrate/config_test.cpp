@@ -40,11 +40,11 @@ const char* const kEveryKey = R"({
                "normal_damping_ratio": 0.05, "shear_damping_ratio": 0.03,
                "rolling_friction": 0.17, "rolling_stiffness_factor": 0.83,
                "model": "hertz", "shear_modulus_MPa": 123.4, "poisson_ratio": 0.27,
-               "bond_tensile_N": 0.7, "bond_shear_N": 0.35, "bond_gap_mm": 0.013 },
+               "normal_exponent": 2.25, "bond_tensile_N": 0.7, "bond_shear_N": 0.35, "bond_gap_mm": 0.013 },
   "walls":   { "kn_N_per_m": 120000.3, "kn_over_ks": 1.9, "friction": 0.1,
                "normal_damping_ratio": 0.01, "shear_damping_ratio": 0.02,
                "rolling_friction": 0.07, "rolling_stiffness_factor": 1.3,
-               "shear_modulus_MPa": 2345.6, "poisson_ratio": 0.21 },
+               "shear_modulus_MPa": 2345.6, "poisson_ratio": 0.21, "normal_exponent": 1.75 },
   "test":    { "drainage": "undrained", "confining_kPa": [100.3, 12.7, 333.3],
                "axial_strain_end_pct": 12.3, "inertial_number": 0.00037,
                "axial_strain_rate_per_s": 0.0123, "output_interval_pct": 0.123,
@@ -75,6 +75,7 @@ void CheckSameLinear(const kernel::LinearContactParams& a, const kernel::LinearC
   CHECK(a.model == b.model);
   CHECK(a.shear_modulus == b.shear_modulus);
   CHECK(a.poisson_ratio == b.poisson_ratio);
+  CHECK(a.normal_exponent == b.normal_exponent);
 }
 
 // Every field ParseRunConfig sets, compared bit for bit (== on doubles on purpose).
@@ -248,7 +249,8 @@ TEST_CASE("unknown keys are rejected at every level", "[calibrate][config]") {
   CHECK(ErrorOf(R"({"contact": {"knn": 1}})") ==
         "unknown key 'contact.knn' (allowed: friction, kn_N_per_m, kn_over_ks, local_damping, "
         "normal_damping_ratio, shear_damping_ratio, rolling_friction, rolling_stiffness_factor, "
-        "model, shear_modulus_MPa, poisson_ratio, bond_tensile_N, bond_shear_N, bond_gap_mm)");
+        "model, shear_modulus_MPa, poisson_ratio, normal_exponent, bond_tensile_N, bond_shear_N, "
+        "bond_gap_mm)");
   CHECK(ErrorOf(R"({"samples": {}})") ==
         "unknown key 'samples' (allowed: sample, contact, walls, test, servo, engine)");
   CHECK_THAT(ErrorOf(R"({"sample": {"diameter": 39.1}})"),
@@ -263,7 +265,8 @@ TEST_CASE("unknown keys are rejected at every level", "[calibrate][config]") {
 }
 
 TEST_CASE("values of the wrong type are rejected naming the key", "[calibrate][config]") {
-  CHECK(ErrorOf(R"({"sample": {"seed": "abc"}})") == "sample.seed = \"abc\": must be an integer >= 0");
+  CHECK(ErrorOf(R"({"sample": {"seed": "abc"}})") ==
+        "sample.seed = \"abc\": must be an integer >= 0");
   CHECK(ErrorOf(R"({"sample": {"seed": 1.5}})") == "sample.seed = 1.5: must be an integer >= 0");
   CHECK(ErrorOf(R"({"sample": {"seed": -1}})") == "sample.seed = -1: must be an integer >= 0");
   CHECK(ErrorOf(R"({"contact": {"friction": "0.5"}})") ==
@@ -342,6 +345,10 @@ TEST_CASE("values out of range are rejected naming key, value and range", "[cali
         "contact.shear_modulus_MPa = 0: must be in [0.001, 1000000]");
   CHECK(ErrorOf(R"({"contact": {"poisson_ratio": 0.5}})") ==
         "contact.poisson_ratio = 0.5: must be in [0, 0.5)");
+  CHECK(ErrorOf(R"({"contact": {"model": "hertz", "normal_exponent": 3.5}})") ==
+        "contact.normal_exponent = 3.5: must be in [1, 3]");
+  CHECK(ErrorOf(R"({"walls": {"normal_exponent": 0.5}})") ==
+        "walls.normal_exponent = 0.5: must be in [1, 3]");
 }
 
 TEST_CASE("the resolved job reproduces the parsed options exactly", "[calibrate][config]") {
@@ -364,6 +371,9 @@ TEST_CASE("the resolved job reproduces the parsed options exactly", "[calibrate]
   CHECK(resolved["contact"]["model"] == "hertz");
   CHECK(resolved["contact"]["shear_modulus_MPa"].get<double>() == 123.4);
   CHECK(resolved["walls"]["shear_modulus_MPa"].get<double>() == 2345.6);
+  CHECK(resolved["contact"]["normal_exponent"].get<double>() == 2.25);
+  CHECK(resolved["walls"]["normal_exponent"].get<double>() == 1.75);
+  CHECK(ParseRunConfig(json::parse(kEveryKey)).base.contact.linear.power_law());
   CHECK(ParseRunConfig(json::parse(kEveryKey)).base.contact.linear.shear_modulus == 123.4e6);
   CHECK(ParseRunConfig(json::parse(kEveryKey)).base.wall_contact.hertz());  // walls follow
   CHECK(resolved["test"]["output_interval_pct"].get<double>() == 0.123);

@@ -205,11 +205,20 @@ LinearContactParams HertzSceneLaw() {
   return law;
 }
 
-Tally CompareLoops(Scene scene, bool with_bonds, double rolling_friction = 0.0,
-                   bool hertz = false) {
+// The same law in its power-law form, of exponent 2.5 (normal_models.h), with G raised so that
+// its stiffness at the scene's overlaps is of the same order.
+LinearContactParams PowerLawSceneLaw() {
+  LinearContactParams law = HertzSceneLaw();
+  law.normal_exponent = 2.5;
+  law.shear_modulus = 2e9;
+  return law;
+}
+
+Tally CompareLoops(Scene scene, bool with_bonds, double rolling_friction = 0.0, bool hertz = false,
+                   bool power_law = false) {
   if (rolling_friction > 0.0) AddRollingSprings(&scene);
   const ContactList before = scene.list;
-  LinearContactParams law = hertz ? HertzSceneLaw() : SceneLaw();
+  LinearContactParams law = power_law ? PowerLawSceneLaw() : (hertz ? HertzSceneLaw() : SceneLaw());
   law.rolling_friction = rolling_friction;
   const BondStrength bond = with_bonds ? SceneBond() : BondStrength();
   std::vector<PackedParticle> packed;
@@ -261,6 +270,20 @@ TEST_CASE("scalar and SIMD loops give the same bits with the Hertz-Mindlin law",
     for (const double rolling_friction : {0.0, 0.3}) {
       INFO("bonds: " << with_bonds << ", rolling friction " << rolling_friction);
       const Tally t = CompareLoops(JumbleScene(with_bonds), with_bonds, rolling_friction, true);
+      CHECK(t.touching > 50);
+      CHECK(t.sliding > 10);
+      if (with_bonds) CHECK(t.breaks.tensile + t.breaks.shear > 5);
+    }
+  }
+}
+
+TEST_CASE("scalar and SIMD loops give the same bits with the power-law contact",
+          "[kernel][contact][hertz]") {
+  for (const bool with_bonds : {false, true}) {
+    for (const double rolling_friction : {0.0, 0.3}) {
+      INFO("bonds: " << with_bonds << ", rolling friction " << rolling_friction);
+      const Tally t =
+          CompareLoops(JumbleScene(with_bonds), with_bonds, rolling_friction, true, true);
       CHECK(t.touching > 50);
       CHECK(t.sliding > 10);
       if (with_bonds) CHECK(t.breaks.tensile + t.breaks.shear > 5);
@@ -332,10 +355,11 @@ TEST_CASE("the force pass gives the same bits on the AVX and the portable path",
   for (const SimdPath path : paths) {
     for (const bool with_bonds : {false, true}) {
       for (const double rolling_friction : {0.0, 0.3}) {
-        for (const bool hertz : {false, true}) {
+        for (const int kind : {0, 1, 2}) {  // linear, Hertz-Mindlin, its power-law form
           INFO(SimdPathName(path) << ", bonds: " << with_bonds << ", rolling friction "
-                                  << rolling_friction << ", hertz " << hertz);
-          LinearContactParams law = hertz ? HertzSceneLaw() : SceneLaw();
+                                  << rolling_friction << ", law " << kind);
+          LinearContactParams law =
+              kind == 2 ? PowerLawSceneLaw() : (kind == 1 ? HertzSceneLaw() : SceneLaw());
           law.rolling_friction = rolling_friction;
           Scene fast = JumbleScene(with_bonds);
           Scene portable = JumbleScene(with_bonds);

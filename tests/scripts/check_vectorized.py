@@ -4,8 +4,8 @@
     /usr/bin/python3 tests/scripts/check_vectorized.py <path to libtriaxcal_kernel.a>
 
 The pass (kernel/contact/undamped_pair_kernel.cpp) is three `#pragma omp simd` loops compiled
-eight times: with and without contact bonds, with and without rolling resistance, linear or
-Hertz-Mindlin; and each of those three times, for the build's own target (PortablePairForces),
+twelve times: with and without contact bonds, with and without rolling resistance, linear,
+Hertz-Mindlin or its power-law form; and each of those three times, for the build's own target (PortablePairForces),
 for AVX2 and FMA (AvxPairForces) and for AVX-512 (Avx512PairForces): the paths a CPU with those
 instructions takes at run time, in a portable build too. Whether GCC vectorizes them depends on
 details that look
@@ -32,14 +32,16 @@ from machine_code import functions
 # Fewer than this many packed-double arithmetic instructions: the loop stayed scalar.
 MIN_PACKED_ARITHMETIC = 40
 
-# The paths' entry points and the template's arguments: bonds, rolling resistance, Hertz-Mindlin.
+# The paths' entry points and the template's arguments: bonds, rolling resistance, and the
+# stiffness scale (StiffnessScaleKind: 0 linear, 1 Hertz-Mindlin, 2 its power-law form).
 PATHS = {"portable": "PortablePairForces", "avx2-fma": "AvxPairForces",
          "avx512": "Avx512PairForces"}
+SCALES = {0: "", 1: " hertz", 2: " power-law"}
 VARIANTS = {
-    f"{path} {'bonded' if b else 'unbonded'}{' rolling' if r else ''}{' hertz' if h else ''}":
-    f"{entry}<{str(b).lower()}, {str(r).lower()}, {str(h).lower()}>"
+    f"{path} {'bonded' if b else 'unbonded'}{' rolling' if r else ''}{SCALES[s]}":
+    f"{entry}<{str(b).lower()}, {str(r).lower()}, {s}>"
     for path, entry in PATHS.items()
-    for h in (False, True) for r in (False, True) for b in (False, True)
+    for s in SCALES for r in (False, True) for b in (False, True)
 }
 
 PACKED_ARITHMETIC = re.compile(r"\tv?(mul|add|sub|div|sqrt|max|min)pd\s|\tvfn?m(add|sub)\d+pd\s")
