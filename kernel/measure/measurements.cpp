@@ -33,8 +33,10 @@ void AddSpringEnergy(const LinearContactParams& law, double overlap, double effe
   }
   const double shear_stiffness =
       law.Coefficients().shear * law.StiffnessScale(overlap, effective_radius);
-  // Fn delta / (alpha + 1): 2/5 for Hertz, 1 / (alpha + 1) for its power-law form.
-  *e += law.NormalSpringForce(overlap, effective_radius) * overlap / (law.normal_exponent + 1.0);
+  // Fn delta / (alpha + 1): 2/5 for Hertz (the product kept, for its bits), 1 / (alpha + 1) for
+  // its power-law form.
+  const double fraction = law.power_law() ? 1.0 / (law.normal_exponent + 1.0) : 0.4;
+  *e += fraction * law.NormalSpringForce(overlap, effective_radius) * overlap;
   if (shear_stiffness > 0.0) *e += 0.5 * SquaredNorm(shear) / shear_stiffness;
 }
 

@@ -20,33 +20,15 @@ struct CollisionResult {
   double restitution = 0.0;   // separation speed / approach speed
 };
 
-// Two equal spheres approach head-on at +-v along x; counts the steps in contact.
+// Two equal spheres approach head-on at +-0.05 m/s along x (CollideHeadOn).
 CollisionResult HeadOnCollision(double damping_ratio, double steps_per_contact) {
   const double m_eff = 0.5 * SphereMass(kRadius);
   const double omega = std::sqrt(kKn / m_eff);
   const double t_contact = 3.14159265358979 / omega;  // undamped estimate, for the step only
   ContactModel model = Model(kKn, kKn / 1.33, 0.5);
   model.linear.normal_damping_ratio = damping_ratio;
-  Engine engine(UndampedOptions(t_contact / steps_per_contact), model);
-  const double v = 0.05;  // m/s
-  engine.AddParticle(Vec3(-kRadius - 1e-6, 0, 0), kRadius, kDensity);
-  engine.AddParticle(Vec3(kRadius + 1e-6, 0, 0), kRadius, kDensity);
-  engine.particles().velocity[0] = Vec3(v, 0, 0);
-  engine.particles().velocity[1] = Vec3(-v, 0, 0);
-  long in_contact = 0;
-  bool touched = false;
-  for (long s = 0; s < 100 * static_cast<long>(steps_per_contact); ++s) {
-    engine.Step();
-    const bool active = ActiveContactCount(engine) > 0;
-    in_contact += active;
-    touched = touched || active;
-    if (touched && !active) break;
-  }
-  CollisionResult r;
-  r.contact_time = in_contact * engine.time_step();
-  const Particles& p = engine.particles();
-  r.restitution = (p.velocity[1].x - p.velocity[0].x) / (2.0 * v);
-  return r;
+  const Collision c = CollideHeadOn(model, kRadius, 0.1, t_contact / steps_per_contact);
+  return {c.duration, c.restitution};
 }
 
 }  // namespace
@@ -212,14 +194,15 @@ TEST_CASE("without damping or walls, momentum is conserved and energy drift fall
   double de_coarse = 0.0, de_fine = 0.0;
   run(0.1, &dp_coarse, &de_coarse);
   run(0.025, &dp_fine, &de_fine);
-  // Momentum (friction does not matter here, but the test is frictionless): each pair force enters both particles with opposite signs, so the total changes
-  // only by round-off: 64 particles of ~1e-5 kg at ~0.5 m/s give |p| ~ 1e-5; allow 1e-15 kg m/s.
+  // Momentum (friction does not matter here, but the test is frictionless): each pair force enters
+  // both particles with opposite signs, so the total changes only by round-off: 64 particles of
+  // ~1e-5 kg at ~0.5 m/s give |p| ~ 1e-5; allow 1e-15 kg m/s.
   CHECK(Norm(dp_coarse) < 1e-15);
   CHECK(Norm(dp_fine) < 1e-15);
   // Energy: the error of a symplectic step falls with dt (dt/4 should reduce it ~4 to 16 times;
   // ask for at least 3 to be robust to where collisions fall in the steps).
   INFO("relative energy error at 0.1 and 0.025 of the critical step: " << de_coarse << ", "
-                                                                      << de_fine);
+                                                                       << de_fine);
   CHECK(de_fine < de_coarse / 3.0);
   CHECK(de_coarse < 0.05);
 }

@@ -105,31 +105,13 @@ TEST_CASE("Hertz: a head-on collision lasts 2.87 (m*^2 / (R* E*^2 v))^(1/5)",
   const double v = 0.1;  // m/s, each sphere at v / 2
   const double m_star = 0.5 * SphereMass(kRadius), r_star = 0.5 * kRadius;
   const double expected = 2.868 * std::pow(m_star * m_star / (r_star * kEStar * kEStar * v), 0.2);
-  auto collide = [&](const ContactModel& model) {
-    Engine engine(UndampedOptions(expected / 4000), model);
-    engine.AddParticle(Vec3(-kRadius - 1e-7, 0, 0), kRadius, kDensity);
-    engine.AddParticle(Vec3(kRadius + 1e-7, 0, 0), kRadius, kDensity);
-    engine.particles().velocity[0] = Vec3(0.5 * v, 0, 0);
-    engine.particles().velocity[1] = Vec3(-0.5 * v, 0, 0);
-    long in_contact = 0;
-    bool touched = false;
-    for (long s = 0; s < 100000; ++s) {
-      engine.Step();
-      const bool active = ActiveContactCount(engine) > 0;
-      in_contact += active;
-      touched = touched || active;
-      if (touched && !active) break;
-    }
-    const Particles& p = engine.particles();
-    return std::make_pair(in_contact * engine.time_step(), (p.velocity[1].x - p.velocity[0].x) / v);
-  };
-  const auto [duration, restitution] = collide(HertzModel(0.5));
+  const Collision hertz = CollideHeadOn(HertzModel(0.5), kRadius, v, expected / 4000);
   // The step resolves the duration to 1/4000; the constant 2.868 is given to 4 digits: 0.5 %.
-  CHECK(duration == Approx(expected).epsilon(0.005));
-  CHECK(restitution == Approx(1.0).margin(1e-3));
+  CHECK(hertz.duration == Approx(expected).epsilon(0.005));
+  CHECK(hertz.restitution == Approx(1.0).margin(1e-3));
   // The linear law's duration, pi sqrt(m* / kn), is another number at the paper's kn.
-  const auto [linear_duration, linear_restitution] = collide(Model(6e4, 6e4 / 1.33, 0.5));
-  CHECK(std::fabs(linear_duration / expected - 1.0) > 0.05);
+  const Collision linear = CollideHeadOn(Model(6e4, 6e4 / 1.33, 0.5), kRadius, v, expected / 4000);
+  CHECK(std::fabs(linear.duration / expected - 1.0) > 0.05);
 }
 
 TEST_CASE("Hertz walls: the servo reads each wall contact's tangent stiffness 3/2 Fn / delta",

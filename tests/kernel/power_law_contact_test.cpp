@@ -129,24 +129,10 @@ TEST_CASE("power law: a head-on collision lasts 2 sqrt(pi) G(1 + b) / G(1/2 + b)
     const double dmax = std::pow((exponent + 1.0) * m_star * v * v / (2.0 * k), b);
     const double expected =
         2.0 * dmax / v * std::sqrt(kPi) * std::tgamma(1.0 + b) / std::tgamma(0.5 + b);
-    Engine engine(UndampedOptions(expected / 4000), PowerLawModel(exponent, 0.5));
-    engine.AddParticle(Vec3(-kRadius - 1e-7, 0, 0), kRadius, kDensity);
-    engine.AddParticle(Vec3(kRadius + 1e-7, 0, 0), kRadius, kDensity);
-    engine.particles().velocity[0] = Vec3(0.5 * v, 0, 0);
-    engine.particles().velocity[1] = Vec3(-0.5 * v, 0, 0);
-    long in_contact = 0;
-    bool touched = false;
-    for (long s = 0; s < 100000; ++s) {
-      engine.Step();
-      const bool active = ActiveContactCount(engine) > 0;
-      in_contact += active;
-      touched = touched || active;
-      if (touched && !active) break;
-    }
-    const Particles& p = engine.particles();
+    const Collision c = CollideHeadOn(PowerLawModel(exponent, 0.5), kRadius, v, expected / 4000);
     // The step resolves the duration to 1/4000 of it (two steps at the ends): 0.1 %.
-    CHECK(in_contact * engine.time_step() == Approx(expected).epsilon(0.001));
-    CHECK((p.velocity[1].x - p.velocity[0].x) / v == Approx(1.0).margin(1e-3));
+    CHECK(c.duration == Approx(expected).epsilon(0.001));
+    CHECK(c.restitution == Approx(1.0).margin(1e-3));
   }
 }
 

@@ -5,6 +5,7 @@
 
 #include "kernel/core/constants.h"
 #include "kernel/engine.h"
+#include "kernel/measure/measurements.h"
 #include "kernel/protocol/cylindrical_sample.h"
 #include "kernel/protocol/triaxial_test.h"
 
@@ -38,6 +39,33 @@ inline ContactModel Model(double kn, double ks, double friction) {
   m.linear.shear_stiffness = ks;
   m.linear.friction = friction;
   return m;
+}
+
+// Two equal spheres of radius `radius` meeting head-on at relative speed `speed` (m/s, each at
+// half of it) under `model`, stepped at `time_step` until they part: the time they touched, s,
+// and the restitution (parting over meeting speed).
+struct Collision {
+  double duration = 0.0;
+  double restitution = 0.0;
+};
+inline Collision CollideHeadOn(const ContactModel& model, double radius, double speed,
+                               double time_step) {
+  Engine engine(UndampedOptions(time_step), model);
+  engine.AddParticle(Vec3(-radius - 1e-7, 0, 0), radius, kDensity);
+  engine.AddParticle(Vec3(radius + 1e-7, 0, 0), radius, kDensity);
+  engine.particles().velocity[0] = Vec3(0.5 * speed, 0, 0);
+  engine.particles().velocity[1] = Vec3(-0.5 * speed, 0, 0);
+  long in_contact = 0;
+  bool touched = false;
+  for (long s = 0; s < 100000; ++s) {
+    engine.Step();
+    const bool active = ActiveContactCount(engine) > 0;
+    in_contact += active;
+    touched = touched || active;
+    if (touched && !active) break;
+  }
+  const Particles& p = engine.particles();
+  return {in_contact * engine.time_step(), (p.velocity[1].x - p.velocity[0].x) / speed};
 }
 
 // A small cylindrical sample (12 x 16 mm, radii 0.5-0.8 mm, about 1,000 spheres) that builds in
