@@ -532,7 +532,7 @@ const std::set<std::string> kCurrentResultFolders = {
     "table2/results/twin_table2",   "table2/results/twin_table2_four_packings",
     "fundao/results/drained_hertz", "kfs/results/fit_50_400",
     "kfs/results/all_25",           "kfs/results/all_25_hertz",
-    "kfs/results/all_25_power_law"};
+    "kfs/results/all_25_power_law", "kfs/results/power_law_fit_50_400"};
 
 TEST_CASE(
     "the committed calibration results' jobs parse, and only the current ones fingerprint "
