@@ -96,7 +96,8 @@ struct LinearContactParams {
                    : StiffnessCoefficients{normal_stiffness, shear_stiffness};
   }
   // The factor the coefficients take at overlap `overlap`, m, and effective radius R* (m): 1 for
-  // the linear law, the Hertz contact radius a, m, for Hertz-Mindlin.
+  // the linear law, the Hertz contact radius a, m, for Hertz-Mindlin, R* (overlap / R*)^(alpha -
+  // 1), m, for its power-law form.
   double StiffnessScale(double overlap, double effective_radius) const {
     if (power_law()) return PowerLawContactScale(overlap, effective_radius, normal_exponent);
     return hertz() ? HertzContactRadius(overlap, effective_radius) : 1.0;
