@@ -33,7 +33,8 @@ void ValidateLinear(const std::string& prefix, const LinearContactParams& p) {
   if (p.hertz()) {
     RequirePositive(prefix + "shear_modulus", p.shear_modulus);
     RequireInHalfOpenRange(prefix + "poisson_ratio", p.poisson_ratio, 0.0, 0.5);
-    RequireInRange(prefix + "normal_exponent", p.normal_exponent, 1.0, 3.0);
+    RequireInRange(prefix + "normal_exponent", p.normal_exponent, kMinNormalExponent,
+                   kMaxNormalExponent);
   }
 }
 

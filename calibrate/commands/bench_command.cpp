@@ -1,8 +1,7 @@
 // `triaxcal bench [--threads N] [--steps N] [--seed N] [--bonds] [--model linear|hertz]
-//                 [--normal-exponent X] [--rolling-friction X] [--reference-loop] [--json]`: the
-//                 kernel timed on the
-// paper-size sample (kernel/bench/kernel_bench.h), or the plain reference loop
-// (kernel/bench/reference_loop.h).
+//                 [--normal-exponent X] [--rolling-friction X] [--reference-loop] [--json]`:
+// the kernel timed on the paper-size sample (kernel/bench/kernel_bench.h), or the plain reference
+// loop (kernel/bench/reference_loop.h).
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -68,7 +67,8 @@ int Bench(const BenchArguments& arguments) {
   }
   options.model = arguments.model == "hertz" ? kernel::ContactModelKind::kHertz
                                              : kernel::ContactModelKind::kLinear;
-  if (options.normal_exponent != 1.5 && options.model != kernel::ContactModelKind::kHertz) {
+  if (options.normal_exponent != kernel::kHertzExponent &&
+      options.model != kernel::ContactModelKind::kHertz) {
     throw ConfigError("--normal-exponent " + FormatValue(options.normal_exponent) +
                       ": only the hertz law reads it (add --model hertz)");
   }
@@ -170,7 +170,7 @@ CommandAction DeclareBenchCommand(CLI::App* app) {
                   "the hertz law's exponent alpha, Fn ~ delta^alpha, 1 to 3 (default 1.5: "
                   "Hertz-Mindlin; another value: its power-law form)")
       ->type_name("X")
-      ->check(CLI::Range(1.0, 3.0));
+      ->check(CLI::Range(kernel::kMinNormalExponent, kernel::kMaxNormalExponent));
   app->add_option("--rolling-friction", options.rolling_friction,
                   "rolling resistance mu_r, >= 0 (default 0)")
       ->type_name("X");

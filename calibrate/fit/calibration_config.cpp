@@ -932,11 +932,8 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
     fingerprinted["simulation"]["engine"].erase("time_step_limit_fraction");
   }
   EraseKeysOlderJobsLacked(base.sample, &fingerprinted["simulation"]["sample"]);
-  // Hertz's own exponent is what jobs without the key had.
-  for (const char* section : {"contact", "walls"}) {
-    json& law = fingerprinted["simulation"][section];
-    if (law.value("normal_exponent", 1.5) == 1.5) law.erase("normal_exponent");
-  }
+  EraseLawKeysOlderJobsLacked(&fingerprinted["simulation"]["contact"]);
+  EraseLawKeysOlderJobsLacked(&fingerprinted["simulation"]["walls"]);
   fingerprinted.erase("evaluation");
   fingerprinted["optimizer"].erase("max_evaluations");
   fingerprinted["optimizer"].erase("global_max_evaluations");

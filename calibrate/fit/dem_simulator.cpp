@@ -59,7 +59,7 @@ std::string PackingKey(const CalibrationJob& job, const kernel::TriaxialOptions&
   // Read only after preparation (kernel::TriaxialOptions); absent from older jobs' keys.
   key["engine"].erase("time_step_limit_fraction");
   EraseKeysOlderJobsLacked(o.sample, &key["sample"]);
-  if (key["walls"].value("normal_exponent", 1.5) == 1.5) key["walls"].erase("normal_exponent");
+  EraseLawKeysOlderJobsLacked(&key["walls"]);
   key["porosity_bits"] = Hex(o.sample.porosity);
   key["confining_bits"] = Hex(o.confining_stress);
   key["seed"] = o.sample.seed;

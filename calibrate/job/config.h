@@ -117,9 +117,10 @@ inline constexpr ValueRange kRollingStiffnessFactorRange = {1e-3, 1e3};
 inline constexpr ValueRange kBondStrengthRangeN = {0.0, 1e12};
 // Hertz-Mindlin's G of the grains: gels ~1 kPa (1e-3 MPa) to diamond ~5e5 MPa.
 inline constexpr ValueRange kShearModulusRangeMPa = {1e-3, 1e6};
-// The power-law contact's exponent alpha, Fn ~ delta^alpha: 1 (linear in the overlap) to 3;
+// The power-law contact's exponent alpha, Fn ~ delta^alpha (kernel/contact/normal_models.h):
 // Hertz is 3/2, Goddard's conical asperities 2.
-inline constexpr ValueRange kNormalExponentRange = {1.0, 3.0};
+inline constexpr ValueRange kNormalExponentRange = {kernel::kMinNormalExponent,
+                                                    kernel::kMaxNormalExponent};
 // Effective confining stress: 1 Pa to 1 GPa, beyond the 0.1 GPa of the stiffest soil cells
 // and where grains crush (a spherical DEM grain does not).
 inline constexpr ValueRange kConfiningRangeKPa = {1e-3, 1e6};
@@ -351,6 +352,13 @@ inline void EraseKeysOlderJobsLacked(const kernel::SampleOptions& sample,
                                      nlohmann::json* resolved_sample) {
   if (sample.porosity_tolerance == kPorosityToleranceOfOlderJobs) {
     resolved_sample->erase("porosity_tolerance");
+  }
+}
+
+// The same for a resolved "contact" or "walls" section: normal_exponent where it is Hertz's.
+inline void EraseLawKeysOlderJobsLacked(nlohmann::json* resolved_law) {
+  if (resolved_law->value("normal_exponent", kernel::kHertzExponent) == kernel::kHertzExponent) {
+    resolved_law->erase("normal_exponent");
   }
 }
 

@@ -25,7 +25,7 @@ void KernelBenchOptions::Validate() const {
   RequireNonNegative("bench.axial_strain_rate", axial_strain_rate);
   RequireNonNegative("bench.bond_strength", bond_strength);
   RequireNonNegative("bench.rolling_friction", rolling_friction);
-  RequireInRange("bench.normal_exponent", normal_exponent, 1.0, 3.0);
+  RequireInRange("bench.normal_exponent", normal_exponent, kMinNormalExponent, kMaxNormalExponent);
   sample.Validate();
 }
 

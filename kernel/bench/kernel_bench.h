@@ -27,7 +27,7 @@ struct KernelBenchOptions {
   ContactModelKind model = ContactModelKind::kLinear;
   double rolling_friction = 0.0;
   // The Hertz law's exponent: 3/2 Hertz-Mindlin, another its power-law form (normal_models.h).
-  double normal_exponent = 1.5;
+  double normal_exponent = kHertzExponent;
   // Grown in fixed walls (radius expansion at the generation friction), so the builder alone
   // gives a jammed packing to time, the same sample the bench has always timed.
   SampleOptions sample = [] {

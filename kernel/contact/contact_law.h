@@ -81,11 +81,11 @@ struct LinearContactParams {
   double poisson_ratio = 0.3;
   // The exponent alpha of Fn ~ delta^alpha (used only with kHertz): 3/2 is Hertz-Mindlin;
   // another value its power-law form (PowerLawContactScale, normal_models.h).
-  double normal_exponent = 1.5;
+  double normal_exponent = kHertzExponent;
 
   bool hertz() const { return model == ContactModelKind::kHertz; }
   // Hertz's law in its power-law form (an exponent other than 3/2).
-  bool power_law() const { return hertz() && normal_exponent != 1.5; }
+  bool power_law() const { return hertz() && normal_exponent != kHertzExponent; }
   // dFn / d(overlap) over the secant stiffness Fn / overlap: alpha (1 for the linear law).
   double TangentOverSecant() const { return hertz() ? normal_exponent : 1.0; }
   // The normal and shear stiffness coefficients: kn and ks, N/m, for the linear law; 4/3 E* and

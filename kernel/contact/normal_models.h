@@ -50,6 +50,12 @@ inline double HertzContactRadius(double overlap, double effective_radius) {
   return std::sqrt(effective_radius * std::fabs(overlap));
 }
 
+// Hertz's exponent, Fn ~ delta^(3/2), and the range its power-law form takes (1: linear in the
+// overlap; 3 is beyond any grain contact measured).
+constexpr double kHertzExponent = 1.5;
+constexpr double kMinNormalExponent = 1.0;
+constexpr double kMaxNormalExponent = 3.0;
+
 // The power-law generalisation of Hertz's law, of exponent alpha (normal_exponent):
 //   Fn = 4/3 E* R*^(2 - alpha) delta^alpha,   ks = 8 G* R*^(2 - alpha) delta^(alpha - 1),
 // the linear sub-models on the factor s = R* (delta / R*)^(alpha - 1), m, in place of a. At
