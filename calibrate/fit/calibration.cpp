@@ -550,8 +550,12 @@ std::vector<Calibration::Neighbour> Calibration::Neighbours(const CalibrationRes
   for (std::size_t j = 0; j < space.dimension(); ++j) {
     const ParameterSpec& spec = space.parameters()[space.free()[j]];
     const double theta = result.best_values[space.free()[j]];
+    const double porosity_step = j < job_.porosity_steps.size() ? job_.porosity_steps[j] : 0.0;
     double up, down;
-    if (spec.log_scale) {
+    if (porosity_step > 0.0) {  // a porosity's relative step is no density step (porosity_steps.h)
+      up = theta + porosity_step;
+      down = theta - porosity_step;
+    } else if (spec.log_scale) {
       up = theta * std::exp(h);
       down = theta * std::exp(-h);
     } else if (theta != 0.0) {
@@ -662,8 +666,14 @@ void Calibration::Identifiability(CalibrationResult* result) {
     return;
   }
   phase_ = kPhaseIdentifiability;
+  std::string porosity_steps;
+  for (std::size_t j = 0; j < p && j < job_.porosity_steps.size(); ++j) {
+    if (job_.porosity_steps[j] <= 0.0) continue;
+    porosity_steps +=
+        ", " + space.parameters()[space.free()[j]].name + " +-" + Short(job_.porosity_steps[j]);
+  }
   Log("identifiability: finite differences of " + std::to_string(p) + " parameters (step " +
-      Short(100.0 * job_.identifiability.relative_step) + " %)");
+      Short(100.0 * job_.identifiability.relative_step) + " %" + porosity_steps + ")");
   // plus[j] and minus[j]: parameter j moved up and down (Neighbours' order).
   const std::vector<Neighbour> neighbours = Neighbours(*result);
   std::vector<Neighbour> plus(p), minus(p);

@@ -13,6 +13,7 @@
 #include <utility>
 
 #include "calibrate/fit/objective.h"
+#include "calibrate/fit/porosity_steps.h"
 #include "calibrate/io/input_file.h"
 #include "kernel/core/error.h"
 
@@ -68,7 +69,8 @@ const std::vector<std::string> kOptimizerKeys = {"global_algorithm",
                                                  "seed",
                                                  "initial_step_fraction",
                                                  "local_restarts",
-                                                 "jacobian_step"};
+                                                 "jacobian_step",
+                                                 "porosity_step_tolerances"};
 const std::vector<std::string> kIdentifiabilityKeys = {"enabled",
                                                        "relative_step",
                                                        "correlation_threshold",
@@ -832,6 +834,14 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
       ParsePackingSeeds(top.Child("objective", kObjectiveKeys), base.sample.seed,
                         synthetic != nullptr ? job.synthetic.seeds : std::vector<std::uint64_t>{});
   ParseOptimizer(top.Child("optimizer", kOptimizerKeys), &job.optimizer);
+  {
+    const ConfigSection o = top.Child("optimizer", kOptimizerKeys);
+    job.porosity_step_tolerances =
+        o.Number("porosity_step_tolerances", kDefaultPorosityStepTolerances);
+    RequireInRange(o.KeyPath("porosity_step_tolerances"), job.porosity_step_tolerances, 0.0, 20.0);
+    job.porosity_steps = PorosityDifferenceSteps(job);
+    job.optimizer.minimum_jacobian_steps = UnitDifferenceSteps(job.parameters, job.porosity_steps);
+  }
   std::vector<std::uint64_t> taken = job.packing_seeds;
   if (synthetic != nullptr) {
     taken.insert(taken.end(), job.synthetic.seeds.begin(), job.synthetic.seeds.end());
@@ -912,7 +922,8 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
                            {"seed", opt.seed},
                            {"initial_step_fraction", opt.initial_step_fraction},
                            {"local_restarts", opt.local_restarts},
-                           {"jacobian_step", opt.jacobian_step}};
+                           {"jacobian_step", opt.jacobian_step},
+                           {"porosity_step_tolerances", job.porosity_step_tolerances}};
   resolved["identifiability"] = {
       {"enabled", id.enabled},
       {"relative_step", id.relative_step},
@@ -948,6 +959,12 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   // The Jacobian step changes only a Levenberg-Marquardt search (and older journals lack it).
   if (!(opt.local_algorithm && NeedsResiduals(*opt.local_algorithm))) {
     fingerprinted["optimizer"].erase("jacobian_step");
+  }
+  // Without a porosity step (no free porosity, or the floor off as in jobs before the key) no
+  // difference step changes.
+  if (std::all_of(job.porosity_steps.begin(), job.porosity_steps.end(),
+                  [](double step) { return step == 0.0; })) {
+    fingerprinted["optimizer"].erase("porosity_step_tolerances");
   }
   // One packing seed, the sample's, is what jobs without the key did: their journals resume.
   if (job.packing_seeds == std::vector<std::uint64_t>{base.sample.seed}) {

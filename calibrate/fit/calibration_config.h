@@ -63,10 +63,12 @@
 //                   "local_algorithm": "bobyqa", "max_evaluations": 300,
 //                   "relative_x_tolerance": 0, "absolute_x_tolerance": 0.001,
 //                   "relative_f_tolerance": 0.0001, "stop_value": null, "seed": 1,
-//                   "initial_step_fraction": 0.1, "local_restarts": 0, "jacobian_step": 0.02}
+//                   "initial_step_fraction": 0.1, "local_restarts": 0, "jacobian_step": 0.02,
+//                   "porosity_step_tolerances": 3}
 //                  (calibrate/fit/optimizer.h; algorithm names there; null or "none" skips a phase;
 //                  x tolerances are in the unit box of calibrate/fit/parameter_space.h;
-//                  jacobian_step: levenberg-marquardt only, calibrate/fit/least_squares.h)
+//                  jacobian_step: levenberg-marquardt only, calibrate/fit/least_squares.h;
+//                  porosity_step_tolerances in [0, 20]: calibrate/fit/porosity_steps.h)
 //   "identifiability": {"enabled": true, "relative_step": 0.05, "correlation_threshold": 0.9,
 //                   "min_output_sensitivity": 0.01, "max_relative_uncertainty": 0.25,
 //                   "scatter_seeds": [two seeds after simulation.sample.seed that no other
@@ -192,6 +194,12 @@ struct CalibrationJob {
   // calibration side's sample-to-sample scatter by sqrt(count), at count times the cost.
   std::vector<std::uint64_t> packing_seeds;
   OptimizerOptions optimizer;
+  // optimizer.porosity_step_tolerances and, per free coordinate of `parameters`, the
+  // finite-difference step it gives a porosity parameter (0 for the others): the Jacobian's
+  // least step (in the unit box: optimizer.minimum_jacobian_steps) and the identifiability
+  // analysis' step (calibrate/fit/porosity_steps.h).
+  double porosity_step_tolerances = 0.0;
+  std::vector<double> porosity_steps;
   IdentifiabilityOptions identifiability;
   BatchOptions evaluation;
   // The job with every default filled in (resolved.json), and its fingerprint: a hash of

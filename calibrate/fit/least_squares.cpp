@@ -69,8 +69,9 @@ using Evaluator = std::function<std::optional<ResidualValue>(const std::vector<d
 
 // The first difference step of column j: forward, backwards where forward would leave the box.
 double FirstStep(const std::vector<double>& x, std::size_t j, const std::vector<double>& lower,
-                 const std::vector<double>& upper, double jacobian_step) {
-  const double h = jacobian_step * (upper[j] - lower[j]);
+                 const std::vector<double>& upper, const LeastSquaresOptions& options) {
+  double h = options.jacobian_step * (upper[j] - lower[j]);
+  if (j < options.minimum_steps.size()) h = std::max(h, options.minimum_steps[j]);
   return x[j] + h <= upper[j] ? h : -h;
 }
 
@@ -92,14 +93,13 @@ bool FillJacobian(const Evaluator& evaluate, const std::vector<double>& x, const
   if (options.prefetch) {
     std::vector<std::vector<double>> first_sides;
     for (std::size_t j = 0; j < x.size(); ++j) {
-      std::vector<double> probe =
-          Probe(x, j, FirstStep(x, j, lower, upper, options.jacobian_step), lower, upper);
+      std::vector<double> probe = Probe(x, j, FirstStep(x, j, lower, upper, options), lower, upper);
       if (probe[j] != x[j]) first_sides.push_back(std::move(probe));
     }
     options.prefetch(first_sides);
   }
   for (std::size_t j = 0; j < x.size(); ++j) {
-    const double first = FirstStep(x, j, lower, upper, options.jacobian_step);
+    const double first = FirstStep(x, j, lower, upper, options);
     auto column = jacobian->col(static_cast<Eigen::Index>(j));
     column.setZero();
     for (const double step : {first, -first}) {

@@ -34,6 +34,9 @@ struct LeastSquaresOptions {
   // Forward-difference step of the Jacobian, as a fraction of each parameter's box width (the
   // step goes backwards where a forward one would leave the box).
   double jacobian_step = 0.02;
+  // Per coordinate, a least step (absolute; empty or one entry per coordinate, 0 = none): the
+  // first difference step of column j is max(jacobian_step (upper - lower), minimum_steps[j]).
+  std::vector<double> minimum_steps;
   // Stop when an accepted step moves every parameter by at most
   // relative_x_tolerance |x_i| + absolute_x_tolerance (as NLopt's xtol_rel and xtol_abs do).
   double relative_x_tolerance = 1e-4;

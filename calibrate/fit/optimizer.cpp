@@ -287,6 +287,7 @@ OptimizerPhaseSummary RunLeastSquaresPhase(int budget, const std::vector<double>
   BeginPhase(budget, state);
   LeastSquaresOptions least_squares;
   least_squares.jacobian_step = options.jacobian_step;
+  least_squares.minimum_steps = options.minimum_jacobian_steps;
   least_squares.relative_x_tolerance = options.relative_x_tolerance;
   least_squares.absolute_x_tolerance = options.absolute_x_tolerance;
   least_squares.relative_f_tolerance = options.relative_f_tolerance;

@@ -98,6 +98,11 @@ struct OptimizerOptions {
   // friction by 0.018 on [0.1, 1]: steps of the size the identifiability analysis differences
   // with, well above the roughness of a DEM objective under common random numbers.
   double jacobian_step = 0.02;
+  // Levenberg-Marquardt only: per coordinate, the least forward-difference step in the unit box
+  // (empty, or one entry per coordinate; 0: jacobian_step alone), for parameters whose effect
+  // is quantised more coarsely than jacobian_step (calibrate/fit/porosity_steps.h). Not a
+  // setting of the job: the calibration sets it.
+  std::vector<double> minimum_jacobian_steps;
   // Told the points Levenberg-Marquardt is about to evaluate one after another (a Jacobian's
   // finite-difference points, within the phase's budget), so that an objective that can runs
   // them in one batch; may be empty. Not a setting of the job: the calibration sets it.

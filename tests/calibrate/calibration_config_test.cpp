@@ -247,6 +247,48 @@ TEST_CASE("a density map gives every condition its porosity from its lab density
   CHECK(ErrorOf(truth).find("synthetic_reference.porosity.porosity_slope: required") == 0);
 }
 
+TEST_CASE(
+    "a porosity parameter's difference step moves its most-moved condition by "
+    "optimizer.porosity_step_tolerances tolerances",
+    "[calibrate][calibration_config]") {
+  // TX-18 and TX-02 lie at e = 0.809 and 0.838, 0.009 and 0.038 from the map's reference 0.8.
+  json lab = LabJob();
+  lab["simulation"]["sample"]["porosity_tolerance"] = 0.003;
+  lab["density_map"] = {
+      {"variable", "void_ratio"},
+      {"reference", 0.8},
+      {"porosity_at_reference", {{"initial", 0.40}, {"lower", 0.36}, {"upper", 0.45}}},
+      {"porosity_slope", {{"initial", 0.5}, {"lower", -1.0}, {"upper", 2.0}}}};
+  const CalibrationJob job = ParseCalibrationJob(lab, kSourceDir);
+  REQUIRE(job.porosity_steps.size() == 3);  // friction, porosity_at_reference, porosity_slope
+  CHECK(job.porosity_step_tolerances == 3.0);
+  CHECK(job.porosity_steps[0] == 0.0);
+  CHECK(job.porosity_steps[1] == Approx(0.009).epsilon(1e-12));
+  CHECK(job.porosity_steps[2] == Approx(0.009 / 0.038).epsilon(1e-12));  // moves TX-02 by 0.009
+  // In the unit box: a tenth of the intercept's [0.36, 0.45], 0.237 of the slope's width of 3.
+  const std::vector<double>& unit = job.optimizer.minimum_jacobian_steps;
+  REQUIRE(unit.size() == 3);
+  CHECK(unit[0] == 0.0);
+  CHECK(unit[1] == Approx(0.1).epsilon(1e-12));
+  CHECK(unit[2] == Approx(0.009 / 0.038 / 3.0).epsilon(1e-12));
+  CHECK(job.resolved["optimizer"]["porosity_step_tolerances"] == 3.0);
+
+  // 0: no least step, as jobs before the key; that changes the fingerprint.
+  json off = lab;
+  off["optimizer"]["porosity_step_tolerances"] = 0;
+  const CalibrationJob plain = ParseCalibrationJob(off, kSourceDir);
+  CHECK(plain.porosity_steps == std::vector<double>(3, 0.0));
+  CHECK(plain.fingerprint != job.fingerprint);
+  // Without a free porosity no step changes: the key leaves the fingerprint alone.
+  json fixed = LabJob(), fixed_off = LabJob();
+  fixed_off["optimizer"]["porosity_step_tolerances"] = 0;
+  CHECK(ParseCalibrationJob(fixed, kSourceDir).fingerprint ==
+        ParseCalibrationJob(fixed_off, kSourceDir).fingerprint);
+  json bad = lab;
+  bad["optimizer"]["porosity_step_tolerances"] = 25;
+  CHECK(ErrorOf(bad) == "optimizer.porosity_step_tolerances = 25: must be in [0, 20]");
+}
+
 TEST_CASE("a lab job takes confining pressure and drainage from the metadata",
           "[calibrate][calibration_config]") {
   const CalibrationJob job = ParseCalibrationJob(LabJob(), kSourceDir);
@@ -528,11 +570,8 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
 // calls current, and differ for the others, which earlier pipelines made. When a change moves
 // the fingerprint of a current folder, this fails: mark the folder as earlier in the README and
 // take it off this list.
-const std::set<std::string> kCurrentResultFolders = {
-    "table2/results/twin_table2",   "table2/results/twin_table2_four_packings",
-    "fundao/results/drained_hertz", "kfs/results/fit_50_400",
-    "kfs/results/all_25",           "kfs/results/all_25_hertz",
-    "kfs/results/all_25_power_law", "kfs/results/power_law_fit_50_400"};
+const std::set<std::string> kCurrentResultFolders = {"table2/results/twin_table2",
+                                                     "table2/results/twin_table2_four_packings"};
 
 TEST_CASE(
     "the committed calibration results' jobs parse, and only the current ones fingerprint "

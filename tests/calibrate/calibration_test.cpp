@@ -102,6 +102,9 @@ struct FakeDem {
   int stop_at = -1;     // raise *stop and return stopped runs on this call
   std::atomic<bool>* stop = nullptr;
   double fail_above = 10.0;
+  // > 0: the porosity a run sees is its target rounded to this grid, as a packing held to a
+  // tolerance settles to the same porosity for targets a fraction of the tolerance apart.
+  double porosity_grid = 0.0;
 };
 
 struct SimulatedKill {};
@@ -133,7 +136,10 @@ ConditionSimulator MakeFake(const CalibrationJob& job, FakeDem* fake) {
         continue;
       }
       const double sigma = job.conditions[c].confining_stress;
-      const double porosity = v[job.densities[job.conditions[c].density].porosity_parameter];
+      double porosity = v[job.densities[job.conditions[c].density].porosity_parameter];
+      if (fake->porosity_grid > 0.0) {
+        porosity = fake->porosity_grid * std::round(porosity / fake->porosity_grid);
+      }
       const double e_modulus = v[1] / 2e-3;
       const double q_ult = sigma * (1.0 + 3.0 * v[0]) * (1.0 + 2.0 * (0.42 - porosity));
       const double s = 1.0 + 0.01 * (static_cast<double>(seed % 5) - 2.0);
@@ -310,6 +316,63 @@ TEST_CASE("a fake twin is recovered and the parameters the data cannot see are f
   CHECK(summary["parameters"]["friction"]["truth_distance_standard_errors"].is_number());
   CHECK(summary["evaluations"]["truth"] == 1);
   CHECK(summary["evaluations"]["identifiability"] == 2 * 4 + 2);
+}
+
+TEST_CASE("a porosity held to a tolerance is differenced with a step of several tolerances",
+          "[calibrate][calibration]") {
+  // The twin's porosity free in [0.38, 0.44] against a truth of 0.42, the fake seeing each
+  // porosity on a grid of the tolerance 0.003: 2 % of the box (0.0012) differences nothing from
+  // the start 0.401, so without the porosity step the search never moves the porosity; with it
+  // (3 tolerances, 0.009) the fit lands in the answer's grid cell and the identifiability
+  // analysis differences the porosity by +-0.009.
+  json document = FakeTwinJobBondFixed();
+  document["simulation"]["sample"]["porosity_tolerance"] = 0.003;
+  document["densities"][0]["porosity"] = {{"initial", 0.401}, {"lower", 0.38}, {"upper", 0.44}};
+  // The fake's strength is (1 + 3 friction)(1 + 2 (0.42 - n)): friction stays fixed at the
+  // truth, or it would trade off exactly against the porosity.
+  document["parameters"]["friction"] = 0.5;
+  document["parameters"]["kn_over_ks"] = 1.33;
+  document["optimizer"] = {{"local_algorithm", "levenberg-marquardt"}, {"max_evaluations", 60}};
+  document["identifiability"] = {{"scatter_seeds", json::array()},
+                                 {"better_neighbour_continuations", 0}};
+  document["synthetic_reference"]["score_truth"] = false;
+  document["synthetic_reference"]["porosity"] = {{"loose", 0.42}};
+  const std::size_t porosity = 1;  // kn, porosity_loose
+  json off_document = document;
+  off_document["optimizer"]["porosity_step_tolerances"] = 0;
+  const CalibrationJob off = ParseCalibrationJob(off_document, kSourceDir);
+  TempDir off_out("porosity_step_off");
+  FakeDem off_fake;
+  off_fake.porosity_grid = 0.003;
+  const CalibrationResult stuck = Calibrate(off, &off_fake, off_out.str());
+  CHECK(stuck.best_point.size() == 2);
+  CHECK(stuck.best_values[off.parameters.free()[porosity]] == 0.401);
+
+  const CalibrationJob job = ParseCalibrationJob(document, kSourceDir);
+  TempDir out("porosity_step_on");
+  FakeDem fake;
+  fake.porosity_grid = 0.003;
+  std::vector<std::string> log;
+  const CalibrationResult result = Calibrate(job, &fake, out.str(), nullptr, &log);
+  const double fitted = result.best_values[job.parameters.free()[porosity]];
+  // The fake's scatter (calibration seed 0.99 of the reference's curves) moves the exact answer
+  // to n = 0.42 - (1 / 0.99 - 1) / 2 = 0.41495, whose nearest grid point is 0.414.
+  CHECK(std::fabs(fitted - 0.414) <= 0.0015 + 1e-12);
+  CHECK(result.best_objective < stuck.best_objective);
+  const JournalContents journal = ReadJournal((out.path() / kJournalFile).string());
+  std::vector<double> differenced;
+  for (const JournalRecord& record : journal.records) {
+    if (record.payload["phase"] != "identifiability") continue;
+    const double moved = record.payload["parameters"]["porosity_loose"].get<double>();
+    if (moved != fitted) differenced.push_back(moved - fitted);
+  }
+  REQUIRE(differenced.size() == 2);
+  CHECK(std::fabs(differenced[0]) == Approx(0.009).epsilon(1e-9));
+  CHECK(differenced[0] == Approx(-differenced[1]).epsilon(1e-9));
+  bool logged = false;
+  for (const std::string& line : log)
+    logged |= line.find("porosity_loose +-0.009") != std::string::npos;
+  CHECK(logged);
 }
 
 TEST_CASE("a twin's truth that the job cannot represent is not scored, and says why",

@@ -96,6 +96,37 @@ TEST_CASE("a parameter no residual depends on is held, not driven off by a singu
   CHECK(moved_off == result.iterations);
 }
 
+TEST_CASE("a least step differences a response quantised coarser than the Jacobian step",
+          "[calibrate][least_squares]") {
+  // As a porosity held only to a tolerance: the residual sees x rounded to a grid of 0.1, so the
+  // default step (2 % of the box [0, 1]) differences nothing from x = 0.31 and the search
+  // cannot move; a least step of 0.15 crosses a grid line and the search reaches the grid cell
+  // of the solution 0.7 (within one cell: the rounded model is exact only there).
+  const Evaluator quantised = [](const std::vector<double>& x) {
+    const double seen = 0.1 * std::round(x[0] / 0.1);
+    return std::optional<ResidualValue>(FromResiduals({seen - 0.7}));
+  };
+  const std::vector<double> lower = {0.0}, upper = {1.0};
+  LeastSquaresOptions plain;
+  double best_plain = HUGE_VAL, best_floored = HUGE_VAL;
+  const Evaluator plain_best = [&](const std::vector<double>& x) {
+    std::optional<ResidualValue> v = quantised(x);
+    best_plain = std::min(best_plain, v->value);
+    return v;
+  };
+  LevenbergMarquardt(plain_best, {0.31}, lower, upper, plain);
+  CHECK(best_plain == Approx(0.16).epsilon(1e-12));  // (0.3 - 0.7)^2: never moved
+  LeastSquaresOptions floored;
+  floored.minimum_steps = {0.15};
+  const Evaluator floored_best = [&](const std::vector<double>& x) {
+    std::optional<ResidualValue> v = quantised(x);
+    best_floored = std::min(best_floored, v->value);
+    return v;
+  };
+  LevenbergMarquardt(floored_best, {0.31}, lower, upper, floored);
+  CHECK(best_floored < 1e-20);
+}
+
 TEST_CASE("a failed evaluation (no residuals) rejects the step and the search goes on",
           "[calibrate][least_squares]") {
   // Points with x0 > 1.5 "fail" like a DEM run that diverged (penalty 10, no residuals). The
