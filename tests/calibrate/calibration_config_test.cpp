@@ -175,15 +175,21 @@ TEST_CASE("the contact law's other parameters are parameters when the job names 
   CHECK(ErrorOf(bad_exponent).find("parameters.normal_exponent = 4: must be in [1, 3]") == 0);
 }
 
-TEST_CASE("a density map gives every condition its porosity from its lab density",
-          "[calibrate][calibration_config]") {
-  // TX-18: void ratio 0.809, TX-02: 0.838 (data/lab/fundao). n = 0.40 + 0.5 (e - 0.8).
+// LabJob with a density map n = porosity_at_reference + porosity_slope (e - 0.8), both free.
+json LabJobWithMap() {
   json lab = LabJob();
   lab["density_map"] = {
       {"variable", "void_ratio"},
       {"reference", 0.8},
       {"porosity_at_reference", {{"initial", 0.40}, {"lower", 0.36}, {"upper", 0.45}}},
       {"porosity_slope", {{"initial", 0.5}, {"lower", -1.0}, {"upper", 2.0}}}};
+  return lab;
+}
+
+TEST_CASE("a density map gives every condition its porosity from its lab density",
+          "[calibrate][calibration_config]") {
+  // TX-18: void ratio 0.809, TX-02: 0.838 (data/lab/fundao). n = 0.40 + 0.5 (e - 0.8).
+  json lab = LabJobWithMap();
   const CalibrationJob job = ParseCalibrationJob(lab, kSourceDir);
   const std::vector<ParameterSpec>& p = job.parameters.parameters();
   REQUIRE(p.size() == 6);
@@ -252,13 +258,8 @@ TEST_CASE(
     "optimizer.porosity_step_tolerances tolerances",
     "[calibrate][calibration_config]") {
   // TX-18 and TX-02 lie at e = 0.809 and 0.838, 0.009 and 0.038 from the map's reference 0.8.
-  json lab = LabJob();
+  json lab = LabJobWithMap();
   lab["simulation"]["sample"]["porosity_tolerance"] = 0.003;
-  lab["density_map"] = {
-      {"variable", "void_ratio"},
-      {"reference", 0.8},
-      {"porosity_at_reference", {{"initial", 0.40}, {"lower", 0.36}, {"upper", 0.45}}},
-      {"porosity_slope", {{"initial", 0.5}, {"lower", -1.0}, {"upper", 2.0}}}};
   const CalibrationJob job = ParseCalibrationJob(lab, kSourceDir);
   REQUIRE(job.porosity_steps.size() == 3);  // friction, porosity_at_reference, porosity_slope
   CHECK(job.porosity_step_tolerances == 3.0);
