@@ -9,10 +9,11 @@
 // therefore differences nothing: its Jacobian column is zero, the search never moves the
 // parameter, and the identifiability analysis calls it insensitive. On the KFS density map,
 // 2 % of the slope's box moved the porosities by at most 0.0009 against a tolerance of 0.003,
-// and the fit kept the slope where it started although a slope of 0.24 instead of 0.17 scored
-// 0.060 against the optimum's 0.082. A step that moves the most-moved condition's porosity by
-// several tolerances makes the neighbours search packings of their own at a porosity that
-// really differs, so the difference measures the density's effect.
+// and the fit kept the slope where it started; three tolerances' step scored 0.076 against its
+// centre's 0.116 (docs/how_the_defaults_were_chosen.md, "Porosity difference step"). A step that
+// moves the most-moved condition's porosity by several tolerances makes the neighbours search
+// packings of their own at a porosity that really differs, so the difference measures the
+// density's effect.
 //
 // The identifiability analysis takes this step for a porosity parameter instead of its
 // relative step: 5 % of a porosity of 0.43 is a density change of 0.02, the spacing of two

@@ -572,7 +572,8 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
 // the fingerprint of a current folder, this fails: mark the folder as earlier in the README and
 // take it off this list.
 const std::set<std::string> kCurrentResultFolders = {"table2/results/twin_table2",
-                                                     "table2/results/twin_table2_four_packings"};
+                                                     "table2/results/twin_table2_four_packings",
+                                                     "kfs/results/all_25_power_law"};
 
 TEST_CASE(
     "the committed calibration results' jobs parse, and only the current ones fingerprint "
