@@ -574,7 +574,8 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
 const std::set<std::string> kCurrentResultFolders = {"table2/results/twin_table2",
                                                      "table2/results/twin_table2_four_packings",
                                                      "kfs/results/all_25_power_law",
-                                                     "kfs/results/power_law_fit_50_400"};
+                                                     "kfs/results/power_law_fit_50_400",
+                                                     "fundao/results/drained_hertz"};
 
 TEST_CASE(
     "the committed calibration results' jobs parse, and only the current ones fingerprint "
