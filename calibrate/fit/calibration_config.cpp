@@ -833,15 +833,14 @@ CalibrationJob ParseCalibrationJob(const json& document, const std::string& job_
   job.packing_seeds =
       ParsePackingSeeds(top.Child("objective", kObjectiveKeys), base.sample.seed,
                         synthetic != nullptr ? job.synthetic.seeds : std::vector<std::uint64_t>{});
-  ParseOptimizer(top.Child("optimizer", kOptimizerKeys), &job.optimizer);
-  {
-    const ConfigSection o = top.Child("optimizer", kOptimizerKeys);
-    job.porosity_step_tolerances =
-        o.Number("porosity_step_tolerances", kDefaultPorosityStepTolerances);
-    RequireInRange(o.KeyPath("porosity_step_tolerances"), job.porosity_step_tolerances, 0.0, 20.0);
-    job.porosity_steps = PorosityDifferenceSteps(job);
-    job.optimizer.minimum_jacobian_steps = UnitDifferenceSteps(job.parameters, job.porosity_steps);
-  }
+  const ConfigSection optimizer = top.Child("optimizer", kOptimizerKeys);
+  ParseOptimizer(optimizer, &job.optimizer);
+  job.porosity_step_tolerances =
+      optimizer.Number("porosity_step_tolerances", kDefaultPorosityStepTolerances);
+  RequireInRange(optimizer.KeyPath("porosity_step_tolerances"), job.porosity_step_tolerances, 0.0,
+                 20.0);
+  job.porosity_steps = PorosityDifferenceSteps(job);
+  job.optimizer.minimum_jacobian_steps = UnitDifferenceSteps(job.parameters, job.porosity_steps);
   std::vector<std::uint64_t> taken = job.packing_seeds;
   if (synthetic != nullptr) {
     taken.insert(taken.end(), job.synthetic.seeds.begin(), job.synthetic.seeds.end());

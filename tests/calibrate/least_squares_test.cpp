@@ -106,24 +106,22 @@ TEST_CASE("a least step differences a response quantised coarser than the Jacobi
     const double seen = 0.1 * std::round(x[0] / 0.1);
     return std::optional<ResidualValue>(FromResiduals({seen - 0.7}));
   };
-  const std::vector<double> lower = {0.0}, upper = {1.0};
-  LeastSquaresOptions plain;
-  double best_plain = HUGE_VAL, best_floored = HUGE_VAL;
-  const Evaluator plain_best = [&](const std::vector<double>& x) {
-    std::optional<ResidualValue> v = quantised(x);
-    best_plain = std::min(best_plain, v->value);
-    return v;
+  // The lowest objective a search from 0.31 reaches with these options.
+  const auto best_value = [&quantised](const LeastSquaresOptions& options) {
+    double best = HUGE_VAL;
+    const Evaluator tracked = [&](const std::vector<double>& x) {
+      std::optional<ResidualValue> v = quantised(x);
+      best = std::min(best, v->value);
+      return v;
+    };
+    LevenbergMarquardt(tracked, {0.31}, {0.0}, {1.0}, options);
+    return best;
   };
-  LevenbergMarquardt(plain_best, {0.31}, lower, upper, plain);
+  const double best_plain = best_value(LeastSquaresOptions{});
   CHECK(best_plain == Approx(0.16).epsilon(1e-12));  // (0.3 - 0.7)^2: never moved
   LeastSquaresOptions floored;
   floored.minimum_steps = {0.15};
-  const Evaluator floored_best = [&](const std::vector<double>& x) {
-    std::optional<ResidualValue> v = quantised(x);
-    best_floored = std::min(best_floored, v->value);
-    return v;
-  };
-  LevenbergMarquardt(floored_best, {0.31}, lower, upper, floored);
+  const double best_floored = best_value(floored);
   CHECK(best_floored < 1e-20);
 }
 
