@@ -104,6 +104,32 @@ void RequireInOpenClosedRange(const std::string& key, double value, double lo, d
 
 using Section = ConfigSection;
 
+// sample.max_generation_friction: "model" (the default) stops the density search at the model's
+// friction; a number in (0, 1] lets it prepare with up to that much, above the model's friction
+// too (kernel::SampleOptions::generation_friction_above_model): looser packings, for soils whose
+// loose states the model's friction alone does not hold.
+void ParseMaxGenerationFriction(const ConfigSection& s, const std::string& friction_key,
+                                const kernel::SampleOptions& d, kernel::SampleOptions* o) {
+  const nlohmann::json* value = s.Find("max_generation_friction");
+  o->max_generation_friction = d.max_generation_friction;
+  o->generation_friction_above_model = d.generation_friction_above_model;
+  if (value == nullptr) return;
+  const std::string key = s.KeyPath("max_generation_friction");
+  // "model" is every job's setting without the key (a resolved job says it, whatever it searches).
+  if (value->is_string() && value->get<std::string>() == "model") {
+    o->generation_friction_above_model = false;
+    return;
+  }
+  if (!value->is_number()) FailValue(key, *value, "must be \"model\" or a number in (0, 1]");
+  if (!o->auto_generation_friction) {
+    FailValue(key, *value,
+              "applies to a searched density only (" + s.KeyPath(friction_key) + " = \"auto\")");
+  }
+  o->max_generation_friction = value->get<double>();
+  RequireInOpenClosedRange(key, o->max_generation_friction, 0.0, 1.0);
+  o->generation_friction_above_model = true;
+}
+
 // --- The sections. -------------------------------------------------------------------------------
 
 const std::vector<std::string> kTopKeys = {"sample", "contact", "walls", "test", "servo", "engine"};
@@ -118,6 +144,7 @@ const std::vector<std::string> kSampleKeys = {"diameter_mm",
                                               "method",
                                               "generation_friction",
                                               "compaction_friction",
+                                              "max_generation_friction",
                                               "growth_steps",
                                               "max_settle_steps",
                                               "settle_force_ratio",
@@ -320,6 +347,7 @@ void ParseSample(const Section& s, RunConfig* config) {
     o.generation_friction = Section::NumberOf(s.KeyPath(friction_key), *friction);
     RequireWithin(s.KeyPath(friction_key), o.generation_friction, kFrictionRange);
   }
+  ParseMaxGenerationFriction(s, friction_key, d, &o);
   o.cloud_porosity = s.Number("cloud_porosity", d.cloud_porosity);
   RequireInRange(s.KeyPath("cloud_porosity"), o.cloud_porosity, std::max(0.62, o.porosity), 0.95);
   o.relax_steps = s.Integer("relax_steps", d.relax_steps, 0, 1000000000);
@@ -875,6 +903,9 @@ json ResolvedJson(const RunConfig& config) {
   sample["method"] = kernel::PreparationMethodName(o.sample.method);
   sample["generation_friction"] =
       o.sample.auto_generation_friction ? json("auto") : json(o.sample.generation_friction);
+  sample["max_generation_friction"] = o.sample.generation_friction_above_model
+                                          ? json(o.sample.max_generation_friction)
+                                          : json("model");
   sample["cloud_porosity"] = o.sample.cloud_porosity;
   sample["relax_steps"] = o.sample.relax_steps;
   const RunConfig::PackingSource& source = config.packing_source;

@@ -347,12 +347,14 @@ nlohmann::json ResolvedJson(const RunConfig& config);
 
 // Removes from a resolved "sample" section the keys that jobs written before them lacked, where
 // they hold the value those jobs used (today: porosity_tolerance at
-// kPorosityToleranceOfOlderJobs), so fingerprints and packing names made from it stay valid.
+// kPorosityToleranceOfOlderJobs, max_generation_friction at "model"), so fingerprints and packing
+// names made from it stay valid.
 inline void EraseKeysOlderJobsLacked(const kernel::SampleOptions& sample,
                                      nlohmann::json* resolved_sample) {
   if (sample.porosity_tolerance == kPorosityToleranceOfOlderJobs) {
     resolved_sample->erase("porosity_tolerance");
   }
+  if (!sample.generation_friction_above_model) resolved_sample->erase("max_generation_friction");
 }
 
 // The same for a resolved "contact" or "walls" section: normal_exponent where it is Hertz's.

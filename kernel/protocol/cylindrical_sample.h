@@ -47,6 +47,14 @@ struct SampleOptions {
   double generation_friction = 0.3;
   // Largest friction the search tries; with it the generator reaches its loosest packings.
   double max_generation_friction = 1.0;
+  // Whether the search may prepare with more friction than the model's (up to
+  // max_generation_friction). Such a packing partly collapses when the model's friction takes
+  // over in the second consolidation, which is why its porosity is measured after it; with
+  // rolling resistance it stays looser than one prepared at the model's friction (KFS's power
+  // law, 20 x 40 mm at 300 kPa: 0.4550 at the model's 0.3345, 0.4583 prepared at 1.0; a small
+  // linear sample gained nothing). Off,
+  // the model's friction bounds the loosest packing, as in jobs made before the choice.
+  bool generation_friction_above_model = false;
   // The search accepts a consolidated porosity within this of the target (the sheared
   // sample's check is 0.005). Tight, because the response follows the porosity: on the paper's
   // sample at 0.404 and 100 kPa the peak falls ~1.6 % per 0.001 of porosity, and over 8 packing
@@ -87,9 +95,9 @@ struct SampleOptions {
 
 // Indices of the walls in the engine the sample is built in.
 struct SampleWalls {
-  int bottom = 0;    // plane, normal +z, at z = 0
-  int top = 1;       // plane, normal -z, at z = height
-  int lateral = 0;   // cylinder, axis z through (0, 0)
+  int bottom = 0;   // plane, normal +z, at z = 0
+  int top = 1;      // plane, normal -z, at z = height
+  int lateral = 0;  // cylinder, axis z through (0, 0)
 };
 
 struct SampleReport {

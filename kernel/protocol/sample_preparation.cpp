@@ -267,10 +267,12 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
   if (!sample.auto_generation_friction) return accept(attempt(sample.generation_friction));
 
   const double target = sample.porosity, tol = sample.porosity_tolerance;
-  // A packing prepared with more friction than the model's collapses when the model's friction
-  // takes over: the model's friction bounds the loosest packing it holds.
-  const bool capped_by_model = contact.friction < sample.max_generation_friction;
-  const double mu_max = std::min(sample.max_generation_friction, contact.friction);
+  // Unless the sample allows more, the model's friction bounds the preparation friction: a
+  // packing prepared with more partly collapses when the model's friction takes over (its
+  // porosity is measured after that, so allowing it is safe, only not always worth an attempt).
+  const bool capped_by_model =
+      !sample.generation_friction_above_model && contact.friction < sample.max_generation_friction;
+  const double mu_max = capped_by_model ? contact.friction : sample.max_generation_friction;
   // Bracket: lo gives a porosity below the target, hi above (porosity rises with friction).
   double lo_mu = -1.0, lo_n = 0.0, hi_mu = -1.0, hi_n = 0.0;
   // Until the target is bracketed, each attempt moves the model curve onto the attempt's
@@ -338,8 +340,9 @@ PreparedSample PrepareSample(const SampleOptions& sample, const EngineOptions& e
           (measured || too_dense ? FormatMeasured(densest, 5) : std::string("?")) + ", " +
           (measured || too_loose ? FormatMeasured(loosest, 5) : std::string("?")) + "] (" +
           friction + " 0 to " + FormatMeasured(mu_max) +
-          (capped_by_model ? ", the model's friction: a packing prepared with more collapses "
-                             "when the model's friction takes over"
+          (capped_by_model ? ", the model's friction: a packing prepared with more partly "
+                             "collapses when the model's friction takes over; "
+                             "sample.max_generation_friction allows more"
                            : "") +
           ")";
       return out;

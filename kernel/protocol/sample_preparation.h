@@ -11,8 +11,9 @@
 // friction whose consolidated porosity is within porosity_tolerance of the target, starting
 // from a model of both effects (PreparationPorosityModel) shifted onto what earlier attempts on
 // this sample measured, and refuses a target outside what friction 0 ... the model's friction
-// reaches (a packing prepared with more friction than the model's collapses when the model's
-// friction takes over).
+// reaches (a packing prepared with more friction than the model's partly collapses when the
+// model's friction takes over), or 0 ... max_generation_friction where
+// SampleOptions::generation_friction_above_model allows more.
 //
 // The compaction method's first part, the cloud's flight until it is nearly dense (porosity
 // target + kStartPorosityOffset), sets nothing the contacts decide: it is made once at fixed

@@ -290,6 +290,24 @@ TEST_CASE(
   CHECK(ErrorOf(bad) == "optimizer.porosity_step_tolerances = 25: must be in [0, 20]");
 }
 
+TEST_CASE("sample.max_generation_friction enters the fingerprint only above the model's friction",
+          "[calibrate][calibration_config]") {
+  json searched = LabJobWithMap();
+  searched["simulation"]["sample"]["generation_friction"] = "auto";
+  // "model" is what jobs before the key did: their journals and packings stay valid.
+  json model = searched;
+  model["simulation"]["sample"]["max_generation_friction"] = "model";
+  const CalibrationJob plain = ParseCalibrationJob(searched, kSourceDir);
+  CHECK(ParseCalibrationJob(model, kSourceDir).fingerprint == plain.fingerprint);
+  // Above the model's friction the packings are other packings: a fresh journal.
+  json above = searched;
+  above["simulation"]["sample"]["max_generation_friction"] = 1.0;
+  const CalibrationJob looser = ParseCalibrationJob(above, kSourceDir);
+  CHECK(looser.fingerprint != plain.fingerprint);
+  CHECK(looser.simulation.base.sample.generation_friction_above_model);
+  CHECK(looser.resolved["simulation"]["sample"]["max_generation_friction"] == 1.0);
+}
+
 TEST_CASE("a lab job takes confining pressure and drainage from the metadata",
           "[calibrate][calibration_config]") {
   const CalibrationJob job = ParseCalibrationJob(LabJob(), kSourceDir);
@@ -571,11 +589,10 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
 // calls current, and differ for the others, which earlier pipelines made. When a change moves
 // the fingerprint of a current folder, this fails: mark the folder as earlier in the README and
 // take it off this list.
-const std::set<std::string> kCurrentResultFolders = {"table2/results/twin_table2",
-                                                     "table2/results/twin_table2_four_packings",
-                                                     "kfs/results/all_25_power_law",
-                                                     "kfs/results/power_law_fit_50_400",
-                                                     "fundao/results/drained_hertz"};
+const std::set<std::string> kCurrentResultFolders = {
+    "table2/results/twin_table2", "table2/results/twin_table2_four_packings",
+    "kfs/results/all_25_power_law", "kfs/results/power_law_fit_50_400",
+    "fundao/results/drained_hertz"};
 
 TEST_CASE(
     "the committed calibration results' jobs parse, and only the current ones fingerprint "

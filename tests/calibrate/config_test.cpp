@@ -210,6 +210,36 @@ TEST_CASE("generation_friction takes a number or \"auto\"", "[calibrate][config]
         "sample.generation_friction = -0.1: must be in [0, 10]");
 }
 
+TEST_CASE(
+    "sample.max_generation_friction lets the density search prepare above the model's "
+    "friction",
+    "[calibrate][config]") {
+  // Absent or "model": the model's friction bounds the search, as before the key, and the
+  // resolved job says "model".
+  const RunConfig absent = ParseRunConfig(json::parse("{}"));
+  CHECK_FALSE(absent.base.sample.generation_friction_above_model);
+  CHECK(ResolvedJson(absent)["sample"]["max_generation_friction"] == "model");
+  const RunConfig model =
+      ParseRunConfig(json::parse(R"({"sample": {"max_generation_friction": "model"}})"));
+  CHECK_FALSE(model.base.sample.generation_friction_above_model);
+  CHECK(model.base.sample.max_generation_friction == absent.base.sample.max_generation_friction);
+  const RunConfig up_to =
+      ParseRunConfig(json::parse(R"({"sample": {"max_generation_friction": 0.9}})"));
+  CHECK(up_to.base.sample.generation_friction_above_model);
+  CHECK(up_to.base.sample.max_generation_friction == 0.9);
+  CHECK(OptionsForConfining(up_to, 0).sample.generation_friction_above_model);
+  CHECK(ResolvedJson(up_to)["sample"]["max_generation_friction"] == 0.9);
+  CHECK(ParseRunConfig(ResolvedJson(up_to)).base.sample.max_generation_friction == 0.9);
+  CHECK(ErrorOf(R"({"sample": {"max_generation_friction": 1.5}})") ==
+        "sample.max_generation_friction = 1.5: must be in (0, 1]");
+  CHECK(ErrorOf(R"({"sample": {"max_generation_friction": "high"}})") ==
+        "sample.max_generation_friction = \"high\": must be \"model\" or a number in (0, 1]");
+  // With a fixed preparation friction nothing is searched: the key would do nothing.
+  CHECK(ErrorOf(R"({"sample": {"generation_friction": 0.2, "max_generation_friction": 0.9}})") ==
+        "sample.max_generation_friction = 0.9: applies to a searched density only "
+        "(sample.generation_friction = \"auto\")");
+}
+
 TEST_CASE("sample.method names the preparation, and each method its density control",
           "[calibrate][config]") {
   using kernel::PreparationMethod;

@@ -2,6 +2,7 @@
 // model's stiffness and ends consolidated with the model's friction, from one compaction start
 // shared by every attempt (kernel/protocol/sample_preparation.h); porosities subtract the
 // spheres' overlaps; a rebuilt packing keeps its shear springs.
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <map>
@@ -109,6 +110,42 @@ TEST_CASE("a porosity looser than the model's friction holds is refused, naming 
   CHECK_THAT(p.message, Catch::Contains("compaction_friction 0 to 0.02, the model's friction"));
   // Every attempt stayed at or below the model's friction.
   for (const PreparationAttempt& a : p.attempts) CHECK(a.friction <= 0.02);
+  CHECK_THAT(p.message, Catch::Contains("sample.max_generation_friction allows more"));
+}
+
+TEST_CASE(
+    "allowed to, the search prepares with more friction than the model's and measures the "
+    "porosity after the model's friction took over",
+    "[protocol][preparation]") {
+  // Friction 0.02 holds nothing near 0.44, even from a packing jammed at friction 1: the search
+  // goes up to sample.max_generation_friction, then refuses with the range it measured there.
+  SampleOptions sample = SearchedSmallSample(0.44);
+  sample.generation_friction_above_model = true;
+  sample.max_generation_friction = 0.8;
+  const PreparedSample p = PrepareWith(sample, 6e4, 0.02);
+  REQUIRE(p.status == PreparationStatus::kUnreachablePorosity);
+  CHECK_THAT(p.message, Catch::Contains("compaction_friction 0 to 0.8)"));
+  CHECK_THAT(p.message, !Catch::Contains("the model's friction"));
+  double most = 0.0;
+  for (const PreparationAttempt& a : p.attempts) {
+    CHECK(a.friction <= 0.8);
+    most = std::max(most, a.friction);
+  }
+  REQUIRE(most == 0.8);
+  // The porosity of the attempt at 0.8 is the one after consolidation with the model's 0.02:
+  // the same as a packing prepared at fixed friction 0.8 for that model, and well below what
+  // friction 0.8 jams at when it stays (the loosest compaction packings, about 0.44-0.45).
+  SampleOptions fixed = sample;
+  fixed.auto_generation_friction = false;
+  fixed.generation_friction = 0.8;
+  const PreparedSample at_fixed = PrepareWith(fixed, 6e4, 0.02);
+  REQUIRE(at_fixed.status == PreparationStatus::kReady);
+  const PreparedSample kept = PrepareWith(fixed, 6e4, 0.8);
+  REQUIRE(kept.status == PreparationStatus::kReady);
+  for (const PreparationAttempt& a : p.attempts) {
+    if (a.friction == 0.8) CHECK(a.porosity == at_fixed.packing.porosity);
+  }
+  CHECK(at_fixed.packing.porosity < kept.packing.porosity - 0.01);
 }
 
 TEST_CASE("porosity subtracts the lenses of touching spheres and the caps beyond the walls",
