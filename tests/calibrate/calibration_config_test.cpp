@@ -589,10 +589,12 @@ TEST_CASE("the porosity tolerance enters the fingerprint unless it is the older 
 // calls current, and differ for the others, which earlier pipelines made. When a change moves
 // the fingerprint of a current folder, this fails: mark the folder as earlier in the README and
 // take it off this list.
-const std::set<std::string> kCurrentResultFolders = {
-    "table2/results/twin_table2", "table2/results/twin_table2_four_packings",
-    "kfs/results/all_25_power_law", "kfs/results/power_law_fit_50_400",
-    "fundao/results/drained_hertz"};
+const std::set<std::string> kCurrentResultFolders = {"table2/results/twin_table2",
+                                                     "table2/results/twin_table2_four_packings",
+                                                     "kfs/results/all_25",
+                                                     "kfs/results/all_25_power_law",
+                                                     "kfs/results/power_law_fit_50_400",
+                                                     "fundao/results/drained_hertz"};
 
 TEST_CASE(
     "the committed calibration results' jobs parse, and only the current ones fingerprint "
