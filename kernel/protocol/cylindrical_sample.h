@@ -52,8 +52,8 @@ struct SampleOptions {
   // over in the second consolidation, which is why its porosity is measured after it; with
   // rolling resistance it stays looser than one prepared at the model's friction (KFS's power
   // law, 20 x 40 mm at 300 kPa: 0.4550 at the model's 0.3345, 0.4583 prepared at 1.0; a small
-  // linear sample gained nothing). Off,
-  // the model's friction bounds the loosest packing, as in jobs made before the choice.
+  // linear sample gained nothing). Off, the model's friction bounds the loosest packing, as in
+  // jobs made before the choice.
   bool generation_friction_above_model = false;
   // The search accepts a consolidated porosity within this of the target (the sheared
   // sample's check is 0.005). Tight, because the response follows the porosity: on the paper's

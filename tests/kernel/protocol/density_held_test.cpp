@@ -117,7 +117,7 @@ TEST_CASE(
     "allowed to, the search prepares with more friction than the model's and measures the "
     "porosity after the model's friction took over",
     "[protocol][preparation]") {
-  // Friction 0.02 holds nothing near 0.44, even from a packing jammed at friction 1: the search
+  // Friction 0.02 holds nothing near 0.44, even from a packing jammed at friction 0.8: the search
   // goes up to sample.max_generation_friction, then refuses with the range it measured there.
   SampleOptions sample = SearchedSmallSample(0.44);
   sample.generation_friction_above_model = true;
