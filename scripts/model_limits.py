@@ -208,6 +208,18 @@ def condition_findings(row):
     return "; ".join(found)
 
 
+def exponent_standard_error(design, target, coefficients):
+    """The standard error of the pressure exponent n (column 1 of the design) of a least-squares
+    fit: sqrt(s^2 [(X^T X)^-1]_11) with s^2 = RSS / (tests - 3); nan with no residual degree of
+    freedom."""
+    freedom = design.shape[0] - design.shape[1]
+    if freedom <= 0:
+        return float("nan")
+    residual = target - design @ coefficients
+    variance = float(residual @ residual) / freedom
+    return math.sqrt(variance * float(np.linalg.inv(design.T @ design)[1, 1]))
+
+
 def stiffness_trends(rows):
     """Per drainage: log E50 = a + n log(sigma3) + c e0 fitted by least squares to the lab's and
     to the simulation's moduli (the void ratio as a covariate, because a lab series' void ratio
@@ -225,18 +237,24 @@ def stiffness_trends(rows):
         design = np.array([[1.0, math.log(r["confining_kPa"]), r["void_ratio_initial"]]
                            for r in chosen])
         low, high = min(r["confining_kPa"] for r in chosen), max(r["confining_kPa"] for r in chosen)
-        exponents = {}
+        exponents, errors = {}, {}
         for side in ("ref", "sim"):
             target = np.array([math.log(r[side + "_modulus_MPa"]) for r in chosen])
             coefficients = np.linalg.lstsq(design, target, rcond=None)[0]
             exponents[side] = float(coefficients[1])
+            errors[side] = exponent_standard_error(design, target, coefficients)
         ref_ratio = (high / low) ** exponents["ref"]
         sim_ratio = (high / low) ** exponents["sim"]
         trends.append({
             "drainage": drainage, "tests": len(chosen),
             "pressures_kPa": "%s / %s" % (fmt(low), fmt(high)),
             "ref_exponent": exponents["ref"], "sim_exponent": exponents["sim"],
+            "ref_exponent_se": errors["ref"], "sim_exponent_se": errors["sim"],
             "ref_ratio": ref_ratio, "sim_ratio": sim_ratio,
+            # The ratios n +- one standard error imply: how far the scatter of single specimens
+            # and packings alone moves the ratio.
+            "sim_ratio_range": ((high / low) ** (exponents["sim"] - errors["sim"]),
+                                (high / low) ** (exponents["sim"] + errors["sim"])),
             "fails": abs(sim_ratio / ref_ratio - 1.0) > STIFFNESS_TREND_GAP,
         })
     return trends
@@ -246,6 +264,11 @@ def fmt(value, digits=3):
     if isinstance(value, str):
         return value
     return "" if value is None or not math.isfinite(value) else common.fmt_num(value, digits)
+
+
+def fixed(value, decimals=3):
+    """A standard error with a fixed number of decimals (an exact fit's 1e-17 reads 0.000)."""
+    return "" if value is None or not math.isfinite(value) else "%.*f" % (decimals, value)
 
 
 def median(values):
@@ -295,14 +318,20 @@ def write_markdown(path, rows, trends, folders, curves_missing):
               "void ratio falls as its pressure rises); the ratio is E50 at the highest over "
               "E50 at the lowest pressure that n implies. More than %d %% apart: the contact "
               "law's pressure dependence is not the soil's." % round(100 * STIFFNESS_TREND_GAP),
+              "", "The standard errors of n are the regression's (its residuals: one specimen's "
+              "or one packing's scatter about the trend); the range is the simulated ratio at n "
+              "+- one standard error.",
               "", "| drainage | tests | sigma3 low / high (kPa) | n lab | n simulated "
-              "| ratio lab | ratio simulated | pressure-dependent stiffness |",
-              "|---|---|---|---|---|---|---|---|"]
+              "| ratio lab | ratio simulated | pressure-dependent stiffness "
+              "| n lab SE | n simulated SE | ratio simulated at n +- SE |",
+              "|---|---|---|---|---|---|---|---|---|---|---|"]
     for t in trends:
-        lines.append("| %s | %d | %s | %s | %s | %s | %s | %s |" % (
+        lines.append("| %s | %d | %s | %s | %s | %s | %s | %s | %s | %s | %s - %s |" % (
             t["drainage"], t["tests"], t["pressures_kPa"], fmt(t["ref_exponent"]),
             fmt(t["sim_exponent"]), fmt(t["ref_ratio"]), fmt(t["sim_ratio"]),
-            "fails" if t["fails"] else "holds"))
+            "fails" if t["fails"] else "holds", fixed(t["ref_exponent_se"]),
+            fixed(t["sim_exponent_se"]), fmt(t["sim_ratio_range"][0]),
+            fmt(t["sim_ratio_range"][1])))
     counts = {}
     for r in rows:
         for finding in filter(None, r["findings"].split("; ")):

@@ -8,10 +8,13 @@ known to rounding. Exit 0 when every check holds; the first failed check exits 1
 
 import csv
 import json
+import math
 import os
 import subprocess
 import sys
 import tempfile
+
+import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SCRIPT = os.path.join(ROOT, "scripts", "model_limits.py")
@@ -131,6 +134,27 @@ def main():
         check("| drained | 5 | 50 / 400 | 0.5 | 0.25 | 2.83 | 1.68 | fails |" in text,
               "the stiffness exponents 0.5 and 0.25 are recovered, ratios 8^n")
         check("median |peak error| 10 %" in text, "the per-source medians are given")
+        check("| fails | 0.000 | 0.000 | 1.68 - 1.68 |" in text,
+              "an exact trend has standard errors 0 and a ratio range of one value")
+        # Scatter about the trend: the simulated log E50 moved by d, orthogonal to the design's
+        # columns (1, ln sigma3, e0), leaves n = 0.25 and gives the standard error
+        # sqrt(|d|^2 / (5 - 3) [(X^T X)^-1]_11) and the ratio range 8^(0.25 +- SE).
+        design = np.array([[1.0, math.log(t[2]), t[3]] for t in fitted])
+        d = np.array([0.1, -0.2, 0.05, 0.3, -0.1])
+        d -= design @ np.linalg.lstsq(design, d, rcond=None)[0]
+        se = math.sqrt(float(d @ d) / 2 * float(np.linalg.inv(design.T @ design)[1, 1]))
+        scattered = [t[:5] + (t[5] * math.exp(d[i]),) + t[6:] for i, t in enumerate(fitted)]
+        scatter_out = os.path.join(root, "report", "scatter.md")
+        done = subprocess.run([sys.executable, SCRIPT, make_folder(root, "scatter", "fit_table.csv",
+                                                                    scattered),
+                               "--out", scatter_out], capture_output=True, text=True)
+        check(done.returncode == 0, "exit 0 on the scattered fit: " + done.stderr)
+        scatter_text = open(scatter_out).read()
+        expected = "| 0.25 | 2.83 | 1.68 | fails | 0.000 | %.3f | %.3g - %.3g |" % (
+            se, 8 ** (0.25 - se), 8 ** (0.25 + se))
+        check(se > 0.05 and expected in scatter_text,
+              "the exponent's standard error %.3g and its ratio range are given: %s" % (
+                  se, expected))
         # Bad input: a folder that is neither, and a synthetic reference.
         empty = os.path.join(root, "empty")
         os.makedirs(empty)
