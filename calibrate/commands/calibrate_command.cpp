@@ -21,10 +21,13 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
 #include <system_error>
 #include <vector>
 
+#include "calibrate/commands/batch_progress_line.h"
 #include "calibrate/commands/commands.h"
 #include "calibrate/commands/interrupt.h"
 #include "calibrate/distributed/ranks.h"
@@ -227,12 +230,27 @@ int CalibrateInto(const std::string& command, const CalibrationJob& job,
   sim.packing_folder = (fs::path(out) / "packings").string();
   sim.keep_going = [] { return !InterruptGuard::StopRequested(); };
   const auto start = std::chrono::steady_clock::now();
-  auto log = [quiet, start](const std::string& line) {
+  // Between the evaluation lines, a batch's progress (calibrate/commands/batch_progress_line.h):
+  // a line rewritten in place on a terminal, a line every few seconds in a log. Both it and the
+  // log lines are printed under one lock, the live line cleared before a log line.
+  auto batch_line = std::make_shared<BatchProgressLine>(
+      quiet                        ? BatchProgressLine::Mode::kSilent
+      : ::isatty(::fileno(stderr)) ? BatchProgressLine::Mode::kTerminal
+                                   : BatchProgressLine::Mode::kLog,
+      stderr, [start] { return "[" + Elapsed(start) + "] "; });
+  auto print_lock = std::make_shared<std::mutex>();
+  auto log = [quiet, start, batch_line, print_lock](const std::string& line) {
     if (quiet) return;
+    const std::lock_guard<std::mutex> hold(*print_lock);
+    batch_line->Clear();
     std::fprintf(stderr, "[%s] %s\n", Elapsed(start).c_str(), line.c_str());
     std::fflush(stderr);
   };
   sim.log = log;
+  sim.on_batch_progress = [batch_line, print_lock](const BatchProgress& p) {
+    const std::lock_guard<std::mutex> hold(*print_lock);
+    batch_line->Report(p);
+  };
   log(std::string(resume ? "resuming" : "starting") + " " + job_label + ": " +
       std::to_string(conditions) + " conditions (" +
       (job.reference == ReferenceKind::kLab ? "lab" : "SYNTHETIC twin") + "), " +
@@ -251,6 +269,7 @@ int CalibrateInto(const std::string& command, const CalibrationJob& job,
   options.stop_requested = InterruptGuard::StopFlag();
   options.log = log;
   options.on_record = [&simulator](const nlohmann::json& payload) { simulator.Learn(payload); };
+  options.plan_as_of = [&simulator](std::optional<std::size_t> n) { simulator.PlanAsOf(n); };
   CalibrationResult result;
   bool stopped = false;
   try {

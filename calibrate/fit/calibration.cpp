@@ -122,6 +122,9 @@ class Calibration {
   void WriteBestFitCache(const std::vector<double>& u, const std::vector<FitCurve>& curves) const;
   std::optional<std::vector<FitCurve>> ReadBestFitCache(const std::vector<double>& u) const;
   std::vector<FitCurve> BestCurves(const std::vector<double>& u);
+  // How many journal records `record`'s evaluation was planned from (CalibrationOptions::
+  // plan_as_of).
+  std::size_t PlannedFrom(const JournalRecord& record) const;
   // The best ok journaled value of the search's points; with_differences adds the finite
   // differences (points with the calibration's packings a continuation may start from).
   double BestJournaledValue(bool with_differences) const;
@@ -499,12 +502,17 @@ EvaluationOutcome Calibration::Evaluate(const std::vector<double>& x) {
 
 std::vector<FitCurve> Calibration::BestCurves(const std::vector<double>& u) {
   if (std::optional<std::vector<FitCurve>> cached = ReadBestFitCache(u)) return *cached;
-  // The cache belongs to another point (a job resumed after its cache was removed): simulate the
-  // best point again; the kernel is deterministic, so these are the journaled curves.
+  // The cache belongs to another point (a job resumed after its cache was removed, or a best
+  // point that was a finite difference): simulate the best point again, planned from the
+  // records its evaluation was planned from. The kernel is deterministic, so these are the
+  // journaled curves; a difference is said, not hidden.
   Log("re-simulating the best point for its curves (no matching " + std::string(kBestFitFile) +
       ")");
+  const JournalRecord* record = journal_->Find(u);
+  if (options_.plan_as_of && record != nullptr) options_.plan_as_of(PlannedFrom(*record));
   const std::vector<double> values = job_.parameters.Values(u);
   const std::vector<SimulatedCondition> sims = SimulateOver(values, job_.packing_seeds);
+  if (options_.plan_as_of) options_.plan_as_of(std::nullopt);
   std::vector<FitCurve> curves;
   for (std::size_t c = 0; c < sims.size(); ++c) {
     ConditionFit fit;
@@ -516,9 +524,26 @@ std::vector<FitCurve> Calibration::BestCurves(const std::vector<double>& u) {
           job_.objective);
     }
     curves.push_back(MakeFitCurve(c, sims[c], fit));
+    const json* journaled =
+        record != nullptr && record->status == "ok" ? &record->payload["conditions"][c] : nullptr;
+    if (journaled != nullptr && fit.ok && journaled->value("peak_kPa", kNaN) != fit.peak_kPa) {
+      Log("warning: condition '" + job_.conditions[c].name + "': the best point simulated again " +
+          "peaks at " + Short(fit.peak_kPa) + " kPa, its journaled evaluation at " +
+          Short(journaled->value("peak_kPa", kNaN)) + " kPa: its curves are not the fit table's");
+    }
   }
   WriteBestFitCache(u, curves);
   return curves;
+}
+
+std::size_t Calibration::PlannedFrom(const JournalRecord& record) const {
+  // The candidates of a batch are planned together, from the records before the first of them
+  // (DemSimulator::SimulateCandidates); the batch's records are journaled one after another.
+  const int batch = record.payload.value("batch", 0);
+  int first = record.index;
+  const std::vector<JournalRecord>& records = journal_->records();
+  while (batch > 0 && first > 0 && records[first - 1].payload.value("batch", 0) == batch) --first;
+  return static_cast<std::size_t>(first);
 }
 
 // The residuals of a record, all conditions, scaled by 1/sqrt(C) so that their squares sum to

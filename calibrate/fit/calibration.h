@@ -65,6 +65,12 @@ struct CalibrationOptions {
   // starts or resumes, then each new one as it is journaled (DemSimulator::Learn, so that a
   // resumed job's simulator knows what a fresh one would). May be empty.
   std::function<void(const nlohmann::json& payload)> on_record;
+  // Told, before the best point is simulated again for its curves (a resumed job without its
+  // best_fit.json, or a best point that was a finite difference), how many journal records that
+  // evaluation was planned from (those before the first of its batch), and nullopt after it: a
+  // simulator that plans from the records it was told (DemSimulator::PlanAsOf) so remakes the
+  // journaled runs. May be empty.
+  std::function<void(std::optional<std::size_t> records)> plan_as_of;
 };
 
 // The best point's simulated curves, as run outputs (curve.csv and summary.json of run_outputs.h).

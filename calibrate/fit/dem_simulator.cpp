@@ -16,6 +16,7 @@
 #include "calibrate/distributed/ranks.h"
 #include "calibrate/distributed/result_codec.h"
 #include "calibrate/distributed/task_distribution.h"
+#include "calibrate/fit/batch_progress.h"
 #include "calibrate/fit/calibration_format.h"
 #include "calibrate/io/checksum.h"
 #include "calibrate/io/output_files.h"
@@ -338,7 +339,7 @@ std::vector<std::vector<std::vector<SimulatedCondition>>> DemSimulator::Simulate
     const PackingPreparation* nearest = NearestLearnt(c, seed, o.contact.linear, false);
     if (o.sample.auto_generation_friction && nearest != nullptr &&
         WithinReconsolidationReach(nearest->preparation.contact, o.contact.linear)) {
-      parent = SearchedPackingOf(c, seed, o, nearest->preparation, &reprepared_steps[s]);
+      parent = SearchedPackingOf(c, seed, o, *nearest, &reprepared_steps[s]);
       o.packing = parent->packing;
     }
     for (int k = 0; k < kForceSamples; ++k) {
@@ -355,6 +356,11 @@ std::vector<std::vector<std::vector<SimulatedCondition>>> DemSimulator::Simulate
   // about as long, and a batch of unequal runs started in condition order left a core idle.
   // Each searched packing is kept (slot k of `searched`) for the candidates that follow.
   std::vector<std::shared_ptr<const kernel::Packing>> searched(runs.size());
+  // The batch's progress, reported as each run ends (on the root rank of an MPI job, where
+  // runs are reported as they end; elsewhere they are reported all at once at the end).
+  BatchProgressTracker progress(candidates.size());
+  const auto batch_start = std::chrono::steady_clock::now();
+  const bool report = options_.on_batch_progress && distributed::IsRoot();
   auto run_batch = [&](const std::vector<std::size_t>& which) {
     std::vector<kernel::TriaxialOptions> batch;
     std::vector<double> expected_seconds;
@@ -366,6 +372,15 @@ std::vector<std::vector<std::vector<SimulatedCondition>>> DemSimulator::Simulate
       };
       const std::size_t c = run_condition[k];
       expected_seconds.push_back(c < last_run_seconds_.size() ? last_run_seconds_[c] : 0.0);
+      progress.Add(expected_seconds.back());
+    }
+    std::function<void(std::size_t, const kernel::TriaxialResult&)> on_done;
+    if (report) {
+      on_done = [&](std::size_t i, const kernel::TriaxialResult&) {
+        const double elapsed =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
+        options_.on_batch_progress(progress.RunEnded(expected_seconds[i], elapsed));
+      };
     }
     // What the callbacks leave (the searched packing, the bond forces), for the ranks of an MPI
     // job that did not run the test.
@@ -395,7 +410,7 @@ std::vector<std::vector<std::vector<SimulatedCondition>>> DemSimulator::Simulate
       r(a.max_normal_force_N, a.max_shear_force_N, a.max_bond_tension_N, a.max_bond_shear_N);
       r.ExpectEnd();
     };
-    return RunTriaxialBatch(batch, options_.batch, nullptr, options_.keep_going,
+    return RunTriaxialBatch(batch, options_.batch, on_done, options_.keep_going,
                             LongestFirst(expected_seconds), &side);
   };
   std::vector<std::size_t> all(runs.size());
@@ -440,11 +455,13 @@ std::vector<std::vector<std::vector<SimulatedCondition>>> DemSimulator::Simulate
         std::fabs(r.porosity_consolidated - r.porosity_target) <= r.porosity_tolerance;
     const kernel::LinearContactParams& contact = runs[k].contact.linear;
     if (parents[k] && held) {
-      sim.preparations.push_back({seed, contact, parents[k]->preparation, /*searched=*/false});
+      sim.preparations.push_back({seed, contact, parents[k]->preparation, /*searched=*/false,
+                                  parents[k]->porosity_target});
     } else if (held && searched[k]) {
       const kernel::EarlierPreparation e{contact, r.generation_friction, r.porosity_consolidated};
-      sim.preparations.push_back({seed, contact, e, /*searched=*/true});
-      KeepSearchedPacking(c, seed, e, searched[k]);
+      const double target = runs[k].sample.porosity;
+      sim.preparations.push_back({seed, contact, e, /*searched=*/true, target});
+      KeepSearchedPacking(c, seed, e, target, searched[k]);
     }
     if (!r.curve.empty()) {
       sim.bonds.broken_tensile = r.curve.back().bonds_broken_tensile;
@@ -534,6 +551,9 @@ json PreparationRecord(const PackingPreparation& p, const kernel::LinearContactP
                  {"porosity_consolidated", p.preparation.porosity}};
   WriteContact("run_", p.contact, law, &record);
   WriteContact("", p.preparation.contact, law, &record);
+  if (std::isfinite(p.packing_porosity_target)) {
+    record["packing_porosity_target"] = p.packing_porosity_target;
+  }
   return record;
 }
 
@@ -546,39 +566,53 @@ PackingPreparation PreparationFromRecord(const json& record,
   p.preparation.contact = ReadContact("", record, law);
   p.preparation.friction = record.at("generation_friction").get<double>();
   p.preparation.porosity = record.at("porosity_consolidated").get<double>();
+  if (record.contains("packing_porosity_target")) {
+    p.packing_porosity_target = record.at("packing_porosity_target").get<double>();
+  }
   return p;
 }
 
 void DemSimulator::KeepSearchedPacking(std::size_t condition, std::uint64_t seed,
                                        const kernel::EarlierPreparation& preparation,
+                                       double porosity_target,
                                        std::shared_ptr<const kernel::Packing> packing) {
   std::deque<SearchedPacking>& kept = searched_packings_[{condition, seed}];
-  kept.push_back({preparation, std::move(packing)});
+  kept.push_back({preparation, porosity_target, std::move(packing)});
   if (kept.size() > kKeptSearchedPackings) kept.pop_front();
 }
 
 const DemSimulator::SearchedPacking& DemSimulator::SearchedPackingOf(
     std::size_t condition, std::uint64_t seed, const kernel::TriaxialOptions& o,
-    const kernel::EarlierPreparation& preparation, long* steps) {
+    const PackingPreparation& learnt, long* steps) {
+  const kernel::EarlierPreparation& preparation = learnt.preparation;
+  // A record from before the target was kept: the candidate's own target, as then.
+  const double target = std::isfinite(learnt.packing_porosity_target)
+                            ? learnt.packing_porosity_target
+                            : o.sample.porosity;
   std::deque<SearchedPacking>& kept = searched_packings_[{condition, seed}];
   for (const SearchedPacking& k : kept) {
     if (kernel::SamePreparationContacts(k.preparation.contact, preparation.contact) &&
-        k.preparation.friction == preparation.friction) {
+        k.preparation.friction == preparation.friction && k.porosity_target == target) {
       return k;
     }
   }
-  // Not kept (a resumed job, or pushed out): made again, bit for bit, from the shared start
-  // with the contacts and the friction its search ended with.
-  kernel::SampleOptions sample = o.sample;
-  sample.auto_generation_friction = false;
-  sample.generation_friction = preparation.friction;
+  // Not kept (a resumed job, or pushed out): made again, bit for bit, from the shared start of
+  // the target it was searched for, with the contacts and the friction its search ended with.
+  kernel::TriaxialOptions made_for = o;
+  made_for.sample.porosity = target;
+  made_for.sample.auto_generation_friction = false;
+  made_for.sample.generation_friction = preparation.friction;
   kernel::PreparationStart start = o.preparation_start;
+  if (target != o.sample.porosity) {
+    const StartOrFailure own = StartFor(condition, made_for);
+    if (own.status == kernel::TriaxialStatus::kCompleted) start = own.start;
+  }
   start.earlier.reset();
   const kernel::PreparedSample made = kernel::PrepareSample(
-      sample, o.engine, preparation.contact, o.wall_contact, o.confining_stress, o.servo, start,
-      options_.keep_going ? options_.keep_going : std::function<bool()>());
+      made_for.sample, o.engine, preparation.contact, o.wall_contact, o.confining_stress, o.servo,
+      start, options_.keep_going ? options_.keep_going : std::function<bool()>());
   *steps += made.total_steps;
-  KeepSearchedPacking(condition, seed, preparation,
+  KeepSearchedPacking(condition, seed, preparation, target,
                       std::make_shared<const kernel::Packing>(made.packing));
   return kept.back();
 }
@@ -592,9 +626,10 @@ void DemSimulator::Learn(const json& payload) {
     if (c == job_->conditions.size()) continue;
     for (const json& k : condition.value("preparations", json::array())) {
       const PackingPreparation p = PreparationFromRecord(k, job_->simulation.base.contact.linear);
-      learnt_[{c, p.packing_seed}].push_back(p);
+      learnt_[{c, p.packing_seed}].push_back({records_learnt_, p});
     }
   }
+  ++records_learnt_;
 }
 
 const PackingPreparation* DemSimulator::NearestLearnt(std::size_t condition, std::uint64_t seed,
@@ -604,7 +639,8 @@ const PackingPreparation* DemSimulator::NearestLearnt(std::size_t condition, std
   if (found == learnt_.end()) return nullptr;
   const PackingPreparation* nearest = nullptr;
   double nearest_distance = INFINITY;
-  for (const PackingPreparation& p : found->second) {
+  for (const auto& [record, p] : found->second) {
+    if (horizon_ && record >= *horizon_) break;  // learnt in journal order
     if (searched_only && !p.searched) continue;
     double distance = 0.0;
     for (const double d : ContactLogDistances(p.contact, contact)) distance += d * d;

@@ -9,11 +9,13 @@
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "calibrate/evaluation.h"
+#include "calibrate/fit/batch_progress.h"
 #include "calibrate/fit/calibration_config.h"
 #include "calibrate/fit/simulated_condition.h"
 #include "kernel/protocol/sample_preparation.h"
@@ -56,6 +58,9 @@ struct DemSimulatorOptions {
   std::function<bool()> keep_going;
   // Progress messages (packing prepared), never two at once. May be empty.
   std::function<void(const std::string&)> log;
+  // Called each time a run of a batch ends (calibrate/fit/batch_progress.h), never two at once;
+  // a batch is what one call of the operators below simulates. May be empty.
+  std::function<void(const BatchProgress&)> on_batch_progress;
 };
 
 // The simulator of a real calibration. Each candidate's runs are consolidated with that
@@ -105,6 +110,13 @@ class DemSimulator {
   // candidate searching, that start cut the attempts per packing from 2.42 at the first
   // candidate to 1.48 over the next 36; the same contacts remake the same packing.
   void Learn(const nlohmann::json& payload);
+  // Plans what follows from the first `records` records learnt only, as it was planned when they
+  // were all the journal held; nullopt (the default): from every record learnt. An evaluation
+  // simulated again with the records before it (the first of its batch) takes the very
+  // packings it took, whatever was journaled since: a later record with the same contacts (a
+  // porosity's finite difference, whose packing was searched for another target) would be the
+  // nearest and hand it its packing instead.
+  void PlanAsOf(std::optional<std::size_t> records) { horizon_ = records; }
 
   // A condition's shared start, or why it could not be made.
   struct StartOrFailure {
@@ -139,21 +151,26 @@ class DemSimulator {
   std::map<std::string, StartOrFailure> starts_;  // by reference packing file name
   struct SearchedPacking {
     kernel::EarlierPreparation preparation;
+    double porosity_target = 0.0;                    // the target it was searched for
     std::shared_ptr<const kernel::Packing> packing;  // as the search made it, not consolidated
   };
   static constexpr std::size_t kKeptSearchedPackings = 4;
   void KeepSearchedPacking(std::size_t condition, std::uint64_t seed,
-                           const kernel::EarlierPreparation& preparation,
+                           const kernel::EarlierPreparation& preparation, double porosity_target,
                            std::shared_ptr<const kernel::Packing> packing);
-  // The searched packing `preparation` describes: kept, else made again (its steps added to
-  // `steps`).
+  // The searched packing `learnt` describes (its preparation and the target it was searched
+  // for): kept, else made again from that target's shared start (its steps added to `steps`).
   const SearchedPacking& SearchedPackingOf(std::size_t condition, std::uint64_t seed,
                                            const kernel::TriaxialOptions& options,
-                                           const kernel::EarlierPreparation& preparation,
-                                           long* steps);
+                                           const PackingPreparation& learnt, long* steps);
   std::map<std::pair<std::size_t, std::uint64_t>, std::deque<SearchedPacking>> searched_packings_;
   // The journaled preparations, by condition and packing seed, in journal order.
-  std::map<std::pair<std::size_t, std::uint64_t>, std::vector<PackingPreparation>> learnt_;
+  // Each with the number of the record it came from (0, 1, ...: Learn's calls).
+  std::map<std::pair<std::size_t, std::uint64_t>,
+           std::vector<std::pair<std::size_t, PackingPreparation>>>
+      learnt_;
+  std::size_t records_learnt_ = 0;
+  std::optional<std::size_t> horizon_;  // PlanAsOf
   // Each condition's run time in the last call, s (0 = none yet): the next call's start order.
   std::vector<double> last_run_seconds_;
 };

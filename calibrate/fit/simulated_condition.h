@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <stdexcept>
 #include <type_traits>
 #include <utility>
@@ -26,6 +27,10 @@ struct PackingPreparation {
   // when `searched` is false, a near earlier candidate's (DemSimulator).
   kernel::EarlierPreparation preparation;
   bool searched = true;
+  // The porosity target that searched packing was made for: its shared start and its sphere
+  // count follow from it, so a packing made again must use it. NaN in records written before it
+  // was kept (those remake with the candidate's own target).
+  double packing_porosity_target = std::numeric_limits<double>::quiet_NaN();
 };
 
 // What one condition of one candidate gave.

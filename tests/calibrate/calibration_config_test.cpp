@@ -2,10 +2,14 @@
 // defaults and fingerprint, and every kind of bad job rejected with key, value and rule.
 #include "calibrate/fit/calibration_config.h"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <set>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -637,6 +641,60 @@ TEST_CASE(
   }
   CHECK(current == static_cast<int>(kCurrentResultFolders.size()));
   CHECK(folders >= 4);  // the two twins, Fundão, KFS
+}
+
+// The cells of a CSV's rows as column -> text (a plain CSV: no quoted commas in these tables).
+std::vector<std::map<std::string, std::string>> CsvRows(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream h(line);
+  for (std::string cell; std::getline(h, cell, ',');) header.push_back(cell);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream r(line);
+    std::map<std::string, std::string> row;
+    std::string cell;
+    for (std::size_t k = 0; k < header.size() && std::getline(r, cell, ','); ++k)
+      row[header[k]] = cell;
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+// A current folder's curves (fit/<condition>/comparison.csv, where it keeps them; what its figures
+// and model-limit reports read) are the evaluation of its fit table: the simulated deviator's
+// largest value on the comparison grid is the table's simulated peak, within 3 % (the grid's 0.3 %
+// strain spacing near a peak). A best point simulated again on other packings misses by 5-10 %.
+TEST_CASE("the current result folders' curves are the evaluation of their fit tables",
+          "[calibrate][calibration_config]") {
+  namespace fs = std::filesystem;
+  const fs::path experiments = fs::path(kSourceDir) / "experiments";
+  int folders = 0;
+  for (const std::string& name : kCurrentResultFolders) {
+    const fs::path folder = experiments / name;
+    if (!fs::exists(folder / "fit")) continue;  // a folder that keeps no curves
+    ++folders;
+    int compared = 0;
+    for (const auto& row : CsvRows(folder / "fit_table.csv")) {
+      const fs::path comparison = folder / "fit" / row.at("condition") / "comparison.csv";
+      if (row.at("sim_peak_deviator_kPa").empty() || !fs::exists(comparison)) continue;
+      INFO(name << " " << row.at("condition"));
+      double largest = -1e300;
+      for (const auto& point : CsvRows(comparison)) {
+        if (!point.at("sim_deviator_kPa").empty()) {
+          largest = std::max(largest, std::stod(point.at("sim_deviator_kPa")));
+        }
+      }
+      const double peak = std::stod(row.at("sim_peak_deviator_kPa"));
+      CHECK(std::fabs(largest - peak) <= 0.03 * std::fabs(peak));
+      ++compared;
+    }
+    INFO(name);
+    CHECK(compared >= 1);
+  }
+  CHECK(folders >= 3);  // the KFS power-law fits, the Fundao fit
 }
 
 }  // namespace

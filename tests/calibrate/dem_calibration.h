@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <vector>
 
 #include "calibrate/fit/calibration.h"
@@ -33,6 +34,7 @@ inline CalibrationResult CalibrateWithDem(const CalibrationJob& job,
   CalibrationOptions options;
   options.out_dir = out.string();
   options.on_record = [&simulator](const nlohmann::json& payload) { simulator.Learn(payload); };
+  options.plan_as_of = [&simulator](std::optional<std::size_t> n) { simulator.PlanAsOf(n); };
   const OnePackingSimulator one = [&simulator](const std::vector<double>& values, double ratio,
                                                std::uint64_t seed) {
     return simulator(values, ratio, seed);
