@@ -6,11 +6,11 @@
 #include <catch2/catch.hpp>
 #include <filesystem>
 #include <nlohmann/json.hpp>
-#include <string>
 
 #include "calibrate/fit/calibration.h"
 #include "calibrate/fit/calibration_config.h"
 #include "tests/calibrate/dem_calibration.h"
+#include "tests/calibrate/job_fixtures.h"
 #include "tests/calibrate/test_support.h"
 
 using namespace triaxcal;
@@ -20,26 +20,13 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Two Fundao tests on a 12 x 24 mm sample to 3 %, friction and the map's porosity at e = 0.8
-// free: the identifiability step's porosity differences are journaled after the optimum with
-// its contacts.
+// The tiny map job with identifiability: its porosity differences are journaled after the
+// optimum, with the optimum's contacts.
 json TinyMapJobWithDifferences() {
-  const std::string lab = std::string(TRIAXCAL_SOURCE_DIR) + "/data/lab/fundao/";
-  return json::parse(R"({
-    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": "auto",
-                              "porosity_tolerance": 0.005},
-                   "test": {"axial_strain_end_pct": 3, "measurement_radius_mm": 5}},
-    "density_map": {"variable": "void_ratio", "reference": 0.8,
-                    "porosity_at_reference": {"initial": 0.42, "lower": 0.38, "upper": 0.45},
-                    "porosity_slope": 0.5},
-    "conditions": [{"lab_metadata": ")" +
-                     lab + R"(TX-18.json"},
-                   {"lab_metadata": ")" +
-                     lab + R"(TX-02.json"}],
-    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0}},
-    "optimizer": {"local_algorithm": "bobyqa", "max_evaluations": 3},
-    "identifiability": {"scatter_seeds": [2, 3]}
-  })");
+  json job = testing::TinyMapJob();
+  job["optimizer"]["max_evaluations"] = 3;
+  job["identifiability"] = {{"scatter_seeds", {2, 3}}};
+  return job;
 }
 
 }  // namespace

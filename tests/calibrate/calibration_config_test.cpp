@@ -16,6 +16,7 @@
 #include "calibrate/fit/calibration.h"
 #include "kernel/core/error.h"
 #include "tests/calibrate/job_fixtures.h"
+#include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {
 namespace {
@@ -643,24 +644,9 @@ TEST_CASE(
   CHECK(folders >= 4);  // the two twins, Fundão, KFS
 }
 
-// The cells of a CSV's rows as column -> text (a plain CSV: no quoted commas in these tables).
-std::vector<std::map<std::string, std::string>> CsvRows(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  std::stringstream h(line);
-  for (std::string cell; std::getline(h, cell, ',');) header.push_back(cell);
-  std::vector<std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    std::stringstream r(line);
-    std::map<std::string, std::string> row;
-    std::string cell;
-    for (std::size_t k = 0; k < header.size() && std::getline(r, cell, ','); ++k)
-      row[header[k]] = cell;
-    rows.push_back(row);
-  }
-  return rows;
+// A table's rows (testing::CsvRows) read from its file.
+std::vector<std::map<std::string, std::string>> TableRows(const std::filesystem::path& path) {
+  return testing::CsvRows(testing::ReadText(path));
 }
 
 // A current folder's curves (fit/<condition>/comparison.csv, where it keeps them; what its figures
@@ -677,12 +663,12 @@ TEST_CASE("the current result folders' curves are the evaluation of their fit ta
     if (!fs::exists(folder / "fit")) continue;  // a folder that keeps no curves
     ++folders;
     int compared = 0;
-    for (const auto& row : CsvRows(folder / "fit_table.csv")) {
+    for (const auto& row : TableRows(folder / "fit_table.csv")) {
       const fs::path comparison = folder / "fit" / row.at("condition") / "comparison.csv";
       if (row.at("sim_peak_deviator_kPa").empty() || !fs::exists(comparison)) continue;
       INFO(name << " " << row.at("condition"));
       double largest = -1e300;
-      for (const auto& point : CsvRows(comparison)) {
+      for (const auto& point : TableRows(comparison)) {
         if (!point.at("sim_deviator_kPa").empty()) {
           largest = std::max(largest, std::stod(point.at("sim_deviator_kPa")));
         }

@@ -12,6 +12,7 @@
 #include <utility>
 #include <vector>
 
+#include "tests/calibrate/job_fixtures.h"
 #include "tests/calibrate/test_support.h"
 
 namespace triaxcal::calibrate {
@@ -26,43 +27,10 @@ using testing::TempDir;
 
 const std::string kLab = std::string(TRIAXCAL_SOURCE_DIR) + "/data/lab/fundao/";
 
-// Two real Fundao tests fitted (TX-18: e 0.809, drained 100 kPa; TX-02: e 0.838, undrained
-// 200 kPa) on a 12 x 24 mm sample (~250 spheres) to 3 %, friction and the map's porosity at
-// e = 0.8 free, its slope fixed at 0.5; four BOBYQA evaluations, ~4 s.
-std::string TinyMapJob() {
-  return R"({
-    "simulation": {"sample": {"diameter_mm": 12, "height_mm": 24, "generation_friction": "auto",
-                              "porosity_tolerance": 0.005},
-                   "test": {"axial_strain_end_pct": 3, "measurement_radius_mm": 5}},
-    "density_map": {"variable": "void_ratio", "reference": 0.8,
-                    "porosity_at_reference": {"initial": 0.42, "lower": 0.38, "upper": 0.45},
-                    "porosity_slope": 0.5},
-    "conditions": [{"lab_metadata": ")" +
-         kLab + R"(TX-18.json"}, {"lab_metadata": ")" + kLab + R"(TX-02.json"}],
-    "parameters": {"friction": {"initial": 0.3, "lower": 0.1, "upper": 1.0}},
-    "optimizer": {"local_algorithm": "bobyqa", "max_evaluations": 4},
-    "identifiability": {"enabled": false}
-  })";
-}
-
-// The rows of a CSV as column -> text, keyed by the first column.
+// The rows of a table as column -> text, keyed by condition.
 std::map<std::string, std::map<std::string, std::string>> Rows(const std::string& csv) {
-  std::istringstream in(csv);
-  std::string line;
-  std::getline(in, line);
-  std::vector<std::string> header;
-  std::stringstream h(line);
-  for (std::string cell; std::getline(h, cell, ',');) header.push_back(cell);
   std::map<std::string, std::map<std::string, std::string>> rows;
-  while (std::getline(in, line)) {
-    std::stringstream r(line);
-    std::map<std::string, std::string> row;
-    std::string cell;
-    for (std::size_t k = 0; k < header.size() && std::getline(r, cell, ','); ++k) {
-      row[header[k]] = cell;
-    }
-    rows[row[header[0]]] = row;
-  }
+  for (const auto& row : testing::CsvRows(csv)) rows[row.at("condition")] = row;
   return rows;
 }
 
@@ -70,8 +38,8 @@ TEST_CASE("triaxcal predict runs a calibration's parameters on lab tests it did 
           "[calibrate][predict]") {
   TempDir dir("predict");
   const std::string calibration = (dir.path() / "calibration").string();
-  Outcome o = RunTriaxcal(dir, "calibrate " + dir.Write("job.json", TinyMapJob()) + " --out " +
-                                   calibration + " --quiet");
+  Outcome o = RunTriaxcal(dir, "calibrate " + dir.Write("job.json", testing::TinyMapJob().dump()) +
+                                   " --out " + calibration + " --quiet");
   REQUIRE(o.exit_code == 0);
   const json summary = json::parse(ReadText(fs::path(calibration) / "calibration.json"));
   const double n0 = summary["parameters"]["porosity_at_reference"]["value"];

@@ -16,6 +16,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
@@ -25,6 +26,28 @@ namespace triaxcal::calibrate::testing {
 
 // The triaxcal executable built with the tests (CMakeLists.txt defines TRIAXCAL_BINARY).
 inline const std::string kBinary = TRIAXCAL_BINARY;
+
+// The rows of a plain CSV text (no quoted commas: the tables triaxcal writes), each as column
+// -> cell text, in file order.
+inline std::vector<std::map<std::string, std::string>> CsvRows(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  std::stringstream h(line);
+  for (std::string cell; std::getline(h, cell, ',');) header.push_back(cell);
+  std::vector<std::map<std::string, std::string>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream r(line);
+    std::map<std::string, std::string> row;
+    std::string cell;
+    for (std::size_t k = 0; k < header.size() && std::getline(r, cell, ','); ++k) {
+      row[header[k]] = cell;
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
 
 // The whole content of a file; "" when it cannot be read (a missing output reads as empty, so a
 // comparison fails with both texts shown rather than throwing).
