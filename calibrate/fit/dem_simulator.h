@@ -39,10 +39,11 @@ bool WithinReconsolidationReach(const kernel::LinearContactParams& searched,
 
 // A preparation as its journal record (each condition's "preparations") and back
 // (DemSimulator::Learn): the packing seed, whether it was searched, the run's contacts (keys
-// "run_...") and the packing's, the preparation friction and porosity. Of each contact set kn,
-// ks and friction always, the law's other parameters (rolling friction, G in Pa so that it
-// reads back bit for bit, nu) where they differ from `law`, the job's, which the reader takes
-// for a key left out (a linear job's records have none of them).
+// "run_...") and the packing's, the preparation friction and porosity, and the porosity target
+// the packing was searched for ("packing_porosity_target"; absent from older records). Of each
+// contact set kn, ks and friction always, the law's other parameters (rolling friction, G in Pa
+// so that it reads back bit for bit, nu) where they differ from `law`, the job's, which the
+// reader takes for a key left out (a linear job's records have none of them).
 nlohmann::json PreparationRecord(const PackingPreparation& preparation,
                                  const kernel::LinearContactParams& law);
 PackingPreparation PreparationFromRecord(const nlohmann::json& record,
