@@ -8,7 +8,7 @@ namespace triaxcal::calibrate {
 
 BatchProgressLine::BatchProgressLine(Mode mode, std::FILE* out, std::function<std::string()> prefix,
                                      std::function<Clock::time_point()> now)
-    : mode_(mode), out_(out), prefix_(std::move(prefix)), now_(std::move(now)) {}
+    : mode_(mode), out_(out), prefix_(std::move(prefix)), now_(std::move(now)), terminal_(out) {}
 
 std::string BatchProgressLine::Text(const BatchProgress& p) {
   const std::string what = p.candidates == 1
@@ -20,29 +20,20 @@ std::string BatchProgressLine::Text(const BatchProgress& p) {
 
 void BatchProgressLine::Report(const BatchProgress& p) {
   if (mode_ == Mode::kSilent) return;
-  const std::string line = Text(p);
-  if (mode_ == Mode::kLog) {
-    const Clock::time_point now = now_();
-    if (last_logged_ &&
-        std::chrono::duration<double>(now - *last_logged_).count() < kLogIntervalSeconds) {
-      return;
-    }
-    last_logged_ = now;
-    std::fprintf(out_, "%s%s\n", prefix_ ? prefix_().c_str() : "", line.c_str());
-  } else {
-    // Pad with spaces over the previous, longer line.
-    const int pad = width_ > line.size() ? static_cast<int>(width_ - line.size()) : 0;
-    std::fprintf(out_, "\r%s%*s", line.c_str(), pad, "");
-    width_ = line.size();
+  if (mode_ == Mode::kTerminal) {
+    terminal_.Show(Text(p));
+    return;
   }
+  const Clock::time_point now = now_();
+  if (last_logged_ &&
+      std::chrono::duration<double>(now - *last_logged_).count() < kLogIntervalSeconds) {
+    return;
+  }
+  last_logged_ = now;
+  std::fprintf(out_, "%s%s\n", prefix_ ? prefix_().c_str() : "", Text(p).c_str());
   std::fflush(out_);
 }
 
-void BatchProgressLine::Clear() {
-  if (mode_ != Mode::kTerminal || width_ == 0) return;
-  std::fprintf(out_, "\r%*s\r", static_cast<int>(width_), "");
-  std::fflush(out_);
-  width_ = 0;
-}
+void BatchProgressLine::Clear() { terminal_.Clear(); }
 
 }  // namespace triaxcal::calibrate

@@ -15,13 +15,14 @@
 #include <optional>
 #include <string>
 
+#include "calibrate/commands/terminal_line.h"
 #include "calibrate/fit/batch_progress.h"
 
 namespace triaxcal::calibrate {
 
 class BatchProgressLine {
  public:
-  enum class Mode { kSilent, kTerminal, kLog };
+  using Mode = ProgressMode;
   using Clock = std::chrono::steady_clock;
 
   // A log line every this many seconds at most: a 25-run candidate of two-minute runs on two
@@ -46,7 +47,7 @@ class BatchProgressLine {
   std::function<std::string()> prefix_;
   std::function<Clock::time_point()> now_;
   std::optional<Clock::time_point> last_logged_;
-  std::size_t width_ = 0;  // of the terminal line shown, 0 if none
+  TerminalLine terminal_;
 };
 
 }  // namespace triaxcal::calibrate

@@ -15,7 +15,6 @@
 // runs side by side step 2.76e7 particles/s together, one 2-thread run 2.05e7, so a batch
 // finishes 1.3 times sooner split; and 2-thread runs slow down badly when other work shares the
 // cores (each step's barrier waits for a descheduled thread).
-#include <unistd.h>
 
 #include <chrono>
 #include <cstdio>
@@ -234,10 +233,7 @@ int CalibrateInto(const std::string& command, const CalibrationJob& job,
   // a line rewritten in place on a terminal, a line every few seconds in a log. Both it and the
   // log lines are printed under one lock, the live line cleared before a log line.
   auto batch_line = std::make_shared<BatchProgressLine>(
-      quiet                        ? BatchProgressLine::Mode::kSilent
-      : ::isatty(::fileno(stderr)) ? BatchProgressLine::Mode::kTerminal
-                                   : BatchProgressLine::Mode::kLog,
-      stderr, [start] { return "[" + Elapsed(start) + "] "; });
+      ProgressModeFor(quiet), stderr, [start] { return "[" + Elapsed(start) + "] "; });
   auto print_lock = std::make_shared<std::mutex>();
   auto log = [quiet, start, batch_line, print_lock](const std::string& line) {
     if (quiet) return;

@@ -9,7 +9,6 @@
 // message on stderr; the other pressures still run); 2 bad input (ConfigError, from main);
 // 130, 143 or 129 stopped by Ctrl-C, SIGTERM or SIGHUP (calibrate/commands/interrupt.h; the run in
 // progress keeps its curve so far, status "stopped").
-#include <unistd.h>
 
 #include <cstdio>
 #include <filesystem>
@@ -152,10 +151,7 @@ int Run(const RunArguments& arguments) {
                                                  options[i].snapshot_strains, config.field_formats);
   }
   const kernel::Drainage drainage = config.base.drainage;
-  RunProgress progress(quiet                        ? RunProgress::Mode::kSilent
-                       : ::isatty(::fileno(stderr)) ? RunProgress::Mode::kTerminal
-                                                    : RunProgress::Mode::kLog,
-                       runs);
+  RunProgress progress(ProgressModeFor(quiet), runs);
   InterruptGuard interrupt;
   std::vector<PeakRow> rows;
   std::vector<kernel::TriaxialResult> results;

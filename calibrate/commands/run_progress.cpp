@@ -8,7 +8,7 @@ namespace triaxcal::calibrate {
 
 RunProgress::RunProgress(Mode mode, std::size_t runs, std::FILE* out,
                          std::function<Clock::time_point()> now)
-    : mode_(mode), runs_(runs), out_(out), now_(std::move(now)) {
+    : mode_(mode), runs_(runs), out_(out), now_(std::move(now)), terminal_(out) {
   start_ = now_();
 }
 
@@ -117,25 +117,17 @@ void RunProgress::EndRun() {
   Clear();
 }
 
-void RunProgress::Clear() {
-  if (mode_ != Mode::kTerminal || width_ == 0) return;
-  std::fprintf(out_, "\r%*s\r", static_cast<int>(width_), "");
-  std::fflush(out_);
-  width_ = 0;
-}
+void RunProgress::Clear() { terminal_.Clear(); }
 
 void RunProgress::Emit(const std::string& line) {
   if (mode_ == Mode::kSilent) return;
   last_shown_ = now_();
-  if (mode_ == Mode::kLog) {
-    std::fprintf(out_, "triaxcal run: [%s] %s\n", Duration(SecondsSince(start_)).c_str(),
-                 line.c_str());
-  } else {
-    // Pad with spaces over the previous, longer line.
-    const int pad = width_ > line.size() ? static_cast<int>(width_ - line.size()) : 0;
-    std::fprintf(out_, "\r%s%*s", line.c_str(), pad, "");
-    width_ = line.size();
+  if (mode_ == Mode::kTerminal) {
+    terminal_.Show(line);
+    return;
   }
+  std::fprintf(out_, "triaxcal run: [%s] %s\n", Duration(SecondsSince(start_)).c_str(),
+               line.c_str());
   std::fflush(out_);
 }
 

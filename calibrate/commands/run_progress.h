@@ -18,13 +18,14 @@
 #include <string>
 #include <vector>
 
+#include "calibrate/commands/terminal_line.h"
 #include "kernel/protocol/triaxial_test.h"
 
 namespace triaxcal::calibrate {
 
 class RunProgress {
  public:
-  enum class Mode { kSilent, kTerminal, kLog };
+  using Mode = ProgressMode;
   using Clock = std::chrono::steady_clock;
 
   static constexpr double kTerminalRefreshSeconds = 0.2;
@@ -58,9 +59,9 @@ class RunProgress {
   std::size_t runs_;
   std::FILE* out_;
   std::function<Clock::time_point()> now_;
+  TerminalLine terminal_;
   std::size_t index_ = 0;
   double confining_kPa_ = 0.0;
-  std::size_t width_ = 0;  // of the terminal line shown
   Clock::time_point start_;
   Clock::time_point run_start_;
   std::optional<Clock::time_point> shear_start_;
