@@ -598,6 +598,7 @@ const std::set<std::string> kCurrentResultFolders = {"table2/results/twin_table2
                                                      "table2/results/twin_table2_four_packings",
                                                      "kfs/results/all_25",
                                                      "kfs/results/all_25_power_law",
+                                                     "kfs/results/all_25_power_law_25mm",
                                                      "kfs/results/power_law_fit_50_400",
                                                      "fundao/results/drained_hertz"};
 
