@@ -25,9 +25,8 @@ class BatchProgressLine {
   using Mode = ProgressMode;
   using Clock = std::chrono::steady_clock;
 
-  // A log line every this many seconds at most: a 25-run candidate of two-minute runs on two
-  // cores writes about one line per run, an hour-long job a few hundred lines.
-  static constexpr double kLogIntervalSeconds = 10.0;
+  // A 25-run candidate of two-minute runs on two cores writes about one log line per run.
+  static constexpr double kLogIntervalSeconds = kProgressLogIntervalSeconds;
 
   // `prefix()` starts each log line (the job's elapsed time, as its other lines); `now` is the
   // clock (a test passes its own).

@@ -29,9 +29,7 @@ class RunProgress {
   using Clock = std::chrono::steady_clock;
 
   static constexpr double kTerminalRefreshSeconds = 0.2;
-  // Often enough that a log shows a run is alive, rarely enough that an hour-long run writes a
-  // few hundred lines, not tens of thousands.
-  static constexpr double kLogIntervalSeconds = 10.0;
+  static constexpr double kLogIntervalSeconds = kProgressLogIntervalSeconds;
 
   // `now` is the clock (a test passes its own); `out` where the lines go.
   RunProgress(Mode mode, std::size_t runs, std::FILE* out = stderr,

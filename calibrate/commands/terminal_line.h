@@ -13,6 +13,10 @@ namespace triaxcal::calibrate {
 // pipe, where rewritten lines would pile up or stay invisible until the end).
 enum class ProgressMode { kSilent, kTerminal, kLog };
 
+// In kLog mode a progress line at most this often: often enough that a log shows the job is
+// alive, rarely enough that an hour-long job writes a few hundred lines, not tens of thousands.
+inline constexpr double kProgressLogIntervalSeconds = 10.0;
+
 // kSilent when quiet, else kTerminal when `out` is a terminal, else kLog.
 ProgressMode ProgressModeFor(bool quiet, std::FILE* out = stderr);
 
